@@ -1,0 +1,60 @@
+"""Subcommands of ``deixis``: every module here that has ``NAME``, ``HELP``, ``add_arguments`` and ``run``.
+
+User errors (a broken domain, an unknown item or plugin, bad options) are printed
+as one line on standard error with exit status 1 (2 for usage errors); tracebacks
+are kept for the project's own bugs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import pkgutil
+import sys
+from collections.abc import Sequence
+
+from dialog import __version__
+from dialog.domain.errors import DomainError
+from dialog.errors import UserError, user_errors
+
+
+def _command_modules():
+    for info in sorted(pkgutil.iter_modules(__path__), key=lambda i: i.name):
+        module = importlib.import_module(f"{__name__}.{info.name}")
+        if hasattr(module, "NAME"):
+            yield module
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="deixis",
+        description="Multimodal dialog managers that decide what a person asks for and when to ask back.",
+    )
+    parser.add_argument("--version", action="version", version=f"deixis {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for module in _command_modules():
+        p = sub.add_parser(module.NAME, help=module.HELP, description=module.__doc__)
+        module.add_arguments(p)
+        p.set_defaults(run=module.run)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if getattr(args, "run", None) is None:
+        parser.print_help()
+        return 0
+    try:
+        return int(args.run(args) or 0)
+    except DomainError as exc:
+        for problem in exc.problems:
+            print(problem, file=sys.stderr)
+        return 1
+    except (UserError, *user_errors()) as exc:
+        print(f"deixis: error: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        return 130
+    except BrokenPipeError:
+        return 0

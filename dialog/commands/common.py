@@ -1,0 +1,32 @@
+"""Options shared by the commands that load a domain and decide."""
+
+from __future__ import annotations
+
+from dialog.domain import load_domain
+from dialog.model import DialogModel, compile_model, parse_feedback_option
+
+
+def add_model_arguments(parser, domain_required: bool = True) -> None:
+    parser.add_argument("domain", metavar="DOMAIN", help="a domain YAML file, or a shipped name: fetch, pvd, tabletop")
+    parser.add_argument("--layout", metavar="NAME", help="the layout to use (default: the domain's default)")
+    parser.add_argument(
+        "--feedback", metavar="KINDS", help="feedback kinds the robot may use, a comma list or 'none' (default: the domain's)"
+    )
+
+
+def add_policy_arguments(parser) -> None:
+    parser.add_argument(
+        "--policy", metavar="NAME|FILE", help="a solver name (default: the domain's, sparse-sampling) or a solved policy file"
+    )
+    parser.add_argument("--seed", type=int, default=0, help="random seed for sampling planners (default 0)")
+
+
+def load_model(args) -> DialogModel:
+    domain = load_domain(args.domain)
+    return compile_model(domain, args.layout, parse_feedback_option(args.feedback))
+
+
+def load_policy(args, model: DialogModel):
+    from dialog.policy import resolve_policy
+
+    return resolve_policy(model, args.policy, seed=args.seed)

@@ -1,0 +1,61 @@
+"""Run one chat turn per argument and print the belief (and the action chosen) after each.
+
+Turns are in the text-input language: plain words are speech, ``/point ITEM`` or
+``/point X Y Z`` a pointing gesture from the person's hand, ``/gaze ...`` eye gaze;
+plugins may add commands of their own.
+"""
+
+from __future__ import annotations
+
+import json
+
+from rich.console import Console
+
+from dialog.commands.common import add_model_arguments, add_policy_arguments, load_model, load_policy
+from dialog.script import run_script
+
+NAME = "script"
+HELP = "run scripted chat turns and print the belief after each"
+
+
+def add_arguments(parser) -> None:
+    add_model_arguments(parser)
+    add_policy_arguments(parser)
+    parser.add_argument("--json", action="store_true", help="one JSON object per turn")
+    parser.add_argument("turns", nargs="*", metavar="TURN", help='chat turns, e.g. "the red one /point marker_2"')
+
+
+def run(args) -> int:
+    model = load_model(args)
+    policy = load_policy(args, model)
+    console = Console(highlight=False)
+    status = 0
+    for result in run_script(model, args.turns, policy):
+        if result.error:
+            status = 1
+        if args.json:
+            obj = {
+                "turn": result.turn,
+                "belief": result.belief.as_dict(),
+                "action": None if result.action is None else result.action.to_json(model.item_ids),
+            }
+            if result.values is not None:
+                obj["values"] = result.values
+            if result.error:
+                obj["error"] = result.error
+            if result.plugin_errors:
+                obj["plugin_errors"] = [str(e) for e in result.plugin_errors]
+            print(json.dumps(obj), flush=True)
+            continue
+        console.print(f"[bold]> {result.turn}[/bold]")
+        for err in result.plugin_errors:
+            console.print(f"  [red]plugin error:[/red] {err}")
+        if result.error:
+            console.print(f"  [red]error:[/red] {result.error}")
+            continue
+        for item_id, p in result.belief.top(len(model.item_ids)):
+            bar = "█" * round(p * 30)
+            console.print(f"  {item_id:<16} {p:6.1%} {bar}")
+        if result.action is not None:
+            console.print(f"  [cyan]robot:[/cyan] {result.action.label(model.item_ids)} — {result.carried_out}")
+    return status

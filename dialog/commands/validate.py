@@ -1,0 +1,34 @@
+"""Check domain files: the schema, then cross-references and the plugins' own checks.
+
+Prints one line per valid file; for an invalid one, one ``FILE:LINE: key.path: message``
+line per problem, and exits 1.
+"""
+
+from __future__ import annotations
+
+import sys
+
+from dialog.domain import DomainError, load_domain
+
+NAME = "validate"
+HELP = "check domain files and report every problem with its file and line"
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("files", nargs="+", metavar="FILE", help="domain YAML files (or shipped names: fetch, pvd, tabletop)")
+
+
+def run(args) -> int:
+    status = 0
+    for file in args.files:
+        try:
+            domain = load_domain(file)
+        except DomainError as exc:
+            status = 1
+            for problem in exc.problems:
+                print(problem)
+            continue
+        layouts = ", ".join(domain.layouts) or "no layouts (voice-only)"
+        print(f"{file}: ok: domain {domain.name!r}, {len(domain.items)} items, layouts: {layouts}")
+    sys.stdout.flush()
+    return status

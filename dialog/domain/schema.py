@@ -1,0 +1,157 @@
+"""The pydantic models of a domain file (phase one of validation: the schema).
+
+Sections owned by plugins (``modalities``, ``feedback``, ``transition``) are
+mappings here; each plugin validates its own section against its ``Config``
+model in phase two (``dialog.domain.crossref``). Every model forbids unknown keys.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator
+
+ID_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_\-]*$"
+
+Vec3 = Annotated[tuple[float, float, float], Field(description="x, y, z in metres, table frame")]
+Probability = Annotated[float, Field(ge=0.0, le=1.0)]
+
+
+class Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class Item(Strict):
+    id: str = Field(pattern=ID_PATTERN, description="Identifier used in commands and logs.")
+    name: str | None = Field(None, description="Display name; defaults to the id.")
+    words: list[Annotated[str, Field(min_length=1)]] = Field(
+        min_length=1, description="Vocabulary: the words that may refer to this item."
+    )
+    attributes: dict[str, str] = Field(
+        default_factory=dict,
+        description="Optional attributes (colour, type, ...) used to describe the item aloud.",
+    )
+
+    @field_validator("words")
+    @classmethod
+    def _normalise_words(cls, words: list[str]) -> list[str]:
+        cleaned = []
+        for word in words:
+            w = word.strip().lower()
+            if not w or " " in w:
+                raise ValueError(f"vocabulary entries are single words, not {word!r}")
+            if w not in cleaned:
+                cleaned.append(w)
+        return cleaned
+
+    @property
+    def display_name(self) -> str:
+        return self.name or self.id
+
+
+class Person(Strict):
+    head: Vec3 = Field(description="The person's head (gaze rays and FETCH's head-to-wrist ray start here).")
+    hand: Vec3 = Field(description="The pointing hand's wrist (chat `/point` rays start here).")
+    elbow: Vec3 | None = Field(None, description="The pointing arm's elbow (chapter 3's elbow-to-wrist ray).")
+
+
+class Robot(Strict):
+    face: Vec3 = Field(description="The robot's face or head, where `look` rays start.")
+
+
+class Layout(Strict):
+    items: dict[str, Vec3] = Field(description="Each item's centre, by item id.")
+    person: Person
+    robot: Robot
+    description: str = ""
+
+
+class WaitAction(Strict):
+    reward: float = Field(-1.0, description="Reward of one wait step (FETCH: -1).")
+    duration_s: float = Field(0.5, ge=0.0, description="Seconds one wait step lasts.")
+
+
+class PickAction(Strict):
+    reward_correct: float = Field(10.0, description="Reward for picking the desired item (FETCH: +10).")
+    reward_wrong: float = Field(-12.5, description="Reward for picking another item (FETCH: -12.5).")
+    duration_s: float = Field(0.0, ge=0.0, description="Seconds from deciding to pick to the pick.")
+
+
+class Actions(Strict):
+    wait: WaitAction = Field(default_factory=WaitAction)
+    pick: PickAction = Field(default_factory=PickAction)
+
+
+class ResponseWords(Strict):
+    positive: list[str] = Field(default_factory=lambda: ["yes", "yeah", "sure", "yup"], min_length=1)
+    negative: list[str] = Field(default_factory=lambda: ["no", "nope", "other", "not"], min_length=1)
+
+    @property
+    def all(self) -> frozenset[str]:
+        return frozenset(self.positive) | frozenset(self.negative)
+
+
+class PluginSection(BaseModel):
+    """A section that names a plugin and carries its options, validated by that plugin."""
+
+    model_config = ConfigDict(extra="allow", frozen=True)
+    name: str = Field(description="The plugin's registered name.")
+
+    @property
+    def options(self) -> dict[str, Any]:
+        return dict(self.model_extra or {})
+
+
+class PolicySection(PluginSection):
+    name: str = Field("sparse-sampling", description="Default solver for commands that decide.")
+
+
+class TransitionSection(PluginSection):
+    name: str = Field("static", description="Transition model for the belief's time update.")
+
+
+class Domain(Strict):
+    name: str = Field(min_length=1, description="Short name of the domain.")
+    description: str = ""
+    items: list[Item] = Field(min_length=1)
+    layouts: dict[str, Layout] = Field(
+        default_factory=dict,
+        description="Named table layouts; none at all makes a voice-only domain.",
+    )
+    default_layout: str | None = Field(None, description="Layout used when none is chosen; the first one otherwise.")
+    rate_hz: float = Field(14.0, gt=0.0, description="Steps per second of the live loop (thesis: 14 Hz).")
+    discount: float = Field(0.99, gt=0.0, le=1.0, description="POMDP discount gamma.")
+    modalities: dict[str, dict[str, Any]] = Field(
+        default_factory=lambda: {"language": {}, "response": {}},
+        description="Observation modalities by plugin name, each with its options.",
+    )
+    feedback: dict[str, dict[str, Any]] = Field(
+        default_factory=dict,
+        description="Feedback kinds (questions) by plugin name, each with reward, duration and options.",
+    )
+    response_words: ResponseWords = Field(
+        default_factory=ResponseWords,
+        description="Words that answer a question (the response utterance l_r, 4.3.2); all other words are l_b.",
+    )
+    actions: Actions = Field(default_factory=Actions)
+    transition: TransitionSection = Field(default_factory=TransitionSection)
+    policy: PolicySection = Field(default_factory=PolicySection)
+    simulation: dict[str, Any] = Field(
+        default_factory=dict, description="Parameters of the simulated person, validated by the simulator."
+    )
+
+    @property
+    def item_ids(self) -> list[str]:
+        return [item.id for item in self.items]
+
+    @property
+    def spatial(self) -> bool:
+        return bool(self.layouts)
+
+    def layout_name(self, requested: str | None = None) -> str | None:
+        """The layout to use: the requested one, the default, or the first; None if voice-only."""
+        if requested is not None:
+            return requested
+        if self.default_layout is not None:
+            return self.default_layout
+        return next(iter(self.layouts), None)

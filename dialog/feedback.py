@@ -1,0 +1,52 @@
+"""Feedback kinds: the robot's questions (point, look, highlight, speak, ...).
+
+Each kind has a reward and a duration from the domain and an interpretation model
+``Pr(k | j)``: how likely the person reads a question about item ``j`` as being
+about item ``k`` (MODEL.md §3.3). The response modality uses that matrix.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, ClassVar
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+if TYPE_CHECKING:
+    from dialog.world import World
+
+
+class FeedbackConfig(BaseModel):
+    """Options every feedback kind has; a kind's own ``Config`` subclasses this."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    enabled: bool = Field(True, description="Whether the robot may ask this kind of question.")
+    reward: float = Field(-3.0, description="Reward (cost) of asking.")
+    duration_s: float = Field(2.0, ge=0.0, description="Seconds the question takes.")
+
+
+@dataclass(frozen=True, eq=False)
+class CompiledFeedback:
+    name: str
+    reward: float
+    duration_s: float
+    interpretation: np.ndarray  # (n, n): row j is Pr(k | question about j)
+    phrases: tuple[str, ...]  # the question as a line of text, per item
+
+    def describe(self, item: int) -> str:
+        return self.phrases[item]
+
+
+class FeedbackKind:
+    name: ClassVar[str]
+    spatial: ClassVar[bool] = True
+    Config: ClassVar[type[FeedbackConfig]] = FeedbackConfig
+    description: ClassVar[str] = ""
+
+    def compile(self, config: Any, world: World) -> CompiledFeedback:
+        raise NotImplementedError
+
+    def perform(self, feedback: CompiledFeedback, item: int, world: World) -> str:
+        """Carry out the question; return the line of text every front end shows."""
+        return feedback.describe(item)

@@ -1,0 +1,96 @@
+"""Observation modalities: the plugin interface (MODEL.md §3).
+
+A modality reads observations of the kinds in ``reads`` and turns one step's
+worth of them into a likelihood vector over the items, ``Pr(o_m | i_d = k)`` for
+every item ``k`` (an empty list is the observation "nothing of this kind", which
+has its own probability). It can also sample observations for a desired item, which
+the planners and the simulated person need. A modality may own chat commands
+(``/point``), which then work in every text source.
+
+Third-party modalities implement ``likelihood`` (linear, non-negative) and
+``sample``; the built-in ones also implement ``log_likelihood`` (so that sharp
+Gaussians never underflow) and a vectorised ``sample_likelihoods``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, ClassVar
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict
+
+from dialog.context import StepContext
+from dialog.observation import Observation
+
+if TYPE_CHECKING:
+    from dialog.feedback import CompiledFeedback
+    from dialog.world import World
+
+
+class NoOptions(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+@dataclass(frozen=True)
+class CompileContext:
+    """What a modality may use when it is compiled: the world and the feedback kinds."""
+
+    world: World
+    feedback: Mapping[str, CompiledFeedback]
+
+
+class ChatCommandError(ValueError):
+    """A chat command with bad arguments; the message is shown to the user."""
+
+
+@dataclass(frozen=True)
+class ChatCommand:
+    """``/name ARGS``: ``parse(args, world)`` returns the observation and how many args it used."""
+
+    name: str
+    usage: str
+    help: str
+    parse: Callable[[Sequence[str], World], tuple[Observation, int]]
+
+
+class CompiledModality:
+    """A modality bound to one world and configuration. Subclass and override."""
+
+    name: str = ""
+
+    def likelihood(self, observations: Sequence[Observation], ctx: StepContext) -> np.ndarray:
+        """``Pr(o | i_d = k)`` for every item k; ``observations`` are this step's, of the kinds read."""
+        return np.exp(self.log_likelihood(observations, ctx))
+
+    def log_likelihood(self, observations: Sequence[Observation], ctx: StepContext) -> np.ndarray:
+        with np.errstate(divide="ignore"):
+            return np.log(self.likelihood(observations, ctx))
+
+    def sample(self, item: int, ctx: StepContext, rng: np.random.Generator) -> list[Observation]:
+        """One step's observations of this modality from a person who wants ``item``."""
+        raise NotImplementedError
+
+    def sample_likelihoods(self, items: np.ndarray, ctx: StepContext, rng: np.random.Generator) -> np.ndarray:
+        """For each desired item in ``items`` (m,), sample an observation; return its (m, n) likelihoods.
+
+        The planners call this; the default loops over ``sample`` and ``likelihood``.
+        """
+        return np.stack([self.likelihood(self.sample(int(i), ctx, rng), ctx) for i in items])
+
+
+class Modality:
+    """The plugin object registered with ``register_modalities``."""
+
+    name: ClassVar[str]
+    reads: ClassVar[tuple[str, ...]]
+    spatial: ClassVar[bool] = False
+    Config: ClassVar[type[BaseModel]] = NoOptions
+    description: ClassVar[str] = ""
+
+    def commands(self) -> Sequence[ChatCommand]:
+        return ()
+
+    def compile(self, config: Any, context: CompileContext) -> CompiledModality:
+        raise NotImplementedError

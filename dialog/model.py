@@ -1,0 +1,129 @@
+"""Compile a validated domain, one layout and a set of feedback kinds into a DialogModel.
+
+Everything that depends only on the domain (word matrices, interpretation matrices,
+the pragmatic normaliser, item directions) is computed here, once; a step is then a
+few numpy operations.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from pydantic import ValidationError
+
+from dialog.domain.schema import Domain
+from dialog.feedback import CompiledFeedback
+from dialog.modality import ChatCommand, CompileContext, CompiledModality
+from dialog.registry import Registry, UnknownComponent, default_registry
+from dialog.transition import CompiledTransition
+from dialog.world import World
+
+
+class ModelError(ValueError):
+    """A domain, layout or option combination that cannot be compiled; the message says why."""
+
+
+@dataclass(eq=False)
+class DialogModel:
+    domain: Domain
+    world: World
+    modalities: dict[str, CompiledModality]
+    reads: dict[str, tuple[str, ...]]
+    feedback: dict[str, CompiledFeedback]
+    transition: CompiledTransition
+    commands: dict[str, ChatCommand]
+    registry: Registry = field(repr=False)
+
+    @property
+    def item_ids(self) -> tuple[str, ...]:
+        return self.world.item_ids
+
+    @property
+    def feedback_kinds(self) -> tuple[str, ...]:
+        return tuple(self.feedback)
+
+    def describe(self) -> dict[str, Any]:
+        return {
+            "domain": self.domain.name,
+            "layout": self.world.layout_name,
+            "feedback": list(self.feedback),
+            "modalities": list(self.modalities),
+            "transition": self.domain.transition.name,
+        }
+
+
+def parse_feedback_option(text: str | None) -> list[str] | None:
+    """``--feedback point,look`` -> ['point', 'look']; ``none`` -> []; None keeps the domain's."""
+    if text is None:
+        return None
+    if text.strip().lower() in {"none", ""}:
+        return []
+    return [k.strip() for k in text.split(",") if k.strip()]
+
+
+def enabled_feedback(domain: Domain, override: Sequence[str] | None) -> list[str]:
+    if override is not None:
+        return list(override)
+    return [name for name, options in domain.feedback.items() if options.get("enabled", True)]
+
+
+def plugin_config(plugin: Any, options: dict[str, Any], where: str) -> Any:
+    try:
+        return plugin.Config.model_validate(options)
+    except ValidationError as exc:
+        first = exc.errors()[0]
+        loc = ".".join(str(p) for p in first["loc"])
+        raise ModelError(f"{where}.{loc}: {first['msg']}") from None
+
+
+def compile_model(
+    domain: Domain,
+    layout: str | None = None,
+    feedback: Sequence[str] | None = None,
+    registry: Registry | None = None,
+) -> DialogModel:
+    registry = registry or default_registry()
+    layout_name = domain.layout_name(layout)
+    if layout_name is not None and layout_name not in domain.layouts:
+        known = ", ".join(domain.layouts) or "none"
+        raise ModelError(f"unknown layout {layout_name!r} (the layouts are: {known})")
+    world = World(domain, layout_name)
+    try:
+        compiled_feedback = _compile_feedback(domain, world, feedback, registry)
+        context = CompileContext(world, compiled_feedback)
+        modalities: dict[str, CompiledModality] = {}
+        reads: dict[str, tuple[str, ...]] = {}
+        commands: dict[str, ChatCommand] = {}
+        for name, options in domain.modalities.items():
+            plugin = registry.get("modality", name)
+            if plugin.spatial and not world.spatial:
+                raise ModelError(f"modality {name!r} needs item positions, but the domain has no layouts")
+            config = plugin_config(plugin, options, f"modalities.{name}")
+            compiled = plugin.compile(config, context)
+            compiled.name = name
+            modalities[name] = compiled
+            reads[name] = tuple(plugin.reads)
+            for command in plugin.commands():
+                commands.setdefault(command.name, command)
+        transition_plugin = registry.get("transition", domain.transition.name)
+        transition_config = plugin_config(transition_plugin, domain.transition.options, "transition")
+        transition = transition_plugin.compile(transition_config, world)
+    except UnknownComponent as exc:
+        raise ModelError(str(exc)) from None
+    return DialogModel(domain, world, modalities, reads, compiled_feedback, transition, commands, registry)
+
+
+def _compile_feedback(
+    domain: Domain, world: World, override: Sequence[str] | None, registry: Registry
+) -> dict[str, CompiledFeedback]:
+    compiled = {}
+    for name in enabled_feedback(domain, override):
+        plugin = registry.get("feedback", name)
+        if plugin.spatial and not world.spatial:
+            raise ModelError(f"feedback {name!r} needs item positions, but the domain has no layouts")
+        options = {k: v for k, v in domain.feedback.get(name, {}).items()}
+        config = plugin_config(plugin, options, f"feedback.{name}")
+        compiled[name] = plugin.compile(config, world)
+    return compiled

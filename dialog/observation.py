@@ -1,0 +1,59 @@
+"""Observations: small immutable events that input sources produce.
+
+An observation has a ``kind`` (``speech``, ``gesture``, ``gaze``, or whatever a
+third-party modality reads), a JSON-ready ``data`` mapping, the time it was made
+and the source that made it. Built-in payloads:
+
+- ``speech``: ``{"words": ["the", "red", "one"], "confidence": [..] (optional)}``
+- ``gesture`` and ``gaze``: ``{"origin": [x, y, z], "direction": [x, y, z]}``
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Observation:
+    kind: str
+    data: Mapping[str, Any] = field(default_factory=dict)
+    time: float = 0.0
+    source: str = ""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "data", MappingProxyType(dict(self.data)))
+
+    def to_json(self) -> dict[str, Any]:
+        return {"kind": self.kind, "data": _plain(self.data), "time": self.time, "source": self.source}
+
+    @classmethod
+    def from_json(cls, obj: Mapping[str, Any]) -> Observation:
+        return cls(obj["kind"], obj.get("data", {}), float(obj.get("time", 0.0)), obj.get("source", ""))
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, Mapping):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def speech(words: Sequence[str], time: float = 0.0, source: str = "") -> Observation:
+    return Observation("speech", {"words": [w.lower() for w in words]}, time, source)
+
+
+def ray(kind: str, origin: Sequence[float], direction: Sequence[float], time: float = 0.0, source: str = "") -> Observation:
+    return Observation(kind, {"origin": [float(v) for v in origin], "direction": [float(v) for v in direction]}, time, source)
+
+
+def words_of(observations: Sequence[Observation]) -> list[str]:
+    """All words of the speech observations, in order."""
+    return [w for o in observations if o.kind == "speech" for w in o.data.get("words", ())]

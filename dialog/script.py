@@ -1,0 +1,60 @@
+"""Scripted turns: one chat turn per string, the belief after each, and the action chosen.
+
+The action chosen after a turn is carried out before the next turn's observations,
+so a "no" in the next turn answers the question just asked. A pick ends the trial;
+the next turn starts a new one with a uniform belief.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+
+from dialog.actions import Action
+from dialog.belief import Belief
+from dialog.context import Question
+from dialog.filter import BeliefFilter, FilterError
+from dialog.model import DialogModel
+from dialog.textlang import TextInputError, parse_turn
+
+
+@dataclass(frozen=True)
+class TurnResult:
+    turn: str
+    belief: Belief
+    action: Action | None = None
+    values: dict[str, float] | None = None
+    error: str | None = None
+    plugin_errors: tuple[FilterError, ...] = ()
+    carried_out: str | None = None
+
+
+def run_script(model: DialogModel, turns: Sequence[str], policy=None, turn_seconds: float = 1.0) -> Iterator[TurnResult]:
+    filt = BeliefFilter(model)
+    now = 0.0
+    for turn in turns:
+        try:
+            observations = parse_turn(turn, model.commands, model.world, time=now, source="script")
+        except TextInputError as exc:
+            yield TurnResult(turn, filt.belief, error=str(exc))
+            continue
+        step = filt.step(observations, now)
+        action = values = line = None
+        if policy is not None:
+            decision = policy.decide(filt.belief, filt.context(now))
+            action, values = decision.action, decision.values
+            line = carry_out(model, filt, action, now)
+        yield TurnResult(turn, step.belief, action, values, plugin_errors=step.errors, carried_out=line)
+        now += turn_seconds
+
+
+def carry_out(model: DialogModel, filt: BeliefFilter, action: Action, now: float) -> str:
+    """Update the known state for an action and return its line of text."""
+    ids = model.item_ids
+    if action.is_question:
+        filt.asked(Question(action.kind, action.item), now)
+        return model.feedback[action.kind].describe(action.item)
+    if action.kind == "pick":
+        filt.reset()
+        return f"picks {model.world.items[action.item].display_name}"
+    return "waits"

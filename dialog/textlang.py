@@ -1,0 +1,64 @@
+"""The text-input language every text source shares (script, stdin, files, the TUI).
+
+A turn is words and chat commands: ``the red one /point marker_2``. Plain words are
+speech; ``/NAME ARGS`` runs the chat command a modality registered (the built-in
+``/point`` and ``/gaze``; a third-party modality may add ``/nod``). A command takes
+the arguments it needs and leaves the rest as speech.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Mapping
+
+from dialog.modality import ChatCommand, ChatCommandError
+from dialog.observation import Observation, speech
+from dialog.world import UnknownItem, World
+
+WORD = re.compile(r"[^\W_]+(?:['-][^\W_]+)*", re.UNICODE)
+
+
+class TextInputError(ValueError):
+    """A turn that cannot be understood; the message is meant for the person typing."""
+
+
+def speech_words(text: str) -> list[str]:
+    """Lower-cased words without punctuation: "The RED one!" -> ['the', 'red', 'one']."""
+    return [w.lower() for w in WORD.findall(text)]
+
+
+def parse_turn(text: str, commands: Mapping[str, ChatCommand], world: World, time: float = 0.0, source: str = "text") -> list[Observation]:
+    tokens = text.split()
+    observations: list[Observation] = []
+    words: list[str] = []
+    i = 0
+    while i < len(tokens):
+        token = tokens[i]
+        if token.startswith("/") and len(token) > 1:
+            name = token[1:].lower()
+            command = commands.get(name)
+            if command is None:
+                known = ", ".join(f"/{c}" for c in sorted(commands)) or "none"
+                raise TextInputError(f"unknown command /{name} (commands: {known})")
+            args = _args_until_next_command(tokens[i + 1 :])
+            try:
+                observation, used = command.parse(args, world)
+            except (ChatCommandError, UnknownItem) as exc:
+                raise TextInputError(str(exc)) from None
+            observations.append(Observation(observation.kind, observation.data, time, source))
+            i += 1 + used
+        else:
+            words.extend(speech_words(token))
+            i += 1
+    if words:
+        observations.insert(0, speech(words, time, source))
+    return observations
+
+
+def _args_until_next_command(tokens: list[str]) -> list[str]:
+    args = []
+    for token in tokens:
+        if token.startswith("/") and len(token) > 1:
+            break
+        args.append(token)
+    return args

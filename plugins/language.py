@@ -1,0 +1,165 @@
+"""The ``language`` modality: the base utterance l_b (MODEL.md §3.1, §3.2).
+
+Two models, chosen per domain with ``model``:
+
+- ``unigram``, FETCH's smoothed bag of words (eq. 4.4, 4.5);
+- ``pragmatic``, PVD's soft-max speaker over a literal listener (eq. 7.2, 7.3).
+
+Words outside the domain's vocabulary and response words carry no evidence and are
+dropped (MODEL.md decision). An utterance with no word left is "no base utterance".
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Sequence
+from math import comb
+from typing import Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from dialog import hookimpl
+from dialog.context import StepContext
+from dialog.modality import CompileContext, CompiledModality, Modality
+from dialog.observation import Observation, speech, words_of
+from dialog.world import World
+
+
+class LanguageConfig(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    model: Literal["unigram", "pragmatic"] = Field("unigram", description="FETCH unigram or PVD pragmatic speaker.")
+    p_l: float = Field(0.95, ge=0.0, le=1.0, description="Probability that a step has a base utterance.")
+    alpha: float = Field(0.2, gt=0.0, description="Smoothing: FETCH's alpha (0.2) or the literal listener's (0.02).")
+    theta: float = Field(15.0, ge=0.0, description="Pragmatic speaker's soft-max rationality (PVD: 15).")
+    max_words: int = Field(3, ge=1, le=6, description="Pragmatic utterance set U: at most this many words.")
+
+
+def base_words(observations: Sequence[Observation], world: World) -> list[str]:
+    """The words of l_b: in the vocabulary and not response words."""
+    response = world.positive_words | world.negative_words
+    return [w for w in words_of(observations) if w in world.word_index and w not in response]
+
+
+class UnigramLanguage(CompiledModality):
+    """``Pr(l_b | i) = p_l Π p(w | i)``, ``p(w | i) = (1[w ∈ vocab(i)] + α) / (|vocab(i)| + α|words|)``."""
+
+    def __init__(self, config: LanguageConfig, world: World):
+        self.world, self.p_l = world, config.p_l
+        sizes = world.word_matrix.sum(axis=0)  # |vocab(i)|
+        self.word_probs = (world.word_matrix + config.alpha) / (sizes + config.alpha * len(world.vocabulary))
+        self.log_word_probs = np.log(self.word_probs)  # (V, n)
+        self._cumulative = np.cumsum(self.word_probs, axis=0)
+
+    def log_likelihood(self, observations: Sequence[Observation], ctx: StepContext) -> np.ndarray:
+        words = base_words(observations, self.world)
+        if not words:
+            return np.full(self.world.n, np.log1p(-self.p_l) if self.p_l < 1 else -np.inf)
+        rows = [self.world.word_index[w] for w in words]
+        return np.log(self.p_l) + self.log_word_probs[rows].sum(axis=0)
+
+    def sample(self, item: int, ctx: StepContext, rng: np.random.Generator) -> list[Observation]:
+        if rng.random() >= self.p_l:
+            return []
+        w = int(np.searchsorted(self._cumulative[:, item], rng.random() * self._cumulative[-1, item]))
+        return [speech([self.world.vocabulary[min(w, len(self.world.vocabulary) - 1)]])]
+
+    def sample_likelihoods(self, items: np.ndarray, ctx: StepContext, rng: np.random.Generator) -> np.ndarray:
+        """One-word utterances, as FETCH's planner sampled them (4.3.3)."""
+        m = len(items)
+        cum = self._cumulative[:, items]  # (V, m)
+        u = rng.random(m) * cum[-1]
+        w = np.minimum((cum < u).sum(axis=0), len(self.world.vocabulary) - 1)
+        spoke = rng.random(m) < self.p_l
+        out = np.where(spoke[:, None], self.p_l * self.word_probs[w], 1.0 - self.p_l)
+        return out
+
+
+def utterance_counts(class_sizes: Sequence[int], contains: Sequence[bool], max_words: int) -> Counter:
+    """Count utterances of 1..max_words word classes by (a, s) for one item.
+
+    ``a`` is how many of the utterance's words refer to the item (``l_b(i)``) and ``s``
+    the total referent count (``|l_b|``); classes may repeat (a multiset). The count of
+    ways to take ``t`` classes from a group of ``g`` interchangeable ones is C(g+t-1, t).
+    """
+    groups = Counter(zip(class_sizes, contains, strict=True))
+    table: Counter = Counter({(0, 0, 0): 1})  # (words, a, s) -> count
+    for (size, member), g in groups.items():
+        grown: Counter = Counter()
+        for (k, a, s), count in table.items():
+            for t in range(0, max_words - k + 1):
+                grown[(k + t, a + t * int(member), s + t * size)] += count * comb(g + t - 1, t)
+        table = grown
+    return Counter({(a, s): c for (k, a, s), c in table.items() if k >= 1})
+
+
+class PragmaticLanguage(CompiledModality):
+    """PVD's speaker: ``Pr(l_b | i_d) = p_l exp(θ Pr_lex(i_d | l_b)) / Σ_{u∈U} exp(θ Pr_lex(i_d | u))``.
+
+    ``Pr_lex(i | l_b) = ((1-α) l_b(i) + α) / ((1-α)|l_b| + α|I|)`` (eq. 7.2). ``U`` is
+    every utterance of one to ``max_words`` words, words with the same referents
+    counting once since they make the same utterance vector (MODEL.md §3.2).
+    """
+
+    def __init__(self, config: LanguageConfig, world: World):
+        self.world, self.p_l, self.alpha, self.theta = world, config.p_l, config.alpha, config.theta
+        refers = world.word_matrix  # (V, n)
+        classes = np.unique(refers, axis=0)
+        sizes = classes.sum(axis=1).astype(int)
+        self.log_normaliser = np.empty(world.n)
+        for i in range(world.n):
+            counts = utterance_counts(sizes, classes[:, i] > 0, config.max_words)
+            terms = [(c, self.theta * self._lex(a, s)) for (a, s), c in counts.items()]
+            top = max(t for _, t in terms)
+            self.log_normaliser[i] = top + np.log(sum(c * np.exp(t - top) for c, t in terms))
+        # single-word utterances, for sampling (the planners' one-word samples, 4.3.3)
+        single = self.theta * self._lex(refers, refers.sum(axis=1, keepdims=True))  # (V, n)
+        self.single_word_likelihood = self.p_l * np.exp(single - self.log_normaliser)
+        choice = np.exp(single - single.max(axis=0))
+        self._cumulative = np.cumsum(choice / choice.sum(axis=0), axis=0)
+
+    def _lex(self, a, s):
+        n = self.world.n
+        return ((1 - self.alpha) * a + self.alpha) / ((1 - self.alpha) * s + self.alpha * n)
+
+    def literal_listener(self, words: Sequence[str]) -> np.ndarray:
+        """``Pr_lex(i | l_b)`` for every item; uniform for an empty utterance."""
+        if not words:
+            return np.full(self.world.n, 1.0 / self.world.n)
+        counts = self.world.word_matrix[[self.world.word_index[w] for w in words]].sum(axis=0)
+        return self._lex(counts, counts.sum())
+
+    def log_likelihood(self, observations: Sequence[Observation], ctx: StepContext) -> np.ndarray:
+        words = base_words(observations, self.world)
+        if not words:
+            return np.full(self.world.n, np.log1p(-self.p_l) if self.p_l < 1 else -np.inf)
+        return np.log(self.p_l) + self.theta * self.literal_listener(words) - self.log_normaliser
+
+    def sample(self, item: int, ctx: StepContext, rng: np.random.Generator) -> list[Observation]:
+        if rng.random() >= self.p_l:
+            return []
+        w = int(np.searchsorted(self._cumulative[:, item], rng.random()))
+        return [speech([self.world.vocabulary[min(w, len(self.world.vocabulary) - 1)]])]
+
+    def sample_likelihoods(self, items: np.ndarray, ctx: StepContext, rng: np.random.Generator) -> np.ndarray:
+        m = len(items)
+        w = np.minimum((self._cumulative[:, items] < rng.random(m)).sum(axis=0), len(self.world.vocabulary) - 1)
+        spoke = rng.random(m) < self.p_l
+        return np.where(spoke[:, None], self.single_word_likelihood[w], 1.0 - self.p_l)
+
+
+class Language(Modality):
+    name = "language"
+    reads = ("speech",)
+    Config = LanguageConfig
+    description = "Base utterance: FETCH unigram (4.4-4.5) or PVD pragmatic speaker (7.2-7.3)."
+
+    def compile(self, config: LanguageConfig, context: CompileContext) -> CompiledModality:
+        if config.model == "unigram":
+            return UnigramLanguage(config, context.world)
+        return PragmaticLanguage(config, context.world)
+
+
+@hookimpl
+def register_modalities(register):
+    register(Language())

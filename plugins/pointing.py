@@ -1,0 +1,169 @@
+"""The ``gesture`` and ``gaze`` modalities: rays at items (MODEL.md §3.4).
+
+``θ_i`` is the angle between the observed ray and the ray from its origin to item
+``i``'s centre. ``Pr(g | i_d) = p_g N(θ_{i_d}; 0, σ²)`` for a ray, ``1 - p_g`` for none
+(eq. 4.7, 7.9, 7.10); a ray more than ``threshold`` from every item is no gesture
+(4.3.2, eq. 3.5). Several rays in one step (chapter 3's two arms) are independent
+(eq. 3.2). Gaze is the same model, ignored for ``ignore_after_question_s`` after the
+robot asks (gaze is drawn to the referenced item, 7.3.2).
+
+Sampling (the planners, the simulated person): with probability p_g a ray from the
+configured origin whose angle to the true direction is ``|N(0, σ²)|``, turned about
+it by a uniform angle.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from dialog import hookimpl
+from dialog.context import StepContext
+from dialog.modality import ChatCommand, ChatCommandError, CompileContext, CompiledModality, Modality
+from dialog.observation import Observation, ray
+from dialog.world import World, angles_to_items
+
+LOG_SQRT_2PI = 0.5 * np.log(2 * np.pi)
+
+
+class RayConfig(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    sigma: float = Field(0.15, gt=0.0, description="Standard deviation of the angle, radians (FETCH 0.15, PVD 0.06).")
+    p_g: float = Field(0.1, ge=0.0, le=1.0, description="Probability that a step has a ray (FETCH 0.1, PVD 0.3).")
+    threshold: float = Field(0.3, gt=0.0, description="A ray further than this (radians) from every item is none.")
+    origin: Literal["head", "hand", "elbow"] = Field("hand", description="Where sampled rays start.")
+    ignore_after_question_s: float = Field(0.0, ge=0.0, description="Seconds after a question during which rays are ignored.")
+
+
+class GazeConfig(RayConfig):
+    sigma: float = Field(0.02, gt=0.0, description="Standard deviation of the angle, radians (PVD 0.02).")
+    p_g: float = Field(0.8, ge=0.0, le=1.0, description="Probability that a step has a gaze ray (PVD p_e = 0.8).")
+    origin: Literal["head", "hand", "elbow"] = Field("head", description="Where sampled rays start.")
+    ignore_after_question_s: float = Field(1.0, ge=0.0, description="Gaze is ignored this long after a question (7.3.2).")
+
+
+def ray_origin(world: World, origin: str) -> np.ndarray:
+    point = {"head": world.head, "hand": world.hand, "elbow": world.elbow}[origin]
+    if point is None:
+        raise ValueError(f"the layout has no person.{origin}")
+    return point
+
+
+def perturb(directions: np.ndarray, sigma: float, rng: np.random.Generator) -> np.ndarray:
+    """Turn each unit direction (m, 3) by an angle |N(0, σ²)| about a uniform axis."""
+    d = directions / np.linalg.norm(directions, axis=1, keepdims=True)
+    helper = np.where(np.abs(d[:, :1]) < 0.9, np.array([[1.0, 0, 0]]), np.array([[0, 1.0, 0]]))
+    u = np.cross(d, helper)
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    v = np.cross(d, u)
+    theta = np.abs(rng.normal(0.0, sigma, len(d)))[:, None]
+    phi = rng.uniform(0, 2 * np.pi, len(d))[:, None]
+    return np.cos(theta) * d + np.sin(theta) * (np.cos(phi) * u + np.sin(phi) * v)
+
+
+class CompiledRay(CompiledModality):
+    def __init__(self, config: RayConfig, world: World, kind: str):
+        self.config, self.world, self.kind = config, world, kind
+        self.positions = world.positions
+        self.origin = ray_origin(world, config.origin)
+        self.log_gauss_norm = -np.log(config.sigma) - LOG_SQRT_2PI
+
+    def _ignored(self, ctx: StepContext) -> bool:
+        return ctx.since_question < self.config.ignore_after_question_s
+
+    def _log_rays(self, angles: np.ndarray) -> np.ndarray:
+        """Log-likelihood rows for rays with the given angles (m, n) to every item."""
+        c = self.config
+        gesture = np.log(c.p_g) + self.log_gauss_norm - angles**2 / (2 * c.sigma**2) if c.p_g > 0 else -np.inf
+        none = np.log1p(-c.p_g) if c.p_g < 1 else -np.inf
+        far = np.all(angles > c.threshold, axis=-1, keepdims=True)
+        return np.where(far, none, gesture)
+
+    def log_likelihood(self, observations: Sequence[Observation], ctx: StepContext) -> np.ndarray:
+        n, c = self.world.n, self.config
+        if self._ignored(ctx):
+            return np.zeros(n)
+        if not observations:
+            return np.full(n, np.log1p(-c.p_g) if c.p_g < 1 else -np.inf)
+        origins = np.array([o.data["origin"] for o in observations], dtype=float)
+        directions = np.array([o.data["direction"] for o in observations], dtype=float)
+        angles = angles_to_items(origins, directions, self.positions)
+        return self._log_rays(angles).sum(axis=0)
+
+    def sample(self, item: int, ctx: StepContext, rng: np.random.Generator) -> list[Observation]:
+        if rng.random() >= self.config.p_g:
+            return []
+        direction = perturb((self.positions[item] - self.origin)[None, :], self.config.sigma, rng)[0]
+        return [ray(self.kind, self.origin, direction)]
+
+    def sample_likelihoods(self, items: np.ndarray, ctx: StepContext, rng: np.random.Generator) -> np.ndarray:
+        m, n, c = len(items), self.world.n, self.config
+        if self._ignored(ctx):
+            return np.ones((m, n))
+        directions = perturb(self.positions[items] - self.origin, c.sigma, rng)
+        angles = angles_to_items(np.broadcast_to(self.origin, (m, 3)), directions, self.positions)
+        rows = np.exp(self._log_rays(angles))
+        pointed = rng.random(m) < c.p_g
+        return np.where(pointed[:, None], rows, 1.0 - c.p_g)
+
+
+def target_command(kind: str, start: str, noun: str) -> ChatCommand:
+    """``/point ITEM`` or ``/point X Y Z``: a ray from the person's ``start`` at a target."""
+
+    def parse(args: Sequence[str], world: World) -> tuple[Observation, int]:
+        if not args:
+            raise ChatCommandError(f"/{noun} needs an item id or X Y Z (items: {', '.join(world.item_ids)})")
+        if not world.spatial:
+            raise ChatCommandError(f"/{noun} needs positions, but domain {world.domain.name!r} has no layouts")
+        origin = ray_origin(world, start)
+        try:
+            target = np.array([float(a) for a in args[:3]])
+            used = 3
+            if len(target) < 3:
+                raise ValueError
+        except ValueError:
+            target = world.positions[world.index(args[0])]
+            used = 1
+        direction = target - origin
+        if not np.any(direction):
+            raise ChatCommandError(f"/{noun} at the {start} itself has no direction")
+        return ray(kind, origin, direction), used
+
+    return ChatCommand(noun, f"/{noun} ITEM | /{noun} X Y Z", f"{kind} from the person's {start} at an item or a point", parse)
+
+
+class Gesture(Modality):
+    name = "gesture"
+    reads = ("gesture",)
+    spatial = True
+    Config = RayConfig
+    description = "Pointing rays: Gaussian on the angle (3.3-3.5, 4.7, 7.9)."
+
+    def commands(self) -> Sequence[ChatCommand]:
+        return (target_command("gesture", "hand", "point"),)
+
+    def compile(self, config: RayConfig, context: CompileContext) -> CompiledModality:
+        return CompiledRay(config, context.world, "gesture")
+
+
+class Gaze(Modality):
+    name = "gaze"
+    reads = ("gaze",)
+    spatial = True
+    Config = GazeConfig
+    description = "Eye gaze rays, ignored for a while after a question (7.10)."
+
+    def commands(self) -> Sequence[ChatCommand]:
+        return (target_command("gaze", "head", "gaze"),)
+
+    def compile(self, config: GazeConfig, context: CompileContext) -> CompiledModality:
+        return CompiledRay(config, context.world, "gaze")
+
+
+@hookimpl
+def register_modalities(register):
+    register(Gesture())
+    register(Gaze())

@@ -1,0 +1,126 @@
+"""The ``response`` modality: yes/no answers to the robot's last question (MODEL.md §3.3).
+
+The person reads a question about item ``j`` as being about ``k`` with the feedback
+kind's interpretation ``Pr(k | j)`` (exact for point and highlight). With
+``r = Pr(i_d | j)`` the probability that the question is, to the person, about i_d:
+
+- ``fetch`` (Table 4.1, eq. 4.6): each response word is positive with probability
+  ``r·0.99 + (1-r)·0.01``; ``Pr(l_r) = p_l Π p(u)``, or ``1 - p_l`` with no response.
+  With no question asked, each word is positive or negative with probability 0.5.
+- ``pvd`` (7.4-7.8): a response comes with probability p_r and is right for the
+  person's reading with p_rc: ``Pr(yes) = p_r (r·p_rc + (1-r)(1-p_rc))``,
+  ``Pr(no) = p_r - Pr(yes)``, ``Pr(none) = 1 - p_r``. A step's response is its last
+  response word.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field
+
+from dialog import hookimpl
+from dialog.context import StepContext
+from dialog.modality import CompileContext, CompiledModality, Modality
+from dialog.observation import Observation, speech, words_of
+
+
+class ResponseConfig(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    model: Literal["fetch", "pvd"] = Field("fetch", description="FETCH's table 4.1 or PVD's reading model.")
+    p_l: float = Field(0.95, ge=0.0, le=1.0, description="fetch: probability that a step has a response.")
+    p_right: float = Field(0.99, ge=0.0, le=1.0, description="fetch: Pr(positive | asked about i_d) (table 4.1).")
+    p_wrong: float = Field(0.01, ge=0.0, le=1.0, description="fetch: Pr(positive | asked about another item).")
+    p_r: float = Field(0.6, ge=0.0, le=1.0, description="pvd: probability that a response comes.")
+    p_rc: float = Field(0.999, ge=0.0, le=1.0, description="pvd: probability that a response is right.")
+
+
+class CompiledResponse(CompiledModality):
+    def __init__(self, config: ResponseConfig, context: CompileContext):
+        self.config, self.world = config, context.world
+        # yes[kind][j, i] = Pr(positive response | i_d = i, q = (kind, j))
+        self.yes: dict[str, np.ndarray] = {}
+        for kind, feedback in context.feedback.items():
+            r = feedback.interpretation  # r[j, i] = Pr(person reads "about j" as "about i")
+            if config.model == "fetch":
+                self.yes[kind] = r * config.p_right + (1 - r) * config.p_wrong
+            else:
+                self.yes[kind] = config.p_r * (r * config.p_rc + (1 - r) * (1 - config.p_rc))
+
+    def _yes(self, ctx: StepContext) -> np.ndarray | None:
+        """Pr(positive | i_d) for every item, or None when no question is pending."""
+        q = ctx.question
+        if q is None or q.kind not in self.yes:
+            return None
+        return self.yes[q.kind][q.item]
+
+    def _polarities(self, observations: Sequence[Observation]) -> list[bool]:
+        pos, neg = self.world.positive_words, self.world.negative_words
+        return [w in pos for w in words_of(observations) if w in pos or w in neg]
+
+    def log_likelihood(self, observations: Sequence[Observation], ctx: StepContext) -> np.ndarray:
+        n, c = self.world.n, self.config
+        answers = self._polarities(observations)
+        yes = self._yes(ctx)
+        if c.model == "fetch":
+            if not answers:
+                return np.full(n, np.log1p(-c.p_l) if c.p_l < 1 else -np.inf)
+            p_pos = np.full(n, 0.5) if yes is None else yes
+            with np.errstate(divide="ignore"):
+                k = sum(answers)
+                return np.log(c.p_l) + k * np.log(p_pos) + (len(answers) - k) * np.log1p(-p_pos)
+        if not answers:
+            return np.full(n, np.log1p(-c.p_r) if c.p_r < 1 else -np.inf)
+        p_yes = np.full(n, c.p_r / 2) if yes is None else yes
+        with np.errstate(divide="ignore"):
+            return np.log(p_yes if answers[-1] else c.p_r - p_yes)
+
+    def _answer_probabilities(self, items: np.ndarray, ctx: StepContext) -> tuple[np.ndarray, np.ndarray]:
+        """Pr(a positive answer) and Pr(a negative answer) for each desired item in ``items``."""
+        c, yes = self.config, self._yes(ctx)
+        if c.model == "fetch":
+            p_pos = np.full(len(items), 0.5) if yes is None else yes[items]
+            return c.p_l * p_pos, c.p_l * (1 - p_pos)
+        p_yes = np.full(len(items), c.p_r / 2) if yes is None else yes[items]
+        return p_yes, c.p_r - p_yes
+
+    def sample(self, item: int, ctx: StepContext, rng: np.random.Generator) -> list[Observation]:
+        p_pos, p_neg = self._answer_probabilities(np.array([item]), ctx)
+        u = rng.random()
+        if u < p_pos[0]:
+            return [speech([self.world.domain.response_words.positive[0]])]
+        if u < p_pos[0] + p_neg[0]:
+            return [speech([self.world.domain.response_words.negative[0]])]
+        return []
+
+    def sample_likelihoods(self, items: np.ndarray, ctx: StepContext, rng: np.random.Generator) -> np.ndarray:
+        """One-word responses (4.3.3): rows are the likelihoods of yes, no or nothing."""
+        n, c = self.world.n, self.config
+        p_pos, p_neg = self._answer_probabilities(items, ctx)
+        u = rng.random(len(items))
+        yes = self._yes(ctx)
+        if c.model == "fetch":
+            p_item = np.full(n, 0.5) if yes is None else yes
+            rows_pos, rows_neg, rows_none = c.p_l * p_item, c.p_l * (1 - p_item), np.full(n, 1 - c.p_l)
+        else:
+            p_item = np.full(n, c.p_r / 2) if yes is None else yes
+            rows_pos, rows_neg, rows_none = p_item, c.p_r - p_item, np.full(n, 1 - c.p_r)
+        out = np.where((u < p_pos)[:, None], rows_pos, np.where((u < p_pos + p_neg)[:, None], rows_neg, rows_none))
+        return out
+
+
+class Response(Modality):
+    name = "response"
+    reads = ("speech",)
+    Config = ResponseConfig
+    description = "Response utterance l_r: yes/no to the last question (table 4.1; 7.4-7.8)."
+
+    def compile(self, config: ResponseConfig, context: CompileContext) -> CompiledModality:
+        return CompiledResponse(config, context)
+
+
+@hookimpl
+def register_modalities(register):
+    register(Response())
