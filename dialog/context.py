@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 
 @dataclass(frozen=True)
 class Question:
@@ -19,3 +21,33 @@ class StepContext:
 
     question: Question | None = None
     since_question: float = float("inf")
+
+
+@dataclass(frozen=True, eq=False)
+class BatchContext:
+    """Step contexts for a batch of rows, as arrays (the planners sample many at once).
+
+    ``kind[r]`` indexes ``kinds`` (-1: no question asked), ``item[r]`` is the item
+    asked about and ``since[r]`` the seconds since the question.
+    """
+
+    kinds: tuple[str, ...]
+    kind: np.ndarray
+    item: np.ndarray
+    since: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.kind)
+
+    def row(self, r: int) -> StepContext:
+        if self.kind[r] < 0:
+            return StepContext()
+        return StepContext(Question(self.kinds[self.kind[r]], int(self.item[r])), float(self.since[r]))
+
+    @classmethod
+    def repeat(cls, ctx: StepContext, m: int, kinds: tuple[str, ...]) -> BatchContext:
+        """The same context for ``m`` rows."""
+        q = ctx.question
+        kind = -1 if q is None else kinds.index(q.kind)
+        item = 0 if q is None else q.item
+        return cls(kinds, np.full(m, kind), np.full(m, item), np.full(m, ctx.since_question))

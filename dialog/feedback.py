@@ -33,6 +33,8 @@ class CompiledFeedback:
     duration_s: float
     interpretation: np.ndarray  # (n, n): row j is Pr(k | question about j)
     phrases: tuple[str, ...]  # the question as a line of text, per item
+    spoken: tuple[str, ...] = ()  # the question as said aloud, per item (speak)
+    voice: str = "en"
 
     def describe(self, item: int) -> str:
         return self.phrases[item]

@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 import numpy as np
 from pydantic import BaseModel, ConfigDict
 
-from dialog.context import StepContext
+from dialog.context import BatchContext, StepContext
 from dialog.observation import Observation
 
 if TYPE_CHECKING:
@@ -72,12 +72,17 @@ class CompiledModality:
         """One step's observations of this modality from a person who wants ``item``."""
         raise NotImplementedError
 
-    def sample_likelihoods(self, items: np.ndarray, ctx: StepContext, rng: np.random.Generator) -> np.ndarray:
-        """For each desired item in ``items`` (m,), sample an observation; return its (m, n) likelihoods.
+    def sample_likelihoods(self, items: np.ndarray, batch: BatchContext, rng: np.random.Generator) -> np.ndarray:
+        """For each row r, sample an observation of a person who wants ``items[r]`` in the
+        context ``batch.row(r)``; return the (m, n) likelihood vectors of those observations.
 
         The planners call this; the default loops over ``sample`` and ``likelihood``.
         """
-        return np.stack([self.likelihood(self.sample(int(i), ctx, rng), ctx) for i in items])
+        rows = []
+        for r, item in enumerate(items):
+            ctx = batch.row(r)
+            rows.append(self.likelihood(self.sample(int(item), ctx, rng), ctx))
+        return np.stack(rows) if rows else np.empty((0, 0))
 
 
 class Modality:

@@ -54,8 +54,8 @@ class DialogModel:
         }
 
 
-def parse_feedback_option(text: str | None) -> list[str] | None:
-    """``--feedback point,look`` -> ['point', 'look']; ``none`` -> []; None keeps the domain's."""
+def parse_list_option(text: str | None) -> list[str] | None:
+    """``point,look`` -> ['point', 'look']; ``none`` -> []; None keeps the domain's choice."""
     if text is None:
         return None
     if text.strip().lower() in {"none", ""}:
@@ -83,8 +83,16 @@ def compile_model(
     layout: str | None = None,
     feedback: Sequence[str] | None = None,
     registry: Registry | None = None,
+    modalities: Sequence[str] | None = None,
 ) -> DialogModel:
+    """``feedback`` and ``modalities`` restrict the domain's own (None keeps them all)."""
     registry = registry or default_registry()
+    if modalities is not None:
+        unknown = [name for name in modalities if name not in domain.modalities]
+        if unknown:
+            raise ModelError(
+                f"modality {unknown[0]!r} is not in domain {domain.name!r} (its modalities: {', '.join(domain.modalities)})"
+            )
     layout_name = domain.layout_name(layout)
     if layout_name is not None and layout_name not in domain.layouts:
         known = ", ".join(domain.layouts) or "none"
@@ -93,17 +101,19 @@ def compile_model(
     try:
         compiled_feedback = _compile_feedback(domain, world, feedback, registry)
         context = CompileContext(world, compiled_feedback)
-        modalities: dict[str, CompiledModality] = {}
+        compiled_modalities: dict[str, CompiledModality] = {}
         reads: dict[str, tuple[str, ...]] = {}
         commands: dict[str, ChatCommand] = {}
         for name, options in domain.modalities.items():
+            if modalities is not None and name not in modalities:
+                continue
             plugin = registry.get("modality", name)
             if plugin.spatial and not world.spatial:
                 raise ModelError(f"modality {name!r} needs item positions, but the domain has no layouts")
             config = plugin_config(plugin, options, f"modalities.{name}")
             compiled = plugin.compile(config, context)
             compiled.name = name
-            modalities[name] = compiled
+            compiled_modalities[name] = compiled
             reads[name] = tuple(plugin.reads)
             for command in plugin.commands():
                 commands.setdefault(command.name, command)
@@ -112,7 +122,7 @@ def compile_model(
         transition = transition_plugin.compile(transition_config, world)
     except UnknownComponent as exc:
         raise ModelError(str(exc)) from None
-    return DialogModel(domain, world, modalities, reads, compiled_feedback, transition, commands, registry)
+    return DialogModel(domain, world, compiled_modalities, reads, compiled_feedback, transition, commands, registry)
 
 
 def _compile_feedback(

@@ -20,7 +20,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from dialog import hookimpl
-from dialog.context import StepContext
+from dialog.context import BatchContext, StepContext
 from dialog.modality import CompileContext, CompiledModality, Modality
 from dialog.observation import Observation, speech, words_of
 from dialog.world import World
@@ -64,7 +64,7 @@ class UnigramLanguage(CompiledModality):
         w = int(np.searchsorted(self._cumulative[:, item], rng.random() * self._cumulative[-1, item]))
         return [speech([self.world.vocabulary[min(w, len(self.world.vocabulary) - 1)]])]
 
-    def sample_likelihoods(self, items: np.ndarray, ctx: StepContext, rng: np.random.Generator) -> np.ndarray:
+    def sample_likelihoods(self, items: np.ndarray, batch: BatchContext, rng: np.random.Generator) -> np.ndarray:
         """One-word utterances, as FETCH's planner sampled them (4.3.3)."""
         m = len(items)
         cum = self._cumulative[:, items]  # (V, m)
@@ -90,7 +90,11 @@ def utterance_counts(class_sizes: Sequence[int], contains: Sequence[bool], max_w
             for t in range(0, max_words - k + 1):
                 grown[(k + t, a + t * int(member), s + t * size)] += count * comb(g + t - 1, t)
         table = grown
-    return Counter({(a, s): c for (k, a, s), c in table.items() if k >= 1})
+    counts: Counter = Counter()
+    for (k, a, s), c in table.items():
+        if k >= 1:  # utterances of different lengths may share (a, s): add, never overwrite
+            counts[(a, s)] += c
+    return counts
 
 
 class PragmaticLanguage(CompiledModality):
@@ -104,7 +108,7 @@ class PragmaticLanguage(CompiledModality):
     def __init__(self, config: LanguageConfig, world: World):
         self.world, self.p_l, self.alpha, self.theta = world, config.p_l, config.alpha, config.theta
         refers = world.word_matrix  # (V, n)
-        classes = np.unique(refers, axis=0)
+        classes, word_class = np.unique(refers, axis=0, return_inverse=True)
         sizes = classes.sum(axis=1).astype(int)
         self.log_normaliser = np.empty(world.n)
         for i in range(world.n):
@@ -112,10 +116,13 @@ class PragmaticLanguage(CompiledModality):
             terms = [(c, self.theta * self._lex(a, s)) for (a, s), c in counts.items()]
             top = max(t for _, t in terms)
             self.log_normaliser[i] = top + np.log(sum(c * np.exp(t - top) for c, t in terms))
-        # single-word utterances, for sampling (the planners' one-word samples, 4.3.3)
+        # single-word utterances, for sampling (the planners' one-word samples, 4.3.3): a class
+        # of U with probability ∝ exp(θ Pr_lex), then one of its words uniformly, so synonyms
+        # share their class's weight instead of multiplying it
         single = self.theta * self._lex(refers, refers.sum(axis=1, keepdims=True))  # (V, n)
         self.single_word_likelihood = self.p_l * np.exp(single - self.log_normaliser)
-        choice = np.exp(single - single.max(axis=0))
+        synonyms = np.bincount(word_class.ravel())[word_class.ravel()]  # words in each word's class
+        choice = np.exp(single - single.max(axis=0)) / synonyms[:, None]
         self._cumulative = np.cumsum(choice / choice.sum(axis=0), axis=0)
 
     def _lex(self, a, s):
@@ -141,7 +148,7 @@ class PragmaticLanguage(CompiledModality):
         w = int(np.searchsorted(self._cumulative[:, item], rng.random()))
         return [speech([self.world.vocabulary[min(w, len(self.world.vocabulary) - 1)]])]
 
-    def sample_likelihoods(self, items: np.ndarray, ctx: StepContext, rng: np.random.Generator) -> np.ndarray:
+    def sample_likelihoods(self, items: np.ndarray, batch: BatchContext, rng: np.random.Generator) -> np.ndarray:
         m = len(items)
         w = np.minimum((self._cumulative[:, items] < rng.random(m)).sum(axis=0), len(self.world.vocabulary) - 1)
         spoke = rng.random(m) < self.p_l

@@ -9,7 +9,7 @@ robot asks (gaze is drawn to the referenced item, 7.3.2).
 
 Sampling (the planners, the simulated person): with probability p_g a ray from the
 configured origin whose angle to the true direction is ``|N(0, σ²)|``, turned about
-it by a uniform angle.
+it by a uniform angle. The planners draw from a bank of such rays made once per item.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from dialog import hookimpl
-from dialog.context import StepContext
+from dialog.context import BatchContext, StepContext
 from dialog.modality import ChatCommand, ChatCommandError, CompileContext, CompiledModality, Modality
 from dialog.observation import Observation, ray
 from dialog.world import World, angles_to_items
@@ -70,6 +70,7 @@ class CompiledRay(CompiledModality):
         self.positions = world.positions
         self.origin = ray_origin(world, config.origin)
         self.log_gauss_norm = -np.log(config.sigma) - LOG_SQRT_2PI
+        self._bank: np.ndarray | None = None
 
     def _ignored(self, ctx: StepContext) -> bool:
         return ctx.since_question < self.config.ignore_after_question_s
@@ -99,15 +100,25 @@ class CompiledRay(CompiledModality):
         direction = perturb((self.positions[item] - self.origin)[None, :], self.config.sigma, rng)[0]
         return [ray(self.kind, self.origin, direction)]
 
-    def sample_likelihoods(self, items: np.ndarray, ctx: StepContext, rng: np.random.Generator) -> np.ndarray:
-        m, n, c = len(items), self.world.n, self.config
-        if self._ignored(ctx):
-            return np.ones((m, n))
+    def sample_likelihoods(self, items: np.ndarray, batch: BatchContext, rng: np.random.Generator) -> np.ndarray:
+        """Rows drawn from a bank of ``BANK`` sampled rays per item, made once (planners are hot)."""
+        if self._bank is None:
+            self._bank = self._make_bank(np.random.default_rng(0))
+        rows = self._bank[items, rng.integers(0, self.BANK, len(items))]
+        ignored = batch.since < self.config.ignore_after_question_s
+        return np.where(ignored[:, None], 1.0, rows)
+
+    BANK = 512
+
+    def _make_bank(self, rng: np.random.Generator) -> np.ndarray:
+        """(n, BANK, n) likelihood rows of rays sampled for each desired item, with p_g's "no ray"."""
+        n, c = self.world.n, self.config
+        items = np.repeat(np.arange(n), self.BANK)
         directions = perturb(self.positions[items] - self.origin, c.sigma, rng)
-        angles = angles_to_items(np.broadcast_to(self.origin, (m, 3)), directions, self.positions)
+        angles = angles_to_items(np.broadcast_to(self.origin, (len(items), 3)), directions, self.positions)
         rows = np.exp(self._log_rays(angles))
-        pointed = rng.random(m) < c.p_g
-        return np.where(pointed[:, None], rows, 1.0 - c.p_g)
+        pointed = rng.random(len(items)) < c.p_g
+        return np.where(pointed[:, None], rows, 1.0 - c.p_g).reshape(n, self.BANK, n)
 
 
 def target_command(kind: str, start: str, noun: str) -> ChatCommand:

@@ -22,7 +22,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from dialog import hookimpl
-from dialog.context import StepContext
+from dialog.context import BatchContext, StepContext
 from dialog.modality import CompileContext, CompiledModality, Modality
 from dialog.observation import Observation, speech, words_of
 
@@ -48,6 +48,7 @@ class CompiledResponse(CompiledModality):
                 self.yes[kind] = r * config.p_right + (1 - r) * config.p_wrong
             else:
                 self.yes[kind] = config.p_r * (r * config.p_rc + (1 - r) * (1 - config.p_rc))
+        self._tables: dict[tuple[str, ...], np.ndarray] = {}
 
     def _yes(self, ctx: StepContext) -> np.ndarray | None:
         """Pr(positive | i_d) for every item, or None when no question is pending."""
@@ -55,6 +56,10 @@ class CompiledResponse(CompiledModality):
         if q is None or q.kind not in self.yes:
             return None
         return self.yes[q.kind][q.item]
+
+    def _unasked(self) -> float:
+        """Pr(positive) when no question is pending: the same for every item."""
+        return 0.5 if self.config.model == "fetch" else self.config.p_r / 2
 
     def _polarities(self, observations: Sequence[Observation]) -> list[bool]:
         pos, neg = self.world.positive_words, self.world.negative_words
@@ -64,51 +69,60 @@ class CompiledResponse(CompiledModality):
         n, c = self.world.n, self.config
         answers = self._polarities(observations)
         yes = self._yes(ctx)
+        p_pos = np.full(n, self._unasked()) if yes is None else yes
         if c.model == "fetch":
             if not answers:
                 return np.full(n, np.log1p(-c.p_l) if c.p_l < 1 else -np.inf)
-            p_pos = np.full(n, 0.5) if yes is None else yes
-            with np.errstate(divide="ignore"):
-                k = sum(answers)
-                return np.log(c.p_l) + k * np.log(p_pos) + (len(answers) - k) * np.log1p(-p_pos)
+            k, m = sum(answers), len(answers) - sum(answers)
+            with np.errstate(divide="ignore"):  # only words said are factors: 0 · log(0) is not NaN
+                log = np.full(n, np.log(c.p_l))
+                if k:
+                    log = log + k * np.log(p_pos)
+                if m:
+                    log = log + m * np.log1p(-p_pos)
+            return log
         if not answers:
             return np.full(n, np.log1p(-c.p_r) if c.p_r < 1 else -np.inf)
-        p_yes = np.full(n, c.p_r / 2) if yes is None else yes
         with np.errstate(divide="ignore"):
-            return np.log(p_yes if answers[-1] else c.p_r - p_yes)
+            return np.log(p_pos if answers[-1] else c.p_r - p_pos)
 
-    def _answer_probabilities(self, items: np.ndarray, ctx: StepContext) -> tuple[np.ndarray, np.ndarray]:
-        """Pr(a positive answer) and Pr(a negative answer) for each desired item in ``items``."""
-        c, yes = self.config, self._yes(ctx)
+    def _outcome_rows(self, p_pos: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Likelihood rows of a positive, a negative and no answer, given Pr(positive | i_d) rows."""
+        c = self.config
         if c.model == "fetch":
-            p_pos = np.full(len(items), 0.5) if yes is None else yes[items]
-            return c.p_l * p_pos, c.p_l * (1 - p_pos)
-        p_yes = np.full(len(items), c.p_r / 2) if yes is None else yes[items]
-        return p_yes, c.p_r - p_yes
+            return c.p_l * p_pos, c.p_l * (1 - p_pos), np.full_like(p_pos, 1 - c.p_l)
+        return p_pos, c.p_r - p_pos, np.full_like(p_pos, 1 - c.p_r)
 
     def sample(self, item: int, ctx: StepContext, rng: np.random.Generator) -> list[Observation]:
-        p_pos, p_neg = self._answer_probabilities(np.array([item]), ctx)
+        yes = self._yes(ctx)
+        p_pos = self._unasked() if yes is None else yes[item]
+        pos, neg, _ = self._outcome_rows(np.array([p_pos]))
         u = rng.random()
-        if u < p_pos[0]:
+        if u < pos[0]:
             return [speech([self.world.domain.response_words.positive[0]])]
-        if u < p_pos[0] + p_neg[0]:
+        if u < pos[0] + neg[0]:
             return [speech([self.world.domain.response_words.negative[0]])]
         return []
 
-    def sample_likelihoods(self, items: np.ndarray, ctx: StepContext, rng: np.random.Generator) -> np.ndarray:
-        """One-word responses (4.3.3): rows are the likelihoods of yes, no or nothing."""
-        n, c = self.world.n, self.config
-        p_pos, p_neg = self._answer_probabilities(items, ctx)
-        u = rng.random(len(items))
-        yes = self._yes(ctx)
-        if c.model == "fetch":
-            p_item = np.full(n, 0.5) if yes is None else yes
-            rows_pos, rows_neg, rows_none = c.p_l * p_item, c.p_l * (1 - p_item), np.full(n, 1 - c.p_l)
-        else:
-            p_item = np.full(n, c.p_r / 2) if yes is None else yes
-            rows_pos, rows_neg, rows_none = p_item, c.p_r - p_item, np.full(n, 1 - c.p_r)
-        out = np.where((u < p_pos)[:, None], rows_pos, np.where((u < p_pos + p_neg)[:, None], rows_neg, rows_none))
-        return out
+    def sample_likelihoods(self, items: np.ndarray, batch: BatchContext, rng: np.random.Generator) -> np.ndarray:
+        """One-word responses (4.3.3): each row is the likelihood of yes, no or nothing."""
+        table = self._batch_table(batch.kinds)
+        p_pos = table[np.where(batch.kind < 0, len(batch.kinds), batch.kind), batch.item]  # (m, n)
+        pos, neg, none = self._outcome_rows(p_pos)
+        rows = np.arange(len(items))
+        u = rng.random(len(items))[:, None]
+        return np.where(u < pos[rows, items][:, None], pos, np.where(u < (pos + neg)[rows, items][:, None], neg, none))
+
+    def _batch_table(self, kinds: tuple[str, ...]) -> np.ndarray:
+        """Pr(positive | i_d, q) as (kinds + 1, n, n); the last slot is "no question"."""
+        cached = self._tables.get(kinds)
+        if cached is None:
+            n = self.world.n
+            unasked = np.full((1, n, n), self._unasked())
+            asked = [self.yes[k][None] for k in kinds]
+            cached = np.concatenate([*asked, unasked])
+            self._tables[kinds] = cached
+        return cached
 
 
 class Response(Modality):

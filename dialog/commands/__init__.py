@@ -25,26 +25,39 @@ def _command_modules():
             yield module
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser() -> tuple[argparse.ArgumentParser, dict[str, argparse.ArgumentParser]]:
+    """The top-level parser (for help) and one standalone parser per command.
+
+    Each command is parsed on its own with ``parse_intermixed_args``, so options may
+    come after the positional turns (``deixis script pvd "glass" --json``).
+    """
     parser = argparse.ArgumentParser(
         prog="deixis",
         description="Multimodal dialog managers that decide what a person asks for and when to ask back.",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--version", action="version", version=f"deixis {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    commands = {}
     for module in _command_modules():
-        p = sub.add_parser(module.NAME, help=module.HELP, description=module.__doc__)
-        module.add_arguments(p)
-        p.set_defaults(run=module.run)
-    return parser
+        sub.add_parser(module.NAME, help=module.HELP, add_help=False)
+        command = argparse.ArgumentParser(prog=f"deixis {module.NAME}", description=module.__doc__)
+        module.add_arguments(command)
+        command.set_defaults(run=module.run)
+        commands[module.NAME] = command
+    return parser, commands
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    if getattr(args, "run", None) is None:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser, commands = build_parser()
+    if not argv and "tui" in commands:
+        argv = ["tui"]
+    if not argv or argv[0] not in commands:
+        parser.parse_args(argv)  # --help, --version, or a usage error
         parser.print_help()
         return 0
+    args = commands[argv[0]].parse_intermixed_args(argv[1:])
     try:
         return int(args.run(args) or 0)
     except DomainError as exc:

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dialog.domain import load_domain
-from dialog.model import DialogModel, compile_model, parse_feedback_option
+from dialog.model import DialogModel, compile_model, parse_list_option
 
 
 def add_model_arguments(parser, domain_required: bool = True) -> None:
@@ -11,6 +11,9 @@ def add_model_arguments(parser, domain_required: bool = True) -> None:
     parser.add_argument("--layout", metavar="NAME", help="the layout to use (default: the domain's default)")
     parser.add_argument(
         "--feedback", metavar="KINDS", help="feedback kinds the robot may use, a comma list or 'none' (default: the domain's)"
+    )
+    parser.add_argument(
+        "--modalities", metavar="NAMES", help="use only these of the domain's modalities, a comma list (default: all)"
     )
 
 
@@ -23,7 +26,9 @@ def add_policy_arguments(parser) -> None:
 
 def load_model(args) -> DialogModel:
     domain = load_domain(args.domain)
-    return compile_model(domain, args.layout, parse_feedback_option(args.feedback))
+    return compile_model(
+        domain, args.layout, parse_list_option(args.feedback), modalities=parse_list_option(args.modalities)
+    )
 
 
 def load_policy(args, model: DialogModel):

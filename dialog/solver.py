@@ -1,0 +1,65 @@
+"""Solvers and policies, one interface (the ``solve`` / ``action`` verbs of POMDPs.jl).
+
+``Solver.solve(pomdp, config, rng) -> Policy``; ``Policy.decide(belief, ctx)`` returns
+the action and, where the solver has them, every action's value. Online solvers do
+their work in ``decide``, offline ones in ``solve``. No solver updates a belief: the
+``BeliefFilter`` does that, in one place.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+from pydantic import BaseModel, ValidationError
+
+from dialog.actions import Action
+from dialog.belief import Belief
+from dialog.context import StepContext
+from dialog.errors import UserError
+from dialog.modality import NoOptions
+from dialog.pomdp import Pomdp
+
+
+@dataclass(frozen=True)
+class Decision:
+    action: Action
+    values: dict[str, float] | None = field(default=None, compare=False)
+
+
+class Policy:
+    def decide(self, belief: Belief, ctx: StepContext) -> Decision:
+        raise NotImplementedError
+
+    def action(self, belief: Belief, ctx: StepContext | None = None) -> Action:
+        return self.decide(belief, ctx or StepContext()).action
+
+
+class Solver:
+    name: ClassVar[str]
+    Config: ClassVar[type[BaseModel]] = NoOptions
+    description: ClassVar[str] = ""
+
+    def solve(self, pomdp: Pomdp, config: Any, rng: np.random.Generator) -> Policy:
+        raise NotImplementedError
+
+
+def solver_policy(pomdp: Pomdp, name: str, options: dict[str, Any], seed: int = 0) -> Policy:
+    solver = pomdp.model.registry.get("solver", name)
+    try:
+        config = solver.Config.model_validate(options)
+    except ValidationError as exc:
+        first = exc.errors()[0]
+        raise UserError(f"solver {name!r}: {'.'.join(map(str, first['loc']))}: {first['msg']}") from None
+    return solver.solve(pomdp, config, np.random.default_rng(seed))
+
+
+def values_dict(pomdp: Pomdp, q: np.ndarray) -> dict[str, float]:
+    return {label: float(v) for label, v in zip(pomdp.labels, q, strict=True)}
+
+
+def load_policy_file(path: str, model) -> Policy:
+    from dialog.policy_file import read_policy_file
+
+    return read_policy_file(path, model)
