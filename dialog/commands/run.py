@@ -1,0 +1,83 @@
+"""Run a live session: input sources feed the belief at the domain's rate, the robot acts.
+
+Without ``--headless`` the session opens in the TUI; ``--headless`` reads text turns
+from standard input (``--input text``, the default) and prints what happens;
+``--json`` prints one JSON event per line instead (the same events as ``--log``).
+"""
+
+from __future__ import annotations
+
+from dialog.commands.common import add_model_arguments, add_policy_arguments
+from dialog.inputs import SourceContext
+from dialog.model import parse_list_option
+from dialog.session.setup import SessionSettings
+
+NAME = "run"
+HELP = "run a live session (the TUI, or --headless)"
+
+
+def add_arguments(parser) -> None:
+    add_model_arguments(parser)
+    add_policy_arguments(parser)
+    parser.add_argument("--input", action="append", metavar="SOURCE", dest="inputs",
+                        help="an input source: text, text:FILE, wav:FILE, mic, sim (repeatable; default text)")
+    parser.add_argument("--asr", metavar="ENGINE", help="speech recogniser for wav/mic: pocketsphinx or vosk (default pocketsphinx)")
+    parser.add_argument("--vosk-model", metavar="DIR", help="vosk model directory (or DEIXIS_VOSK_MODEL, or the config file)")
+    parser.add_argument("--log", metavar="FILE", help="append every event to this JSONL file")
+    parser.add_argument("--trials", type=int, metavar="N", help="end the session after N trials")
+    parser.add_argument("--rate", type=float, metavar="HZ", help="steps per second (default: the domain's rate_hz)")
+    parser.add_argument("--headless", action="store_true", help="no TUI: read text turns from stdin and print events")
+    parser.add_argument("--json", action="store_true", help="with --headless: one JSON event per line")
+
+
+def settings_from(args) -> SessionSettings:
+    return SessionSettings(
+        domain=args.domain,
+        layout=args.layout,
+        feedback=parse_list_option(args.feedback),
+        modalities=parse_list_option(args.modalities),
+        policy=args.policy,
+        seed=args.seed,
+        inputs=args.inputs or ["text"],
+        rate_hz=args.rate,
+        trials=args.trials,
+        options={"asr": args.asr, "vosk_model": args.vosk_model},
+    )
+
+
+def run(args) -> int:
+    settings = settings_from(args)
+    if not args.headless:
+        from plugins.tui.app import run_tui
+
+        return run_tui(settings, log=args.log)
+    return run_headless(settings, log=args.log, json_lines=args.json)
+
+
+def run_headless(settings: SessionSettings, log: str | None = None, json_lines: bool = False) -> int:
+    import sys
+
+    from dialog.policy import resolve_policy
+    from dialog.session.console import HeadlessPrinter, JsonPrinter
+    from dialog.session.log import LogWriter
+    from dialog.session.loop import Session
+    from dialog.session.setup import build_model, open_sources, session_record
+
+    model, text = build_model(settings)
+    policy = resolve_policy(model, settings.policy, seed=settings.seed)
+    listeners = [JsonPrinter() if json_lines else HeadlessPrinter()]
+    writer = LogWriter(log) if log else None
+    if writer:
+        listeners.insert(0, writer)
+    session = Session(model, policy, [], listeners, rate_hz=settings.rate_hz, trials=settings.trials,
+                      timeout_s=settings.timeout_s, settings=session_record(settings, model, text))
+    context = SourceContext(model, session.clock, settings.options, report=lambda message: session.error("text", message))
+    session.sources = open_sources(settings, context)
+    try:
+        session.run()
+    finally:
+        if writer:
+            writer.close()
+    if session.stats.steps and not json_lines:
+        print(f"deixis: {session.stats.steps_per_s:.1f} steps/s, {session.stats.idle_fraction:.1%} idle", file=sys.stderr)
+    return 0

@@ -1,0 +1,87 @@
+"""Replay a session log: recompute every step from the logged observations and compare.
+
+The logged domain text and settings rebuild the model and the policy (same seed). Each
+``belief`` event is recomputed from the observations logged for its step, and each
+``action`` event is decided again from the recomputed belief: a seeded policy makes
+the same calls in the same order, so it must choose the same actions. The first step
+that differs is named. A torn last line (a session killed mid-write) is reported and
+skipped.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from dialog.actions import PICK, Action
+from dialog.context import Question
+from dialog.errors import UserError
+from dialog.filter import BeliefFilter
+from dialog.observation import Observation
+from dialog.session.log import LogProblem, read_log
+from dialog.session.setup import model_from_record
+
+TOLERANCE = 1e-9
+
+
+@dataclass
+class ReplayResult:
+    steps: int = 0
+    decisions: int = 0
+    mismatch: str | None = None
+    problems: list[LogProblem] = field(default_factory=list)
+
+    @property
+    def ok(self) -> bool:
+        return self.mismatch is None
+
+
+def replay(path: str) -> ReplayResult:
+    events, problems = read_log(path)
+    result = ReplayResult(problems=problems)
+    if not events or events[0]["event"] != "session":
+        raise UserError(f"{path}: not a session log (the first event must be 'session')")
+    model, policy = model_from_record(events[0])
+    filt = BeliefFilter(model)
+    pending: dict[int, list[Observation]] = {}
+    for record in events[1:]:
+        kind = record["event"]
+        if kind == "trial" and record["status"] == "started":
+            filt.reset()
+        elif kind == "observation":
+            pending.setdefault(record["step"], []).append(Observation.from_json(record["observation"]))
+        elif kind == "belief":
+            filt.step(pending.pop(record["step"], []), record["t"])
+            result.steps += 1
+            difference = _belief_difference(record["belief"], filt.belief.as_dict())
+            if difference:
+                result.mismatch = f"step {record['step']} (t={record['t']:.3f}s): belief differs: {difference}"
+                return result
+        elif kind == "action":
+            decision = policy.decide(filt.belief, filt.context(record["t"]))
+            logged = Action.from_json(record["action"], model.item_ids)
+            result.decisions += 1
+            if decision.action != logged:
+                ids = model.item_ids
+                result.mismatch = (f"step {record['step']} (t={record['t']:.3f}s): action differs: "
+                                   f"logged {logged.label(ids)}, recomputed {decision.action.label(ids)}")
+                return result
+            if logged.is_question:
+                filt.asked(Question(logged.kind, logged.item), record["t"])
+            elif logged.kind == PICK:
+                pass  # the trial events that follow reset the filter
+    return result
+
+
+def _belief_difference(logged: dict[str, Any], recomputed: dict[str, float]) -> str | None:
+    if set(logged) != set(recomputed):
+        return f"logged items {sorted(logged)}, model items {sorted(recomputed)}"
+    ids = sorted(logged)
+    a = np.array([logged[i] for i in ids])
+    b = np.array([recomputed[i] for i in ids])
+    worst = int(np.argmax(np.abs(a - b)))
+    if abs(a[worst] - b[worst]) > TOLERANCE:
+        return f"{ids[worst]}: logged {a[worst]:.12g}, recomputed {b[worst]:.12g}"
+    return None

@@ -1,0 +1,85 @@
+"""Build a live session from command-line settings, and rebuild its model for replay.
+
+The ``session`` event records everything needed to rebuild the same model and policy:
+the domain's full text (so a replay does not depend on the file still being there),
+the layout, the feedback and modality choices, the policy spec and the seed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from dialog.domain import load_domain, parse_domain
+from dialog.domain.load import resolve_shipped
+from dialog.errors import UserError
+from dialog.inputs import RunningSource, SourceContext, split_spec
+from dialog.model import DialogModel, compile_model
+from dialog.policy import resolve_policy
+from dialog.session.events import FORMAT, VERSION
+
+
+@dataclass
+class SessionSettings:
+    domain: str
+    layout: str | None = None
+    feedback: list[str] | None = None
+    modalities: list[str] | None = None
+    policy: str | None = None
+    seed: int = 0
+    inputs: list[str] = field(default_factory=lambda: ["text"])
+    rate_hz: float | None = None
+    trials: int | None = None
+    timeout_s: float = 30.0
+    options: dict[str, Any] = field(default_factory=dict)  # asr, vosk_model, ...
+
+
+def domain_path(spec: str) -> Path:
+    path = Path(spec)
+    return path if path.exists() else (resolve_shipped(spec) or path)
+
+
+def build_model(settings: SessionSettings) -> tuple[DialogModel, str]:
+    domain = load_domain(settings.domain)
+    text = domain_path(settings.domain).read_text(encoding="utf-8")
+    return compile_model(domain, settings.layout, settings.feedback, modalities=settings.modalities), text
+
+
+def session_record(settings: SessionSettings, model: DialogModel, domain_text: str) -> dict[str, Any]:
+    return {
+        "format": FORMAT,
+        "version": VERSION,
+        "domain": model.domain.name,
+        "domain_file": str(domain_path(settings.domain)),
+        "domain_text": domain_text,
+        "layout": model.world.layout_name,
+        "feedback": list(model.feedback),
+        "modalities": list(model.modalities),
+        "policy": settings.policy or model.domain.policy.name,
+        "seed": settings.seed,
+        "rate_hz": settings.rate_hz or model.domain.rate_hz,
+        "timeout_s": settings.timeout_s,
+        "inputs": settings.inputs,
+    }
+
+
+def open_sources(settings: SessionSettings, context: SourceContext) -> list[RunningSource]:
+    registry = context.model.registry
+    sources = []
+    for spec in settings.inputs:
+        name, argument = split_spec(spec)
+        if not registry.has("input", name):
+            raise UserError(f"unknown input {name!r} (known: {', '.join(registry.names('input'))})")
+        sources.append(registry.get("input", name).open(argument, context))
+    return sources
+
+
+def model_from_record(record: dict[str, Any]) -> tuple[DialogModel, Any]:
+    """The model and policy a logged session ran with."""
+    if record.get("format") != FORMAT or record.get("version") != VERSION:
+        raise UserError(f"not a {FORMAT} log of version {VERSION} (found {record.get('format')!r} version {record.get('version')!r})")
+    domain = parse_domain(record["domain_text"], record.get("domain_file", "<logged domain>"))
+    model = compile_model(domain, record["layout"], record["feedback"], modalities=record["modalities"])
+    policy = resolve_policy(model, record["policy"], seed=record["seed"])
+    return model, policy
