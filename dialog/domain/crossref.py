@@ -8,7 +8,6 @@ plugin may add checks of its own with ``check_domain(domain, config)``, which yi
 
 from __future__ import annotations
 
-from collections import Counter
 from typing import Any
 
 from pydantic import ValidationError
@@ -83,11 +82,12 @@ def _simulation_checks(domain: Domain, file: str, lines: LineMap) -> list[Proble
 
 
 def _check_items(domain: Domain, report) -> None:
-    counts = Counter(domain.item_ids)
+    first: dict[str, int] = {}
     response = set(domain.response_words.positive) | set(domain.response_words.negative)
     for index, item in enumerate(domain.items):
-        if counts[item.id] > 1:
-            report(("items", index, "id"), f"duplicate item id {item.id!r}")
+        if item.id in first:
+            report(("items", index, "id"), f"duplicate item id {item.id!r} (also items.{first[item.id]})")
+        first.setdefault(item.id, index)
         for word in item.words:
             if word in response:
                 report(("items", index, "words"), f"{word!r} is a response word (response_words); it cannot name an item")

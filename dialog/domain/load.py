@@ -7,6 +7,8 @@ every key path, and each pydantic error's ``loc`` is looked up in it.
 
 from __future__ import annotations
 
+import re
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -17,6 +19,24 @@ from dialog.domain.errors import DomainError, Problem
 from dialog.domain.schema import Domain
 
 LineMap = dict[tuple[Any, ...], int]
+
+_BOOL = "tag:yaml.org,2002:bool"
+
+
+class DomainLoader(yaml.SafeLoader):
+    """SafeLoader with YAML 1.2 booleans: only true/false.
+
+    Domain files are mostly word lists, and YAML 1.1 reads ``yes``, ``no``, ``on``
+    and ``off`` as booleans: ``positive: [yes, yeah]`` would fail as "not a valid
+    string". Boolean options still accept ``yes``/``no``, which pydantic converts.
+    """
+
+
+DomainLoader.yaml_implicit_resolvers = {
+    first: [(tag, regexp) for tag, regexp in resolvers if tag != _BOOL]
+    for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
+}
+DomainLoader.add_implicit_resolver(_BOOL, re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"), list("tTfF"))
 
 
 def _line_map(node: yaml.Node, path: tuple[Any, ...] = (), lines: LineMap | None = None) -> LineMap:
@@ -57,6 +77,8 @@ def problems_from_validation(
             message = f"unknown key {loc[-1]!r}"
         elif detail["type"] == "missing":
             message = f"missing required key {loc[-1]!r}"
+        elif detail["type"] == "value_error":
+            message = message.removeprefix("Value error, ")  # our validators' own words
         problems.append(Problem(file, line_for(lines, loc), dotted(loc), message))
     return problems
 
@@ -68,14 +90,17 @@ def _is_union_tag(part: Any) -> bool:
 
 def _read_yaml(text: str, file: str) -> tuple[Any, LineMap]:
     try:
-        node = yaml.compose(text, Loader=yaml.SafeLoader)
-        data = yaml.safe_load(text)
+        node = yaml.compose(text, Loader=DomainLoader)
+        data = yaml.load(text, Loader=DomainLoader)
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line = mark.line + 1 if mark is not None else None
         reason = exc.problem or str(exc)
         if exc.context:
-            reason = f"{reason} ({exc.context})"
+            # the context often starts lines above the problem: an unclosed bracket
+            where = exc.context_mark
+            started = f" that starts on line {where.line + 1}" if where is not None and where.line + 1 != line else ""
+            reason = f"{reason} ({exc.context}{started})"
         raise DomainError([Problem(file, line, "", f"YAML syntax error: {reason}")]) from None
     except yaml.YAMLError as exc:
         raise DomainError([Problem(file, None, "", f"YAML error: {exc}")]) from None
@@ -84,7 +109,26 @@ def _read_yaml(text: str, file: str) -> tuple[Any, LineMap]:
     if not isinstance(data, dict):
         kind = type(data).__name__
         raise DomainError([Problem(file, node.start_mark.line + 1, "", f"a domain must be a mapping of keys, not a {kind}")])
+    duplicates = list(_duplicate_keys(node, file))
+    if duplicates:
+        raise DomainError(duplicates)
     return data, _line_map(node)
+
+
+def _duplicate_keys(node: yaml.Node, file: str, path: tuple[Any, ...] = ()) -> Iterator[Problem]:
+    """Keys given twice in one mapping: YAML would silently keep only the last."""
+    if isinstance(node, yaml.MappingNode):
+        first: dict[Any, int] = {}
+        for key_node, value_node in node.value:
+            key, line = key_node.value, key_node.start_mark.line + 1
+            if isinstance(key, str) and key in first:
+                yield Problem(file, line, dotted(path + (key,)), f"duplicate key {key!r} (first given on line {first[key]})")
+            elif isinstance(key, str):
+                first[key] = line
+            yield from _duplicate_keys(value_node, file, path + (key,))
+    elif isinstance(node, yaml.SequenceNode):
+        for index, child in enumerate(node.value):
+            yield from _duplicate_keys(child, file, path + (index,))
 
 
 def parse_domain(text: str, file: str = "<string>", registry: Any = None) -> Domain:

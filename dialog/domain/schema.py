@@ -9,11 +9,23 @@ from __future__ import annotations
 
 from typing import Annotated, Any
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, field_validator
 
 ID_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_\-]*$"
 
-Vec3 = Annotated[tuple[float, float, float], Field(description="x, y, z in metres, table frame")]
+
+def _three_numbers(value: Any) -> Any:
+    # without this, a short position reads "missing required key 2"
+    if isinstance(value, list | tuple) and len(value) != 3:
+        raise ValueError(f"a position is three numbers [x, y, z] in metres; this one has {len(value)}")
+    return value
+
+
+Vec3 = Annotated[
+    tuple[float, float, float],
+    BeforeValidator(_three_numbers),
+    Field(description="x, y, z in metres, table frame"),
+]
 Probability = Annotated[float, Field(ge=0.0, le=1.0)]
 
 
@@ -31,6 +43,13 @@ class Item(Strict):
         default_factory=dict,
         description="Optional attributes (colour, type, ...) used to describe the item aloud.",
     )
+
+    @field_validator("words", mode="before")
+    @classmethod
+    def _some_words(cls, words: Any) -> Any:
+        if isinstance(words, list) and not words:
+            raise ValueError("empty vocabulary: an item needs at least one word that refers to it")
+        return words
 
     @field_validator("words")
     @classmethod

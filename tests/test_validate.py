@@ -1,0 +1,213 @@
+"""``deixis validate``: one bad domain file per failure mode, each with its exact report.
+
+Every expected line is ``FILE:LINE: key.path: message`` (``FILE:LINE: message`` for a
+file that is not a domain at all), the line being the fixture's real line. A message
+that lists the registered plugins ends in ``…`` here and is compared up to that point,
+since installed third-party plugins add names to the list.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from dialog.commands import main
+from dialog.commands.schema import render
+from domains import DIRECTORY as SHIPPED
+
+ROOT = Path(__file__).resolve().parents[1]
+FIXTURES = Path(__file__).resolve().parent / "fixtures"
+BAD = FIXTURES / "bad_domains"
+KNOWN = "(known: …"
+
+EXPECTED = {
+    "syntax_error": [
+        "6: YAML syntax error: expected ',' or ']', but got ':' (while parsing a flow sequence that starts on line 5)"
+    ],
+    "unknown_key": ["6: items.0.color: unknown key 'color'"],
+    "wrong_type": [
+        "3: rate_hz: Input should be a valid number, unable to parse string as a number"
+    ],
+    "short_position": [
+        "9: layouts.desk.items.cup: a position is three numbers [x, y, z] in metres; this one has 2"
+    ],
+    "negative_sigma": ["17: modalities.gesture.sigma: Input should be greater than 0"],
+    "probability_above_one": [
+        "9: modalities.language.p_l: Input should be less than or equal to 1"
+    ],
+    "layout_unknown_item": [
+        "13: layouts.desk.items.mug: unknown item 'mug' (the items are: cup, pen)"
+    ],
+    "layout_missing_item": ["10: layouts.desk.items: no position for item(s) pen"],
+    "empty_vocabulary": [
+        "7: items.1.words: empty vocabulary: an item needs at least one word that refers to it"
+    ],
+    "unknown_plugin": [
+        f"14: modalities.gestures: unknown modality plugin 'gestures' {KNOWN}",
+        f"16: feedback.wave: unknown feedback plugin 'wave' {KNOWN}",
+        f"17: transition.name: unknown transition plugin 'slippery' {KNOWN}",
+        f"19: policy.name: unknown solver plugin 'sparse-sampler' {KNOWN}",
+    ],
+    "empty": ["1: the file is empty; a domain is a mapping with 'name' and 'items'"],
+    "not_a_mapping": ["2: a domain must be a mapping of keys, not a list"],
+    "spatial_without_layouts": [
+        "11: modalities.gesture: modality 'gesture' needs item positions, but the domain has no layouts (add a layout or remove it)",
+        "13: feedback.point: feedback 'point' needs item positions, but the domain has no layouts (add a layout or remove it)",
+    ],
+    "duplicate_item_id": ["6: items.1.id: duplicate item id 'apple' (also items.0)"],
+    "duplicate_key": ["12: layouts.desk.items.cup: duplicate key 'cup' (first given on line 11)"],
+}
+
+
+def fixture(name: str) -> str:
+    return str(BAD / f"{name}.yaml")
+
+
+def expected_lines(name: str) -> list[str]:
+    return [f"{fixture(name)}:{line}" for line in EXPECTED[name]]
+
+
+def matches(line: str, expected: str) -> bool:
+    if expected.endswith("…"):
+        return line.startswith(expected[:-1])
+    return line == expected
+
+
+def run_cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "cli.py", *args], cwd=ROOT, capture_output=True, text=True, timeout=120
+    )
+
+
+def test_every_fixture_has_an_expectation():
+    assert sorted(p.stem for p in BAD.glob("*.yaml")) == sorted(EXPECTED)
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+def test_bad_domain_is_reported_with_file_line_and_key_path(name, capsys):
+    status = main(["validate", fixture(name)])
+    out, err = capsys.readouterr()
+    assert status == 1
+    assert "Traceback" not in out + err
+    lines = out.splitlines()
+    expected = expected_lines(name)
+    assert len(lines) == len(expected), out
+    for line, want in zip(lines, expected, strict=True):
+        assert matches(line, want), f"{line!r} != {want!r}"
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+def test_expected_lines_point_at_the_key(name):
+    """The line of each report holds the last key of its path (the fixtures are not stale)."""
+    text = Path(fixture(name)).read_text().splitlines()
+    for entry in EXPECTED[name]:
+        number, path, *_ = entry.split(": ")
+        keys = [part for part in path.split(".") if not part.isdigit()]
+        if " " in path or not keys:  # a file-level message has no key path
+            continue
+        assert re.search(rf"\b{re.escape(keys[-1])}\b", text[int(number) - 1]), (name, entry)
+
+
+def test_unknown_plugin_lists_the_known_ones(capsys):
+    main(["validate", fixture("unknown_plugin")])
+    out = capsys.readouterr().out.splitlines()
+    assert (
+        "gesture" in out[0]
+        and "highlight" in out[1]
+        and "sticky" in out[2]
+        and "sparse-sampling" in out[3]
+    )
+
+
+def test_real_cli_reports_every_bad_file_without_a_traceback():
+    names = sorted(EXPECTED)
+    result = run_cli("validate", *(fixture(name) for name in names))
+    assert result.returncode == 1
+    assert "Traceback" not in result.stdout + result.stderr
+    expected = [line for name in names for line in expected_lines(name)]
+    lines = result.stdout.splitlines()
+    assert len(lines) == len(expected), result.stdout
+    for line, want in zip(lines, expected, strict=True):
+        assert matches(line, want), f"{line!r} != {want!r}"
+
+
+def test_shipped_domains_validate():
+    files = [str(SHIPPED / f"{name}.yaml") for name in ("fetch", "pvd", "tabletop")]
+    result = run_cli("validate", *files)
+    assert result.returncode == 0, result.stdout + result.stderr
+    lines = result.stdout.splitlines()
+    assert len(lines) == 3
+    for line, file in zip(lines, files, strict=True):
+        assert line.startswith(f"{file}: ok: domain ")
+
+
+def test_shipped_names_validate(capsys):
+    assert main(["validate", "fetch", "pvd", "tabletop"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert [line.split(":")[0] for line in out] == ["fetch", "pvd", "tabletop"]
+
+
+def test_voice_only_domain_is_valid(capsys):
+    file = str(FIXTURES / "voice_only.yaml")
+    assert main(["validate", file]) == 0
+    assert (
+        capsys.readouterr().out
+        == f"{file}: ok: domain 'kiosk', 3 items, layouts: no layouts (voice-only)\n"
+    )
+
+
+def test_the_documented_example_is_valid():
+    from dialog.domain import parse_domain
+
+    docs = (ROOT / "docs" / "domains.md").read_text(encoding="utf-8")
+    example = docs.split("## A small example", 1)[1].split("```yaml\n", 1)[1].split("```", 1)[0]
+    domain = parse_domain(example, "docs/domains.md")
+    assert domain.item_ids == ["pen_1", "pen_2", "mug"]
+
+
+def test_yes_and_no_are_words_not_booleans():
+    """YAML 1.1 reads unquoted yes/no as booleans; domain files read them as words."""
+    from dialog.domain import parse_domain
+
+    domain = parse_domain(
+        "name: d\nitems: [{id: a, words: [on, off]}]\nresponse_words: {positive: [yes], negative: [no]}\n"
+    )
+    assert domain.response_words.positive == ["yes"] and domain.response_words.negative == ["no"]
+    assert domain.items[0].words == ["on", "off"]
+
+
+def test_shipped_schema_is_current():
+    shipped = (SHIPPED / "domain.schema.json").read_text(encoding="utf-8")
+    assert shipped == render(), (
+        "stale: regenerate with `deixis schema -o domains/domain.schema.json`"
+    )
+
+
+def test_schema_command_writes_the_schema(tmp_path, capsys):
+    target = tmp_path / "schema.json"
+    assert main(["schema", "-o", str(target)]) == 0
+    assert json.loads(target.read_text())["$defs"]["Item"]["additionalProperties"] is False
+
+
+def test_shipped_domains_match_the_schema():
+    jsonschema = pytest.importorskip("jsonschema")
+    import yaml
+
+    from dialog.domain.load import DomainLoader
+
+    validator = jsonschema.Draft202012Validator(
+        json.loads((SHIPPED / "domain.schema.json").read_text())
+    )
+    for name in ("fetch", "pvd", "tabletop"):
+        data = yaml.load((SHIPPED / f"{name}.yaml").read_text(), Loader=DomainLoader)
+        assert [e.message for e in validator.iter_errors(data)] == [], name
+    data["modalities"]["gesture"]["sigmaa"] = 1.0  # a typo in a built-in plugin's options
+    data["policy"] = {"name": "my-solver", "horizon": 3}  # a third-party solver: allowed
+    assert [e.message for e in validator.iter_errors(data)] == [
+        "Additional properties are not allowed ('sigmaa' was unexpected)"
+    ]
