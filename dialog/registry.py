@@ -2,15 +2,21 @@
 
 Built-in plugins are the modules listed in ``plugins.BUILTIN``; third-party ones
 come from the ``deixis`` entry-point group. Each component hook is called once per
-plugin with a ``register`` callback bound to that plugin, so a plugin that raises
-is reported by name and skipped while the others still load. Set
-``DEIXIS_TRACE_HOOKS=1`` to print every hook call to standard error.
+plugin with a ``register`` callback bound to that plugin, so a plugin that fails to
+import or whose hook raises is reported by name and skipped while the others still
+load. A hook name that no hookspec defines (a misspelling) stops start-up with
+``PluginStartupError`` (tox's ``check_pending``). Lifecycle hooks go through
+``Registry.notify``, which takes a plugin that raises out of the loop.
+
+Set ``DEIXIS_TRACE_HOOKS=1`` to print every hook call to standard error.
 """
 
 from __future__ import annotations
 
+import difflib
 import importlib
 import os
+import reprlib
 import sys
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -23,6 +29,7 @@ import pluggy
 from dialog import hookspecs
 
 PROJECT = "deixis"
+TRACE_ENV = "DEIXIS_TRACE_HOOKS"
 
 # kind -> the hook that registers components of that kind
 KIND_HOOKS: dict[str, str] = {
@@ -33,6 +40,12 @@ KIND_HOOKS: dict[str, str] = {
     "transition": "register_transitions",
     "asr": "register_asr_engines",
 }
+LIFECYCLE_HOOKS: tuple[str, ...] = ("session_started", "step_completed")
+
+
+def hook_names() -> list[str]:
+    """Every hook ``dialog.hookspecs`` defines, in file order."""
+    return [name for name, value in vars(hookspecs).items() if hasattr(value, f"{PROJECT}_spec")]
 
 
 class PluginStartupError(Exception):
@@ -67,12 +80,23 @@ class PluginFailure:
         return f"plugin {self.plugin}: {self.message}"
 
 
+_short = reprlib.Repr()
+_short.maxstring = _short.maxother = 60
+
+
+def _show(args: dict[str, Any]) -> str:
+    """Hook arguments for a trace line: ``register`` by name, the rest as short reprs."""
+    return ", ".join(k if k == "register" else f"{k}={_short.repr(v)}" for k, v in args.items())
+
+
 @dataclass
 class Registry:
     manager: pluggy.PluginManager
     components: dict[tuple[str, str], Component] = field(default_factory=dict)
     failures: list[PluginFailure] = field(default_factory=list)
     versions: dict[str, str] = field(default_factory=dict)
+    trace: bool = False
+    disabled: set[str] = field(default_factory=set)  # plugins taken out of the lifecycle hooks
 
     def get(self, kind: str, name: str) -> Any:
         try:
@@ -89,102 +113,241 @@ class Registry:
     def of_kind(self, kind: str) -> list[Component]:
         return [c for (k, _), c in sorted(self.components.items()) if k == kind]
 
+    def observers(self) -> dict[str, list[str]]:
+        """Plugin name -> the lifecycle hooks it implements, in load order."""
+        found: dict[str, list[str]] = {}
+        for plugin_name, plugin in self.manager.list_name_plugin():
+            for hook_name in LIFECYCLE_HOOKS:
+                impls = getattr(self.manager.hook, hook_name).get_hookimpls()
+                if any(impl.plugin is plugin for impl in impls):
+                    found.setdefault(plugin_name, []).append(hook_name)
+        return found
+
     def notify(self, hook_name: str, **kwargs: Any) -> list[PluginFailure]:
-        """Call a lifecycle hook on every plugin, isolating failures; returns them."""
+        """Call a lifecycle hook on every plugin in load order, isolating failures; returns them.
+
+        A plugin whose lifecycle hook raises is reported (here and in ``failures``) and
+        taken out of every later lifecycle call; the caller and the other plugins go on.
+        """
+        if hook_name not in LIFECYCLE_HOOKS:
+            raise ValueError(
+                f"{hook_name!r} is not a lifecycle hook (they are: {', '.join(LIFECYCLE_HOOKS)})"
+            )
+        caller = getattr(self.manager.hook, hook_name)
+        expected = set(caller.spec.argnames)
+        if set(kwargs) != expected:
+            raise TypeError(
+                f"{hook_name} takes {', '.join(sorted(expected))}, got {', '.join(sorted(kwargs)) or 'nothing'}"
+            )
         failures = []
-        for impl in getattr(self.manager.hook, hook_name).get_hookimpls():
+        for impl in caller.get_hookimpls():
+            if impl.plugin_name in self.disabled:
+                continue
+            args = {name: kwargs[name] for name in impl.argnames}
             try:
-                impl.function(**kwargs)
+                result = impl.function(**args)
             except Exception as exc:  # a plugin's bug must not end the session
-                failures.append(PluginFailure(impl.plugin_name, f"{hook_name} raised {exc!r}"))
+                self._trace(impl.plugin_name, hook_name, args, f"raised {exc!r}")
+                self.disabled.add(impl.plugin_name)
+                failure = PluginFailure(
+                    impl.plugin_name,
+                    f"{hook_name} raised {exc!r}; its lifecycle hooks are disabled",
+                )
+                failures.append(failure)
+                self.failures.append(failure)
+                continue
+            self._trace(impl.plugin_name, hook_name, args, f"returned {_short.repr(result)}")
         return failures
 
+    def _trace(self, plugin: str, hook_name: str, args: dict[str, Any], outcome: str) -> None:
+        if self.trace:
+            print(
+                f"deixis: trace: {plugin}: {hook_name}({_show(args)}) {outcome}",
+                file=sys.stderr,
+                flush=True,
+            )
+
     def _collect(self) -> None:
-        for kind, hook_name in KIND_HOOKS.items():
-            for impl in getattr(self.manager.hook, hook_name).get_hookimpls():
-                plugin = impl.plugin_name
-                staged: list[Component] = []
+        """Call every plugin's component hooks, plugin by plugin in load order.
 
-                def register(obj: Any, *, _kind: str = kind, _plugin: str = plugin, _staged: list = staged) -> None:
-                    name = getattr(obj, "name", None)
-                    if not isinstance(name, str) or not name:
-                        raise TypeError(f"a registered {_kind} needs a non-empty string 'name', got {obj!r}")
-                    _staged.append(Component(_kind, name, obj, _plugin, self.versions.get(_plugin, "")))
-
-                try:
-                    impl.function(register=register)
-                except Exception as exc:
-                    self.failures.append(PluginFailure(plugin, f"{hook_name} raised {exc!r}; skipped"))
+        A plugin is all or nothing: if one of its hooks raises, none of its components
+        are kept and its lifecycle hooks are disabled.
+        """
+        for plugin_name, plugin in self.manager.list_name_plugin():
+            staged: list[Component] = []
+            failure = None
+            for kind, hook_name in KIND_HOOKS.items():
+                for impl in getattr(self.manager.hook, hook_name).get_hookimpls():
+                    if impl.plugin is plugin:
+                        failure = failure or self._call_register(kind, hook_name, impl, staged)
+            if failure is not None:
+                self.failures.append(PluginFailure(plugin_name, f"{failure}; plugin skipped"))
+                self.disabled.add(plugin_name)
+                continue
+            for component in staged:
+                key = (component.kind, component.name)
+                if key in self.components:
+                    other = self.components[key].plugin
+                    message = f"{component.kind} {component.name!r} is already provided by {other}; skipped"
+                    self.failures.append(PluginFailure(plugin_name, message))
                     continue
-                for component in staged:
-                    key = (component.kind, component.name)
-                    if key in self.components:
-                        other = self.components[key].plugin
-                        self.failures.append(
-                            PluginFailure(plugin, f"{component.kind} {component.name!r} is already provided by {other}; skipped")
-                        )
-                        continue
-                    self.components[key] = component
+                self.components[key] = component
+
+    def _call_register(
+        self, kind: str, hook_name: str, impl: pluggy.HookImpl, staged: list[Component]
+    ) -> str | None:
+        """Call one component hook, adding what it registers to ``staged``; the failure, if any."""
+        plugin = impl.plugin_name
+        mine: list[Component] = []
+
+        def register(obj: Any) -> None:
+            name = getattr(obj, "name", None)
+            if not isinstance(name, str) or not name:
+                raise TypeError(
+                    f"a registered {kind} needs a non-empty string 'name', got {_short.repr(obj)}"
+                )
+            mine.append(Component(kind, name, obj, plugin, self.versions.get(plugin, "")))
+
+        args = {"register": register} if "register" in impl.argnames else {}
+        try:
+            result = impl.function(**args)
+        except Exception as exc:
+            self._trace(plugin, hook_name, args, f"raised {exc!r}")
+            return f"{hook_name} raised {exc!r}"
+        if result is not None:
+            self._trace(plugin, hook_name, args, f"returned {_short.repr(result)}")
+            return f"{hook_name} returned {_short.repr(result)} (call register(...) instead)"
+        self._trace(
+            plugin,
+            hook_name,
+            args,
+            "registered " + (", ".join(f"{c.kind} {c.name!r}" for c in mine) or "nothing"),
+        )
+        staged.extend(mine)
+        return None
 
 
-def _version_of_module(module: ModuleType) -> str:
+def _version_of_module(module: Any) -> str:
     return str(getattr(module, "__version__", "") or "")
 
 
 def build_registry(extra_modules: Iterable[ModuleType] = (), entry_points: bool = True) -> Registry:
-    """Load the built-in plugins, then third-party entry points, then ``extra_modules``."""
+    """Load the built-in plugins, then third-party entry points, then ``extra_modules``.
+
+    Components keep the first registration of a name: built-ins win over entry points,
+    which win over ``extra_modules``; a later duplicate is reported and skipped.
+    """
     from dialog import __version__
     from plugins import BUILTIN
 
     manager = pluggy.PluginManager(PROJECT)
     manager.add_hookspecs(hookspecs)
-    registry = Registry(manager)
+    registry = Registry(manager, trace=bool(os.environ.get(TRACE_ENV)))
     for module_name in BUILTIN:
-        module = importlib.import_module(module_name)
-        manager.register(module, name=module_name)
-        registry.versions[module_name] = __version__
+        try:
+            module = importlib.import_module(module_name)
+        except Exception as exc:  # loaded exactly as a third-party plugin: reported and skipped
+            registry.failures.append(
+                PluginFailure(module_name, f"failed to import {module_name!r} ({exc!r}); skipped")
+            )
+            continue
+        _register(registry, module, module_name, __version__)
     if entry_points:
         _load_entry_points(registry)
     for module in extra_modules:
-        manager.register(module, name=module.__name__)
-        registry.versions[module.__name__] = _version_of_module(module)
-    try:
-        manager.check_pending()
-    except pluggy.PluginValidationError as exc:
-        raise PluginStartupError(f"plugin {exc.plugin_name}: {_hook_message(exc)}") from None
-    if os.environ.get("DEIXIS_TRACE_HOOKS"):
-        manager.trace.root.setwriter(lambda message: print(f"deixis: {message}", end="", file=sys.stderr))
-        manager.enable_tracing()
+        _register(registry, module, module.__name__, _version_of_module(module))
+    _check_hook_names(manager)
+    if registry.trace:
+        _trace_direct_calls(manager)
     registry._collect()
     return registry
 
 
-def _hook_message(exc: pluggy.PluginValidationError) -> str:
-    known = ", ".join(sorted(n for n in dir(hookspecs) if n.startswith(("register_", "session_", "step_"))))
-    return f"{exc}; the hooks are: {known}"
+def _register(registry: Registry, plugin: Any, name: str, version: str) -> None:
+    manager = registry.manager
+    if manager.has_plugin(name):
+        registry.failures.append(
+            PluginFailure(name, "a plugin of that name is already loaded; skipped")
+        )
+        return
+    try:
+        manager.register(plugin, name=name)
+    except pluggy.PluginValidationError as exc:
+        # a hookimpl whose arguments the hookspec does not have: a misspelling, like a bad hook name
+        detail = str(exc).replace("\n", "; ")
+        raise PluginStartupError(f"plugin {name}: {detail}") from None
+    registry.versions[name] = version
+
+
+def _check_hook_names(manager: pluggy.PluginManager) -> None:
+    """``check_pending`` with one clear line per misspelled hook (and a suggestion)."""
+    known = hook_names()
+    problems = []
+    for hook_name, caller in vars(manager.hook).items():
+        if hook_name.startswith("_") or caller.has_spec():
+            continue
+        for impl in caller.get_hookimpls():
+            if impl.optionalhook:
+                continue
+            close = difflib.get_close_matches(hook_name, known, n=1)
+            hint = f"did you mean {close[0]!r}?" if close else f"the hooks are: {', '.join(known)}"
+            problems.append(f"plugin {impl.plugin_name}: unknown hook {hook_name!r} ({hint})")
+    if problems:
+        raise PluginStartupError("; ".join(problems))
+    manager.check_pending()  # nothing left for it to find; kept so pluggy's own rule is enforced too
+
+
+def _trace_direct_calls(manager: pluggy.PluginManager) -> None:
+    """Trace calls made through ``manager.hook.NAME(...)`` (the registry's own calls trace themselves)."""
+
+    def before(hook_name: str, impls: list, kwargs: dict) -> None:
+        plugins = ", ".join(impl.plugin_name for impl in impls) or "no plugin"
+        print(
+            f"deixis: trace: {plugins}: {hook_name}({_show(kwargs)})", file=sys.stderr, flush=True
+        )
+
+    def after(outcome: Any, hook_name: str, impls: list, kwargs: dict) -> None:
+        if outcome.exception is not None:
+            print(
+                f"deixis: trace: {hook_name} raised {outcome.exception!r}",
+                file=sys.stderr,
+                flush=True,
+            )
+
+    manager.add_hookcall_monitoring(before, after)
 
 
 def _load_entry_points(registry: Registry) -> None:
     for entry_point in metadata.entry_points(group=PROJECT):
         dist = entry_point.dist
         label = dist.metadata["Name"] if dist is not None else entry_point.name
+        if registry.manager.has_plugin(label):  # a second entry point of the same distribution
+            label = f"{label}:{entry_point.name}"
         try:
             module = entry_point.load()
         except Exception as exc:  # a broken third-party plugin is skipped, not fatal
-            registry.failures.append(PluginFailure(label, f"failed to import ({exc!r}); skipped"))
+            registry.failures.append(
+                PluginFailure(label, f"failed to import {entry_point.value!r} ({exc!r}); skipped")
+            )
             continue
         if registry.manager.is_registered(module):
             continue
-        registry.manager.register(module, name=label)
-        registry.versions[label] = dist.version if dist is not None else _version_of_module(module)
+        _register(
+            registry,
+            module,
+            label,
+            dist.version if dist is not None else _version_of_module(module),
+        )
 
 
 _default: Registry | None = None
 
 
 def default_registry() -> Registry:
-    """The process-wide registry, built on first use."""
+    """The process-wide registry, built on first use; plugin failures are printed to stderr once."""
     global _default
     if _default is None:
         _default = build_registry()
+        for failure in _default.failures:
+            print(f"deixis: warning: {failure}", file=sys.stderr)
     return _default
