@@ -62,6 +62,30 @@ class InputSource:
         raise NotImplementedError
 
 
+class TextChannel:
+    """Text turns handed over by a front end (the TUI's chat box), read by the ``text`` source.
+
+    Iterating blocks until a turn is put or the channel is closed.
+    """
+
+    _CLOSED = object()
+
+    def __init__(self) -> None:
+        import queue
+
+        self._queue: queue.SimpleQueue = queue.SimpleQueue()
+
+    def put(self, text: str) -> None:
+        self._queue.put(text)
+
+    def close(self) -> None:
+        self._queue.put(self._CLOSED)
+
+    def __iter__(self):
+        while (item := self._queue.get()) is not self._CLOSED:
+            yield item
+
+
 def split_spec(spec: str) -> tuple[str, str | None]:
     """``wav:file.wav`` -> ('wav', 'file.wav'); ``mic`` -> ('mic', None)."""
     name, sep, argument = spec.partition(":")

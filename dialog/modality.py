@@ -56,9 +56,15 @@ class ChatCommand:
 
 
 class CompiledModality:
-    """A modality bound to one world and configuration. Subclass and override."""
+    """A modality bound to one world and configuration. Subclass and override.
+
+    ``depends_on_context`` is False for a modality whose observations do not depend
+    on the last question or its age; the planners then sample it once per desired
+    item and share the sample across the actions they compare.
+    """
 
     name: str = ""
+    depends_on_context: bool = True
 
     def likelihood(self, observations: Sequence[Observation], ctx: StepContext) -> np.ndarray:
         """``Pr(o | i_d = k)`` for every item k; ``observations`` are this step's, of the kinds read."""

@@ -14,7 +14,7 @@ from functools import cached_property
 import numpy as np
 
 from dialog.actions import PICK, WAIT, Action
-from dialog.context import BatchContext
+from dialog.context import BatchContext, StepContext
 from dialog.model import DialogModel
 
 
@@ -63,11 +63,18 @@ class Pomdp:
             r[start : start + self.n] = self.model.feedback[kind].reward
         return r
 
+    @property
+    def reward_correct(self) -> float:
+        return self.model.domain.actions.pick.reward_correct
+
+    @property
+    def reward_wrong(self) -> float:
+        return self.model.domain.actions.pick.reward_wrong
+
     @cached_property
     def pick_rewards(self) -> np.ndarray:
         """``P[a, i] = R(i_d = i, pick(a))``: +correct on the diagonal, wrong elsewhere."""
-        pick = self.model.domain.actions.pick
-        return np.where(np.eye(self.n, dtype=bool), pick.reward_correct, pick.reward_wrong)
+        return np.where(np.eye(self.n, dtype=bool), self.reward_correct, self.reward_wrong)
 
     @cached_property
     def reward_matrix(self) -> np.ndarray:
@@ -78,7 +85,9 @@ class Pomdp:
 
     def rewards(self, probs: np.ndarray) -> np.ndarray:
         """Expected immediate reward R(b, a) for each belief row (m, n) and action: (m, A)."""
-        return probs @ self.reward_matrix.T
+        r = np.broadcast_to(self.constant_rewards, (len(probs), len(self.actions))).copy()
+        r[:, self.picks] = probs * (self.reward_correct - self.reward_wrong) + self.reward_wrong
+        return r
 
     def duration(self, action: Action) -> float:
         if action.kind == WAIT:
@@ -123,6 +132,35 @@ class Pomdp:
         for modality in self.model.modalities.values():
             total *= modality.sample_likelihoods(items, batch, rng)
         return total
+
+    def sample_children(
+        self, probs: np.ndarray, batch: BatchContext, width: int, rng: np.random.Generator
+    ) -> tuple[np.ndarray, BatchContext]:
+        """Sampled posteriors after every non-terminal action: ``width`` per action and belief row.
+
+        For each belief row, ``width`` desired items ``i ~ b`` are drawn and shared by all
+        its actions (common random numbers), as are the samples of every modality that
+        does not depend on the question; the others are sampled per action. Returns the
+        normalised posteriors (m * A_nt * width, n), parent-major, and their contexts.
+        """
+        from plugins.solvers.sparse_sampling import sample_items
+
+        m, a_nt, n = len(probs), len(self.nonterminal), self.n
+        items = sample_items(probs, width, rng)  # (m * width,)
+        children = self.child_contexts(batch, width)
+        per_action_items = np.broadcast_to(items.reshape(m, 1, width), (m, a_nt, width)).reshape(-1)
+        shared_ctx = BatchContext.repeat(StepContext(), m * width, self.kinds)
+        likelihood = np.ones((m, a_nt, width, n))
+        for modality in self.model.modalities.values():
+            if modality.depends_on_context:
+                likelihood *= modality.sample_likelihoods(per_action_items, children, rng).reshape(m, a_nt, width, n)
+            else:
+                likelihood *= modality.sample_likelihoods(items, shared_ctx, rng).reshape(m, 1, width, n)
+        posterior = (probs[:, None, None, :] * likelihood).reshape(-1, n)
+        total = posterior.sum(axis=1, keepdims=True)
+        parents = np.broadcast_to(probs[:, None, None, :], (m, a_nt, width, n)).reshape(-1, n)
+        # an observation impossible under the belief (underflow) leaves the belief as it was
+        return np.where(total > 0, posterior / np.where(total > 0, total, 1.0), parents), children
 
 
 def compile_pomdp(model: DialogModel) -> Pomdp:

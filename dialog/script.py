@@ -31,8 +31,10 @@ class TurnResult:
 
 def run_script(model: DialogModel, turns: Sequence[str], policy=None, turn_seconds: float = 1.0) -> Iterator[TurnResult]:
     filt = BeliefFilter(model)
+    registry = model.registry
+    observer_errors = tuple(FilterError(f.plugin, f.message) for f in registry.notify("session_started", session=filt))
     now = 0.0
-    for turn in turns:
+    for index, turn in enumerate(turns, start=1):
         try:
             observations = parse_turn(turn, model.commands, model.world, time=now, source="script")
         except TextInputError as exc:
@@ -44,7 +46,11 @@ def run_script(model: DialogModel, turns: Sequence[str], policy=None, turn_secon
             decision = policy.decide(filt.belief, filt.context(now))
             action, values = decision.action, decision.values
             line = carry_out(model, filt, action, now)
-        yield TurnResult(turn, step.belief, action, values, plugin_errors=step.errors, carried_out=line)
+        record = {"step": index, "time": now, "belief": step.belief, "observations": observations, "action": action}
+        failures = registry.notify("step_completed", session=filt, step=record)
+        errors = observer_errors + step.errors + tuple(FilterError(f.plugin, f.message) for f in failures)
+        observer_errors = ()
+        yield TurnResult(turn, step.belief, action, values, plugin_errors=errors, carried_out=line)
         now += turn_seconds
 
 

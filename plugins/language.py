@@ -44,6 +44,8 @@ def base_words(observations: Sequence[Observation], world: World) -> list[str]:
 class UnigramLanguage(CompiledModality):
     """``Pr(l_b | i) = p_l Π p(w | i)``, ``p(w | i) = (1[w ∈ vocab(i)] + α) / (|vocab(i)| + α|words|)``."""
 
+    depends_on_context = False
+
     def __init__(self, config: LanguageConfig, world: World):
         self.world, self.p_l = world, config.p_l
         sizes = world.word_matrix.sum(axis=0)  # |vocab(i)|
@@ -104,6 +106,8 @@ class PragmaticLanguage(CompiledModality):
     every utterance of one to ``max_words`` words, words with the same referents
     counting once since they make the same utterance vector (MODEL.md §3.2).
     """
+
+    depends_on_context = False
 
     def __init__(self, config: LanguageConfig, world: World):
         self.world, self.p_l, self.alpha, self.theta = world, config.p_l, config.alpha, config.theta

@@ -69,8 +69,11 @@ class CompiledRay(CompiledModality):
         self.config, self.world, self.kind = config, world, kind
         self.positions = world.positions
         self.origin = ray_origin(world, config.origin)
+        to_items = self.positions - self.origin
+        self.unit_to_items = to_items / np.linalg.norm(to_items, axis=1, keepdims=True)  # from the sampling origin
         self.log_gauss_norm = -np.log(config.sigma) - LOG_SQRT_2PI
         self._bank: np.ndarray | None = None
+        self.depends_on_context = config.ignore_after_question_s > 0
 
     def _ignored(self, ctx: StepContext) -> bool:
         return ctx.since_question < self.config.ignore_after_question_s
@@ -97,28 +100,37 @@ class CompiledRay(CompiledModality):
     def sample(self, item: int, ctx: StepContext, rng: np.random.Generator) -> list[Observation]:
         if rng.random() >= self.config.p_g:
             return []
-        direction = perturb((self.positions[item] - self.origin)[None, :], self.config.sigma, rng)[0]
+        direction = perturb(self.unit_to_items[item][None, :], self.config.sigma, rng)[0]
         return [ray(self.kind, self.origin, direction)]
 
     def sample_likelihoods(self, items: np.ndarray, batch: BatchContext, rng: np.random.Generator) -> np.ndarray:
-        """Rows drawn from a bank of ``BANK`` sampled rays per item, made once (planners are hot)."""
-        if self._bank is None:
-            self._bank = self._make_bank(np.random.default_rng(0))
-        rows = self._bank[items, rng.integers(0, self.BANK, len(items))]
-        ignored = batch.since < self.config.ignore_after_question_s
-        return np.where(ignored[:, None], 1.0, rows)
+        """Likelihood rows of sampled rays (or of "no ray", with probability 1 - p_g).
+
+        With few items, rows come from a bank of ``BANK`` rays per item made once (the
+        planners call this in their inner loop); with many, rays are drawn afresh, since
+        a bank would hold n × BANK × n numbers.
+        """
+        rows = np.ones((len(items), self.world.n))
+        seen = batch.since >= self.config.ignore_after_question_s
+        if self.world.n <= self.BANK_MAX_ITEMS:
+            if self._bank is None:
+                bank_items = np.repeat(np.arange(self.world.n), self.BANK)
+                self._bank = self._draw(bank_items, np.random.default_rng(0)).reshape(self.world.n, self.BANK, -1)
+            rows[seen] = self._bank[items[seen], rng.integers(0, self.BANK, int(seen.sum()))]
+        else:
+            rows[seen] = self._draw(items[seen], rng)
+        return rows
 
     BANK = 512
+    BANK_MAX_ITEMS = 24
 
-    def _make_bank(self, rng: np.random.Generator) -> np.ndarray:
-        """(n, BANK, n) likelihood rows of rays sampled for each desired item, with p_g's "no ray"."""
-        n, c = self.world.n, self.config
-        items = np.repeat(np.arange(n), self.BANK)
-        directions = perturb(self.positions[items] - self.origin, c.sigma, rng)
-        angles = angles_to_items(np.broadcast_to(self.origin, (len(items), 3)), directions, self.positions)
+    def _draw(self, items: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        c = self.config
+        directions = perturb(self.unit_to_items[items], c.sigma, rng)  # unit vectors
+        angles = np.arccos(np.clip(directions @ self.unit_to_items.T, -1.0, 1.0))  # all rays share the origin
         rows = np.exp(self._log_rays(angles))
         pointed = rng.random(len(items)) < c.p_g
-        return np.where(pointed[:, None], rows, 1.0 - c.p_g).reshape(n, self.BANK, n)
+        return np.where(pointed[:, None], rows, 1.0 - c.p_g)
 
 
 def target_command(kind: str, start: str, noun: str) -> ChatCommand:
@@ -138,6 +150,8 @@ def target_command(kind: str, start: str, noun: str) -> ChatCommand:
         except ValueError:
             target = world.positions[world.index(args[0])]
             used = 1
+        if not np.all(np.isfinite(target)):  # "nan" and "1e999" parse as floats
+            raise ChatCommandError(f"/{noun} needs a finite point, not {' '.join(args[:3])}")
         direction = target - origin
         if not np.any(direction):
             raise ChatCommandError(f"/{noun} at the {start} itself has no direction")

@@ -1,7 +1,8 @@
 """Session events: one JSON object each, with an ``event`` field, in the log and in ``--json``.
 
 - ``session``: the settings (domain text, layout, policy, feedback, modalities, rate, seed)
-- ``trial``: a trial ``started``, or ended ``picked`` / ``timeout`` (with ``item``, ``desired``)
+- ``trial``: a trial ``started``, or ended ``picked`` / ``timeout`` / ``abandoned`` (a new
+  trial asked for by the front end), with the picked ``item``
 - ``observation``: an observation with its time, source and the step that consumed it
 - ``belief``: the belief after a step: ``{"ITEM_ID": probability, ...}``
 - ``action``: a decision, ``{"kind": ..., "item": ...}`` with every action's value and the

@@ -82,6 +82,15 @@ class Session:
         self.busy_until = 0.0
         self.trials_done = 0
         self._threads: list[threading.Thread] = []
+        self._new_trial = threading.Event()
+
+    def request_new_trial(self) -> None:
+        """Abandon the trial under way at the next step and start a new one (thread-safe)."""
+        self._new_trial.set()
+
+    def stop(self) -> None:
+        """End the session at the next step (thread-safe)."""
+        self.stop_event.set()
 
     # events -------------------------------------------------------------------
     def emit(self, record: dict[str, Any]) -> None:
@@ -142,6 +151,10 @@ class Session:
 
     def step(self, now: float) -> None:
         """One step of the loop at time ``now`` (seconds since the session started)."""
+        if self._new_trial.is_set():
+            self._new_trial.clear()
+            self._end_trial(now, "abandoned", None)
+            self._start_trial(now)
         observations = self._drain()
         self.step_index += 1
         step = self.step_index

@@ -5,7 +5,9 @@
 each of the ``n`` (width) samples draws ``i ~ b`` and an observation ``o ~ O(· | i, q')``
 and ``b'_k ∝ O(o | ·, q') b`` exactly; ``V_1(b) = max_a R(b, a)``. FETCH used d = 2,
 n = 10. Every level of the tree is expanded as one array operation: all beliefs of a
-level, all their non-terminal actions and all their samples at once.
+level, all their non-terminal actions and all their samples at once. The actions of a
+node share their samples of i and of the question-independent modalities (common
+random numbers), which makes their comparison less noisy at no cost.
 """
 
 from __future__ import annotations
@@ -38,22 +40,33 @@ class SparseSamplingPolicy(Policy):
         self.pomdp, self.depth, self.width, self.rng = pomdp, depth, width, rng
 
     def q_values(self, probs: np.ndarray, batch: BatchContext, depth: int) -> np.ndarray:
-        """Q_depth(b, a) for each belief row (m, n): (m, A)."""
+        """Q_depth(b, a) for each belief row (m, n): (m, A). Used at the root only."""
         p = self.pomdp
         q = p.rewards(probs)
-        if depth <= 1:
-            return q
-        m, n, a_nt, w = len(probs), p.n, len(p.nonterminal), self.width
-        parents = np.repeat(probs, a_nt * w, axis=0) if a_nt * w > 1 else probs
-        items = sample_items(probs, a_nt * w, self.rng)
-        children_ctx = p.child_contexts(batch, w)
-        posterior = parents * p.sample_likelihoods(items, children_ctx, self.rng)
-        total = posterior.sum(axis=1, keepdims=True)
-        # an observation impossible under the belief (underflow) leaves the belief as it was
-        posterior = np.where(total > 0, posterior / np.where(total > 0, total, 1.0), parents)
-        child_v = self.q_values(posterior, children_ctx, depth - 1).max(axis=1)
-        q[:, p.nonterminal] += p.discount * child_v.reshape(m, a_nt, w).mean(axis=2)
+        if depth > 1:
+            q[:, p.nonterminal] += p.discount * self._expected_child_values(probs, batch, depth)
         return q
+
+    def values(self, probs: np.ndarray, batch: BatchContext, depth: int) -> np.ndarray:
+        """V_depth(b) = max_a Q_depth(b, a) for each belief row, without forming all of Q.
+
+        The picks' rewards are ``b_i (R_correct - R_wrong) + R_wrong``, every other
+        action's is a constant, so the best pick is the top belief's.
+        """
+        p = self.pomdp
+        best_pick = probs.max(axis=1) * (p.reward_correct - p.reward_wrong) + p.reward_wrong
+        rest = p.constant_rewards[p.nonterminal]
+        if depth <= 1:
+            return np.maximum(best_pick, rest.max())
+        future = rest[None, :] + p.discount * self._expected_child_values(probs, batch, depth)
+        return np.maximum(best_pick, future.max(axis=1))
+
+    def _expected_child_values(self, probs: np.ndarray, batch: BatchContext, depth: int) -> np.ndarray:
+        """For each belief row and non-terminal action, the mean V_{depth-1} of its sampled
+        posteriors: (m, A_nt). The whole level is one batch of m * A_nt * width rows."""
+        m, a_nt = len(probs), len(self.pomdp.nonterminal)
+        posterior, children = self.pomdp.sample_children(probs, batch, self.width, self.rng)
+        return self.values(posterior, children, depth - 1).reshape(m, a_nt, self.width).mean(axis=2)
 
     def decide(self, belief: Belief, ctx: StepContext) -> Decision:
         batch = BatchContext.repeat(ctx, 1, self.pomdp.kinds)

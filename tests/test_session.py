@@ -1,0 +1,133 @@
+"""The live session: timed text turns, the log, replay, a killed run, bad input."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from dialog.commands import main
+from dialog.commands.run import run_headless
+from dialog.session.log import read_log
+from dialog.session.replay import replay
+from dialog.session.setup import SessionSettings
+
+ROOT = Path(__file__).resolve().parent.parent
+NO_GAZE = ["language", "response", "gesture"]
+
+
+def timed_turns(tmp_path, *lines):
+    path = tmp_path / "turns.txt"
+    path.write_text("\n".join(lines) + "\n")
+    return f"text:{path}"
+
+
+def events_of(path, kind):
+    return [e for e in read_log(path)[0] if e["event"] == kind]
+
+
+def test_a_headless_run_driven_by_timed_turns(tmp_path):
+    log = tmp_path / "session.jsonl"
+    source = timed_turns(tmp_path, "@0.1 the glass", "@1.2 no")
+    settings = SessionSettings("pvd", modalities=NO_GAZE, inputs=[source], trials=1, rate_hz=20)
+    assert run_headless(settings, log=str(log)) == 0
+    actions = [e["action"] for e in events_of(log, "action") if e["action"]["kind"] != "wait"]
+    assert actions[0]["kind"] == "highlight" and actions[0]["item"] in {"glass_1", "glass_2"}
+    other = ({"glass_1", "glass_2"} - {actions[0]["item"]}).pop()
+    assert actions[-1] == {"kind": "pick", "item": other}
+    trials = [e for e in events_of(log, "trial") if e["status"] == "picked"]
+    assert len(trials) == 1 and trials[0]["item"] == other
+    # observations arrive at their times and land in the next step (20 Hz: within 50 ms + slack)
+    first = events_of(log, "observation")[0]
+    assert 0.1 <= first["observation"]["time"] <= first["t"] <= first["observation"]["time"] + 0.2
+    assert events_of(log, "end")[0]["reason"] == "trials"
+
+
+def test_replay_of_a_live_log_matches_every_step(tmp_path):
+    log = tmp_path / "session.jsonl"
+    source = timed_turns(tmp_path, "@0.1 marker /point marker_2", "@0.6 /gaze marker_3", "@1.0 no")
+    settings = SessionSettings("pvd", inputs=[source], trials=1, rate_hz=20, seed=7)
+    run_headless(settings, log=str(log))
+    result = replay(str(log))
+    assert result.ok, result.mismatch
+    assert result.steps == len(events_of(log, "belief")) and result.decisions == len(events_of(log, "action"))
+
+
+def test_replay_names_the_first_step_that_differs(tmp_path, capsys):
+    log = tmp_path / "session.jsonl"
+    settings = SessionSettings("pvd", inputs=[timed_turns(tmp_path, "@0.1 the duck")], trials=1, rate_hz=20)
+    run_headless(settings, log=str(log))
+    lines = log.read_text().splitlines()
+    for index, line in enumerate(lines):
+        record = json.loads(line)
+        if record["event"] == "observation":
+            record["observation"]["data"]["words"] = ["glass"]
+            lines[index] = json.dumps(record)
+            break
+    log.write_text("\n".join(lines) + "\n")
+    assert main(["replay", str(log)]) == 1
+    assert "belief differs" in capsys.readouterr().out
+
+
+def test_a_killed_run_leaves_a_log_that_replays(tmp_path):
+    log = tmp_path / "killed.jsonl"
+    source = timed_turns(tmp_path, "@0.2 the marker", "@0.7 /point marker_2", "@60 never said")
+    command = [sys.executable, str(ROOT / "cli.py"), "run", "pvd", "--headless", "--json", "--input", source, "--log", str(log)]
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 20
+    while time.time() < deadline and not (log.exists() and '"gesture"' in log.read_text()):
+        time.sleep(0.1)
+    time.sleep(0.3)
+    os.kill(process.pid, signal.SIGKILL)
+    process.wait()
+    with log.open("a") as handle:  # as if killed in the middle of a line
+        handle.write('{"event": "belief", "step": 99')
+    events, problems = read_log(log)
+    assert problems and problems[-1].line == len(log.read_text().splitlines())
+    assert not any(e["event"] == "end" for e in events)
+    result = replay(str(log))
+    assert result.ok, result.mismatch
+    assert result.steps == len([e for e in events if e["event"] == "belief"]) > 3
+
+
+def test_bad_turns_are_reported_and_the_session_goes_on(tmp_path):
+    log = tmp_path / "session.jsonl"
+    source = timed_turns(tmp_path, "@0.1 /point cup", "@0.2 /wave", "@0.3 duck /point duck")
+    settings = SessionSettings("pvd", inputs=[source], trials=1, rate_hz=20)
+    assert run_headless(settings, log=str(log)) == 0
+    errors = [e["message"] for e in events_of(log, "error")]
+    assert any("unknown item 'cup'" in m for m in errors) and any("unknown command /wave" in m for m in errors)
+    assert [e["item"] for e in events_of(log, "trial") if e["status"] == "picked"] == ["duck"]
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["run", "pvd", "--headless", "--input", "radio"], "unknown input 'radio'"),
+        (["run", "pvd", "--headless", "--input", "text:/no/such/file"], "cannot read the file"),
+        (["run", "pvd", "--headless", "--input", "wav:/no/such.wav"], "no such file"),
+        (["run", "nowhere.yaml", "--headless"], "no such file"),
+        (["run", "pvd", "--headless", "--layout", "moon"], "unknown layout 'moon'"),
+        (["replay", "/no/such/log.jsonl"], "cannot read the log"),
+    ],
+)
+def test_bad_options_get_one_line(argv, message, capsys):
+    assert main(argv) == 1
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+
+
+def test_stdin_text_source_ends_at_eof():
+    command = [sys.executable, str(ROOT / "cli.py"), "run", "pvd", "--headless", "--json", "--rate", "40"]
+    done = subprocess.run(command, input="duck /point duck\n", capture_output=True, text=True, timeout=30)
+    assert done.returncode == 0, done.stderr
+    events = [json.loads(line) for line in done.stdout.splitlines()]
+    picked = [e for e in events if e["event"] == "trial" and e["status"] == "picked"]
+    assert picked and picked[0]["item"] == "duck"
+    assert events[-1]["event"] == "end" and events[-1]["reason"] == "end of input"
