@@ -7,6 +7,7 @@ belief never underflows, never goes NaN and always sums to 1: an item pushed to
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -17,12 +18,23 @@ class ImpossibleEvidence(ValueError):
     """Every item has probability zero after an observation; the belief is kept."""
 
 
+class InvalidEvidence(ValueError):
+    """A log-likelihood with NaN or +inf in it: a bug in whatever computed it."""
+
+
 def _normalise_log(log: np.ndarray) -> np.ndarray:
-    top = np.max(log)
-    if not np.isfinite(top):
-        raise ImpossibleEvidence("the observation has probability zero for every item")
-    shifted = log - top
-    return shifted - np.log(np.sum(np.exp(shifted)))
+    """``log - logsumexp(log)``, shifted by the maximum so that nothing overflows or underflows.
+
+    ``log`` must be a fresh array: it is normalised in place and returned.
+    """
+    top = float(log.max())  # NaN and +inf propagate to the maximum
+    if not math.isfinite(top):
+        if top == -math.inf:
+            raise ImpossibleEvidence("the observation has probability zero for every item")
+        raise InvalidEvidence(f"the log-likelihood has {'NaN' if math.isnan(top) else '+inf'} in it")
+    log -= top
+    log -= math.log(np.exp(log).sum())
+    return log
 
 
 @dataclass(frozen=True, eq=False)

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from dialog.belief import Belief, ImpossibleEvidence
+from dialog.belief import Belief, ImpossibleEvidence, InvalidEvidence
 from dialog.context import Question, StepContext
 from dialog.modality import CompiledModality
 from dialog.model import DialogModel
@@ -78,45 +78,86 @@ class BeliefFilter:
         return StepContext(self.question, now - self.question_time if self.question else float("inf"))
 
     def step(self, observations: Sequence[Observation], now: float = 0.0) -> StepResult:
+        """Time update, then the measurement update with every modality's log-likelihood.
+
+        The hot path checks only each vector's shape; NaN and +inf show in the sum (they
+        propagate through it), and only then is each modality's vector looked at to find
+        and disable the culprit. Linear (third-party) likelihoods are checked one by one.
+        """
         errors: list[FilterError] = []
-        belief = self.belief
-        if not self.model.transition.identity:
-            belief = belief.predicted(self.model.transition.predict)
+        belief = self._predicted(self.belief, errors)
         ctx = self.context(now)
-        total = np.zeros(self.model.world.n)
+        n = self.model.world.n
+        reads = self.model.reads
         read: set[str] = set()
+        parts: list[tuple[str, np.ndarray]] = []
+        total = None
         for name, modality in self.model.modalities.items():
-            kinds = self.model.reads[name]
+            kinds = reads[name]
             read.update(kinds)
             if name in self.disabled:
                 continue
             mine = [o for o in observations if o.kind in kinds]
             try:
-                values = self._log_likelihood(modality, mine, ctx)
+                values = self._log_likelihood(modality, mine, ctx, n)
             except Exception as exc:  # a plugin's bug: report it and go on without it
-                errors.append(FilterError(name, f"raised {exc!r}; modality disabled"))
-                self.disabled.add(name)
+                self._disable(name, f"raised {exc!r}", errors)
                 continue
             if isinstance(values, str):
-                errors.append(FilterError(name, f"{values}; modality disabled"))
-                self.disabled.add(name)
+                self._disable(name, values, errors)
                 continue
-            total += values
-        try:
-            belief = belief.updated(total)
-        except ImpossibleEvidence as exc:
-            errors.append(FilterError("filter", f"{exc}; observation ignored"))
+            parts.append((name, values))
+            total = values if total is None else total + values
+        if total is not None:
+            belief = self._updated(belief, total, parts, errors)
         self.belief = belief
         ignored = tuple(o for o in observations if o.kind not in read)
         return StepResult(belief, tuple(errors), ignored)
 
-    def _log_likelihood(self, modality, observations, ctx) -> np.ndarray | str:
-        n = self.model.world.n
-        own_log = type(modality).log_likelihood is not _base_log_likelihood
-        if own_log:
+    def _disable(self, name: str, problem: str, errors: list[FilterError]) -> None:
+        errors.append(FilterError(name, f"{problem}; modality disabled"))
+        self.disabled.add(name)
+
+    def _predicted(self, belief: Belief, errors: list[FilterError]) -> Belief:
+        """The time update; a transition plugin that fails is reported and skipped from then on."""
+        transition = self.model.transition
+        name = self.model.domain.transition.name
+        if transition.identity or name in self.disabled:
+            return belief
+        try:
+            return belief.predicted(transition.predict)
+        except Exception as exc:
+            errors.append(FilterError(name, f"time update failed ({exc!r}); transition disabled"))
+            self.disabled.add(name)
+            return belief
+
+    def _updated(self, belief: Belief, total: np.ndarray, parts, errors: list[FilterError]) -> Belief:
+        try:
+            return belief.updated(total)
+        except ImpossibleEvidence as exc:
+            errors.append(FilterError("filter", f"{exc}; observation ignored"))
+            return belief
+        except InvalidEvidence:
+            pass
+        # NaN or +inf somewhere: find the modalities that returned it, then go on without them
+        good = []
+        for name, values in parts:
+            problem = check_likelihood(values, len(total), log=True)
+            if problem:
+                self._disable(name, problem, errors)
+            else:
+                good.append(values)
+        if not good:
+            return belief
+        return self._updated(belief, np.sum(good, axis=0), [], errors)
+
+    def _log_likelihood(self, modality, observations, ctx, n: int) -> np.ndarray | str:
+        """A modality's log-likelihood vector, or why it is unusable (its shape; NaN is found later)."""
+        if type(modality).log_likelihood is not _base_log_likelihood:
             values = modality.log_likelihood(observations, ctx)
-            problem = check_likelihood(values, n, log=True)
-            return problem if problem else np.asarray(values, dtype=float)
+            if not isinstance(values, np.ndarray) or values.dtype.kind != "f":
+                values = np.asarray(values, dtype=float)
+            return values if values.shape == (n,) else f"returned shape {values.shape}, expected ({n},)"
         values = modality.likelihood(observations, ctx)
         problem = check_likelihood(values, n, log=False)
         if problem:

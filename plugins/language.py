@@ -41,6 +41,22 @@ def base_words(observations: Sequence[Observation], world: World) -> list[str]:
     return [w for w in words_of(observations) if w in world.word_index and w not in response]
 
 
+def base_word_rows(world: World) -> dict[str, int]:
+    """Word -> row of the word matrix, for the words that may be in l_b (not response words)."""
+    response = world.positive_words | world.negative_words
+    return {w: k for w, k in world.word_index.items() if w not in response}
+
+
+def _rows_of(observations: Sequence[Observation], rows: dict[str, int]) -> list[int]:
+    """The rows of the base utterance's words, in order (as ``base_words``, without the strings)."""
+    return [rows[w] for o in observations if o.kind == "speech" for w in o.data.get("words", ()) if w in rows]
+
+
+def _frozen(array: np.ndarray) -> np.ndarray:
+    array.setflags(write=False)
+    return array
+
+
 class UnigramLanguage(CompiledModality):
     """``Pr(l_b | i) = p_l Π p(w | i)``, ``p(w | i) = (1[w ∈ vocab(i)] + α) / (|vocab(i)| + α|words|)``."""
 
@@ -52,13 +68,23 @@ class UnigramLanguage(CompiledModality):
         self.word_probs = (world.word_matrix + config.alpha) / (sizes + config.alpha * len(world.vocabulary))
         self.log_word_probs = np.log(self.word_probs)  # (V, n)
         self._cumulative = np.cumsum(self.word_probs, axis=0)
+        # compiled once for log_likelihood: the rows of l_b's words, read-only constant vectors
+        self._rows = base_word_rows(world)
+        with np.errstate(divide="ignore"):
+            self._log_p_l = float(np.log(config.p_l))
+        self._log_first = _frozen(self._log_p_l + self.log_word_probs)  # p_l times a first word
+        self._none = _frozen(np.full(world.n, np.log1p(-config.p_l) if config.p_l < 1 else -np.inf))
 
     def log_likelihood(self, observations: Sequence[Observation], ctx: StepContext) -> np.ndarray:
-        words = base_words(observations, self.world)
-        if not words:
-            return np.full(self.world.n, np.log1p(-self.p_l) if self.p_l < 1 else -np.inf)
-        rows = [self.world.word_index[w] for w in words]
-        return np.log(self.p_l) + self.log_word_probs[rows].sum(axis=0)
+        rows = _rows_of(observations, self._rows)
+        if not rows:
+            return self._none
+        if len(rows) > 4:  # a long utterance: one gather and one sum
+            return self._log_p_l + self.log_word_probs[rows].sum(axis=0)
+        log = self._log_first[rows[0]]
+        for row in rows[1:]:
+            log = log + self.log_word_probs[row]
+        return log
 
     def sample(self, item: int, ctx: StepContext, rng: np.random.Generator) -> list[Observation]:
         if rng.random() >= self.p_l:

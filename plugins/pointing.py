@@ -5,7 +5,9 @@
 (eq. 4.7, 7.9, 7.10); a ray more than ``threshold`` from every item is no gesture
 (4.3.2, eq. 3.5). Several rays in one step (chapter 3's two arms) are independent
 (eq. 3.2). Gaze is the same model, ignored for ``ignore_after_question_s`` after the
-robot asks (gaze is drawn to the referenced item, 7.3.2).
+robot asks (gaze is drawn to the referenced item, 7.3.2). A ray with no usable direction
+or origin (zero length, NaN: a tracker's bad frame) is no ray, not a reason to disable
+the modality.
 
 Sampling (the planners, the simulated person): with probability p_g a ray from the
 configured origin whose angle to the true direction is ``|N(0, σ²)|``, turned about
@@ -14,6 +16,7 @@ it by a uniform angle. The planners draw from a bank of such rays made once per 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import Literal
 
@@ -22,9 +25,15 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from dialog import hookimpl
 from dialog.context import BatchContext, StepContext
-from dialog.modality import ChatCommand, ChatCommandError, CompileContext, CompiledModality, Modality
+from dialog.modality import (
+    ChatCommand,
+    ChatCommandError,
+    CompileContext,
+    CompiledModality,
+    Modality,
+)
 from dialog.observation import Observation, ray
-from dialog.world import World, angles_to_items
+from dialog.world import World
 
 LOG_SQRT_2PI = 0.5 * np.log(2 * np.pi)
 
@@ -64,6 +73,19 @@ def perturb(directions: np.ndarray, sigma: float, rng: np.random.Generator) -> n
     return np.cos(theta) * d + np.sin(theta) * (np.cos(phi) * u + np.sin(phi) * v)
 
 
+def _unit_rows(vectors: np.ndarray) -> np.ndarray:
+    return vectors / np.linalg.norm(vectors, axis=1, keepdims=True)
+
+
+def _person_points(world: World) -> list[np.ndarray]:
+    return [p for p in (world.head, world.hand, world.elbow) if p is not None]
+
+
+def _frozen(array: np.ndarray) -> np.ndarray:
+    array.setflags(write=False)
+    return array
+
+
 class CompiledRay(CompiledModality):
     def __init__(self, config: RayConfig, world: World, kind: str):
         self.config, self.world, self.kind = config, world, kind
@@ -74,6 +96,15 @@ class CompiledRay(CompiledModality):
         self.log_gauss_norm = -np.log(config.sigma) - LOG_SQRT_2PI
         self._bank: np.ndarray | None = None
         self.depends_on_context = config.ignore_after_question_s > 0
+        # compiled once for log_likelihood: unit vectors to the items from the person's head, hand
+        # and elbow (where rays start), the constants of the Gaussian, read-only constant rows
+        self._units = {tuple(map(float, o)): _unit_rows(self.positions - o) for o in _person_points(world)}
+        self._log_peak = float(np.log(config.p_g)) + self.log_gauss_norm if config.p_g > 0 else -np.inf
+        self._half_precision = 1.0 / (2.0 * config.sigma**2)
+        # every item more than ``threshold`` away <=> every cosine below cos(threshold)
+        self._far_cos = float(np.cos(config.threshold)) if config.threshold < np.pi else -np.inf
+        self._none = _frozen(np.full(world.n, np.log1p(-config.p_g) if config.p_g < 1 else -np.inf))
+        self._ignore = _frozen(np.zeros(world.n))
 
     def _ignored(self, ctx: StepContext) -> bool:
         return ctx.since_question < self.config.ignore_after_question_s
@@ -87,15 +118,40 @@ class CompiledRay(CompiledModality):
         return np.where(far, none, gesture)
 
     def log_likelihood(self, observations: Sequence[Observation], ctx: StepContext) -> np.ndarray:
-        n, c = self.world.n, self.config
         if self._ignored(ctx):
-            return np.zeros(n)
+            return self._ignore
         if not observations:
-            return np.full(n, np.log1p(-c.p_g) if c.p_g < 1 else -np.inf)
-        origins = np.array([o.data["origin"] for o in observations], dtype=float)
-        directions = np.array([o.data["direction"] for o in observations], dtype=float)
-        angles = angles_to_items(origins, directions, self.positions)
-        return self._log_rays(angles).sum(axis=0)
+            return self._none
+        total = None
+        for observation in observations:  # several rays (two arms) multiply, eq. 3.2
+            log = self._log_ray(observation.data["origin"], observation.data["direction"])
+            total = log if total is None else total + log
+        return total
+
+    def _log_ray(self, origin: Sequence[float], direction: Sequence[float]) -> np.ndarray:
+        """One ray's log-likelihood row. A ray with no usable direction or origin (zero, NaN) is no ray."""
+        dx, dy, dz = direction
+        length = math.hypot(dx, dy, dz)
+        if not 0.0 < length < math.inf:
+            return self._none
+        units = self._units.get(tuple(origin))  # a float and a numpy float of one value hash alike
+        if units is None:  # a ray from anywhere else (a tracked skeleton)
+            start = np.asarray(origin, dtype=float)
+            if not np.all(np.isfinite(start)):
+                return self._none
+            units = _unit_rows(self.positions - start)
+        cos = units.dot((dx / length, dy / length, dz / length))
+        top = cos.max()
+        if top < self._far_cos:
+            return self._none  # more than the threshold from every item: no gesture (4.3.2)
+        np.maximum(cos, -1.0, out=cos)  # rounding may put a cosine a hair outside [-1, 1]
+        if top > 1.0:
+            np.minimum(cos, 1.0, out=cos)
+        theta = np.arccos(cos, out=cos)
+        theta *= theta  # in place from here: log p_g N(θ; 0, σ²) = log_peak - θ² / (2σ²)
+        theta *= -self._half_precision
+        theta += self._log_peak
+        return theta
 
     def sample(self, item: int, ctx: StepContext, rng: np.random.Generator) -> list[Observation]:
         if rng.random() >= self.config.p_g:

@@ -16,7 +16,7 @@ kind's interpretation ``Pr(k | j)`` (exact for point and highlight). With
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -37,6 +37,18 @@ class ResponseConfig(BaseModel):
     p_rc: float = Field(0.999, ge=0.0, le=1.0, description="pvd: probability that a response is right.")
 
 
+class _AnswerRows(NamedTuple):
+    yes: np.ndarray  # log Pr(positive | i_d, q)
+    no: np.ndarray  # log Pr(negative | i_d, q)
+    first_yes: np.ndarray  # with FETCH's log p_l added (0 for PVD)
+    first_no: np.ndarray
+
+
+def _frozen(array: np.ndarray) -> np.ndarray:
+    array.setflags(write=False)
+    return array
+
+
 class CompiledResponse(CompiledModality):
     def __init__(self, config: ResponseConfig, context: CompileContext):
         self.config, self.world = config, context.world
@@ -49,6 +61,19 @@ class CompiledResponse(CompiledModality):
             else:
                 self.yes[kind] = config.p_r * (r * config.p_rc + (1 - r) * (1 - config.p_rc))
         self._tables: dict[tuple[str, ...], np.ndarray] = {}
+        # for log_likelihood: the log rows of the answers to each question asked, made on first
+        # use (a full table would be n × n per kind and per answer), and read-only constants
+        self._answer_rows: dict[tuple[str | None, int], _AnswerRows] = {}
+        with np.errstate(divide="ignore"):
+            self._log_p_l = float(np.log(config.p_l)) if config.model == "fetch" else 0.0
+        p_none = config.p_l if config.model == "fetch" else config.p_r
+        self._none = _frozen(np.full(self.world.n, np.log1p(-p_none) if p_none < 1 else -np.inf))
+
+    def _negative(self, p_pos):
+        """Pr(negative | ·) from Pr(positive | ·): 1 - p (fetch, per word), p_r - p (pvd)."""
+        if self.config.model == "fetch":
+            return 1.0 - p_pos
+        return np.maximum(self.config.p_r - p_pos, 0.0)  # never a rounding error below zero
 
     def _yes(self, ctx: StepContext) -> np.ndarray | None:
         """Pr(positive | i_d) for every item, or None when no question is pending."""
@@ -66,32 +91,42 @@ class CompiledResponse(CompiledModality):
         return [w in pos for w in words_of(observations) if w in pos or w in neg]
 
     def log_likelihood(self, observations: Sequence[Observation], ctx: StepContext) -> np.ndarray:
-        n, c = self.world.n, self.config
         answers = self._polarities(observations)
-        yes = self._yes(ctx)
-        p_pos = np.full(n, self._unasked()) if yes is None else yes
-        if c.model == "fetch":
-            if not answers:
-                return np.full(n, np.log1p(-c.p_l) if c.p_l < 1 else -np.inf)
-            k, m = sum(answers), len(answers) - sum(answers)
-            with np.errstate(divide="ignore"):  # only words said are factors: 0 · log(0) is not NaN
-                log = np.full(n, np.log(c.p_l))
-                if k:
-                    log = log + k * np.log(p_pos)
-                if m:
-                    log = log + m * np.log1p(-p_pos)
-            return log
         if not answers:
-            return np.full(n, np.log1p(-c.p_r) if c.p_r < 1 else -np.inf)
-        with np.errstate(divide="ignore"):
-            return np.log(p_pos if answers[-1] else c.p_r - p_pos)
+            return self._none
+        rows = self._rows(ctx)
+        if self.config.model == "pvd":
+            return rows.yes if answers[-1] else rows.no  # a step's response is its last answer word
+        # fetch (eq. 4.6): p_l Π p(u); only the words said are factors, so 0 · log(0) never appears
+        k = sum(answers)
+        m = len(answers) - k
+        log = rows.first_yes if k else rows.first_no
+        more_yes, more_no = (k - 1, m) if k else (0, m - 1)
+        if more_yes:
+            log = log + more_yes * rows.yes
+        if more_no:
+            log = log + more_no * rows.no
+        return log
+
+    def _rows(self, ctx: StepContext) -> _AnswerRows:
+        """The log rows of the answers for the question pending (the same for every item if none)."""
+        q = ctx.question
+        key = (q.kind, q.item) if q is not None and q.kind in self.yes else (None, 0)
+        rows = self._answer_rows.get(key)
+        if rows is None:
+            p_pos = self.yes[key[0]][key[1]] if key[0] is not None else np.full(self.world.n, self._unasked())
+            with np.errstate(divide="ignore"):
+                yes, no = np.log(p_pos), np.log(self._negative(p_pos))
+            rows = _AnswerRows(*(_frozen(r) for r in (yes, no, self._log_p_l + yes, self._log_p_l + no)))
+            self._answer_rows[key] = rows
+        return rows
 
     def _outcome_rows(self, p_pos: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Likelihood rows of a positive, a negative and no answer, given Pr(positive | i_d) rows."""
         c = self.config
         if c.model == "fetch":
             return c.p_l * p_pos, c.p_l * (1 - p_pos), np.full_like(p_pos, 1 - c.p_l)
-        return p_pos, c.p_r - p_pos, np.full_like(p_pos, 1 - c.p_r)
+        return p_pos, self._negative(p_pos), np.full_like(p_pos, 1 - c.p_r)
 
     def sample(self, item: int, ctx: StepContext, rng: np.random.Generator) -> list[Observation]:
         yes = self._yes(ctx)

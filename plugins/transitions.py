@@ -35,6 +35,9 @@ class StickyTransition(CompiledTransition):
 
     def __init__(self, stay: float, n: int):
         self.stay, self.n = stay, n
+        # nothing moves: say so, and the filter skips the round trip through probabilities,
+        # which would turn an item's exp(-5000) into a zero for good
+        self.identity = stay == 1.0 or n == 1
 
     def predict(self, probs: np.ndarray) -> np.ndarray:
         if self.n == 1:

@@ -1,0 +1,266 @@
+"""Belief updates per second: one ``BeliefFilter.step`` with all four modalities.
+
+    python benchmarks/bench_belief.py [--sizes 6 70 1000] [--seconds 0.3] [--json]
+
+Each step carries a speech observation ("the red marker yes"), a pointing ray, a gaze
+ray and, a question having been asked a few seconds earlier, a yes/no answer, on
+synthetic spatial domains of 6, 70 and 1,000 items. The baseline, measured in the same
+process, is the same math written by hand in tight plain numpy (the log-likelihood sum
+and the normalisation), with the domain's tables made beforehand and the observations
+already arrays: the ratio is what the framework's generality costs. The process is pinned to
+one core while it runs. Targets (issue 2): 100,000 updates/s at 6 items, 50,000 at 1,000.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+if __package__ in (None, ""):  # run as a script from a checkout
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+import numpy as np
+
+from dialog.context import Question
+from dialog.domain.schema import Domain
+from dialog.feedback import CompiledFeedback
+from dialog.filter import BeliefFilter
+from dialog.modality import CompileContext
+from dialog.model import DialogModel, compile_model
+from dialog.observation import Observation, ray, speech
+
+TARGETS = {6: 100_000, 1000: 50_000}
+COLOURS = ("red", "green", "blue", "black", "silver", "yellow", "white", "orange")
+TYPES = ("marker", "bowl", "spoon", "cup", "glass", "duck", "plate", "knife", "fork")
+POOL = 64  # distinct observation sets, cycled through
+
+
+def synthetic_domain(n: int) -> dict:
+    """``n`` items on a grid 10 cm apart, each with a colour, a type and its own id word."""
+    side = math.ceil(math.sqrt(n))
+    items, positions = [], {}
+    for i in range(n):
+        item_id = f"item_{i}"
+        items.append(
+            {
+                "id": item_id,
+                "words": [
+                    COLOURS[i % len(COLOURS)],
+                    TYPES[(i // len(COLOURS)) % len(TYPES)],
+                    f"w{i}",
+                ],
+            }
+        )
+        row, col = divmod(i, side)
+        positions[item_id] = [0.1 * (col - (side - 1) / 2), 0.1 * row, 0.0]
+    return {
+        "name": f"synthetic-{n}",
+        "items": items,
+        "layouts": {
+            "grid": {
+                "items": positions,
+                "person": {"head": [0.0, -1.2, 0.6], "hand": [0.15, -0.9, 0.3]},
+                "robot": {"face": [0.0, 0.1 * side + 0.5, 0.5]},
+            }
+        },
+        "modalities": {"language": {}, "response": {}, "gesture": {}, "gaze": {}},
+    }
+
+
+def build_model(n: int) -> DialogModel:
+    """The domain compiled, with an exact ``point`` question (an identity interpretation)."""
+    model = compile_model(Domain.model_validate(synthetic_domain(n)))
+    point = CompiledFeedback(
+        "point", -6.0, 2.0, np.eye(n), tuple(f"point {i}?" for i in model.item_ids)
+    )
+    model.feedback = {"point": point}
+    plugin = model.registry.get("modality", "response")
+    response = plugin.compile(plugin.Config(), CompileContext(model.world, model.feedback))
+    response.name = "response"
+    model.modalities["response"] = response
+    return model
+
+
+def observation_pool(model: DialogModel, rng: np.random.Generator) -> list[list[Observation]]:
+    world = model.world
+    pool = []
+    for k in range(POOL):
+        target = world.positions[rng.integers(world.n)]
+        words = ["the", COLOURS[k % len(COLOURS)], "marker", "yes" if k % 2 else "no"]
+        pool.append(
+            [
+                speech(words),
+                ray("gesture", world.hand, target - world.hand + rng.normal(0.0, 0.03, 3)),
+                ray("gaze", world.head, target - world.head + rng.normal(0.0, 0.01, 3)),
+            ]
+        )
+    return pool
+
+
+def deixis_updates(model: DialogModel, pool: list[list[Observation]]) -> Callable[[int], None]:
+    filt = BeliefFilter(model)
+
+    def run(steps: int) -> None:
+        filt.reset()
+        filt.asked(Question("point", 0), now=-5.0)  # more than 1 s ago: gaze counts
+        step = filt.step
+        for i in range(steps):
+            step(pool[i % POOL], 0.0)
+
+    return run
+
+
+def baseline_updates(model: DialogModel, pool: list[list[Observation]]) -> Callable[[int], None]:
+    """The same math by hand in tight numpy, with what depends only on the domain made beforehand
+    (log word table, log answer rows, unit vectors to the items from the head and the hand) and
+    the observations already arrays: the log-likelihoods summed, then the log belief normalised."""
+    world, n = model.world, model.world.n
+    alpha, p_l, p_g, sigma_g, p_e, sigma_e, threshold = 0.2, 0.95, 0.1, 0.15, 0.8, 0.02, 0.3
+    m = world.word_matrix
+    log_words = np.log((m + alpha) / (m.sum(axis=0) + alpha * len(world.vocabulary)))
+    first_words = np.log(p_l) + log_words
+    index = world.word_index
+    p_yes = np.full(n, 0.01)
+    p_yes[0] = 0.99  # asked about item 0 with an exact question
+    answer_rows = {True: np.log(p_l) + np.log(p_yes), False: np.log(p_l) + np.log1p(-p_yes)}
+
+    def units_from(origin):
+        to = world.positions - origin
+        return to / np.linalg.norm(to, axis=1, keepdims=True)
+
+    units_g, units_e = units_from(world.hand), units_from(world.head)
+    far = np.cos(threshold)
+    peak_g, peak_e = (
+        np.log(p_g / (sigma_g * np.sqrt(2 * np.pi))),
+        np.log(p_e / (sigma_e * np.sqrt(2 * np.pi))),
+    )
+    none_g, none_e = np.log1p(-p_g), np.log1p(-p_e)
+    prepared = []
+    for speech_o, gesture_o, gaze_o in pool:
+        words = list(speech_o.data["words"])
+        rows = [index[w] for w in words if w in index]
+        gd, ed = (np.array(o.data["direction"]) for o in (gesture_o, gaze_o))
+        prepared.append((rows, "yes" in words, gd / np.linalg.norm(gd), ed / np.linalg.norm(ed)))
+
+    def ray_log(units, direction, peak, none, sigma):
+        cos = units @ direction
+        if cos.max() < far:
+            return none
+        theta = np.arccos(np.clip(cos, -1.0, 1.0, out=cos), out=cos)
+        theta *= theta
+        theta *= -1.0 / (2 * sigma**2)
+        theta += peak
+        return theta
+
+    def run(steps: int) -> None:
+        log = np.full(n, -np.log(n))
+        for i in range(steps):
+            rows, yes, gd, ed = prepared[i % POOL]
+            total = first_words[rows[0]]
+            for row in rows[1:]:
+                total = total + log_words[row]
+            total = total + answer_rows[yes]
+            total = total + ray_log(units_g, gd, peak_g, none_g, sigma_g)
+            total = total + ray_log(units_e, ed, peak_e, none_e, sigma_e)
+            log = log + total
+            log -= log.max()
+            log -= np.log(np.exp(log).sum())
+
+    return run
+
+
+def rates(runs: Sequence[Callable[[int], None]], seconds: float, repeats: int = 7) -> list[float]:
+    """Updates per second of each run: the best of ``repeats`` timings of about ``seconds`` each,
+    the runs taking turns so that a busy machine slows them alike."""
+    sizes = []
+    for run in runs:
+        run(50)  # warm up
+        steps, elapsed = 100, 0.0
+        while elapsed < seconds / 4:
+            steps *= 2
+            start = time.perf_counter()
+            run(steps)
+            elapsed = time.perf_counter() - start
+        sizes.append(max(100, int(steps * seconds / elapsed)))
+    best = [math.inf] * len(runs)
+    for _ in range(repeats):
+        for k, (run, steps) in enumerate(zip(runs, sizes, strict=True)):
+            start = time.perf_counter()
+            run(steps)
+            best[k] = min(best[k], (time.perf_counter() - start) / steps)
+    return [1.0 / b for b in best]
+
+
+def one_core() -> Callable[[], None]:
+    """Pin the process to one CPU; returns a function that restores the old affinity."""
+    if not hasattr(os, "sched_getaffinity"):
+        return lambda: None
+    before = os.sched_getaffinity(0)
+    os.sched_setaffinity(0, {min(before)})
+    return lambda: os.sched_setaffinity(0, before)
+
+
+def measure(
+    sizes: Sequence[int] = (6, 70, 1000), seconds: float = 0.3, seed: int = 0
+) -> list[dict]:
+    restore = one_core()
+    try:
+        results = []
+        for n in sizes:
+            model = build_model(n)
+            pool = observation_pool(model, np.random.default_rng(seed))
+            ours, base = rates(
+                [deixis_updates(model, pool), baseline_updates(model, pool)], seconds
+            )
+            results.append(
+                {
+                    "items": n,
+                    "deixis_per_s": ours,
+                    "baseline_per_s": base,
+                    "target_per_s": TARGETS.get(n),
+                }
+            )
+        return results
+    finally:
+        restore()
+
+
+def table(results: list[dict]) -> str:
+    lines = [
+        f"{'items':>6}  {'deixis/s':>10}  {'µs/update':>9}  {'numpy/s':>10}  {'µs/update':>9}  {'ratio':>6}  {'target/s':>9}",
+    ]
+    for r in results:
+        target = f"{r['target_per_s']:,}" if r["target_per_s"] else "-"
+        lines.append(
+            f"{r['items']:>6}  {r['deixis_per_s']:>10,.0f}  {1e6 / r['deixis_per_s']:>9.1f}  {r['baseline_per_s']:>10,.0f}"
+            f"  {1e6 / r['baseline_per_s']:>9.1f}  {r['deixis_per_s'] / r['baseline_per_s']:>6.2f}  {target:>9}"
+        )
+    lines.append(
+        "ratio: deixis updates/s over the plain-numpy baseline's (1.00: as fast as hand-written numpy)"
+    )
+    return "\n".join(lines)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="bench_belief", description=__doc__.split("\n\n")[0])
+    parser.add_argument(
+        "--sizes", type=int, nargs="+", default=[6, 70, 1000], help="numbers of items"
+    )
+    parser.add_argument(
+        "--seconds", type=float, default=0.3, help="about how long each timed run lasts"
+    )
+    parser.add_argument("--json", action="store_true", help="print the results as JSON")
+    args = parser.parse_args(argv)
+    results = measure(args.sizes, args.seconds)
+    print(json.dumps(results, indent=2) if args.json else table(results))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
