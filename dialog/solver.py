@@ -4,6 +4,10 @@
 the action and, where the solver has them, every action's value. Online solvers do
 their work in ``decide``, offline ones in ``solve``. No solver updates a belief: the
 ``BeliefFilter`` does that, in one place.
+
+An offline solver whose policies can be saved (``deixis solve -o FILE``) also gives its
+policies ``to_payload() -> dict`` and itself ``load_policy(pomdp, payload) -> Policy``;
+``dialog.policy_file`` wraps the payload with what the file was made for.
 """
 
 from __future__ import annotations

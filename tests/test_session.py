@@ -34,7 +34,7 @@ def events_of(path, kind):
 
 def test_a_headless_run_driven_by_timed_turns(tmp_path):
     log = tmp_path / "session.jsonl"
-    source = timed_turns(tmp_path, "@0.1 the glass", "@1.2 no")
+    source = timed_turns(tmp_path, "@0.1 the glass", "@0.8 no")
     settings = SessionSettings("pvd", modalities=NO_GAZE, inputs=[source], trials=1, rate_hz=20)
     assert run_headless(settings, log=str(log)) == 0
     actions = [e["action"] for e in events_of(log, "action") if e["action"]["kind"] != "wait"]

@@ -2,11 +2,12 @@
 
 from dialog import hookimpl
 from plugins.solvers.baselines import AlwaysAsk, NoFeedback
+from plugins.solvers.perseus import Perseus
 from plugins.solvers.qmdp import Qmdp
 from plugins.solvers.sparse_sampling import SparseSampling
 
 
 @hookimpl
 def register_solvers(register):
-    for solver in (SparseSampling(), Qmdp(), NoFeedback(), AlwaysAsk()):
+    for solver in (SparseSampling(), Perseus(), Qmdp(), NoFeedback(), AlwaysAsk()):
         register(solver)

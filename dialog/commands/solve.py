@@ -1,0 +1,87 @@
+"""Solve a domain offline and write the policy to a file that ``--policy FILE`` reads.
+
+The thesis solved its PVD conditions with Perseus (7.3.3): ``deixis solve pvd --feedback none``,
+``--feedback point,look`` and ``--feedback highlight``. Solver options go as ``--option KEY=VALUE``
+(Perseus: samples_per_item, beliefs, steps, iterations, tolerance; docs/perseus.md). Prints
+the training time and the value at the uniform belief.
+"""
+
+from __future__ import annotations
+
+import time
+
+import yaml
+
+from dialog.belief import Belief
+from dialog.commands.common import add_model_arguments, load_model
+from dialog.context import StepContext
+from dialog.errors import UserError
+from dialog.model import DialogModel
+from dialog.policy_file import write_policy_file
+from dialog.pomdp import compile_pomdp
+from dialog.solver import solver_policy
+
+NAME = "solve"
+HELP = "solve a domain offline (Perseus) and write the policy file --policy FILE uses"
+
+
+def add_arguments(parser) -> None:
+    add_model_arguments(parser)
+    parser.add_argument(
+        "--solver", default="perseus", metavar="NAME", help="an offline solver (default perseus)"
+    )
+    parser.add_argument(
+        "-o", "--output", required=True, metavar="FILE", help="the policy file to write (.json)"
+    )
+    parser.add_argument("--seed", type=int, default=0, help="random seed of the solver (default 0)")
+    parser.add_argument(
+        "--option",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a solver option, e.g. beliefs=2000 (repeatable)",
+    )
+
+
+def solver_options(model: DialogModel, solver: str, pairs: list[str]) -> dict:
+    """The domain's options for this solver (if its policy section names it), then ``--option``s."""
+    options = dict(model.domain.policy.options) if model.domain.policy.name == solver else {}
+    for pair in pairs:
+        key, sep, value = pair.partition("=")
+        if not sep or not key.strip():
+            raise UserError(f"--option {pair!r}: expected KEY=VALUE")
+        options[key.strip()] = yaml.safe_load(value)
+    return options
+
+
+def run(args) -> int:
+    model = load_model(args)
+    pomdp = compile_pomdp(model)
+    options = solver_options(model, args.solver, args.option)
+    start = time.perf_counter()
+    policy = solver_policy(pomdp, args.solver, options, args.seed)
+    seconds = time.perf_counter() - start
+    if not hasattr(policy, "to_payload"):
+        raise UserError(
+            f"solver {args.solver!r} decides online and has nothing to write; use --policy {args.solver}"
+        )
+    config = model.registry.get("solver", args.solver).Config.model_validate(options)
+    write_policy_file(args.output, model, args.solver, config.model_dump(), policy)
+    decision = policy.decide(Belief.uniform(model.item_ids), StepContext())
+    feedback = ", ".join(model.feedback_kinds) or "none"
+    stats = ", ".join(
+        f"{k.replace('_', ' ')} {v:.3g}" if isinstance(v, float) else f"{k.replace('_', ' ')} {v}"
+        for k, v in getattr(policy, "stats", {}).items()
+    )
+    print(
+        f"solved {model.domain.name} (layout {model.world.layout_name}, feedback {feedback}) with {args.solver} in {seconds:.2f} s"
+    )
+    if stats:
+        print(f"  {stats}")
+    if decision.values:
+        label = decision.action.label(model.item_ids)
+        print(
+            f"  value at the uniform belief: {max(decision.values.values()):.3f} (first action: {label})"
+        )
+    print(f"wrote {args.output}")
+    return 0

@@ -1,0 +1,89 @@
+"""A policy's discounted return under the POMDP's own generative model (MODEL.md §2, §3).
+
+Each episode draws i_d uniformly and starts from the uniform belief with no question. Every
+step the policy decides; a pick ends the episode; a question sets q through
+``BeliefFilter.asked`` and its observation comes at once (``since_question = 0``), a wait
+advances the clock by its duration — the same time model as ``Pomdp.child_contexts``. Then
+every modality's ``sample(i_d, ctx, rng)`` makes the step's observations and
+``BeliefFilter.step`` updates the belief. The return is ``Σ_t γ^t R(i_d, a_t)``; an episode
+still going after ``horizon`` decisions is cut off there. Episode e draws its randomness from
+``default_rng([seed, e])``, so two policies see the same desired items and, while they act
+alike, the same observations (common random numbers).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from dialog.actions import PICK, WAIT
+from dialog.context import Question
+from dialog.filter import BeliefFilter
+from dialog.pomdp import Pomdp
+
+
+@dataclass(frozen=True)
+class Returns:
+    """Per-episode discounted returns, whether the pick was right, and decisions taken."""
+
+    returns: np.ndarray
+    correct: np.ndarray
+    steps: np.ndarray
+
+    @property
+    def mean(self) -> float:
+        return float(self.returns.mean())
+
+    @property
+    def stderr(self) -> float:
+        """Standard error of the mean return."""
+        return (
+            float(self.returns.std(ddof=1) / np.sqrt(len(self.returns)))
+            if len(self.returns) > 1
+            else 0.0
+        )
+
+    @property
+    def accuracy(self) -> float:
+        return float(self.correct.mean())
+
+
+def simulate_return(
+    pomdp: Pomdp, policy, episodes: int, seed: int = 0, horizon: int = 100
+) -> Returns:
+    """Mean discounted return of ``policy`` over ``episodes`` simulated trials."""
+    model = pomdp.model
+    index = {action: a for a, action in enumerate(pomdp.actions)}
+    wait_s = model.domain.actions.wait.duration_s
+    returns, correct, steps = (
+        np.zeros(episodes),
+        np.zeros(episodes, dtype=bool),
+        np.zeros(episodes, dtype=int),
+    )
+    filt = BeliefFilter(model)
+    for e in range(episodes):
+        rng = np.random.default_rng([seed, e])
+        desired = int(rng.integers(pomdp.n))
+        filt.reset()
+        now, discount = 0.0, 1.0
+        for t in range(horizon):
+            action = policy.decide(filt.belief, filt.context(now)).action
+            returns[e] += discount * pomdp.reward_matrix[index[action], desired]
+            steps[e] = t + 1
+            if action.kind == PICK:
+                correct[e] = action.item == desired
+                break
+            if action.kind == WAIT:
+                now += wait_s
+            else:
+                filt.asked(Question(action.kind, action.item), now)
+            ctx = filt.context(now)
+            observations = [
+                o
+                for modality in model.modalities.values()
+                for o in modality.sample(desired, ctx, rng)
+            ]
+            filt.step(observations, now)
+            discount *= pomdp.discount
+    return Returns(returns, correct, steps)

@@ -1,0 +1,218 @@
+"""Policy files: a round trip, every refusal, and ``deixis solve`` / ``--policy FILE`` on the CLI."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from dialog.belief import Belief
+from dialog.commands import main
+from dialog.context import Question, StepContext
+from dialog.errors import UserError
+from dialog.policy_file import read_policy_file, write_policy_file
+from dialog.pomdp import compile_pomdp
+from dialog.solver import solver_policy
+
+DOMAIN = """
+name: pair
+items:
+  - {id: left, words: [cup, red]}
+  - {id: right, words: [cup, blue]}
+  - {id: far, words: [bowl]}
+layouts:
+  near:
+    items: {left: [-0.1, 0.6, 0.0], right: [0.1, 0.6, 0.0], far: [0.5, 0.6, 0.0]}
+    person: {head: [0.0, 2.0, 0.9], hand: [0.0, 1.6, 0.5]}
+    robot: {face: [0.0, 0.0, 0.9]}
+  wide:
+    items: {left: [-0.5, 0.6, 0.0], right: [0.0, 0.6, 0.0], far: [0.5, 0.6, 0.0]}
+    person: {head: [0.0, 2.0, 0.9], hand: [0.0, 1.6, 0.5]}
+    robot: {face: [0.0, 0.0, 0.9]}
+modalities:
+  language: {model: unigram, p_l: 0.6}
+  response: {model: pvd}
+  gesture: {sigma: 0.1, p_g: 0.3}
+feedback:
+  highlight: {reward: -2.0}
+  point: {reward: -6.0, enabled: false}
+"""
+
+OPTIONS = {"beliefs": 150, "samples_per_item": 16}
+
+
+@pytest.fixture(scope="module")
+def solved(build, tmp_path_factory):
+    model = build(DOMAIN)
+    policy = solver_policy(compile_pomdp(model), "perseus", OPTIONS, seed=0)
+    path = tmp_path_factory.mktemp("policy") / "pair.json"
+    write_policy_file(path, model, "perseus", OPTIONS, policy)
+    return model, policy, path
+
+
+def test_a_policy_file_decides_as_the_solved_policy(solved):
+    model, policy, path = solved
+    loaded = read_policy_file(path, model)
+    beliefs = [[1 / 3] * 3, [0.6, 0.3, 0.1], [0.05, 0.9, 0.05]]
+    contexts = [
+        StepContext(),
+        StepContext(Question("highlight", 1), 0.0),
+        StepContext(Question("highlight", 2), 5.0),
+    ]
+    for probs in beliefs:
+        belief = Belief.from_probs(model.item_ids, probs)
+        for ctx in contexts:
+            assert loaded.decide(belief, ctx) == policy.decide(belief, ctx)
+            assert loaded.decide(belief, ctx).values == pytest.approx(
+                policy.decide(belief, ctx).values
+            )
+
+
+def test_the_file_names_what_it_was_solved_for(solved):
+    _, _, path = solved
+    data = json.loads(path.read_text())
+    assert (data["format"], data["version"], data["solver"]) == ("deixis-policy", 1, "perseus")
+    assert (data["domain"]["name"], data["layout"], data["feedback"], data["items"]) == (
+        "pair",
+        "near",
+        ["highlight"],
+        ["left", "right", "far"],
+    )
+    assert len(data["domain"]["fingerprint"]) == 64
+    assert {s["question"]["item"] for s in data["policy"]["sets"] if s["question"]} == {
+        "left",
+        "right",
+        "far",
+    }
+
+
+def refusal(path, model) -> str:
+    with pytest.raises(UserError) as exc:
+        read_policy_file(path, model)
+    return str(exc.value)
+
+
+@pytest.mark.parametrize(
+    "change, says",
+    [
+        (
+            lambda text: text.replace("name: pair", "name: other"),
+            "solved for domain 'pair', not 'other'",
+        ),
+        (
+            lambda text: text.replace("words: [bowl]", "words: [bowl, dish]"),
+            "different version of domain 'pair'",
+        ),
+    ],
+)
+def test_refuses_another_domain(solved, build, change, says):
+    _, _, path = solved
+    assert says in refusal(path, build(change(DOMAIN)))
+
+
+def test_refuses_another_layout(solved, build):
+    _, _, path = solved
+    assert "solved for layout 'near', not 'wide'" in refusal(path, build(DOMAIN, layout="wide"))
+
+
+@pytest.mark.parametrize(
+    "feedback, now", [([], "none"), (["highlight", "point"], "highlight, point")]
+)
+def test_refuses_another_feedback_set(solved, build, feedback, now):
+    _, _, path = solved
+    assert f"solved for feedback highlight, not {now}" in refusal(
+        path, build(DOMAIN, feedback=feedback)
+    )
+
+
+def test_refuses_another_set_of_modalities(solved, build):
+    _, _, path = solved
+    fewer = build(DOMAIN, modalities=["language", "response"])
+    says = "solved with modalities language, response, gesture, not language, response (use --modalities)"
+    assert says in refusal(path, fewer)
+
+
+def rewrite(path, tmp_path, edit):
+    data = json.loads(path.read_text())
+    edit(data)
+    out = tmp_path / "edited.json"
+    out.write_text(json.dumps(data))
+    return out
+
+
+def test_refuses_another_format_version(solved, tmp_path):
+    model, _, path = solved
+    edited = rewrite(path, tmp_path, lambda d: d.update(version=2))
+    assert "policy format version 2, but this Deixis reads version 1" in refusal(edited, model)
+
+
+def test_refuses_what_is_not_a_policy_file(solved, tmp_path):
+    model, _, path = solved
+    (tmp_path / "notes.json").write_text("these are not the α-vectors you are looking for")
+    assert "is not a policy file: it is not JSON" in refusal(tmp_path / "notes.json", model)
+    (tmp_path / "list.json").write_text("[1, 2, 3]")
+    assert "is not a policy file" in refusal(tmp_path / "list.json", model)
+    assert "cannot read the policy file" in refusal(tmp_path / "missing.json", model)
+
+
+def test_refuses_a_policy_file_of_the_wrong_shape(solved, tmp_path):
+    model, _, path = solved
+    no_items = rewrite(path, tmp_path, lambda d: d.pop("items"))
+    assert "not a valid policy file: items: Field required" in refusal(no_items, model)
+
+    def shorten(d):
+        d["policy"]["sets"][0]["vectors"][0] = [1.0, 2.0]
+
+    assert (
+        "the α-vector set for no question: needs one action per vector and vectors of 3 finite numbers"
+        in refusal(rewrite(path, tmp_path, shorten), model)
+    )
+    assert "one α-vector set for each" in refusal(
+        rewrite(path, tmp_path, lambda d: d["policy"]["sets"].pop()), model
+    )
+    twice = rewrite(path, tmp_path, lambda d: d["policy"]["sets"].append(d["policy"]["sets"][0]))
+    assert "the α-vector set for no question: given twice" in refusal(twice, model)
+
+
+def test_deixis_solve_writes_a_policy_that_script_uses(tmp_path, capsys):
+    domain = tmp_path / "pair.yaml"
+    domain.write_text(DOMAIN)
+    out = tmp_path / "pair.json"
+    args = [
+        "solve",
+        str(domain),
+        "--layout",
+        "wide",
+        "-o",
+        str(out),
+        "--option",
+        "beliefs=150",
+        "--option",
+        "samples_per_item=16",
+    ]
+    assert main(args) == 0
+    printed = capsys.readouterr().out
+    assert (
+        "with perseus in" in printed and "value at the uniform belief" in printed and out.exists()
+    )
+    assert (
+        main(["script", str(domain), "--layout", "wide", "--policy", str(out), "--json", "cup red"])
+        == 0
+    )
+    turn = json.loads(capsys.readouterr().out.splitlines()[0])
+    assert (
+        turn["action"]["kind"] in {"wait", "pick", "highlight"} and len(turn["values"]) == 1 + 3 + 3
+    )
+    # the same file on another layout is refused with one line, no traceback
+    assert main(["script", str(domain), "--policy", str(out), "cup"]) == 1
+    assert "solved for layout 'wide', not 'near'" in capsys.readouterr().err
+
+
+def test_deixis_solve_refuses_an_online_solver(tmp_path, capsys):
+    domain = tmp_path / "pair.yaml"
+    domain.write_text(DOMAIN)
+    assert (
+        main(["solve", str(domain), "--solver", "sparse-sampling", "-o", str(tmp_path / "x.json")])
+        == 1
+    )
+    assert "decides online" in capsys.readouterr().err
