@@ -24,6 +24,12 @@ class FeedbackConfig(BaseModel):
     enabled: bool = Field(True, description="Whether the robot may ask this kind of question.")
     reward: float = Field(-3.0, description="Reward (cost) of asking.")
     duration_s: float = Field(2.0, ge=0.0, description="Seconds the question takes.")
+    answer_wait_s: float = Field(
+        2.0,
+        ge=0.0,
+        description="Seconds the robot listens for the answer after asking before it decides again; "
+        "a spoken yes/no ends it early (assumption: thesis 3.4.3 reports 1.2 s from a request's end to the robot's reaction).",
+    )
 
 
 @dataclass(frozen=True, eq=False)
@@ -35,6 +41,7 @@ class CompiledFeedback:
     phrases: tuple[str, ...]  # the question as a line of text, per item
     spoken: tuple[str, ...] = ()  # the question as said aloud, per item (speak)
     voice: str = "en"
+    answer_wait_s: float = 2.0  # listening for the answer after the question (FeedbackConfig)
 
     def describe(self, item: int) -> str:
         return self.phrases[item]

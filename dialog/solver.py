@@ -39,6 +39,9 @@ class Policy:
     def action(self, belief: Belief, ctx: StepContext | None = None) -> Action:
         return self.decide(belief, ctx or StepContext()).action
 
+    def reseed(self, rng: np.random.Generator) -> None:
+        """Draw from ``rng`` from now on (a policy that samples; the simulator gives each trial its own)."""
+
 
 class Solver:
     name: ClassVar[str]

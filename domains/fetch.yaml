@@ -97,3 +97,10 @@ actions:
 
 transition: {name: static}  # i_d is fixed within a trial
 policy: {name: sparse-sampling, depth: 2, width: 10}  # d = 2, n = 10 (4.3.3)
+
+# The simulated person of `deixis simulate` and `deixis study fetch` (docs/simulation.md lists
+# every parameter, its default and its source). Only what FETCH's study fixes differs here.
+simulation:
+  speech: {word_error_rate: 0.15}  # CMU Pocketsphinx (4.3.2); the thesis gives no rate (assumption)
+  gesture: {origin: head}  # the Kinect's head-to-wrist ray (4.3.2)
+  answer: {p_truthful: 0.99}  # table 4.1

@@ -85,3 +85,11 @@ transition: {name: static}  # i_d is fixed within a trial (7.3.1)
 # The thesis solved PVD offline with Perseus (`deixis solve --solver perseus`);
 # online sparse sampling is the default here.
 policy: {name: sparse-sampling, depth: 2, width: 10}
+
+# The simulated person of `deixis simulate` and `deixis study pvd` (docs/simulation.md lists
+# every parameter, its default and its source). Only what PVD's study fixes differs here.
+simulation:
+  speech: {word_error_rate: 0.05}  # Google Cloud Speech (7.3.3); the thesis gives no rate (assumption)
+  gesture: {origin: hand}  # rays from the hand (7.3.2)
+  gaze: {enabled: true, origin: head}  # the Magic Leap One's eye tracker (7.3.3)
+  answer: {p_truthful: 0.999}  # p_rc (7.3.2)

@@ -5,4 +5,11 @@ BUILTIN = (
     "plugins.response",
     "plugins.pointing",
     "plugins.transitions",
+    "plugins.feedback",
+    "plugins.solvers",
+    "plugins.sim_input",
+    "plugins.text_input",
+    "plugins.speech_input",
+    "plugins.speech_pocketsphinx",
+    "plugins.speech_vosk",
 )

@@ -102,6 +102,12 @@ def speak_interpretation(world: World) -> tuple[np.ndarray, tuple[str, ...]]:
     return matrix, tuple(phrases)
 
 
+def compiled(name: str, config: FeedbackConfig, interpretation: np.ndarray, phrases: tuple[str, ...], **extra) -> CompiledFeedback:
+    return CompiledFeedback(
+        name, config.reward, config.duration_s, interpretation, phrases, answer_wait_s=config.answer_wait_s, **extra
+    )
+
+
 def _phrases(world: World, verb: str) -> tuple[str, ...]:
     return tuple(f"{verb} {item.display_name} — this one?" for item in world.items)
 
@@ -112,7 +118,8 @@ class Point(FeedbackKind):
     description = "Point the arm at the item and ask 'this one?' (exact, eq. 7.4)."
 
     def compile(self, config: PointConfig, world: World) -> CompiledFeedback:
-        return CompiledFeedback(self.name, config.reward, config.duration_s, exact_interpretation(world.n), _phrases(world, "points at"))
+        phrases = _phrases(world, "points at")
+        return compiled(self.name, config, exact_interpretation(world.n), phrases)
 
 
 class Look(FeedbackKind):
@@ -122,7 +129,7 @@ class Look(FeedbackKind):
 
     def compile(self, config: LookConfig, world: World) -> CompiledFeedback:
         matrix = look_interpretation(world, config.w0, config.w1)
-        return CompiledFeedback(self.name, config.reward, config.duration_s, matrix, _phrases(world, "looks at"))
+        return compiled(self.name, config, matrix, _phrases(world, "looks at"))
 
 
 class Highlight(FeedbackKind):
@@ -132,7 +139,7 @@ class Highlight(FeedbackKind):
 
     def compile(self, config: HighlightConfig, world: World) -> CompiledFeedback:
         phrases = _phrases(world, "highlights")
-        return CompiledFeedback(self.name, config.reward, config.duration_s, exact_interpretation(world.n), phrases)
+        return compiled(self.name, config, exact_interpretation(world.n), phrases)
 
 
 class Speak(FeedbackKind):
@@ -144,7 +151,7 @@ class Speak(FeedbackKind):
     def compile(self, config: SpeakConfig, world: World) -> CompiledFeedback:
         matrix, questions = speak_interpretation(world)
         phrases = tuple(f"says “{q}”" for q in questions)
-        return CompiledFeedback(self.name, config.reward, config.duration_s, matrix, phrases, questions, config.voice)
+        return compiled(self.name, config, matrix, phrases, spoken=questions, voice=config.voice)
 
     def perform(self, feedback: CompiledFeedback, item: int, world: World) -> str:
         say(feedback.spoken[item], feedback.voice)

@@ -4,7 +4,7 @@
 plugin validates its own section in phase two. Here every built-in plugin's
 ``Config`` schema is filled in under its name: ``modalities`` and ``feedback`` get a
 property per plugin, ``transition`` and ``policy`` one alternative per plugin, told
-apart by ``name``. Other names stay allowed with any options, so a domain that uses
+apart by ``name``; ``simulation`` is the simulator's ``SimulationConfig``. Other names stay allowed with any options, so a domain that uses
 a third-party plugin still passes. Only the built-in plugins are used (no entry
 points), so the shipped ``domains/domain.schema.json`` does not depend on what is
 installed; ``deixis schema -o domains/domain.schema.json`` regenerates it.
@@ -40,8 +40,10 @@ def domain_schema(registry: Registry | None = None) -> dict[str, Any]:
             config = getattr(component.obj, "Config", None)
             if config is not None and config not in configs:
                 configs.append(config)
+    from dialog.sim.config import SimulationConfig
+
     refs, definitions = models_json_schema(
-        [(model, "validation") for model in (Domain, *configs)], ref_template=REF + "{model}"
+        [(model, "validation") for model in (Domain, SimulationConfig, *configs)], ref_template=REF + "{model}"
     )
     defs = definitions["$defs"]
     config_ref = {model: refs[(model, "validation")]["$ref"] for model in configs}
@@ -54,6 +56,8 @@ def domain_schema(registry: Registry | None = None) -> dict[str, Any]:
     for section, kind in NAMED_SECTIONS.items():
         section_def = defs[properties[section]["$ref"].removeprefix(REF)]
         properties[section] = _named_section(section_def, kind, plugins[section], config_ref, defs)
+    simulation = refs[(SimulationConfig, "validation")]
+    properties["simulation"] = {**simulation, "description": properties["simulation"].get("description", "")}
     schema = {"$schema": DRAFT, **root, "$defs": defs}
     used = _refs(schema)
     schema["$defs"] = {name: value for name, value in defs.items() if name in used}

@@ -4,8 +4,9 @@ time update and one measurement update, ask the policy, and carry out its action
 Sources run in threads of their own and hand observations over through a queue, so a
 slow source never stalls a step. A trial's interaction begins with its first
 observation (the thesis timed trials from the first word, 7.4); from then on the robot
-decides whenever it is not busy carrying out a question (a question lasts its
-``duration_s``); a pick ends the trial and the
+decides at its decision epochs, as the POMDP's actions last: a ``wait`` holds for the
+domain's ``actions.wait.duration_s``, a question for its ``duration_s`` and then its
+``answer_wait_s`` of listening, cut short by a spoken yes or no; a pick ends the trial and the
 next one starts; a trial with no pick after ``timeout_s`` (30 s, thesis 7.4.3) times
 out. The session ends after ``trials`` trials, or once every source has reached the
 end of its input and the trial under way is decided or timed out.
@@ -28,7 +29,7 @@ from dialog.context import Question
 from dialog.filter import BeliefFilter
 from dialog.inputs import RunningSource
 from dialog.model import DialogModel
-from dialog.observation import Observation
+from dialog.observation import Observation, words_of
 from dialog.session.events import event
 
 Listener = Callable[[dict[str, Any]], None]
@@ -83,6 +84,7 @@ class Session:
         self.trials_done = 0
         self._threads: list[threading.Thread] = []
         self._new_trial = threading.Event()
+        self.listening_after: float | None = None  # when the question ended, while its answer is awaited
 
     def request_new_trial(self) -> None:
         """Abandon the trial under way at the next step and start a new one (thread-safe)."""
@@ -131,6 +133,7 @@ class Session:
     def _start_trial(self, now: float) -> None:
         self.trial += 1
         self.trial_start, self.trial_observed, self.busy_until = now, False, now
+        self.listening_after = None
         self.filter.reset()
         self.emit(event("trial", trial=self.trial, status="started", t=round(now, 6)))
         self._tell_sources("trial_started", self.trial, now)
@@ -170,6 +173,8 @@ class Session:
         self.emit(event("belief", step=step, trial=self.trial, t=round(now, 6), belief=result.belief.as_dict()))
         record = {"step": step, "time": now, "belief": result.belief, "observations": observations, "action": None}
         trial = self.trial
+        if self.listening_after is not None and now >= self.listening_after and self._answered(observations):
+            self.busy_until, self.listening_after = now, None  # the answer came: decide now
         if self.trial_observed and now >= self.busy_until:  # the robot acts once addressed
             record["action"] = self._decide(now, step)
         if self.trial == trial and self.trial_observed and now - self.trial_start >= self.timeout_s:
@@ -210,13 +215,20 @@ class Session:
                 self.error(action.kind, f"perform raised {exc!r}")
                 text = feedback.describe(action.item)
             self.filter.asked(Question(action.kind, action.item), now)
-            self.busy_until = now + feedback.duration_s
+            self.listening_after = now + feedback.duration_s
+            self.busy_until = self.listening_after + feedback.answer_wait_s
         elif action.kind == PICK:
             text = f"picks {self.model.world.items[action.item].display_name}"
         else:
+            self.busy_until = now + self.model.domain.actions.wait.duration_s
             return "waits"
         self._tell_sources("robot_acted", action, text, now)
         return text
+
+    def _answered(self, observations: Sequence[Observation]) -> bool:
+        """Whether a spoken yes or no is among the observations."""
+        answers = self.model.world.positive_words | self.model.world.negative_words
+        return any(w in answers for w in words_of(observations))
 
     def _next_trial_or_stop(self, now: float) -> None:
         if self.trials is not None and self.trials_done >= self.trials:

@@ -39,6 +39,9 @@ class SparseSamplingPolicy(Policy):
     def __init__(self, pomdp: Pomdp, depth: int, width: int, rng: np.random.Generator):
         self.pomdp, self.depth, self.width, self.rng = pomdp, depth, width, rng
 
+    def reseed(self, rng: np.random.Generator) -> None:
+        self.rng = rng
+
     def q_values(self, probs: np.ndarray, batch: BatchContext, depth: int) -> np.ndarray:
         """Q_depth(b, a) for each belief row (m, n): (m, A). Used at the root only."""
         p = self.pomdp

@@ -1,0 +1,68 @@
+"""Run trials against a simulated person and report accuracy (95 % Wilson interval), time and questions.
+
+Trials cycle through the desired items evenly, as the user studies did; each trial's
+randomness comes from the seed and its index alone, so the same seed gives the same
+numbers whatever ``--workers``. The person's parameters are the domain's ``simulation``
+section (docs/simulation.md).
+"""
+
+from __future__ import annotations
+
+import json
+
+from rich.console import Console
+
+from dialog.commands.common import add_model_arguments, add_policy_arguments
+from dialog.domain import load_domain
+from dialog.model import parse_list_option
+from dialog.sim.cli import add_run_arguments, progress_bar
+from dialog.sim.report import participant_size, participants, plot_participants, summarise
+from dialog.sim.runner import RunSpec, check_trials, run_trials, worker_for
+from dialog.sim.tables import SUMMARY_HEADER, rich_table, summary_cells
+
+NAME = "simulate"
+HELP = "run trials against a simulated person; print accuracy, time and questions"
+
+
+def add_arguments(parser) -> None:
+    add_model_arguments(parser)
+    add_policy_arguments(parser)
+    parser.add_argument("--trials", type=int, required=True, metavar="N", help="how many trials")
+    add_run_arguments(parser)
+
+
+def _tuple(text: str | None) -> tuple[str, ...] | None:
+    names = parse_list_option(text)
+    return None if names is None else tuple(names)
+
+
+def run(args) -> int:
+    check_trials(args.trials)
+    domain = load_domain(args.domain)
+    spec = RunSpec(
+        domain, args.layout, _tuple(args.feedback), _tuple(args.modalities), args.policy, args.seed
+    )
+    model = worker_for(spec).model
+    with progress_bar(args.trials, f"simulate {domain.name}") as advance:
+        trials = run_trials(spec, args.trials, args.workers, args.executor, args.address, advance)
+    summary = summarise(trials, model.world.n)
+    policy = args.policy or domain.policy.name
+    if args.plot:
+        label = f"{policy}, {model.world.layout_name}" if model.world.layout_name else policy
+        groups = {label: participants(trials, participant_size(model.world.n))}
+        plot_participants(
+            groups, args.plot, f"{domain.name}: accuracy and time per simulated participant"
+        )
+    if args.json:
+        described = model.describe()
+        print(json.dumps({**summary.to_json(), **described, "policy": policy, "seed": args.seed}))
+        return 0
+    console = Console(highlight=False)
+    kinds = ", ".join(model.feedback_kinds) or "none"
+    console.print(
+        f"[bold]{domain.name}[/bold] · layout {model.world.layout_name or '—'} · policy {policy} · feedback {kinds} · seed {args.seed}"
+    )
+    console.print(rich_table(SUMMARY_HEADER, [summary_cells(summary)]))
+    if args.plot:
+        console.print(f"wrote {args.plot}")
+    return 0

@@ -1,0 +1,117 @@
+"""Run a thesis user study's conditions against simulated people, beside the thesis's figures.
+
+``fetch`` (chapter 4.4): no feedback, always ask and the POMDP, in the ambiguous and
+unambiguous layouts. ``pvd`` (chapter 7.4): control (no questions), physical (point
+and look) and mixed reality (highlight). ``--trials`` sets the trials per condition
+(default: the study's own, 144 per FETCH condition, 18 per PVD participant); trials
+are grouped into simulated participants of 18, as the studies did. The differences the
+thesis reports are checked against ours, each with its 95 % interval.
+"""
+
+from __future__ import annotations
+
+import json
+
+from rich.console import Console
+
+from dialog.model import parse_list_option
+from dialog.sim.cli import add_run_arguments, progress_bar
+from dialog.sim.report import plot_participants
+from dialog.sim.runner import check_trials
+from dialog.sim.study import (
+    check_claims,
+    condition_trials,
+    get_study,
+    participant_groups,
+    run_study,
+    select,
+)
+from dialog.sim.tables import (
+    CLAIM_HEADER,
+    STUDY_HEADER,
+    claim_rows,
+    rich_table,
+    study_markdown,
+    study_rows,
+)
+
+NAME = "study"
+HELP = "run a user study's conditions (fetch, pvd) in simulation beside the thesis's figures"
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("study", metavar="STUDY", help="fetch or pvd")
+    parser.add_argument(
+        "--trials", type=int, metavar="N", help="trials per condition (default: the study's own)"
+    )
+    parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    parser.add_argument(
+        "--conditions", metavar="NAMES", help="run only these conditions, a comma list"
+    )
+    parser.add_argument(
+        "--markdown", action="store_true", help="print the tables as Markdown (docs/studies.md)"
+    )
+    add_run_arguments(parser)
+
+
+def run(args) -> int:
+    study = get_study(args.study)
+    if args.trials is not None:
+        check_trials(args.trials)
+    conditions = select(study, parse_list_option(args.conditions))
+    total = sum(condition_trials(study, c, args.trials) for c in conditions)
+    with progress_bar(total, f"study {study.name}") as advance:
+        results = run_study(
+            study,
+            conditions,
+            args.trials,
+            args.seed,
+            args.workers,
+            args.executor,
+            args.address,
+            advance,
+        )
+    checks = check_claims(study, results)
+    if args.plot:
+        plot_participants(
+            participant_groups(results),
+            args.plot,
+            f"{study.name.upper()} study, simulated: accuracy and time per participant",
+        )
+    if args.json:
+        print(json.dumps([condition_json(r) for r in results], indent=2))
+        return 0
+    if args.markdown:
+        print(study_markdown(study, results, checks), end="")
+        return 0
+    console = Console(highlight=False)
+    console.print(
+        rich_table(
+            STUDY_HEADER, study_rows(results), title=f"{study.description}: simulated and thesis"
+        )
+    )
+    if checks:
+        console.print()
+        console.print(
+            rich_table(CLAIM_HEADER, claim_rows(checks), title="differences the thesis reports")
+        )
+    if args.plot:
+        console.print(f"wrote {args.plot}")
+    return 0
+
+
+def condition_json(result) -> dict:
+    c, spec = result.condition, result.spec
+    thesis = c.thesis
+    return {
+        **result.summary.to_json(),
+        "condition": c.name,
+        "layout": c.layout or spec.domain.layout_name(),
+        "domain": spec.domain.name,
+        "policy": c.policy or spec.domain.policy.name,
+        "feedback": list(c.feedback) if c.feedback is not None else None,
+        "seed": spec.seed,
+        "thesis_accuracy": thesis.accuracy,
+        "thesis_time_s": thesis.time_s,
+        "thesis_derived": thesis.derived,
+    }

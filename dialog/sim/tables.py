@@ -1,0 +1,93 @@
+"""The tables ``deixis simulate`` and ``deixis study`` print: rich for the terminal, Markdown for docs."""
+
+from __future__ import annotations
+
+from rich.table import Table
+
+from dialog.sim.report import Summary, accuracy_text, percent, time_text
+from dialog.sim.study import ClaimCheck, ConditionResult, Figure, Study
+
+SUMMARY_HEADER = ("trials", "accuracy [95 % CI]", "time (mean ± SD)", "questions", "timeouts")
+STUDY_HEADER = (
+    "layout",
+    "condition",
+    "trials",
+    "accuracy [95 % CI]",
+    "time (mean ± SD)",
+    "questions",
+    "thesis accuracy",
+    "thesis time",
+)
+CLAIM_HEADER = ("difference", "thesis", "ours [95 % CI]", "verdict", "source")
+
+
+def summary_cells(s: Summary) -> tuple[str, ...]:
+    return (
+        str(s.trials),
+        accuracy_text(s),
+        time_text(s),
+        f"{s.mean_questions:.2f}",
+        str(s.timeouts),
+    )
+
+
+def thesis_cells(f: Figure) -> tuple[str, str]:
+    mark = "≈ " if f.derived else ""
+    accuracy = "—" if f.accuracy is None else mark + percent(f.accuracy)
+    if f.accuracy_sd is not None:
+        accuracy += f" (SD {100 * f.accuracy_sd:.0f})"
+    time = "—" if f.time_s is None else f"{mark}{f.time_s:.2f} s"
+    if f.time_sd_s is not None:
+        time += f" (SD {f.time_sd_s:.2f})"
+    return accuracy, time
+
+
+def study_rows(results: list[ConditionResult]) -> list[tuple[str, ...]]:
+    rows = []
+    for r in results:
+        s = r.summary
+        cells = (str(s.trials), accuracy_text(s), time_text(s), f"{s.mean_questions:.2f}")
+        rows.append(
+            (r.condition.layout or "—", r.condition.name, *cells, *thesis_cells(r.condition.thesis))
+        )
+    return rows
+
+
+def claim_rows(checks: list[ClaimCheck]) -> list[tuple[str, ...]]:
+    rows = []
+    for c in checks:
+        unit = " pts" if c.claim.measure == "accuracy" else " s"
+        low, high = c.ci95
+        ours = f"{c.ours:+.2f}{unit} [{low:+.2f}, {high:+.2f}]"
+        rows.append((c.claim.text, f"{c.claim.thesis:+.2f}{unit}", ours, c.verdict, c.claim.source))
+    return rows
+
+
+def rich_table(
+    header: tuple[str, ...], rows: list[tuple[str, ...]], title: str | None = None
+) -> Table:
+    table = Table(*header, title=title, box=None, title_justify="left")
+    for row in rows:
+        table.add_row(*row)
+    return table
+
+
+def markdown_table(header: tuple[str, ...], rows: list[tuple[str, ...]]) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(cell.replace("|", "\\|") for cell in row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
+def study_markdown(study: Study, results: list[ConditionResult], checks: list[ClaimCheck]) -> str:
+    trials = sum(r.summary.trials for r in results)
+    parts = [
+        f"### {study.description}",
+        "",
+        f"{trials} simulated trials, seed {results[0].spec.seed if results else 0}. "
+        "Thesis values marked ≈ are solved from the differences chapter 4 reports.",
+        "",
+        markdown_table(STUDY_HEADER, study_rows(results)),
+        "",
+        markdown_table(CLAIM_HEADER, claim_rows(checks)),
+    ]
+    return "\n".join(parts) + "\n"

@@ -1,0 +1,135 @@
+"""``deixis simulate`` and ``deixis study``: their JSON, their plot, one-line errors; the live ``sim`` source."""
+
+from __future__ import annotations
+
+import json
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from dialog.actions import Action
+from dialog.commands import main
+from dialog.domain import load_domain
+from dialog.inputs import SourceContext
+from dialog.model import compile_model
+from plugins.sim_input import SimInput
+
+DOMAINS = Path(__file__).resolve().parent.parent / "domains"
+
+
+def run(capsys, *argv):
+    status = main(list(argv))
+    out, err = capsys.readouterr()
+    return status, out, err
+
+
+def test_simulate_json_has_the_summary_fields(capsys):
+    status, out, _ = run(
+        capsys,
+        "simulate",
+        "fetch",
+        "--layout",
+        "ambiguous",
+        "--trials",
+        "12",
+        "--workers",
+        "1",
+        "--json",
+    )
+    assert status == 0
+    result = json.loads(out)
+    for key in (
+        "accuracy",
+        "accuracy_ci95",
+        "mean_time_s",
+        "sd_time_s",
+        "mean_questions",
+        "trials",
+    ):
+        assert key in result
+    assert (
+        result["trials"] == 12
+        and result["layout"] == "ambiguous"
+        and result["policy"] == "sparse-sampling"
+    )
+    low, high = result["accuracy_ci95"]
+    assert low <= result["accuracy"] <= high
+
+
+def test_study_json_has_one_object_per_condition(capsys):
+    status, out, _ = run(capsys, "study", "pvd", "--trials", "6", "--workers", "1", "--json")
+    assert status == 0
+    rows = json.loads(out)
+    assert [r["condition"] for r in rows] == ["control", "physical", "mr"]
+    assert all(r["layout"] == "table" and r["trials"] == 6 for r in rows)
+    assert rows[0]["mean_questions"] == 0  # the control robot asks nothing
+
+
+def test_study_plot_writes_a_png(capsys, tmp_path):
+    pytest.importorskip("matplotlib")
+    target = tmp_path / "fetch.png"
+    status, out, _ = run(
+        capsys, "study", "fetch", "--trials", "36", "--workers", "1", "--plot", str(target)
+    )
+    assert status == 0 and "wrote" in out
+    assert target.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+BROKEN = (DOMAINS / "fetch.yaml").read_text().split("\nsimulation:")[
+    0
+] + "\nsimulation:\n  speech: {words_per_s: -2}\n"
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["study", "kitchen"], "unknown study 'kitchen'"),
+        (["study", "fetch", "--conditions", "pomdp,sometimes"], "unknown condition 'sometimes'"),
+        (["study", "fetch", "--trials", "0"], "--trials must be at least 1"),
+        (["simulate", "fetch", "--trials", "0"], "--trials must be at least 1"),
+        (["simulate", "no-such-domain", "--trials", "5"], "no-such-domain"),
+        (["simulate", "fetch", "--trials", "5", "--layout", "round"], "unknown layout 'round'"),
+        (["simulate", "BROKEN", "--trials", "5"], "simulation.speech.words_per_s"),
+    ],
+)
+def test_bad_input_is_one_line_without_a_traceback(capsys, tmp_path, argv, message):
+    if "BROKEN" in argv:
+        path = tmp_path / "broken.yaml"
+        path.write_text(BROKEN)
+        argv = [str(path) if a == "BROKEN" else a for a in argv]
+    status, out, err = run(capsys, *argv)
+    assert status == 1 and out == ""
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0] and "Traceback" not in err
+
+
+def test_the_live_sim_source_asks_and_answers_on_the_session_clock():
+    model = compile_model(load_domain("fetch"), "unambiguous")
+    start = time.monotonic()
+    speed = 40.0  # simulated seconds per real second
+
+    def clock():
+        return (time.monotonic() - start) * speed
+
+    source = SimInput().open("5", SourceContext(model, clock))
+    got: list = []
+    stop = threading.Event()
+    thread = threading.Thread(target=source.run, args=(got.append, stop), daemon=True)
+    thread.start()
+    source.trial_started(1, clock())
+    time.sleep(3.0 / speed)
+    asked = clock()
+    source.robot_acted(Action("point", source.person.desired), "points", asked)
+    time.sleep(6.0 / speed)
+    stop.set()
+    thread.join(1.0)
+    assert not thread.is_alive()
+    assert got and all(o.source == "sim" for o in got)
+    times = [o.time for o in got]
+    assert times == sorted(times)
+    words = [w for o in got if o.kind == "speech" for w in o.data["words"]]
+    assert words and set(words) <= {w.heard for w in source.person.transcript}
+    answers = [w for w in source.person.transcript if w.role == "answer"]
+    assert answers and answers[0].start >= asked + model.feedback["point"].duration_s
