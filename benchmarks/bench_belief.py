@@ -76,9 +76,7 @@ def synthetic_domain(n: int) -> dict:
 def build_model(n: int) -> DialogModel:
     """The domain compiled, with an exact ``point`` question (an identity interpretation)."""
     model = compile_model(Domain.model_validate(synthetic_domain(n)))
-    point = CompiledFeedback(
-        "point", -6.0, 2.0, np.eye(n), tuple(f"point {i}?" for i in model.item_ids)
-    )
+    point = CompiledFeedback("point", -6.0, 2.0, np.eye(n), tuple(f"point {i}?" for i in model.item_ids))
     model.feedback = {"point": point}
     plugin = model.registry.get("modality", "response")
     response = plugin.compile(plugin.Config(), CompileContext(model.world, model.feedback))
@@ -206,18 +204,14 @@ def one_core() -> Callable[[], None]:
     return lambda: os.sched_setaffinity(0, before)
 
 
-def measure(
-    sizes: Sequence[int] = (6, 70, 1000), seconds: float = 0.3, seed: int = 0
-) -> list[dict]:
+def measure(sizes: Sequence[int] = (6, 70, 1000), seconds: float = 0.3, seed: int = 0) -> list[dict]:
     restore = one_core()
     try:
         results = []
         for n in sizes:
             model = build_model(n)
             pool = observation_pool(model, np.random.default_rng(seed))
-            ours, base = rates(
-                [deixis_updates(model, pool), baseline_updates(model, pool)], seconds
-            )
+            ours, base = rates([deixis_updates(model, pool), baseline_updates(model, pool)], seconds)
             results.append(
                 {
                     "items": n,
@@ -241,20 +235,14 @@ def table(results: list[dict]) -> str:
             f"{r['items']:>6}  {r['deixis_per_s']:>10,.0f}  {1e6 / r['deixis_per_s']:>9.1f}  {r['baseline_per_s']:>10,.0f}"
             f"  {1e6 / r['baseline_per_s']:>9.1f}  {r['deixis_per_s'] / r['baseline_per_s']:>6.2f}  {target:>9}"
         )
-    lines.append(
-        "ratio: deixis updates/s over the plain-numpy baseline's (1.00: as fast as hand-written numpy)"
-    )
+    lines.append("ratio: deixis updates/s over the plain-numpy baseline's (1.00: as fast as hand-written numpy)")
     return "\n".join(lines)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="bench_belief", description=__doc__.split("\n\n")[0])
-    parser.add_argument(
-        "--sizes", type=int, nargs="+", default=[6, 70, 1000], help="numbers of items"
-    )
-    parser.add_argument(
-        "--seconds", type=float, default=0.3, help="about how long each timed run lasts"
-    )
+    parser.add_argument("--sizes", type=int, nargs="+", default=[6, 70, 1000], help="numbers of items")
+    parser.add_argument("--seconds", type=float, default=0.3, help="about how long each timed run lasts")
     parser.add_argument("--json", action="store_true", help="print the results as JSON")
     args = parser.parse_args(argv)
     results = measure(args.sizes, args.seconds)

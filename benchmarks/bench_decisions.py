@@ -36,7 +36,9 @@ def recursive_value(pomdp, probs, batch, depth, width, rng) -> np.ndarray:
         total = 0.0
         for k in range(width):
             row = child * width + k
-            ctx = BatchContext(pomdp.kinds, children.kind[row : row + 1], children.item[row : row + 1], children.since[row : row + 1])
+            ctx = BatchContext(
+                pomdp.kinds, children.kind[row : row + 1], children.item[row : row + 1], children.since[row : row + 1]
+            )
             item = sample_items(probs[None, :], 1, rng)
             posterior = probs * pomdp.sample_likelihoods(item, ctx, rng)[0]
             posterior = posterior / posterior.sum() if posterior.sum() > 0 else probs
@@ -54,10 +56,25 @@ def synthetic_domain(n: int) -> str:
         items.append(f"  - {{id: item_{i}, words: [{kind}, {colour}], attributes: {{colour: {colour}, type: {kind}}}}}")
         positions.append(f"      item_{i}: [{(i % 20) * 0.1 - 1.0:.2f}, {0.4 + (i // 20) * 0.1:.2f}, 0.0]")
     return "\n".join(
-        ["name: synthetic", "items:", *items, "layouts:", "  table:", "    items:", *positions,
-         "    person: {head: [0, 3, 0.9], hand: [0.2, 2.5, 0.5]}", "    robot: {face: [0, 0, 0.9]}",
-         "modalities:", "  language: {model: unigram}", "  response: {model: pvd}", "  gesture: {sigma: 0.06, p_g: 0.3}",
-         "  gaze: {sigma: 0.02, p_g: 0.8}", "feedback:", "  highlight: {}", "  point: {}"]
+        [
+            "name: synthetic",
+            "items:",
+            *items,
+            "layouts:",
+            "  table:",
+            "    items:",
+            *positions,
+            "    person: {head: [0, 3, 0.9], hand: [0.2, 2.5, 0.5]}",
+            "    robot: {face: [0, 0, 0.9]}",
+            "modalities:",
+            "  language: {model: unigram}",
+            "  response: {model: pvd}",
+            "  gesture: {sigma: 0.06, p_g: 0.3}",
+            "  gaze: {sigma: 0.02, p_g: 0.8}",
+            "feedback:",
+            "  highlight: {}",
+            "  point: {}",
+        ]
     )
 
 
@@ -88,10 +105,15 @@ def main(argv=None) -> None:
         belief: Belief = filt.belief
         ctx = filt.context(0.0)
         policy = solver_policy(pomdp, "sparse-sampling", {"depth": depth, "width": 10}, 0)
-        fast = time_per_call(lambda: policy.decide(belief, ctx))
+        fast = time_per_call(lambda policy=policy, belief=belief, ctx=ctx: policy.decide(belief, ctx))
         rng = np.random.default_rng(0)
         batch = BatchContext.repeat(ctx, 1, pomdp.kinds)
-        slow = time_per_call(lambda: recursive_value(pomdp, belief.probs, batch, depth, 10, rng), minimum_s=1.0)
+        slow = time_per_call(
+            lambda pomdp=pomdp, belief=belief, batch=batch, depth=depth, rng=rng: recursive_value(
+                pomdp, belief.probs, batch, depth, 10, rng
+            ),
+            minimum_s=1.0,
+        )
         target = {2: 10.0 if model.world.n > 6 else 0.1, 3: 5.0}[depth]
         print(f"| {label} | {depth} | {fast * 1000:.3f} | {slow * 1000:.2f} | {slow / fast:.0f}× | {target:g} |")
 

@@ -48,9 +48,7 @@ def paired(a, b) -> tuple[float, float]:
 
 def conditions(episodes: int, seed: int) -> None:
     print("Perseus training time, PVD (default options, seed 0)")
-    print(
-        f"  {'condition':<14}{'ours':>9}{'thesis':>10}{'speed-up':>10}  stages  α-vectors  contexts"
-    )
+    print(f"  {'condition':<14}{'ours':>9}{'thesis':>10}{'speed-up':>10}  stages  α-vectors  contexts")
     solved, total = [], 0.0
     domain = load_domain("pvd")
     for name, feedback, thesis in CONDITIONS:
@@ -68,14 +66,10 @@ def conditions(episodes: int, seed: int) -> None:
     )
     print()
     print(f"Simulated discounted return, {episodes} episodes, seed {seed} (mean ± standard error)")
-    print(
-        f"  {'condition':<14}{'perseus':>16}{'sparse d2 n10':>16}{'difference':>17}{'ratio':>8}  accuracy  steps"
-    )
+    print(f"  {'condition':<14}{'perseus':>16}{'sparse d2 n10':>16}{'difference':>17}{'ratio':>8}  accuracy  steps")
     for name, pomdp, policy in solved:
         ours = simulate_return(pomdp, policy, episodes, seed)
-        theirs = simulate_return(
-            pomdp, solver_policy(pomdp, "sparse-sampling", SPARSE, seed), episodes, seed
-        )
+        theirs = simulate_return(pomdp, solver_policy(pomdp, "sparse-sampling", SPARSE, seed), episodes, seed)
         diff, err = paired(ours, theirs)
         ratio = ours.mean / theirs.mean
         verdict = "meets" if ratio >= TARGET_RATIO else "misses"
@@ -104,21 +98,15 @@ def k_sweep(episodes: int, seed: int, solver_seeds=(0, 1, 2)) -> None:
                 f"  {label:<14} K={k:<4} train {seconds:6.2f} s  return {np.mean(means):7.3f}"
                 f" ± {np.std(means):.3f}  observations {observations:.0f}"
             )
-        sparse = simulate_return(
-            pomdp, solver_policy(pomdp, "sparse-sampling", SPARSE, seed), episodes, seed
-        )
-        print(
-            f"  {label:<14} sparse sampling d=2 n=10: return {sparse.mean:7.3f} ± {sparse.stderr:.3f}"
-        )
+        sparse = simulate_return(pomdp, solver_policy(pomdp, "sparse-sampling", SPARSE, seed), episodes, seed)
+        print(f"  {label:<14} sparse sampling d=2 n=10: return {sparse.mean:7.3f} ± {sparse.stderr:.3f}")
 
 
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=2000)
     parser.add_argument("--seed", type=int, default=1, help="seed of the simulated episodes")
-    parser.add_argument(
-        "--k-sweep", action="store_true", help="also print the return for K = 4, 16, 64, 256"
-    )
+    parser.add_argument("--k-sweep", action="store_true", help="also print the return for K = 4, 16, 64, 256")
     args = parser.parse_args(argv)
     conditions(args.episodes, args.seed)
     if args.k_sweep:

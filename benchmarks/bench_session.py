@@ -39,8 +39,11 @@ class Chatter(RunningSource):
         world = self.model.world
         target = world.positions[0]
         word = world.items[0].words[now.__hash__() % len(world.items[0].words)]
-        return [speech([word], now, self.name), ray("gesture", world.hand, target - world.hand, now, self.name),
-                ray("gaze", world.head, target - world.head, now, self.name)]
+        return [
+            speech([word], now, self.name),
+            ray("gesture", world.hand, target - world.hand, now, self.name),
+            ray("gaze", world.head, target - world.head, now, self.name),
+        ]
 
     def run(self, emit, stop: threading.Event) -> None:
         while not stop.is_set() and self.clock() < self.seconds:
@@ -61,8 +64,13 @@ def measure(domain_name: str, seconds: float, rate_hz: float | None) -> dict[str
     session.sources = [Chatter(model, session.clock, seconds)]
     stats = session.run()
     lat = np.array(latencies) * 1000
-    return {"steps_per_s": stats.steps_per_s, "idle": stats.idle_fraction, "step_ms": stats.busy_s / max(stats.steps, 1) * 1000,
-            "latency_mean_ms": float(lat.mean()), "latency_max_ms": float(lat.max())}
+    return {
+        "steps_per_s": stats.steps_per_s,
+        "idle": stats.idle_fraction,
+        "step_ms": stats.busy_s / max(stats.steps, 1) * 1000,
+        "latency_mean_ms": float(lat.mean()),
+        "latency_max_ms": float(lat.max()),
+    }
 
 
 def baseline_step_ms(domain_name: str, repeats: int = 2000) -> float:
@@ -87,8 +95,10 @@ def main(argv=None) -> None:
         base = baseline_step_ms(name)
         for label, rate in (("14 Hz", None), ("flat out", 1e6)):
             r = measure(name, args.seconds, rate)
-            print(f"| {name} | {label} | {r['steps_per_s']:.1f} | {r['idle']:.1%} | {r['step_ms']:.3f} | "
-                  f"{r['step_ms'] / base:.1f} | {r['latency_mean_ms']:.1f} / {r['latency_max_ms']:.1f} |")
+            print(
+                f"| {name} | {label} | {r['steps_per_s']:.1f} | {r['idle']:.1%} | {r['step_ms']:.3f} | "
+                f"{r['step_ms'] / base:.1f} | {r['latency_mean_ms']:.1f} / {r['latency_max_ms']:.1f} |"
+            )
 
 
 if __name__ == "__main__":

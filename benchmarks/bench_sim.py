@@ -69,9 +69,7 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     workers = default_workers()
     domain = load_domain("fetch")
-    print(
-        f"FETCH, sparse sampling d=2 n=10, {args.trials} trials per measurement, {workers} cores\n"
-    )
+    print(f"FETCH, sparse sampling d=2 n=10, {args.trials} trials per measurement, {workers} cores\n")
     print(
         "| layout | 1 core trials/s | all cores trials/s | all/1 | decisions/trial | decide ms | decisions alone trials/s | 1 core / decisions alone |"
     )

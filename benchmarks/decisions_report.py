@@ -49,7 +49,9 @@ def pvd_point_or_look() -> None:
     print("Belief 0.6 on the item, 0.08 on each other; Pr_l(j|j) is how surely a look at j is read as j.\n")
     print("| item | Pr_l(j\\|j) | Q(point(j)) | Q(look(j)) | asks with |")
     print("|---|---|---|---|---|")
-    model = compile_model(load_domain("pvd"), feedback=["point", "look"], modalities=["language", "response", "gesture"])
+    model = compile_model(
+        load_domain("pvd"), feedback=["point", "look"], modalities=["language", "response", "gesture"]
+    )
     policy = solver_policy(compile_pomdp(model), "sparse-sampling", {"width": 2000}, 0)
     look = model.feedback["look"].interpretation
     for j, item_id in enumerate(model.item_ids):
@@ -64,7 +66,9 @@ def pvd_point_or_look() -> None:
 def pvd_gap_sweep() -> None:
     print("## Where pointing starts to pay: marker_3 moved towards marker_2\n")
     print("Belief 0.6 on marker_3, 0.08 on each other item; the PVD layout otherwise.\n")
-    print("| gap marker_2-marker_3 (cm) | R(point) | Pr_l(j\\|j) | Q(point(marker_3)) | Q(look(marker_3)) | asks with |")
+    print(
+        "| gap marker_2-marker_3 (cm) | R(point) | Pr_l(j\\|j) | Q(point(marker_3)) | Q(look(marker_3)) | asks with |"
+    )
     print("|---|---|---|---|---|---|")
     domain = load_domain("pvd")
     layout = domain.layouts["table"]
@@ -85,7 +89,9 @@ def pvd_gap_sweep() -> None:
         values = policy.decide(Belief.from_probs(model.item_ids, probs), StepContext()).values
         qp, ql = values["point(marker_3)"], values["look(marker_3)"]
         read = model.feedback["look"].interpretation[j, j]
-        print(f"| {gap_cm:g} | {point_reward:g} | {read:.3f} | {qp:.2f} | {ql:.2f} | {'point' if qp > ql else 'look'} |")
+        print(
+            f"| {gap_cm:g} | {point_reward:g} | {read:.3f} | {qp:.2f} | {ql:.2f} | {'point' if qp > ql else 'look'} |"
+        )
     print()
 
 

@@ -75,9 +75,7 @@ def main(argv: list[str] | None = None) -> None:
     text = DOC.read_text(encoding="utf-8")
     head, rest = text.split(BEGIN, 1)
     _, tail = rest.split(END, 1)
-    DOC.write_text(
-        f"{head}{BEGIN}\n{generated(args.trials, args.seed)}\n{END}{tail}", encoding="utf-8"
-    )
+    DOC.write_text(f"{head}{BEGIN}\n{generated(args.trials, args.seed)}\n{END}{tail}", encoding="utf-8")
     print(f"wrote {DOC}")
 
 

@@ -71,14 +71,10 @@ def check_wav(path: str | Path) -> WavInfo:
     if not header:
         raise WavError(f"{path} is empty (0 bytes); speech input needs a WAV file of {expected}")
     if header[:4] != b"RIFF" or header[8:12] != b"WAVE":
-        raise WavError(
-            f"{path} is not a WAV file (no RIFF/WAVE header); speech input needs {expected}: {fix}"
-        )
+        raise WavError(f"{path} is not a WAV file (no RIFF/WAVE header); speech input needs {expected}: {fix}")
     try:
         with wave.open(str(path), "rb") as wav:
-            info = WavInfo(
-                path, wav.getframerate(), wav.getnchannels(), wav.getsampwidth(), wav.getnframes()
-            )
+            info = WavInfo(path, wav.getframerate(), wav.getnchannels(), wav.getsampwidth(), wav.getnframes())
     except (wave.Error, EOFError) as exc:
         reason = str(exc) or "the file is cut short"
         raise WavError(
@@ -132,9 +128,7 @@ def open_microphone(
     try:
         import sounddevice
     except ImportError:
-        raise EngineUnavailable(
-            f"sounddevice is not installed (the microphone needs it): {INSTALL_HINT}"
-        ) from None
+        raise EngineUnavailable(f"sounddevice is not installed (the microphone needs it): {INSTALL_HINT}") from None
     except OSError:
         raise EngineUnavailable(
             "the PortAudio library that sounddevice needs is missing: install it (Debian/Ubuntu: apt-get install libportaudio2; macOS: brew install portaudio)"

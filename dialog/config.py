@@ -45,7 +45,5 @@ def setting(table: str, key: str) -> Any:
     if section is None:
         return None
     if not isinstance(section, dict):
-        raise UserError(
-            f"{config_path()}: {table!r} must be a table ([{table}]), not a {type(section).__name__}"
-        )
+        raise UserError(f"{config_path()}: {table!r} must be a table ([{table}]), not a {type(section).__name__}")
     return section.get(key)

@@ -15,4 +15,13 @@ def user_errors() -> tuple[type[BaseException], ...]:
     from dialog.textlang import TextInputError
     from dialog.world import NoLayout, UnknownItem
 
-    return (DomainError, ModelError, UnknownComponent, PluginStartupError, TextInputError, UnknownItem, NoLayout, ImpossibleEvidence)
+    return (
+        DomainError,
+        ModelError,
+        UnknownComponent,
+        PluginStartupError,
+        TextInputError,
+        UnknownItem,
+        NoLayout,
+        ImpossibleEvidence,
+    )

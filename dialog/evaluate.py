@@ -38,20 +38,14 @@ class Returns:
     @property
     def stderr(self) -> float:
         """Standard error of the mean return."""
-        return (
-            float(self.returns.std(ddof=1) / np.sqrt(len(self.returns)))
-            if len(self.returns) > 1
-            else 0.0
-        )
+        return float(self.returns.std(ddof=1) / np.sqrt(len(self.returns))) if len(self.returns) > 1 else 0.0
 
     @property
     def accuracy(self) -> float:
         return float(self.correct.mean())
 
 
-def simulate_return(
-    pomdp: Pomdp, policy, episodes: int, seed: int = 0, horizon: int = 100
-) -> Returns:
+def simulate_return(pomdp: Pomdp, policy, episodes: int, seed: int = 0, horizon: int = 100) -> Returns:
     """Mean discounted return of ``policy`` over ``episodes`` simulated trials."""
     model = pomdp.model
     index = {action: a for a, action in enumerate(pomdp.actions)}
@@ -79,11 +73,7 @@ def simulate_return(
             else:
                 filt.asked(Question(action.kind, action.item), now)
             ctx = filt.context(now)
-            observations = [
-                o
-                for modality in model.modalities.values()
-                for o in modality.sample(desired, ctx, rng)
-            ]
+            observations = [o for modality in model.modalities.values() for o in modality.sample(desired, ctx, rng)]
             filt.step(observations, now)
             discount *= pomdp.discount
     return Returns(returns, correct, steps)

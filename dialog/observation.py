@@ -50,8 +50,12 @@ def speech(words: Sequence[str], time: float = 0.0, source: str = "") -> Observa
     return Observation("speech", {"words": [w.lower() for w in words]}, time, source)
 
 
-def ray(kind: str, origin: Sequence[float], direction: Sequence[float], time: float = 0.0, source: str = "") -> Observation:
-    return Observation(kind, {"origin": [float(v) for v in origin], "direction": [float(v) for v in direction]}, time, source)
+def ray(
+    kind: str, origin: Sequence[float], direction: Sequence[float], time: float = 0.0, source: str = ""
+) -> Observation:
+    return Observation(
+        kind, {"origin": [float(v) for v in origin], "direction": [float(v) for v in direction]}, time, source
+    )
 
 
 def words_of(observations: Sequence[Observation]) -> list[str]:

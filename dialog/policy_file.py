@@ -58,9 +58,7 @@ def fingerprint(model: DialogModel) -> str:
     return hashlib.sha256(model.domain.model_dump_json().encode()).hexdigest()
 
 
-def write_policy_file(
-    path: str | Path, model: DialogModel, solver: str, options: dict[str, Any], policy
-) -> None:
+def write_policy_file(path: str | Path, model: DialogModel, solver: str, options: dict[str, Any], policy) -> None:
     envelope = PolicyEnvelope(
         format=FORMAT,
         version=VERSION,
@@ -110,9 +108,7 @@ def read_policy_file(path: str | Path, model: DialogModel):
     try:
         solver = model.registry.get("solver", envelope.solver)
     except UnknownComponent:
-        raise UserError(
-            f"{path} was solved by {envelope.solver!r}, a solver that is not installed"
-        ) from None
+        raise UserError(f"{path} was solved by {envelope.solver!r}, a solver that is not installed") from None
     if not hasattr(solver, "load_policy"):
         raise UserError(f"{path} was solved by {envelope.solver!r}, which cannot load policy files")
     try:
@@ -124,17 +120,13 @@ def read_policy_file(path: str | Path, model: DialogModel):
 def _check_fits(path, envelope: PolicyEnvelope, model: DialogModel) -> None:
     """Refuse a file solved for another domain, domain version, layout, feedback or modalities."""
     if envelope.domain.name != model.domain.name:
-        raise UserError(
-            f"{path} was solved for domain {envelope.domain.name!r}, not {model.domain.name!r}"
-        )
+        raise UserError(f"{path} was solved for domain {envelope.domain.name!r}, not {model.domain.name!r}")
     if envelope.domain.fingerprint != fingerprint(model):
         raise UserError(
             f"{path} was solved for a different version of domain {model.domain.name!r} (its contents changed): solve it again"
         )
     if envelope.layout != model.world.layout_name:
-        raise UserError(
-            f"{path} was solved for layout {envelope.layout!r}, not {model.world.layout_name!r}"
-        )
+        raise UserError(f"{path} was solved for layout {envelope.layout!r}, not {model.world.layout_name!r}")
     if sorted(envelope.feedback) != sorted(model.feedback_kinds):
         raise UserError(
             f"{path} was solved for feedback {_kinds(envelope.feedback)}, not {_kinds(list(model.feedback_kinds))} (use --feedback)"

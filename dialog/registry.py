@@ -130,9 +130,7 @@ class Registry:
         taken out of every later lifecycle call; the caller and the other plugins go on.
         """
         if hook_name not in LIFECYCLE_HOOKS:
-            raise ValueError(
-                f"{hook_name!r} is not a lifecycle hook (they are: {', '.join(LIFECYCLE_HOOKS)})"
-            )
+            raise ValueError(f"{hook_name!r} is not a lifecycle hook (they are: {', '.join(LIFECYCLE_HOOKS)})")
         caller = getattr(self.manager.hook, hook_name)
         expected = set(caller.spec.argnames)
         if set(kwargs) != expected:
@@ -193,9 +191,7 @@ class Registry:
                     continue
                 self.components[key] = component
 
-    def _call_register(
-        self, kind: str, hook_name: str, impl: pluggy.HookImpl, staged: list[Component]
-    ) -> str | None:
+    def _call_register(self, kind: str, hook_name: str, impl: pluggy.HookImpl, staged: list[Component]) -> str | None:
         """Call one component hook, adding what it registers to ``staged``; the failure, if any."""
         plugin = impl.plugin_name
         mine: list[Component] = []
@@ -203,9 +199,7 @@ class Registry:
         def register(obj: Any) -> None:
             name = getattr(obj, "name", None)
             if not isinstance(name, str) or not name:
-                raise TypeError(
-                    f"a registered {kind} needs a non-empty string 'name', got {_short.repr(obj)}"
-                )
+                raise TypeError(f"a registered {kind} needs a non-empty string 'name', got {_short.repr(obj)}")
             mine.append(Component(kind, name, obj, plugin, self.versions.get(plugin, "")))
 
         args = {"register": register} if "register" in impl.argnames else {}
@@ -247,9 +241,7 @@ def build_registry(extra_modules: Iterable[ModuleType] = (), entry_points: bool 
         try:
             module = importlib.import_module(module_name)
         except Exception as exc:  # loaded exactly as a third-party plugin: reported and skipped
-            registry.failures.append(
-                PluginFailure(module_name, f"failed to import {module_name!r} ({exc!r}); skipped")
-            )
+            registry.failures.append(PluginFailure(module_name, f"failed to import {module_name!r} ({exc!r}); skipped"))
             continue
         _register(registry, module, module_name, __version__)
     if entry_points:
@@ -266,9 +258,7 @@ def build_registry(extra_modules: Iterable[ModuleType] = (), entry_points: bool 
 def _register(registry: Registry, plugin: Any, name: str, version: str) -> None:
     manager = registry.manager
     if manager.has_plugin(name):
-        registry.failures.append(
-            PluginFailure(name, "a plugin of that name is already loaded; skipped")
-        )
+        registry.failures.append(PluginFailure(name, "a plugin of that name is already loaded; skipped"))
         return
     try:
         manager.register(plugin, name=name)
@@ -302,9 +292,7 @@ def _trace_direct_calls(manager: pluggy.PluginManager) -> None:
 
     def before(hook_name: str, impls: list, kwargs: dict) -> None:
         plugins = ", ".join(impl.plugin_name for impl in impls) or "no plugin"
-        print(
-            f"deixis: trace: {plugins}: {hook_name}({_show(kwargs)})", file=sys.stderr, flush=True
-        )
+        print(f"deixis: trace: {plugins}: {hook_name}({_show(kwargs)})", file=sys.stderr, flush=True)
 
     def after(outcome: Any, hook_name: str, impls: list, kwargs: dict) -> None:
         if outcome.exception is not None:
@@ -326,9 +314,7 @@ def _load_entry_points(registry: Registry) -> None:
         try:
             module = entry_point.load()
         except Exception as exc:  # a broken third-party plugin is skipped, not fatal
-            registry.failures.append(
-                PluginFailure(label, f"failed to import {entry_point.value!r} ({exc!r}); skipped")
-            )
+            registry.failures.append(PluginFailure(label, f"failed to import {entry_point.value!r} ({exc!r}); skipped"))
             continue
         if registry.manager.is_registered(module):
             continue

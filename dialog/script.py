@@ -29,7 +29,9 @@ class TurnResult:
     carried_out: str | None = None
 
 
-def run_script(model: DialogModel, turns: Sequence[str], policy=None, turn_seconds: float = 1.0) -> Iterator[TurnResult]:
+def run_script(
+    model: DialogModel, turns: Sequence[str], policy=None, turn_seconds: float = 1.0
+) -> Iterator[TurnResult]:
     filt = BeliefFilter(model)
     registry = model.registry
     observer_errors = tuple(FilterError(f.plugin, f.message) for f in registry.notify("session_started", session=filt))
@@ -56,7 +58,6 @@ def run_script(model: DialogModel, turns: Sequence[str], policy=None, turn_secon
 
 def carry_out(model: DialogModel, filt: BeliefFilter, action: Action, now: float) -> str:
     """Update the known state for an action and return its line of text."""
-    ids = model.item_ids
     if action.is_question:
         filt.asked(Question(action.kind, action.item), now)
         return model.feedback[action.kind].describe(action.item)

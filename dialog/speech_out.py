@@ -20,7 +20,10 @@ def say(text: str, voice: str = "en") -> bool:
     command = shutil.which("espeak-ng") or shutil.which("espeak")
     if command is None:
         if not _noticed:
-            print("deixis: no text-to-speech engine: install espeak-ng (apt install espeak-ng) to hear questions", file=sys.stderr)
+            print(
+                "deixis: no text-to-speech engine: install espeak-ng (apt install espeak-ng) to hear questions",
+                file=sys.stderr,
+            )
             _noticed = True
         return False
     subprocess.Popen([command, "-v", voice, text], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)

@@ -27,7 +27,9 @@ def speech_words(text: str) -> list[str]:
     return [w.lower() for w in WORD.findall(text)]
 
 
-def parse_turn(text: str, commands: Mapping[str, ChatCommand], world: World, time: float = 0.0, source: str = "text") -> list[Observation]:
+def parse_turn(
+    text: str, commands: Mapping[str, ChatCommand], world: World, time: float = 0.0, source: str = "text"
+) -> list[Observation]:
     tokens = text.split()
     observations: list[Observation] = []
     words: list[str] = []

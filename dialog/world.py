@@ -9,6 +9,7 @@ import numpy as np
 
 from dialog.domain.schema import Domain, Item
 
+
 class UnknownItem(ValueError):
     def __init__(self, item_id: str, known: list[str]):
         self.item_id, self.known = item_id, known

@@ -102,7 +102,9 @@ def speak_interpretation(world: World) -> tuple[np.ndarray, tuple[str, ...]]:
     return matrix, tuple(phrases)
 
 
-def compiled(name: str, config: FeedbackConfig, interpretation: np.ndarray, phrases: tuple[str, ...], **extra) -> CompiledFeedback:
+def compiled(
+    name: str, config: FeedbackConfig, interpretation: np.ndarray, phrases: tuple[str, ...], **extra
+) -> CompiledFeedback:
     return CompiledFeedback(
         name, config.reward, config.duration_s, interpretation, phrases, answer_wait_s=config.answer_wait_s, **extra
     )

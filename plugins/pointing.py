@@ -44,14 +44,18 @@ class RayConfig(BaseModel):
     p_g: float = Field(0.1, ge=0.0, le=1.0, description="Probability that a step has a ray (FETCH 0.1, PVD 0.3).")
     threshold: float = Field(0.3, gt=0.0, description="A ray further than this (radians) from every item is none.")
     origin: Literal["head", "hand", "elbow"] = Field("hand", description="Where sampled rays start.")
-    ignore_after_question_s: float = Field(0.0, ge=0.0, description="Seconds after a question during which rays are ignored.")
+    ignore_after_question_s: float = Field(
+        0.0, ge=0.0, description="Seconds after a question during which rays are ignored."
+    )
 
 
 class GazeConfig(RayConfig):
     sigma: float = Field(0.02, gt=0.0, description="Standard deviation of the angle, radians (PVD 0.02).")
     p_g: float = Field(0.8, ge=0.0, le=1.0, description="Probability that a step has a gaze ray (PVD p_e = 0.8).")
     origin: Literal["head", "hand", "elbow"] = Field("head", description="Where sampled rays start.")
-    ignore_after_question_s: float = Field(1.0, ge=0.0, description="Gaze is ignored this long after a question (7.3.2).")
+    ignore_after_question_s: float = Field(
+        1.0, ge=0.0, description="Gaze is ignored this long after a question (7.3.2)."
+    )
 
 
 def ray_origin(world: World, origin: str) -> np.ndarray:
@@ -213,7 +217,9 @@ def target_command(kind: str, start: str, noun: str) -> ChatCommand:
             raise ChatCommandError(f"/{noun} at the {start} itself has no direction")
         return ray(kind, origin, direction), used
 
-    return ChatCommand(noun, f"/{noun} ITEM | /{noun} X Y Z", f"{kind} from the person's {start} at an item or a point", parse)
+    return ChatCommand(
+        noun, f"/{noun} ITEM | /{noun} X Y Z", f"{kind} from the person's {start} at an item or a point", parse
+    )
 
 
 class Gesture(Modality):

@@ -69,9 +69,7 @@ class SimInput(InputSource):
         try:
             seed = int(argument) if argument else int(context.options.get("seed", 0))
         except ValueError:
-            raise InputError(
-                f"sim:{argument}: the argument is a random seed, a whole number"
-            ) from None
+            raise InputError(f"sim:{argument}: the argument is a random seed, a whole number") from None
         return RunningPerson(context, seed)
 
 

@@ -38,7 +38,9 @@ def word_observation(word: RecognizedWord, now: float, source: str) -> Observati
 
 
 class SpeechSource(RunningSource):
-    def __init__(self, chunks: Iterator[bytes], recognizer: Recognizer, context: SourceContext, name: str, realtime: bool):
+    def __init__(
+        self, chunks: Iterator[bytes], recognizer: Recognizer, context: SourceContext, name: str, realtime: bool
+    ):
         self.chunks, self.recognizer, self.context = chunks, recognizer, context
         self.name, self.realtime = name, realtime
 
@@ -67,7 +69,9 @@ class Wav(InputSource):
         if not argument:
             raise InputError("the wav input needs a file: --input wav:FILE.wav")
         check_wav(argument)
-        return SpeechSource(wav_chunks(argument, CHUNK_S), open_recognizer(context), context, f"wav:{argument}", realtime=True)
+        return SpeechSource(
+            wav_chunks(argument, CHUNK_S), open_recognizer(context), context, f"wav:{argument}", realtime=True
+        )
 
 
 class MicrophoneSource(SpeechSource):

@@ -100,9 +100,7 @@ class PocketsphinxRecognizer(Recognizer):
 
 class Pocketsphinx(AsrEngine):
     name = "pocketsphinx"
-    description = (
-        "CMU PocketSphinx, bundled US English model, JSGF grammar with carrier phrases (FETCH)."
-    )
+    description = "CMU PocketSphinx, bundled US English model, JSGF grammar with carrier phrases (FETCH)."
 
     def open(
         self,
@@ -121,18 +119,14 @@ class Pocketsphinx(AsrEngine):
         if vocabulary is not None:
             known = [w for w in vocabulary if decoder.lookup_word(w) is not None]
             responses = [w for w in response_words if decoder.lookup_word(w) is not None]
-            missing = tuple(
-                w for w in (*vocabulary, *response_words) if w not in known and w not in responses
-            )
+            missing = tuple(w for w in (*vocabulary, *response_words) if w not in known and w not in responses)
             if not known and not responses:
                 raise EngineUnavailable(
                     "none of the domain's words is in pocketsphinx's English dictionary, so none can be recognised"
                 )
             decoder.add_jsgf_string(SEARCH, jsgf_grammar(known, responses))
             decoder.activate_search(SEARCH)
-        return PocketsphinxRecognizer(
-            decoder, ps.Endpointer(sample_rate=sample_rate), partials, missing
-        )
+        return PocketsphinxRecognizer(decoder, ps.Endpointer(sample_rate=sample_rate), partials, missing)
 
 
 @hookimpl

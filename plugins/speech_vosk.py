@@ -72,9 +72,7 @@ def model_directory(option: str | None) -> tuple[Path, str]:
 
 def _check_model_directory(path: Path, origin: str) -> None:
     if not path.is_dir():
-        raise UserError(
-            f"the vosk model {path} (from {origin}) is not a directory; unpack a model from {MODEL_LIST}"
-        )
+        raise UserError(f"the vosk model {path} (from {origin}) is not a directory; unpack a model from {MODEL_LIST}")
     if not ((path / "am" / "final.mdl").is_file() or (path / "final.mdl").is_file()):
         raise UserError(
             f"{path} (from {origin}) is not a vosk model: it has no am/final.mdl; unpack a model from {MODEL_LIST}"
@@ -163,9 +161,7 @@ class Vosk(AsrEngine):
                 raise UserError(
                     f"none of the domain's words is in the vocabulary of the vosk model {path}: is it a model for the domain's language?"
                 )
-            recognizer = vosk.KaldiRecognizer(
-                model, sample_rate, json.dumps(grammar, ensure_ascii=False)
-            )
+            recognizer = vosk.KaldiRecognizer(model, sample_rate, json.dumps(grammar, ensure_ascii=False))
         recognizer.SetWords(True)
         recognizer.SetPartialWords(partials)
         return VoskRecognizer(recognizer, sample_rate, partials, missing)

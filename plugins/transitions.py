@@ -27,7 +27,9 @@ class StaticTransition(CompiledTransition):
 
 class StickyConfig(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
-    stay: float = Field(0.9995, ge=0.0, le=1.0, description="c: probability of staying per step (chapter 3: 0.9995 at 14 Hz).")
+    stay: float = Field(
+        0.9995, ge=0.0, le=1.0, description="c: probability of staying per step (chapter 3: 0.9995 at 14 Hz)."
+    )
 
 
 class StickyTransition(CompiledTransition):

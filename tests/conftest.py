@@ -40,9 +40,7 @@ def compile_yaml(text: str, registry=None, **kwargs):
 def hand_feedback(name: str, interpretation) -> CompiledFeedback:
     """A feedback kind built by hand: only its interpretation matrix ``Pr(k | j)`` matters here."""
     matrix = np.asarray(interpretation, dtype=float)
-    return CompiledFeedback(
-        name, -1.0, 1.0, matrix, tuple(f"{name} {j}?" for j in range(len(matrix)))
-    )
+    return CompiledFeedback(name, -1.0, 1.0, matrix, tuple(f"{name} {j}?" for j in range(len(matrix))))
 
 
 def with_feedback(model, kinds):

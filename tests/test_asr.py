@@ -91,9 +91,7 @@ def test_a_partial_word_waits_until_it_is_steady_and_followed():
     stable = 0.3
     utterance = UtteranceWords(stable)
     assert utterance.partial(hypothesis("red"), 0.0) == []
-    assert (
-        utterance.partial(hypothesis("red"), stable) == []
-    )  # still the last word: maybe half spoken
+    assert utterance.partial(hypothesis("red"), stable) == []  # still the last word: maybe half spoken
     given = utterance.partial(hypothesis("red", "mark"), stable)
     assert [w.word for w in given] == ["red"]
     assert utterance.partial(hypothesis("red", "marker"), stable + 0.01) == []
@@ -121,9 +119,7 @@ def test_the_final_result_gives_only_the_words_not_given_yet_and_starts_a_new_ut
 
 
 def test_a_missing_library_is_one_sentence_naming_the_extra():
-    with pytest.raises(
-        EngineUnavailable, match=r"^nosuchengine is not installed: pip install 'deixis\[speech\]'$"
-    ):
+    with pytest.raises(EngineUnavailable, match=r"^nosuchengine is not installed: pip install 'deixis\[speech\]'$"):
         import_engine_library("nosuchengine_a41c", "nosuchengine")
 
 
@@ -251,10 +247,7 @@ def test_transcribe_prints_the_text_and_json(capsys):
     clip = str(AUDIO / "en_blue_marker_then_yes.wav")
     assert main(["transcribe", clip, "--asr", "pocketsphinx", "--domain", str(SPEECH_EN)]) == 0
     text = capsys.readouterr().out.strip()
-    assert (
-        main(["transcribe", clip, "--asr", "pocketsphinx", "--domain", str(SPEECH_EN), "--json"])
-        == 0
-    )
+    assert main(["transcribe", clip, "--asr", "pocketsphinx", "--domain", str(SPEECH_EN), "--json"]) == 0
     result = json.loads(capsys.readouterr().out)
     assert result["text"] == text == " ".join(result["words"])
     assert [t["word"] for t in result["timings"]] == result["words"]
@@ -310,9 +303,7 @@ def test_vosk_with_partials_gives_the_same_words_once():
     options = {"model": str(korean_model())}
     for clip, expected in KOREAN_CLIPS:
         streamed = heard("vosk", clip, KOREAN, chunk_s=0.05, partials=True, options=options)
-        assert [w.word for w in streamed] == [
-            w.word for w in heard("vosk", clip, KOREAN, options=options)
-        ]
+        assert [w.word for w in streamed] == [w.word for w in heard("vosk", clip, KOREAN, options=options)]
         assert expected in [w.word for w in streamed]
 
 
@@ -321,9 +312,7 @@ def test_vosk_reports_words_its_model_lacks_and_refuses_a_domain_in_another_lang
     options = {"model": str(korean_model())}
     recognizer = get_engine("vosk").open(["고양이", "zqxjv"], ["네"], options=options)
     assert recognizer.missing == ("zqxjv",)
-    with pytest.raises(
-        UserError, match="none of the domain's words is in the vocabulary of the vosk model"
-    ):
+    with pytest.raises(UserError, match="none of the domain's words is in the vocabulary of the vosk model"):
         get_engine("vosk").open(*words_of(SPEECH_EN), options=options)
 
 

@@ -31,9 +31,7 @@ def pcm_of(path: Path) -> tuple[bytes, int]:
         return wav.readframes(wav.getnframes()), wav.getframerate()
 
 
-def write_wav(
-    path: Path, frames: bytes, rate: int = 16000, channels: int = 1, width: int = 2
-) -> Path:
+def write_wav(path: Path, frames: bytes, rate: int = 16000, channels: int = 1, width: int = 2) -> Path:
     with wave.open(str(path), "wb") as wav:
         wav.setnchannels(channels)
         wav.setsampwidth(width)
@@ -149,9 +147,7 @@ def test_the_default_microphone_opens_or_says_why_not():
     try:
         sounddevice.query_devices(kind="input")
     except sounddevice.PortAudioError:
-        with pytest.raises(
-            EngineUnavailable, match="^no microphone: the default input device is not available"
-        ):
+        with pytest.raises(EngineUnavailable, match="^no microphone: the default input device is not available"):
             open_microphone()
         return
     with open_microphone(chunk_s=0.05) as microphone:

@@ -77,9 +77,7 @@ def test_sticky_transition_eq_3_7():
     predicted = StickyTransition(0.9, 3).predict(np.array([0.7, 0.2, 0.1]))
     assert predicted == pytest.approx([0.645, 0.22, 0.135], rel=1e-12)
     # two items: (1 - c) / 1 moves to the other one
-    assert StickyTransition(0.75, 2).predict(np.array([1.0, 0.0])) == pytest.approx(
-        [0.75, 0.25], rel=1e-12
-    )
+    assert StickyTransition(0.75, 2).predict(np.array([1.0, 0.0])) == pytest.approx([0.75, 0.25], rel=1e-12)
     assert StickyTransition(0.5, 1).predict(np.array([1.0])) == pytest.approx([1.0])
 
 
@@ -120,9 +118,7 @@ transition: {TRANSITION}
 """
 
 
-def spatial(
-    language="{}", response="{}", gesture="{}", gaze="{}", transition="{name: static}"
-) -> str:
+def spatial(language="{}", response="{}", gesture="{}", gaze="{}", transition="{name: static}") -> str:
     return (
         SPATIAL.replace("{LANGUAGE}", language)
         .replace("{RESPONSE}", response)
@@ -161,12 +157,8 @@ def test_sticky_with_stay_one_keeps_log_precision(build):
 
 VOCABULARY = ["red", "marker", "green", "bowl", "the", "um", "yes", "no", "yeah", "other"]
 VARIANTS = {
-    "fetch-static": dict(
-        language="{model: unigram}", response="{model: fetch}", gaze="{sigma: 0.002}"
-    ),
-    "pvd-static": dict(
-        language="{model: pragmatic, p_l: 0.1}", response="{model: pvd}", gaze="{sigma: 0.001}"
-    ),
+    "fetch-static": dict(language="{model: unigram}", response="{model: fetch}", gaze="{sigma: 0.002}"),
+    "pvd-static": dict(language="{model: pragmatic, p_l: 0.1}", response="{model: pvd}", gaze="{sigma: 0.001}"),
     "fetch-sticky": dict(
         language="{model: unigram}",
         response="{model: fetch}",
@@ -199,21 +191,15 @@ def check(belief: Belief) -> None:
 
 unit = st.floats(-1.0, 1.0, allow_nan=False)
 directions = st.tuples(unit, unit, unit).filter(lambda v: sum(x * x for x in v) > 1e-6)
-aimed = st.tuples(
-    st.integers(0, 2), st.tuples(*[st.floats(-0.05, 0.05)] * 3)
-)  # at an item, a little off
+aimed = st.tuples(st.integers(0, 2), st.tuples(*[st.floats(-0.05, 0.05)] * 3))  # at an item, a little off
 step_strategy = st.fixed_dictionaries(
     {
         "words": st.lists(st.sampled_from(VOCABULARY), max_size=5),
         "gestures": st.lists(st.one_of(directions, aimed), max_size=2),
         "gaze": st.lists(st.one_of(directions, aimed), max_size=1),
-        "ask": st.one_of(
-            st.none(), st.tuples(st.sampled_from(["point", "look"]), st.integers(0, 2))
-        ),
+        "ask": st.one_of(st.none(), st.tuples(st.sampled_from(["point", "look"]), st.integers(0, 2))),
         "dt": st.sampled_from([0.0, 1 / 14, 0.5, 1.0, 3.0]),
-        "hand_moved": st.one_of(
-            st.none(), st.tuples(*[st.floats(-0.2, 0.2)] * 3)
-        ),  # a tracked hand
+        "hand_moved": st.one_of(st.none(), st.tuples(*[st.floats(-0.2, 0.2)] * 3)),  # a tracked hand
     }
 )
 
@@ -286,17 +272,12 @@ def test_long_runs_with_sharp_gaze(models, variant, phases):
         # static: the log belief is the exact sum of every step's evidence, however far it went
         gaze = model.modalities["gaze"]
         total = sum(
-            steps
-            * gaze.log_likelihood(
-                [ray("gaze", world.head, world.positions[i] - world.head)], filt.context(now)
-            )
+            steps * gaze.log_likelihood([ray("gaze", world.head, world.positions[i] - world.head)], filt.context(now))
             for i, steps in phases
         )
         if np.sort(total)[-1] - np.sort(total)[-2] > 1.0:
             assert filt.belief.argmax == int(np.argmax(total))
-            assert filt.belief.log - filt.belief.log.max() == pytest.approx(
-                total - total.max(), rel=1e-9
-            )
+            assert filt.belief.log - filt.belief.log.max() == pytest.approx(total - total.max(), rel=1e-9)
     elif last_steps >= 2:
         # sticky: the person may switch, and the last item looked at wins at once
         assert filt.belief.argmax == last_item
@@ -315,9 +296,7 @@ def test_five_thousand_random_steps(models, variant):
             observations.append(speech(list(rng.choice(VOCABULARY, rng.integers(1, 4)))))
         for kind, origin in (("gesture", world.hand), ("gaze", world.head)):
             if rng.random() < 0.5:
-                target = (
-                    world.positions[rng.integers(3)] if rng.random() < 0.7 else rng.normal(0, 1, 3)
-                )
+                target = world.positions[rng.integers(3)] if rng.random() < 0.7 else rng.normal(0, 1, 3)
                 observations.append(ray(kind, origin, target - origin + rng.normal(0, 0.02, 3)))
         result = filt.step(observations, now)
         assert result.errors == ()

@@ -54,9 +54,7 @@ def site(tmp_path_factory) -> Path:
         pytest.skip("pip is not available to install examples/deixis-nod as a distribution")
     work = tmp_path_factory.mktemp("deixis-nod")
     source = work / "src"  # a copy, so that the build leaves nothing in the repository
-    shutil.copytree(
-        EXAMPLE, source, ignore=shutil.ignore_patterns("build", "*.egg-info", "__pycache__")
-    )
+    shutil.copytree(EXAMPLE, source, ignore=shutil.ignore_patterns("build", "*.egg-info", "__pycache__"))
     target = work / "site"
     command = [
         sys.executable,
@@ -73,9 +71,7 @@ def site(tmp_path_factory) -> Path:
         # fast; otherwise pip fetches setuptools for the build
         command.append("--no-build-isolation")
     result = subprocess.run([*command, str(source)], capture_output=True, text=True, timeout=300)
-    assert result.returncode == 0, (
-        f"pip could not install examples/deixis-nod:\n{result.stdout}\n{result.stderr}"
-    )
+    assert result.returncode == 0, f"pip could not install examples/deixis-nod:\n{result.stdout}\n{result.stderr}"
     return target
 
 
@@ -121,9 +117,7 @@ def script(*turns: str, site: Path, policy: str | None = None) -> list[dict]:
 def test_the_example_installs_as_a_distribution_with_one_entry_point(site):
     [dist] = list(metadata.distributions(path=[str(site)]))
     assert dist.metadata["Name"] == "deixis-nod"
-    assert [(ep.group, ep.name, ep.value) for ep in dist.entry_points] == [
-        ("deixis", "nod", "deixis_nod")
-    ]
+    assert [(ep.group, ep.name, ep.value) for ep in dist.entry_points] == [("deixis", "nod", "deixis_nod")]
     assert sorted(p.name for p in site.iterdir() if not p.name.startswith("__")) == [
         f"deixis_nod-{dist.version}.dist-info",
         "deixis_nod.py",
@@ -195,15 +189,11 @@ def test_nods_follow_whatever_the_domain_policy_asks(site):
     """With the domain's own solver every turn's /nod or /shake answers the previous turn's action."""
     turns = ["glass", "/nod", "glass", "/shake", "/nod"]
     lines = script(*turns, site=site)
-    assert any(line["action"]["kind"] == "highlight" for line in lines[:-1]), (
-        "the solver never asked"
-    )
+    assert any(line["action"]["kind"] == "highlight" for line in lines[:-1]), "the solver never asked"
     for previous, line in zip(lines, lines[1:], strict=False):
         if line["turn"] in ("/nod", "/shake"):
             direction = "yes" if line["turn"] == "/nod" else "no"
-            assert line["belief"] == pytest.approx(
-                answered(previous["belief"], previous["action"], direction)
-            ), line
+            assert line["belief"] == pytest.approx(answered(previous["belief"], previous["action"], direction)), line
 
 
 # --- the model, by hand ---------------------------------------------------------------
@@ -224,9 +214,7 @@ LOOKISH = [[0.8, 0.2, 0.0], [0.1, 0.8, 0.1], [0.0, 0.2, 0.8]]
 def look_like(matrix) -> CompiledFeedback:
     """A hand-made question kind: only its interpretation matrix matters to the nod model."""
     matrix = np.asarray(matrix, dtype=float)
-    return CompiledFeedback(
-        "look", -1.0, 1.0, matrix, tuple(f"look {j}?" for j in range(len(matrix)))
-    )
+    return CompiledFeedback("look", -1.0, 1.0, matrix, tuple(f"look {j}?" for j in range(len(matrix))))
 
 
 @pytest.fixture(scope="module")
@@ -247,9 +235,7 @@ def test_the_nod_model_by_hand(deixis_nod, nod_model):
     assert nod.likelihood([deixis_nod.nod("no")], asked_b) == pytest.approx([0.41, 0.13, 0.41])
     assert nod.likelihood([], asked_b) == pytest.approx([0.5, 0.5, 0.5])
     # the last head gesture of a step is the answer
-    assert nod.likelihood([deixis_nod.nod("no"), deixis_nod.nod("yes")], asked_b) == pytest.approx(
-        [0.09, 0.37, 0.09]
-    )
+    assert nod.likelihood([deixis_nod.nod("no"), deixis_nod.nod("yes")], asked_b) == pytest.approx([0.09, 0.37, 0.09])
 
 
 @pytest.mark.parametrize(
@@ -289,9 +275,7 @@ def test_sampling_matches_the_likelihood(deixis_nod, nod_model):
     rng = np.random.default_rng(7)
     asked_b = StepContext(Question("look", 1), 1.0)
     draws = [nod.sample(0, asked_b, rng) for _ in range(20000)]
-    freq = {
-        d: np.mean([bool(s) and s[0].data["direction"] == d for s in draws]) for d in ("yes", "no")
-    }
+    freq = {d: np.mean([bool(s) and s[0].data["direction"] == d for s in draws]) for d in ("yes", "no")}
     # a person who wants a, asked about b: Pr(nod) = 0.09, Pr(shake) = 0.41
     assert freq["yes"] == pytest.approx(0.09, abs=0.01)
     assert freq["no"] == pytest.approx(0.41, abs=0.015)
@@ -310,9 +294,7 @@ def test_sampling_matches_the_likelihood(deixis_nod, nod_model):
 def test_the_batch_sampler_draws_what_sample_then_likelihood_draws(nod_model, kind, since):
     _, nod = nod_model
     m = 20000
-    batch = BatchContext(
-        ("look", "point"), np.full(m, kind), np.ones(m, dtype=int), np.full(m, since)
-    )
+    batch = BatchContext(("look", "point"), np.full(m, kind), np.ones(m, dtype=int), np.full(m, since))
     items = np.zeros(m, dtype=int)  # the person wants a; the question (if any) is about b
     fast = nod.sample_likelihoods(items, batch, np.random.default_rng(1))
     # the framework's default: a loop over sample and likelihood

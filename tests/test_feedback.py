@@ -34,7 +34,11 @@ def test_look_follows_eq_7_6_with_the_robots_sides(build):
     w_aa, w_ab = 1 / d_a, 1 / (d_b * (1 + 6 * ang_ab) ** 6)
     w_ba, w_bb = 1 / (d_a * (1 + 6 * ang_ab) ** 6), 1 / d_b
     expected = np.array(
-        [[w_aa / (w_aa + w_ab), w_ab / (w_aa + w_ab), 0.0], [w_ba / (w_ba + w_bb), w_bb / (w_ba + w_bb), 0.0], [0.0, 0.0, 1.0]]
+        [
+            [w_aa / (w_aa + w_ab), w_ab / (w_aa + w_ab), 0.0],
+            [w_ba / (w_ba + w_bb), w_bb / (w_ba + w_bb), 0.0],
+            [0.0, 0.0, 1.0],
+        ]
     )
     np.testing.assert_allclose(look, expected, rtol=1e-12, atol=1e-15)
 
@@ -62,7 +66,14 @@ feedback:
 def test_speak_names_the_shortest_description_and_is_uniform_over_what_it_fits(build):
     model = build(SPEAK)  # voice-only: speak needs no positions
     speak = model.feedback["speak"]
-    assert speak.spoken == ("the duck?", "the red marker?", "the blue marker?", "the glass?", "the glass?", "the odd thing?")
+    assert speak.spoken == (
+        "the duck?",
+        "the red marker?",
+        "the blue marker?",
+        "the glass?",
+        "the glass?",
+        "the odd thing?",
+    )
     expected = np.eye(6)
     expected[3:5, 3:5] = 0.5  # "the glass?" fits both glasses
     np.testing.assert_array_equal(speak.interpretation, expected)

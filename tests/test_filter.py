@@ -71,9 +71,7 @@ def test_product_rule(model, words, targets):
     product = alone_s * alone_g
     together = posterior(model, said + pointed)
     assert together == pytest.approx(product / product.sum(), rel=1e-9)
-    assert not np.allclose(together, alone_s) and not np.allclose(
-        together, alone_g
-    )  # both told us something
+    assert not np.allclose(together, alone_s) and not np.allclose(together, alone_g)  # both told us something
 
 
 def test_product_rule_with_gaze_and_an_answer(build, feedback, questions):
@@ -119,9 +117,7 @@ def test_symmetry(model):
 def test_answers_use_the_last_question(build, feedback, questions):
     model = questions(build(mirror()), {"point": feedback("point", np.eye(3))})
     filt = BeliefFilter(model)
-    assert filt.step([speech(["yes"])]).belief.probs == pytest.approx(
-        [1 / 3] * 3
-    )  # no question: no evidence
+    assert filt.step([speech(["yes"])]).belief.probs == pytest.approx([1 / 3] * 3)  # no question: no evidence
     filt.asked(Question("point", 2), now=1.0)
     probs = filt.step([speech(["yes"])], now=2.0).belief.probs
     # fetch: 0.99 for c, 0.01 for a and b (p_l and the rest cancel)
@@ -236,9 +232,7 @@ def test_garbage_is_reported_by_name_and_disabled(build, registry_with, bad):
     again = filt.step([point(model, (-0.2, 0.0, 0.0))])
     assert again.errors == ()
     assert again.belief.probs[0] > again.belief.probs[1]
-    assert np.all(np.isfinite(again.belief.probs)) and again.belief.probs.sum() == pytest.approx(
-        1.0, abs=1e-12
-    )
+    assert np.all(np.isfinite(again.belief.probs)) and again.belief.probs.sum() == pytest.approx(1.0, abs=1e-12)
 
 
 def test_a_good_linear_plugin_counts(build, registry_with):
@@ -262,9 +256,7 @@ def test_a_good_linear_plugin_counts(build, registry_with):
     result = BeliefFilter(model).step([])
     assert result.errors == ()
     assert result.belief.probs == pytest.approx([0.0, 2 / 3, 1 / 3], rel=1e-12)
-    assert (
-        BeliefFilter(model, Belief.uniform(model.item_ids)).step([Observation("nod")]).ignored == ()
-    )
+    assert BeliefFilter(model, Belief.uniform(model.item_ids)).step([Observation("nod")]).ignored == ()
 
 
 def test_a_failing_transition_is_reported_and_skipped(build, registry_with):
@@ -290,9 +282,7 @@ def test_a_failing_transition_is_reported_and_skipped(build, registry_with):
     model = build(mirror() + "transition: {name: broken}\n", registry=registry_with(module))
     filt = BeliefFilter(model)
     result = filt.step([speech(["blue"])])
-    assert [e.source for e in result.errors] == [
-        "broken"
-    ] and "transition disabled" in result.errors[0].message
+    assert [e.source for e in result.errors] == ["broken"] and "transition disabled" in result.errors[0].message
     assert result.belief.probs.argmax() == 2  # the measurement update still happened
     assert filt.step([speech(["blue"])]).errors == ()
 
@@ -300,9 +290,7 @@ def test_a_failing_transition_is_reported_and_skipped(build, registry_with):
 def test_nan_found_in_the_sum_names_every_culprit(build, registry_with):
     """Two modalities returning garbage in one step: both are named, the rest still count."""
     registry = registry_with(bad_plugin_module())
-    text = MIRROR.replace(
-        "  language: {LANGUAGE}\n", "  language: {}\n  nan_words: {}\n  plus_inf: {}\n"
-    )
+    text = MIRROR.replace("  language: {LANGUAGE}\n", "  language: {}\n  nan_words: {}\n  plus_inf: {}\n")
     filt = BeliefFilter(build(text, registry=registry))
     result = filt.step([speech(["blue"])])
     assert sorted(e.source for e in result.errors) == ["nan_words", "plus_inf"]

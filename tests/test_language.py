@@ -99,9 +99,9 @@ def test_no_base_utterance_is_one_minus_p_l(unigram, words):
 
 
 def test_unigram_p_l_option(build):
-    language = build(
-        UNIGRAM.replace("{model: unigram}", "{model: unigram, p_l: 0.5, alpha: 1.0}")
-    ).modalities["language"]
+    language = build(UNIGRAM.replace("{model: unigram}", "{model: unigram, p_l: 0.5, alpha: 1.0}")).modalities[
+        "language"
+    ]
     # alpha = 1: p(green | b) = (1 + 1) / (3 + 5) = 1/4; p(green | a) = 1 / (2 + 5) = 1/7
     assert probs(language, ["green"]) == pytest.approx([0.5 / 7, 0.5 / 4, 0.5 / 7], rel=1e-12)
     assert probs(language, []) == pytest.approx([0.5] * 3, rel=1e-12)
@@ -147,9 +147,7 @@ def test_unigram_sample_likelihoods_rows(unigram):
     rows = unigram.sample_likelihoods(items, BatchContext.repeat(CTX, n, ()), rng)
     assert rows.shape == (n, 3)
     # "expo" and "green" both belong to b only: the same likelihood row, one outcome
-    candidates = {"": np.full(3, 0.05)} | {
-        w: probs(unigram, [w]) for w in ("bowl", "expo", "marker", "red")
-    }
+    candidates = {"": np.full(3, 0.05)} | {w: probs(unigram, [w]) for w in ("bowl", "expo", "marker", "red")}
     counts = classify_rows(rows, candidates)
     expected = {"": 0.05, "red": 0.38, "bowl": 0.38, "expo": 2 * 0.95 / 15, "marker": 0.95 / 15}
     for outcome, p in expected.items():
@@ -186,9 +184,7 @@ def test_utterance_set_counted_by_hand():
     # classes r (size 1, refers to a), g (size 1, not a), m (size 2, refers to a)
     assert utterance_counts([1, 1, 2], [True, False, True], 3) == Counter(HAND_U_A)
     # at most one word: the three classes themselves
-    assert utterance_counts([1, 1, 2], [True, False, True], 1) == Counter(
-        {(1, 1): 1, (0, 1): 1, (1, 2): 1}
-    )
+    assert utterance_counts([1, 1, 2], [True, False, True], 1) == Counter({(1, 1): 1, (0, 1): 1, (1, 2): 1})
 
 
 def brute_force_counts(classes: list[frozenset], item: str, max_words: int) -> Counter:
@@ -214,32 +210,20 @@ def test_utterance_counts_match_brute_force(max_words):
     for item, words in vocab.items():
         for w in words:
             refers.setdefault(w, set()).add(item)
-    classes = sorted(
-        {frozenset(r) for r in refers.values()}, key=sorted
-    )  # {x} {x,y} {x,y,z} {y} {z}
+    classes = sorted({frozenset(r) for r in refers.values()}, key=sorted)  # {x} {x,y} {x,y,z} {y} {z}
     assert len(classes) == 5
     for item in vocab:
         sizes = [len(c) for c in classes]
         members = [item in c for c in classes]
-        assert utterance_counts(sizes, members, max_words) == brute_force_counts(
-            classes, item, max_words
-        )
-    assert (
-        sum(brute_force_counts(classes, "x", 3).values()) == 5 + 15 + 35
-    )  # C(5,1) + C(6,2) + C(7,3)
+        assert utterance_counts(sizes, members, max_words) == brute_force_counts(classes, item, max_words)
+    assert sum(brute_force_counts(classes, "x", 3).values()) == 5 + 15 + 35  # C(5,1) + C(6,2) + C(7,3)
 
 
 def test_literal_listener_eq_7_2(pragmatic):
     # "red marker": l_b = (2, 1), |l_b| = 3: ((0.98·2 + 0.02) / (0.98·3 + 0.04), (0.98 + 0.02) / 2.98)
-    assert pragmatic.literal_listener(["red", "marker"]) == pytest.approx(
-        [1.98 / 2.98, 1.0 / 2.98], rel=1e-12
-    )
-    assert pragmatic.literal_listener(["expo"]) == pytest.approx(
-        [0.5, 0.5], rel=1e-12
-    )  # (1, 1) over 2
-    assert pragmatic.literal_listener(["blue"]) == pytest.approx(
-        [0.02 / 1.02, 1.0 / 1.02], rel=1e-12
-    )
+    assert pragmatic.literal_listener(["red", "marker"]) == pytest.approx([1.98 / 2.98, 1.0 / 2.98], rel=1e-12)
+    assert pragmatic.literal_listener(["expo"]) == pytest.approx([0.5, 0.5], rel=1e-12)  # (1, 1) over 2
+    assert pragmatic.literal_listener(["blue"]) == pytest.approx([0.02 / 1.02, 1.0 / 1.02], rel=1e-12)
     assert pragmatic.literal_listener([]) == pytest.approx([0.5, 0.5], rel=1e-12)
 
 
@@ -256,9 +240,7 @@ def test_speaker_eq_7_3_hand_normaliser(pragmatic):
 
 
 def test_speaker_max_words_one(build):
-    language = build(PRAGMATIC.replace("theta: 15}", "theta: 15, max_words: 1}")).modalities[
-        "language"
-    ]
+    language = build(PRAGMATIC.replace("theta: 15}", "theta: 15, max_words: 1}")).modalities["language"]
     # U = {r, g, m}: lex(1,1) = 1/1.02, lex(0,1) = 0.02/1.02, lex(1,2) = 1/2
     z = math.exp(15 / 1.02) + math.exp(15 * 0.02 / 1.02) + math.exp(15 * 0.5)
     assert probs(language, ["red"]) == pytest.approx(
@@ -301,9 +283,9 @@ modalities:
 @pytest.fixture(scope="module")
 def mild_speaker(build):
     """θ = 2, p_l = 1/2: every one-word class is said often enough to count."""
-    return build(
-        PRAGMATIC.replace("p_l: 0.1, alpha: 0.02, theta: 15", "p_l: 0.5, alpha: 0.02, theta: 2")
-    ).modalities["language"]
+    return build(PRAGMATIC.replace("p_l: 0.1, alpha: 0.02, theta: 15", "p_l: 0.5, alpha: 0.02, theta: 2")).modalities[
+        "language"
+    ]
 
 
 # one-word utterances for item a under θ = 2: r = (1,1), g = (0,1), m = (1,2)
@@ -335,9 +317,7 @@ def test_pragmatic_sample_likelihoods_rows(mild_speaker):
     rng = np.random.default_rng(4)
     n = 20_000
     rows = mild_speaker.sample_likelihoods(np.full(n, 0), BatchContext.repeat(CTX, n, ()), rng)
-    candidates = {"": np.full(2, 0.5)} | {
-        w: probs(mild_speaker, [w]) for w in ("red", "blue", "marker")
-    }
+    candidates = {"": np.full(2, 0.5)} | {w: probs(mild_speaker, [w]) for w in ("red", "blue", "marker")}
     counts = classify_rows(rows, candidates)
     weights = {"red": MILD_WEIGHTS["r"], "blue": MILD_WEIGHTS["g"], "marker": MILD_WEIGHTS["m"]}
     total = sum(weights.values())

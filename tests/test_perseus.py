@@ -66,9 +66,7 @@ def test_asking_beats_picking_at_the_uniform_belief(always_answers):
     assert decision.action.kind == "highlight"
     assert decision.values["highlight(left)"] == pytest.approx(ask_value, abs=1e-6)
     assert decision.values["pick(left)"] == pytest.approx(0.5 * RIGHT + 0.5 * WRONG)
-    assert policy.value(Belief.uniform(pomdp.model.item_ids), StepContext()) == pytest.approx(
-        ask_value, abs=1e-6
-    )
+    assert policy.value(Belief.uniform(pomdp.model.item_ids), StepContext()) == pytest.approx(ask_value, abs=1e-6)
 
 
 def test_picking_beats_asking_when_the_belief_is_sharp(always_answers):
@@ -78,9 +76,7 @@ def test_picking_beats_asking_when_the_belief_is_sharp(always_answers):
     threshold = (ASK + GAMMA * RIGHT - WRONG) / (RIGHT - WRONG)
     assert decide(policy, pomdp, [0.99, 0.01]).action.kind == PICK
     assert decide(policy, pomdp, [0.99, 0.01]).action.item == 0
-    assert (
-        decide(policy, pomdp, [threshold - 0.03, 1 - threshold + 0.03]).action.kind == "highlight"
-    )
+    assert decide(policy, pomdp, [threshold - 0.03, 1 - threshold + 0.03]).action.kind == "highlight"
     assert (
         decide(policy, pomdp, [threshold + 0.03, 1 - threshold - 0.03]).action
         == decide(policy, pomdp, [0.99, 0.01]).action

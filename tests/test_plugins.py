@@ -94,12 +94,8 @@ def make_distribution(site: Path, name: str, version: str, module: str, source: 
     (info / "entry_points.txt").write_text(f"[deixis]\n{module} = {module}\n")
 
 
-def deixis(
-    *args: str, pythonpath: Path | None = None, env: dict | None = None
-) -> subprocess.CompletedProcess:
-    environment = {
-        k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "DEIXIS_TRACE_HOOKS")
-    }
+def deixis(*args: str, pythonpath: Path | None = None, env: dict | None = None) -> subprocess.CompletedProcess:
+    environment = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "DEIXIS_TRACE_HOOKS")}
     if pythonpath is not None:
         environment["PYTHONPATH"] = str(pythonpath)
     environment.update(env or {})
@@ -155,11 +151,7 @@ def test_hook_register_modalities():
         name, reads, description = "blink", ("blink",), "eye blinks"
 
         def commands(self):
-            return (
-                ChatCommand(
-                    "blink", "/blink", "a blink", lambda args, world: (Observation("blink"), 0)
-                ),
-            )
+            return (ChatCommand("blink", "/blink", "a blink", lambda args, world: (Observation("blink"), 0)),)
 
         def compile(self, config, context):
             return Flat()
@@ -174,10 +166,7 @@ def test_hook_register_modalities():
 def test_hook_register_feedback():
     reg = registry(plugin("nudge_plugin", register_feedback=registers(Thing("nudge"))))
     assert reg.get("feedback", "nudge").name == "nudge"
-    assert (
-        reg.of_kind("feedback")[[c.name for c in reg.of_kind("feedback")].index("nudge")].plugin
-        == "nudge_plugin"
-    )
+    assert reg.of_kind("feedback")[[c.name for c in reg.of_kind("feedback")].index("nudge")].plugin == "nudge_plugin"
 
 
 def test_hook_register_solvers():
@@ -260,13 +249,9 @@ def test_a_plugin_whose_register_hook_raises_is_reported_by_name_and_skipped():
     reg = registry(broken, good)
     [message] = failures_of(reg, "broken_plugin")
     assert "register_modalities raised RuntimeError('boom')" in message and "skipped" in message
-    assert "plugin broken_plugin: " in str(
-        reg.failures[[f.plugin for f in reg.failures].index("broken_plugin")]
-    )
+    assert "plugin broken_plugin: " in str(reg.failures[[f.plugin for f in reg.failures].index("broken_plugin")])
     assert not reg.has("transition", "half-registered")  # a plugin is all or nothing
-    assert (
-        "broken_plugin" in reg.disabled and reg.notify("step_completed", session=None, step=0) == []
-    )
+    assert "broken_plugin" in reg.disabled and reg.notify("step_completed", session=None, step=0) == []
     assert reg.get("feedback", "wave").name == "wave"
     assert CORE <= set(reg.components)
 
@@ -288,26 +273,18 @@ def test_a_plugin_that_registers_garbage_is_reported_and_skipped(hook, expected)
 
 def test_duplicate_component_names_are_reported_and_the_first_kept():
     first = plugin("first_plugin", register_solvers=registers(Thing("twin", "first")))
-    second = plugin(
-        "second_plugin", register_solvers=registers(Thing("twin", "second"), Thing("single"))
-    )
+    second = plugin("second_plugin", register_solvers=registers(Thing("twin", "second"), Thing("single")))
     shadow = plugin("shadow_plugin", register_modalities=registers(Thing("language")))
     reg = registry(first, second, shadow)
     assert reg.get("solver", "twin").description == "first"
-    assert failures_of(reg, "second_plugin") == [
-        "solver 'twin' is already provided by first_plugin; skipped"
-    ]
+    assert failures_of(reg, "second_plugin") == ["solver 'twin' is already provided by first_plugin; skipped"]
     assert reg.has("solver", "single")  # the rest of the plugin still loads
-    assert failures_of(reg, "shadow_plugin") == [
-        "modality 'language' is already provided by plugins.language; skipped"
-    ]
+    assert failures_of(reg, "shadow_plugin") == ["modality 'language' is already provided by plugins.language; skipped"]
     assert reg.components[("modality", "language")].plugin == "plugins.language"
 
 
 def test_two_plugins_with_one_name_are_reported():
-    reg = registry(
-        plugin("same_name"), plugin("same_name", register_inputs=registers(Thing("echo")))
-    )
+    reg = registry(plugin("same_name"), plugin("same_name", register_inputs=registers(Thing("echo"))))
     assert failures_of(reg, "same_name") == ["a plugin of that name is already loaded; skipped"]
     assert not reg.has("input", "echo")
 
@@ -316,17 +293,12 @@ def test_a_builtin_that_fails_to_import_is_reported_and_the_others_load(monkeypa
     monkeypatch.setattr(plugins, "BUILTIN", (*plugins.BUILTIN, "plugins.no_such_module"))
     reg = registry()
     [message] = failures_of(reg, "plugins.no_such_module")
-    assert (
-        message.startswith("failed to import")
-        and "No module named 'plugins.no_such_module'" in message
-    )
+    assert message.startswith("failed to import") and "No module named 'plugins.no_such_module'" in message
     assert CORE <= set(reg.components)
 
 
 def test_an_entry_point_that_fails_to_import_is_reported_and_skipped(tmp_path, monkeypatch):
-    make_distribution(
-        tmp_path, "deixis-broken", "0.1", "deixis_broken", 'raise ImportError("needs frobnicate")\n'
-    )
+    make_distribution(tmp_path, "deixis-broken", "0.1", "deixis_broken", 'raise ImportError("needs frobnicate")\n')
     make_distribution(
         tmp_path,
         "deixis-fine",
@@ -346,11 +318,7 @@ def test_an_entry_point_that_fails_to_import_is_reported_and_skipped(tmp_path, m
     monkeypatch.syspath_prepend(str(tmp_path))
     reg = build_registry()
     [message] = failures_of(reg, "deixis-broken")
-    assert (
-        "failed to import 'deixis_broken'" in message
-        and "needs frobnicate" in message
-        and "skipped" in message
-    )
+    assert "failed to import 'deixis_broken'" in message and "needs frobnicate" in message and "skipped" in message
     component = reg.components[("solver", "sure")]
     # named and versioned by the distribution
     assert (component.plugin, component.version) == ("deixis-fine", "1.2.3")
@@ -358,14 +326,10 @@ def test_an_entry_point_that_fails_to_import_is_reported_and_skipped(tmp_path, m
 
 
 def test_deixis_reports_a_plugin_that_fails_to_import_and_goes_on(tmp_path):
-    make_distribution(
-        tmp_path, "deixis-broken", "0.1", "deixis_broken", "import no_such_dependency_anywhere\n"
-    )
+    make_distribution(tmp_path, "deixis-broken", "0.1", "deixis_broken", "import no_such_dependency_anywhere\n")
     result = deixis("plugins", "--json", pythonpath=tmp_path)
     assert result.returncode == 0
-    assert (
-        "deixis: warning: plugin deixis-broken: failed to import 'deixis_broken'" in result.stderr
-    )
+    assert "deixis: warning: plugin deixis-broken: failed to import 'deixis_broken'" in result.stderr
     assert "no_such_dependency_anywhere" in result.stderr and "Traceback" not in result.stderr
     assert CORE <= {(row["kind"], row["name"]) for row in json.loads(result.stdout)}
 
@@ -378,10 +342,7 @@ def test_a_misspelled_hook_name_stops_start_up_naming_the_plugin():
     with pytest.raises(PluginStartupError) as caught:
         registry(plugin("innocent_plugin"), typo)
     message = str(caught.value)
-    assert (
-        message
-        == "plugin typo_plugin: unknown hook 'register_modalitis' (did you mean 'register_modalities'?)"
-    )
+    assert message == "plugin typo_plugin: unknown hook 'register_modalitis' (did you mean 'register_modalities'?)"
 
 
 def test_a_hook_name_unlike_any_lists_the_hooks():
@@ -399,9 +360,7 @@ def test_a_misspelled_hook_argument_stops_start_up_naming_the_plugin():
     with pytest.raises(PluginStartupError) as caught:
         registry(plugin("args_plugin", register_modalities=register_modalities))
     message = str(caught.value)
-    assert (
-        message.startswith("plugin args_plugin: ") and "regsiter" in message and "\n" not in message
-    )
+    assert message.startswith("plugin args_plugin: ") and "regsiter" in message and "\n" not in message
 
 
 def test_deixis_exits_with_one_line_for_a_misspelled_hook(tmp_path):
@@ -441,10 +400,7 @@ def test_a_failing_lifecycle_hook_is_isolated_and_taken_out_of_the_loop():
         plugin("steady_plugin", step_completed=lambda step: calls.append(("steady", step))),
     )
     [failure] = reg.notify("step_completed", session=None, step=1)
-    assert (
-        failure.plugin == "crashy_plugin"
-        and "step_completed raised ValueError('observer bug')" in failure.message
-    )
+    assert failure.plugin == "crashy_plugin" and "step_completed raised ValueError('observer bug')" in failure.message
     assert failure in reg.failures
     assert reg.notify("step_completed", session=None, step=2) == []
     assert calls == [("crash", 1), ("steady", 1), ("steady", 2)]
@@ -462,10 +418,7 @@ def test_unknown_component_names_the_known_ones():
     reg = registry()
     with pytest.raises(UnknownComponent) as caught:
         reg.get("transition", "wobbly")
-    assert (
-        str(caught.value)
-        == f"unknown transition 'wobbly' (known: {', '.join(reg.names('transition'))})"
-    )
+    assert str(caught.value) == f"unknown transition 'wobbly' (known: {', '.join(reg.names('transition'))})"
 
 
 # --- tracing ----------------------------------------------------------------------------
@@ -480,10 +433,7 @@ def test_deixis_trace_hooks_prints_every_hook_call_to_stderr():
         "deixis: trace: plugins.pointing: register_modalities(register) registered modality 'gesture', modality 'gaze'"
         in traces
     )
-    assert any(
-        line.startswith("deixis: trace: plugins.transitions: register_transitions(register)")
-        for line in traces
-    )
+    assert any(line.startswith("deixis: trace: plugins.transitions: register_transitions(register)") for line in traces)
     quiet = deixis("plugins", "--json")
     assert "trace" not in quiet.stderr
 
@@ -520,9 +470,7 @@ def test_every_hook_is_tested_and_documented():
     untested = [n for n in names if f"test_hook_{n}" not in tests]
     undocumented = [n for n in names if spec_signature(n) not in documented]
     assert not untested, f"hooks without a test_hook_<name> test: {untested}"
-    assert not undocumented, (
-        f"hooks without a '### `signature`' section in docs/plugins.md: {undocumented}"
-    )
+    assert not undocumented, f"hooks without a '### `signature`' section in docs/plugins.md: {undocumented}"
     assert not {s.split("(")[0] for s in documented} - set(names), (
         "docs/plugins.md documents a hook that does not exist"
     )

@@ -86,9 +86,7 @@ def test_gesture_gaussian_eq_4_7(gesture):
 
 def test_no_gesture_threshold(gesture):
     # psi = -0.29: a is 0.29 < 0.3 away, a gesture
-    assert probs(gesture, [at(-0.29)]) == pytest.approx(
-        [0.1 * gaussian(t, 0.15) for t in (0.29, 0.49, 0.79)], rel=1e-9
-    )
+    assert probs(gesture, [at(-0.29)]) == pytest.approx([0.1 * gaussian(t, 0.15) for t in (0.29, 0.49, 0.79)], rel=1e-9)
     # psi = -0.31: every item is more than 0.3 away, no gesture: 1 - p_g = 0.9
     assert probs(gesture, [at(-0.31)]) == pytest.approx([0.9, 0.9, 0.9], rel=1e-12)
     assert probs(gesture, [at(math.pi)]) == pytest.approx([0.9, 0.9, 0.9], rel=1e-12)
@@ -109,17 +107,13 @@ def test_ray_origin_is_the_observations(gesture):
     # from (-1, 0, 0), on the circle, the inscribed angle to a point at phi is phi / 2:
     # a ray along +x is 0, 0.1 and 0.25 from the items
     observation = ray("gesture", (-1.0, 0.0, 0.0), (1.0, 0.0, 0.0))
-    assert probs(gesture, [observation]) == pytest.approx(
-        [0.1 * gaussian(t, 0.15) for t in (0.0, 0.1, 0.25)], rel=1e-9
-    )
+    assert probs(gesture, [observation]) == pytest.approx([0.1 * gaussian(t, 0.15) for t in (0.0, 0.1, 0.25)], rel=1e-9)
 
 
 def test_chapter_3_arms(build):
     """Chapter 3: sigma = 1.0 rad; two arms, each a ray, multiply."""
     arms = build(domain(gesture="{sigma: 1.0, p_g: 0.5, threshold: 3.2}")).modalities["gesture"]
-    expected = [
-        (0.5 * gaussian(abs(0.1 - p), 1.0)) * (0.5 * gaussian(abs(-0.4 - p), 1.0)) for p in PHI
-    ]
+    expected = [(0.5 * gaussian(abs(0.1 - p), 1.0)) * (0.5 * gaussian(abs(-0.4 - p), 1.0)) for p in PHI]
     assert probs(arms, [at(0.1), at(-0.4)]) == pytest.approx(expected, rel=1e-9)
 
 
@@ -136,24 +130,18 @@ def test_gaze_ignored_for_one_second_after_a_question(gaze, gesture):
         ctx = StepContext(Question("point", 1), since)
         assert probs(gaze, observation, ctx) == pytest.approx([1.0, 1.0, 1.0], abs=0)
         assert probs(gaze, [], ctx) == pytest.approx([1.0, 1.0, 1.0], abs=0)  # absence too
-        assert probs(gesture, [at(0.05)], ctx) == pytest.approx(
-            probs(gesture, [at(0.05)]), rel=1e-12
-        )
+        assert probs(gesture, [at(0.05)], ctx) == pytest.approx(probs(gesture, [at(0.05)]), rel=1e-12)
     for since in (1.0, 1.5, math.inf):
         ctx = StepContext(Question("point", 1), since)
         assert probs(gaze, observation, ctx) == pytest.approx(informative, rel=1e-12)
 
 
 def test_compiled_config_options(build):
-    sharp = build(domain(gaze="{sigma: 0.05, p_g: 0.6, ignore_after_question_s: 2.0}")).modalities[
-        "gaze"
-    ]
+    sharp = build(domain(gaze="{sigma: 0.05, p_g: 0.6, ignore_after_question_s: 2.0}")).modalities["gaze"]
     assert probs(sharp, [at(0.25, "gaze")]) == pytest.approx(
         [0.6 * gaussian(t, 0.05) for t in (0.25, 0.05, 0.25)], rel=1e-9
     )
-    assert probs(sharp, [at(0.25, "gaze")], StepContext(Question("look", 0), 1.5)) == pytest.approx(
-        [1.0] * 3
-    )
+    assert probs(sharp, [at(0.25, "gaze")], StepContext(Question("look", 0), 1.5)) == pytest.approx([1.0] * 3)
 
 
 # --- sampling ---------------------------------------------------------------------------------------
@@ -211,9 +199,7 @@ def test_sampled_rays_have_the_likelihood_of_their_angle(pvd_gesture):
 def test_sample_likelihoods_match_the_model(pvd_gesture):
     rng = np.random.default_rng(23)
     m, item, sigma, p_g = 20_000, 0, 0.06, 0.5
-    rows = pvd_gesture.sample_likelihoods(
-        np.full(m, item), BatchContext.repeat(NO_QUESTION, m, ()), rng
-    )
+    rows = pvd_gesture.sample_likelihoods(np.full(m, item), BatchContext.repeat(NO_QUESTION, m, ()), rng)
     assert rows.shape == (m, 3) and np.all(np.isfinite(rows)) and np.all(rows >= 0)
     none = np.all(rows == 1 - p_g, axis=1)
     pointed = rows[~none]
@@ -221,11 +207,7 @@ def test_sample_likelihoods_match_the_model(pvd_gesture):
     bank = getattr(pvd_gesture, "BANK", m)
     assert len(pointed) / m == pytest.approx(p_g, abs=5 * math.sqrt(p_g * (1 - p_g) / bank))
     # recover the angle to the desired item from its likelihood: log L = log(p_g N(theta; 0, sigma^2))
-    theta2 = (
-        -2
-        * sigma**2
-        * (np.log(pointed[:, item]) - math.log(p_g) + math.log(sigma * math.sqrt(2 * math.pi)))
-    )
+    theta2 = -2 * sigma**2 * (np.log(pointed[:, item]) - math.log(p_g) + math.log(sigma * math.sqrt(2 * math.pi)))
     assert theta2.min() > -1e-9
     assert theta2.mean() == pytest.approx(sigma**2, abs=5 * sigma**2 * math.sqrt(2 / (p_g * bank)))
     # and every pointed row is the model's likelihood of a ray theta away from a: the others follow
@@ -254,9 +236,7 @@ def test_sample_likelihoods_ignore_gaze_after_a_question(gaze):
 )
 def test_a_ray_without_a_direction_is_no_ray(gesture, direction, origin):
     """A tracker's bad frame (zero or NaN direction, NaN origin) is "no gesture", never NaN."""
-    assert probs(gesture, [ray("gesture", origin, direction)]) == pytest.approx(
-        [0.9] * 3, rel=1e-12
-    )
+    assert probs(gesture, [ray("gesture", origin, direction)]) == pytest.approx([0.9] * 3, rel=1e-12)
     assert probs(gesture, [ray("gesture", origin, direction), at(0.05)]) == pytest.approx(
         [0.9 * 0.1 * gaussian(t, 0.15) for t in (0.05, 0.15, 0.45)], rel=1e-9
     )
@@ -286,6 +266,4 @@ def test_constant_rows_are_not_shared_state(gesture, gaze):
     ignored = gaze.log_likelihood([], StepContext(Question("point", 0), 0.0))
     with pytest.raises(ValueError):
         ignored[0] = 1.0  # the constants handed out are read-only
-    assert probs(gaze, [], StepContext(Question("point", 0), 0.0)) == pytest.approx(
-        [1.0] * 3, abs=0
-    )
+    assert probs(gaze, [], StepContext(Question("point", 0), 0.0)) == pytest.approx([1.0] * 3, abs=0)

@@ -63,9 +63,7 @@ def test_a_policy_file_decides_as_the_solved_policy(solved):
         belief = Belief.from_probs(model.item_ids, probs)
         for ctx in contexts:
             assert loaded.decide(belief, ctx) == policy.decide(belief, ctx)
-            assert loaded.decide(belief, ctx).values == pytest.approx(
-                policy.decide(belief, ctx).values
-            )
+            assert loaded.decide(belief, ctx).values == pytest.approx(policy.decide(belief, ctx).values)
 
 
 def test_the_file_names_what_it_was_solved_for(solved):
@@ -115,14 +113,10 @@ def test_refuses_another_layout(solved, build):
     assert "solved for layout 'near', not 'wide'" in refusal(path, build(DOMAIN, layout="wide"))
 
 
-@pytest.mark.parametrize(
-    "feedback, now", [([], "none"), (["highlight", "point"], "highlight, point")]
-)
+@pytest.mark.parametrize("feedback, now", [([], "none"), (["highlight", "point"], "highlight, point")])
 def test_refuses_another_feedback_set(solved, build, feedback, now):
     _, _, path = solved
-    assert f"solved for feedback highlight, not {now}" in refusal(
-        path, build(DOMAIN, feedback=feedback)
-    )
+    assert f"solved for feedback highlight, not {now}" in refusal(path, build(DOMAIN, feedback=feedback))
 
 
 def test_refuses_another_set_of_modalities(solved, build):
@@ -163,13 +157,10 @@ def test_refuses_a_policy_file_of_the_wrong_shape(solved, tmp_path):
     def shorten(d):
         d["policy"]["sets"][0]["vectors"][0] = [1.0, 2.0]
 
-    assert (
-        "the α-vector set for no question: needs one action per vector and vectors of 3 finite numbers"
-        in refusal(rewrite(path, tmp_path, shorten), model)
+    assert "the α-vector set for no question: needs one action per vector and vectors of 3 finite numbers" in refusal(
+        rewrite(path, tmp_path, shorten), model
     )
-    assert "one α-vector set for each" in refusal(
-        rewrite(path, tmp_path, lambda d: d["policy"]["sets"].pop()), model
-    )
+    assert "one α-vector set for each" in refusal(rewrite(path, tmp_path, lambda d: d["policy"]["sets"].pop()), model)
     twice = rewrite(path, tmp_path, lambda d: d["policy"]["sets"].append(d["policy"]["sets"][0]))
     assert "the α-vector set for no question: given twice" in refusal(twice, model)
 
@@ -192,17 +183,10 @@ def test_deixis_solve_writes_a_policy_that_script_uses(tmp_path, capsys):
     ]
     assert main(args) == 0
     printed = capsys.readouterr().out
-    assert (
-        "with perseus in" in printed and "value at the uniform belief" in printed and out.exists()
-    )
-    assert (
-        main(["script", str(domain), "--layout", "wide", "--policy", str(out), "--json", "cup red"])
-        == 0
-    )
+    assert "with perseus in" in printed and "value at the uniform belief" in printed and out.exists()
+    assert main(["script", str(domain), "--layout", "wide", "--policy", str(out), "--json", "cup red"]) == 0
     turn = json.loads(capsys.readouterr().out.splitlines()[0])
-    assert (
-        turn["action"]["kind"] in {"wait", "pick", "highlight"} and len(turn["values"]) == 1 + 3 + 3
-    )
+    assert turn["action"]["kind"] in {"wait", "pick", "highlight"} and len(turn["values"]) == 1 + 3 + 3
     # the same file on another layout is refused with one line, no traceback
     assert main(["script", str(domain), "--policy", str(out), "cup"]) == 1
     assert "solved for layout 'wide', not 'near'" in capsys.readouterr().err
@@ -211,8 +195,5 @@ def test_deixis_solve_writes_a_policy_that_script_uses(tmp_path, capsys):
 def test_deixis_solve_refuses_an_online_solver(tmp_path, capsys):
     domain = tmp_path / "pair.yaml"
     domain.write_text(DOMAIN)
-    assert (
-        main(["solve", str(domain), "--solver", "sparse-sampling", "-o", str(tmp_path / "x.json")])
-        == 1
-    )
+    assert main(["solve", str(domain), "--solver", "sparse-sampling", "-o", str(tmp_path / "x.json")]) == 1
     assert "decides online" in capsys.readouterr().err

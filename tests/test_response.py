@@ -63,12 +63,8 @@ def fetch(compile_response):
 def test_fetch_exact_question(fetch):
     ctx = ask("point", 0)
     # i_r = i_d: positive 0.99, negative 0.01; i_r != i_d: 0.01, 0.99; times p_l = 0.95
-    assert probs(fetch, ["yes"], ctx) == pytest.approx(
-        [0.95 * 0.99, 0.95 * 0.01, 0.95 * 0.01], rel=1e-12
-    )
-    assert probs(fetch, ["nope"], ctx) == pytest.approx(
-        [0.95 * 0.01, 0.95 * 0.99, 0.95 * 0.99], rel=1e-12
-    )
+    assert probs(fetch, ["yes"], ctx) == pytest.approx([0.95 * 0.99, 0.95 * 0.01, 0.95 * 0.01], rel=1e-12)
+    assert probs(fetch, ["nope"], ctx) == pytest.approx([0.95 * 0.01, 0.95 * 0.99, 0.95 * 0.99], rel=1e-12)
     # every response word is a factor; other words are not the response's business
     assert probs(fetch, ["yes", "the", "red", "yeah"], ctx) == pytest.approx(
         [0.95 * 0.99**2, 0.95 * 0.01**2, 0.95 * 0.01**2], rel=1e-12
@@ -95,12 +91,8 @@ def test_fetch_non_exact_reading(fetch):
     p_pos = [0.2 * 0.99 + 0.8 * 0.01, 0.6 * 0.99 + 0.4 * 0.01, 0.2 * 0.99 + 0.8 * 0.01]
     assert p_pos == pytest.approx([0.206, 0.598, 0.206], rel=1e-12)
     ctx = ask("look", 1)
-    assert probs(fetch, ["sure"], ctx) == pytest.approx(
-        [0.95 * 0.206, 0.95 * 0.598, 0.95 * 0.206], rel=1e-12
-    )
-    assert probs(fetch, ["not"], ctx) == pytest.approx(
-        [0.95 * 0.794, 0.95 * 0.402, 0.95 * 0.794], rel=1e-12
-    )
+    assert probs(fetch, ["sure"], ctx) == pytest.approx([0.95 * 0.206, 0.95 * 0.598, 0.95 * 0.206], rel=1e-12)
+    assert probs(fetch, ["not"], ctx) == pytest.approx([0.95 * 0.794, 0.95 * 0.402, 0.95 * 0.794], rel=1e-12)
 
 
 def test_fetch_certain_answers_stay_finite(compile_response):
@@ -133,9 +125,7 @@ def test_pvd_exact_question_eq_7_7(pvd):
     assert probs(pvd, ["yes"], ctx) == pytest.approx([0.0006, 0.0006, 0.5994], rel=1e-9)
     assert probs(pvd, ["no"], ctx) == pytest.approx([0.5994, 0.5994, 0.0006], rel=1e-9)
     assert probs(pvd, [], ctx) == pytest.approx([0.4] * 3, rel=1e-12)  # 1 - p_r
-    assert probs(pvd, ["yes", "wait", "no"], ctx) == pytest.approx(
-        probs(pvd, ["no"], ctx), rel=1e-12
-    )  # the last word
+    assert probs(pvd, ["yes", "wait", "no"], ctx) == pytest.approx(probs(pvd, ["no"], ctx), rel=1e-12)  # the last word
 
 
 def test_pvd_non_exact_reading_eq_7_8(pvd):
@@ -155,9 +145,7 @@ def test_pvd_non_exact_reading_eq_7_8(pvd):
     assert probs(pvd, ["yeah"], ctx) == pytest.approx(yes, rel=1e-12)
     assert probs(pvd, ["nope"], ctx) == pytest.approx(no, rel=1e-12)
     # eq. 7.8 as written, Pr_l(j) = Pr_l(j | j) at i_d = j: 0.6 (0.6 · 0.999 + 0.4 · 0.001)
-    assert probs(pvd, ["yes"], ctx)[1] == pytest.approx(
-        0.6 * (0.6 * 0.999 + 0.4 * 0.001), rel=1e-12
-    )
+    assert probs(pvd, ["yes"], ctx)[1] == pytest.approx(0.6 * (0.6 * 0.999 + 0.4 * 0.001), rel=1e-12)
 
 
 def test_pvd_no_question(pvd):
@@ -227,9 +215,7 @@ def test_sample_likelihoods_rows_are_the_likelihoods_of_the_answers(compile_resp
         mine = rows[items == item]
         counts = classify_rows(mine, outcomes)
         for word, likelihood in outcomes.items():
-            p = likelihood[
-                item
-            ]  # the person who wants ``item`` says ``word`` with its own likelihood
+            p = likelihood[item]  # the person who wants ``item`` says ``word`` with its own likelihood
             assert counts[word] / len(mine) == pytest.approx(p, abs=tolerance(p, len(mine))), (
                 item,
                 word,

@@ -49,11 +49,7 @@ def test_simulate_json_has_the_summary_fields(capsys):
         "trials",
     ):
         assert key in result
-    assert (
-        result["trials"] == 12
-        and result["layout"] == "ambiguous"
-        and result["policy"] == "sparse-sampling"
-    )
+    assert result["trials"] == 12 and result["layout"] == "ambiguous" and result["policy"] == "sparse-sampling"
     low, high = result["accuracy_ci95"]
     assert low <= result["accuracy"] <= high
 
@@ -70,16 +66,12 @@ def test_study_json_has_one_object_per_condition(capsys):
 def test_study_plot_writes_a_png(capsys, tmp_path):
     pytest.importorskip("matplotlib")
     target = tmp_path / "fetch.png"
-    status, out, _ = run(
-        capsys, "study", "fetch", "--trials", "36", "--workers", "1", "--plot", str(target)
-    )
+    status, out, _ = run(capsys, "study", "fetch", "--trials", "36", "--workers", "1", "--plot", str(target))
     assert status == 0 and "wrote" in out
     assert target.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-BROKEN = (DOMAINS / "fetch.yaml").read_text().split("\nsimulation:")[
-    0
-] + "\nsimulation:\n  speech: {words_per_s: -2}\n"
+BROKEN = (DOMAINS / "fetch.yaml").read_text().split("\nsimulation:")[0] + "\nsimulation:\n  speech: {words_per_s: -2}\n"
 
 
 @pytest.mark.parametrize(

@@ -112,9 +112,7 @@ def test_pointing_noise_grows_with_distance_as_configured(fetch_unambiguous, fet
     for name, model in (("unambiguous", fetch_unambiguous), ("ambiguous", fetch_ambiguous)):
         maker = RayMaker(model.world, config.gesture, "gesture")
         item = model.world.index("marker_1")
-        expected = (
-            config.gesture.aim_sd**2 + (config.gesture.jitter_sd_per_m * maker.distances[item]) ** 2
-        )
+        expected = config.gesture.aim_sd**2 + (config.gesture.jitter_sd_per_m * maker.distances[item]) ** 2
         mean_square = float(np.mean(_angles(maker, item, n, rng) ** 2))
         assert abs(mean_square - expected) <= K * expected / math.sqrt(n), (
             name,
@@ -160,9 +158,7 @@ def test_answers_follow_the_persons_own_reading_of_the_question():
     config = clean(answer={"p_respond": 0.9, "p_truthful": 0.97, "p_refine_after_no": 0.0})
     look = model.feedback["look"].interpretation
     marker_2, marker_3 = model.world.index("marker_2"), model.world.index("marker_3")
-    assert (
-        0.05 < look[marker_3, marker_2] < 0.5
-    )  # markers 10 cm apart: a look is misread, not always
+    assert 0.05 < look[marker_3, marker_2] < 0.5  # markers 10 cm apart: a look is misread, not always
     n = 4000
     for kind, asked in (
         ("look", marker_3),
@@ -198,9 +194,7 @@ def test_words_take_time_and_reach_the_robot_after_the_recogniser(fetch_unambigu
 
 
 def test_silence_brings_a_refined_repeat_and_a_pick_ends_everything(fetch_unambiguous):
-    config = clean(
-        request={"p_deictic_only": 0.0, "p_relational": 0.0, "word_counts": (1.0, 0.0, 0.0)}
-    )
+    config = clean(request={"p_deictic_only": 0.0, "p_relational": 0.0, "word_counts": (1.0, 0.0, 0.0)})
     person = SimulatedPerson(fetch_unambiguous, config, np.random.default_rng(8))
     person.start_trial(0, 0.0)
     end = person.transcript[-1].end
@@ -234,11 +228,7 @@ def test_gaze_is_drawn_to_the_item_the_person_read_the_question_as():
         if o.time < 0.5 + config.gaze.drawn_s
     }
     assert targets == {glass}
-    assert all(
-        o.time < 0.5 + config.gaze.drawn_s for o in gaze
-    )  # then at the robot: no ray at an item
+    assert all(o.time < 0.5 + config.gaze.drawn_s for o in gaze)  # then at the robot: no ray at an item
     # the "no" is followed by a refined request, with the gaze back on the duck
     later = [o for o in person.observations(10.0) if o.kind == "gaze"]
-    assert later and {
-        int(np.argmax(maker.directions @ np.array(o.data["direction"]))) for o in later
-    } == {duck}
+    assert later and {int(np.argmax(maker.directions @ np.array(o.data["direction"]))) for o in later} == {duck}

@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-import math
-
 import importlib.util
+import math
 
 import numpy as np
 import pytest
@@ -39,9 +38,7 @@ def fetch():
 
 
 def person(model, seed=0, **sections):
-    return SimulatedPerson(
-        model, SimulationConfig.model_validate(sections), np.random.default_rng(seed)
-    )
+    return SimulatedPerson(model, SimulationConfig.model_validate(sections), np.random.default_rng(seed))
 
 
 def test_the_robot_starts_at_the_first_observation_and_time_adds_up(fetch):
@@ -114,11 +111,7 @@ def test_wilson_interval_matches_its_formula_at_the_edges():
     [
         (
             "fetch",
-            {
-                (layout, c)
-                for layout in ("ambiguous", "unambiguous")
-                for c in ("no-feedback", "always-ask", "pomdp")
-            },
+            {(layout, c) for layout in ("ambiguous", "unambiguous") for c in ("no-feedback", "always-ask", "pomdp")},
         ),
         ("pvd", {(None, "control"), (None, "physical"), (None, "mr")}),
     ],

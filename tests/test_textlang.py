@@ -49,9 +49,7 @@ def unit(v):
 def assert_ray(observation, kind, origin, target):
     assert observation.kind == kind
     assert observation.data["origin"] == pytest.approx(list(origin))
-    assert unit(observation.data["direction"]) == pytest.approx(
-        unit(np.asarray(target) - origin), abs=1e-12
-    )
+    assert unit(observation.data["direction"]) == pytest.approx(unit(np.asarray(target) - origin), abs=1e-12)
 
 
 def test_words_are_speech(model):
@@ -79,9 +77,7 @@ def test_gaze_at_an_item_and_at_a_point(model):
 
 
 def test_several_commands_in_one_turn(model):
-    observations = parse(
-        model, "the red one /point marker_2 /gaze 0.3 0.1 0 yes", time=2.5, source="tui"
-    )
+    observations = parse(model, "the red one /point marker_2 /gaze 0.3 0.1 0 yes", time=2.5, source="tui")
     assert [o.kind for o in observations] == ["speech", "gesture", "gaze"]
     assert list(observations[0].data["words"]) == ["the", "red", "one", "yes"]
     assert_ray(observations[1], "gesture", HAND, [0.0, 0.0, 0.0])
@@ -117,9 +113,7 @@ def test_unknown_item_names_the_known_ones(model, text):
 def test_missing_target(model, text):
     with pytest.raises(TextInputError) as info:
         parse(model, text)
-    assert "needs an item id or X Y Z" in str(info.value) and "marker_1, marker_2, duck" in str(
-        info.value
-    )
+    assert "needs an item id or X Y Z" in str(info.value) and "marker_1, marker_2, duck" in str(info.value)
 
 
 @pytest.mark.parametrize("text", ["/point 0.2 -1.2 0.3", "/gaze 0 -1.5 0.6"])
@@ -151,9 +145,7 @@ def test_a_plugins_own_command(model):
             raise ChatCommandError(f"/nod takes once or twice, not {args[0]!r}")
         return Observation("nod", {"count": 1}), min(len(args), 1)
 
-    commands = dict(model.commands) | {
-        "nod": ChatCommand("nod", "/nod [once|twice]", "a head nod", nod)
-    }
+    commands = dict(model.commands) | {"nod": ChatCommand("nod", "/nod [once|twice]", "a head nod", nod)}
     observations = parse_turn("/nod twice sure /point duck", commands, model.world)
     assert [o.kind for o in observations] == ["speech", "nod", "gesture"]
     assert observations[1].data["count"] == 2

@@ -30,23 +30,13 @@ EXPECTED = {
         "6: YAML syntax error: expected ',' or ']', but got ':' (while parsing a flow sequence that starts on line 5)"
     ],
     "unknown_key": ["6: items.0.color: unknown key 'color'"],
-    "wrong_type": [
-        "3: rate_hz: Input should be a valid number, unable to parse string as a number"
-    ],
-    "short_position": [
-        "9: layouts.desk.items.cup: a position is three numbers [x, y, z] in metres; this one has 2"
-    ],
+    "wrong_type": ["3: rate_hz: Input should be a valid number, unable to parse string as a number"],
+    "short_position": ["9: layouts.desk.items.cup: a position is three numbers [x, y, z] in metres; this one has 2"],
     "negative_sigma": ["17: modalities.gesture.sigma: Input should be greater than 0"],
-    "probability_above_one": [
-        "9: modalities.language.p_l: Input should be less than or equal to 1"
-    ],
-    "layout_unknown_item": [
-        "13: layouts.desk.items.mug: unknown item 'mug' (the items are: cup, pen)"
-    ],
+    "probability_above_one": ["9: modalities.language.p_l: Input should be less than or equal to 1"],
+    "layout_unknown_item": ["13: layouts.desk.items.mug: unknown item 'mug' (the items are: cup, pen)"],
     "layout_missing_item": ["10: layouts.desk.items: no position for item(s) pen"],
-    "empty_vocabulary": [
-        "7: items.1.words: empty vocabulary: an item needs at least one word that refers to it"
-    ],
+    "empty_vocabulary": ["7: items.1.words: empty vocabulary: an item needs at least one word that refers to it"],
     "unknown_plugin": [
         f"14: modalities.gestures: unknown modality plugin 'gestures' {KNOWN}",
         f"16: feedback.wave: unknown feedback plugin 'wave' {KNOWN}",
@@ -79,9 +69,7 @@ def matches(line: str, expected: str) -> bool:
 
 
 def run_cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "cli.py", *args], cwd=ROOT, capture_output=True, text=True, timeout=120
-    )
+    return subprocess.run([sys.executable, "cli.py", *args], cwd=ROOT, capture_output=True, text=True, timeout=120)
 
 
 def test_every_fixture_has_an_expectation():
@@ -116,12 +104,7 @@ def test_expected_lines_point_at_the_key(name):
 def test_unknown_plugin_lists_the_known_ones(capsys):
     main(["validate", fixture("unknown_plugin")])
     out = capsys.readouterr().out.splitlines()
-    assert (
-        "gesture" in out[0]
-        and "highlight" in out[1]
-        and "sticky" in out[2]
-        and "sparse-sampling" in out[3]
-    )
+    assert "gesture" in out[0] and "highlight" in out[1] and "sticky" in out[2] and "sparse-sampling" in out[3]
 
 
 def test_real_cli_reports_every_bad_file_without_a_traceback():
@@ -155,10 +138,7 @@ def test_shipped_names_validate(capsys):
 def test_voice_only_domain_is_valid(capsys):
     file = str(FIXTURES / "voice_only.yaml")
     assert main(["validate", file]) == 0
-    assert (
-        capsys.readouterr().out
-        == f"{file}: ok: domain 'kiosk', 3 items, layouts: no layouts (voice-only)\n"
-    )
+    assert capsys.readouterr().out == f"{file}: ok: domain 'kiosk', 3 items, layouts: no layouts (voice-only)\n"
 
 
 def test_the_documented_example_is_valid():
@@ -183,9 +163,7 @@ def test_yes_and_no_are_words_not_booleans():
 
 def test_shipped_schema_is_current():
     shipped = (SHIPPED / "domain.schema.json").read_text(encoding="utf-8")
-    assert shipped == render(), (
-        "stale: regenerate with `deixis schema -o domains/domain.schema.json`"
-    )
+    assert shipped == render(), "stale: regenerate with `deixis schema -o domains/domain.schema.json`"
 
 
 def test_schema_command_writes_the_schema(tmp_path, capsys):
@@ -200,9 +178,7 @@ def test_shipped_domains_match_the_schema():
 
     from dialog.domain.load import DomainLoader
 
-    validator = jsonschema.Draft202012Validator(
-        json.loads((SHIPPED / "domain.schema.json").read_text())
-    )
+    validator = jsonschema.Draft202012Validator(json.loads((SHIPPED / "domain.schema.json").read_text()))
     for name in ("fetch", "pvd", "tabletop"):
         data = yaml.load((SHIPPED / f"{name}.yaml").read_text(), Loader=DomainLoader)
         assert [e.message for e in validator.iter_errors(data)] == [], name

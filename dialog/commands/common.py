@@ -10,7 +10,9 @@ def add_model_arguments(parser, domain_required: bool = True) -> None:
     parser.add_argument("domain", metavar="DOMAIN", help="a domain YAML file, or a shipped name: fetch, pvd, tabletop")
     parser.add_argument("--layout", metavar="NAME", help="the layout to use (default: the domain's default)")
     parser.add_argument(
-        "--feedback", metavar="KINDS", help="feedback kinds the robot may use, a comma list or 'none' (default: the domain's)"
+        "--feedback",
+        metavar="KINDS",
+        help="feedback kinds the robot may use, a comma list or 'none' (default: the domain's)",
     )
     parser.add_argument(
         "--modalities", metavar="NAMES", help="use only these of the domain's modalities, a comma list (default: all)"
@@ -19,7 +21,9 @@ def add_model_arguments(parser, domain_required: bool = True) -> None:
 
 def add_policy_arguments(parser) -> None:
     parser.add_argument(
-        "--policy", metavar="NAME|FILE", help="a solver name (default: the domain's, sparse-sampling) or a solved policy file"
+        "--policy",
+        metavar="NAME|FILE",
+        help="a solver name (default: the domain's, sparse-sampling) or a solved policy file",
     )
     parser.add_argument("--seed", type=int, default=0, help="random seed for sampling planners (default 0)")
 

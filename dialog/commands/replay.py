@@ -25,8 +25,17 @@ def run(args) -> int:
     for problem in result.problems:
         print(f"{args.log}:{problem.line}: {problem.message}", file=sys.stderr)
     if args.json:
-        print(json.dumps({"ok": result.ok, "steps": result.steps, "decisions": result.decisions,
-                          "mismatch": result.mismatch, "skipped_lines": [p.line for p in result.problems]}))
+        print(
+            json.dumps(
+                {
+                    "ok": result.ok,
+                    "steps": result.steps,
+                    "decisions": result.decisions,
+                    "mismatch": result.mismatch,
+                    "skipped_lines": [p.line for p in result.problems],
+                }
+            )
+        )
     elif result.ok:
         print(f"{args.log}: {result.steps} steps and {result.decisions} decisions replayed; every step matches")
     else:

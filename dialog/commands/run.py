@@ -19,10 +19,19 @@ HELP = "run a live session (the TUI, or --headless)"
 def add_arguments(parser) -> None:
     add_model_arguments(parser)
     add_policy_arguments(parser)
-    parser.add_argument("--input", action="append", metavar="SOURCE", dest="inputs",
-                        help="an input source: text, text:FILE, wav:FILE, mic, sim (repeatable; default text)")
-    parser.add_argument("--asr", metavar="ENGINE", help="speech recogniser for wav/mic: pocketsphinx or vosk (default pocketsphinx)")
-    parser.add_argument("--vosk-model", metavar="DIR", help="vosk model directory (or DEIXIS_VOSK_MODEL, or the config file)")
+    parser.add_argument(
+        "--input",
+        action="append",
+        metavar="SOURCE",
+        dest="inputs",
+        help="an input source: text, text:FILE, wav:FILE, mic, sim (repeatable; default text)",
+    )
+    parser.add_argument(
+        "--asr", metavar="ENGINE", help="speech recogniser for wav/mic: pocketsphinx or vosk (default pocketsphinx)"
+    )
+    parser.add_argument(
+        "--vosk-model", metavar="DIR", help="vosk model directory (or DEIXIS_VOSK_MODEL, or the config file)"
+    )
     parser.add_argument("--log", metavar="FILE", help="append every event to this JSONL file")
     parser.add_argument("--trials", type=int, metavar="N", help="end the session after N trials")
     parser.add_argument("--rate", type=float, metavar="HZ", help="steps per second (default: the domain's rate_hz)")
@@ -69,9 +78,19 @@ def run_headless(settings: SessionSettings, log: str | None = None, json_lines: 
     writer = LogWriter(log) if log else None
     if writer:
         listeners.insert(0, writer)
-    session = Session(model, policy, [], listeners, rate_hz=settings.rate_hz, trials=settings.trials,
-                      timeout_s=settings.timeout_s, settings=session_record(settings, model, text))
-    context = SourceContext(model, session.clock, settings.options, report=lambda message: session.error("text", message))
+    session = Session(
+        model,
+        policy,
+        [],
+        listeners,
+        rate_hz=settings.rate_hz,
+        trials=settings.trials,
+        timeout_s=settings.timeout_s,
+        settings=session_record(settings, model, text),
+    )
+    context = SourceContext(
+        model, session.clock, settings.options, report=lambda message: session.error("text", message)
+    )
     session.sources = open_sources(settings, context)
     try:
         session.run()
@@ -79,5 +98,7 @@ def run_headless(settings: SessionSettings, log: str | None = None, json_lines: 
         if writer:
             writer.close()
     if session.stats.steps and not json_lines:
-        print(f"deixis: {session.stats.steps_per_s:.1f} steps/s, {session.stats.idle_fraction:.1%} idle", file=sys.stderr)
+        print(
+            f"deixis: {session.stats.steps_per_s:.1f} steps/s, {session.stats.idle_fraction:.1%} idle", file=sys.stderr
+        )
     return 0

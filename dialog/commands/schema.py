@@ -22,9 +22,7 @@ HELP = "print the JSON schema of domain files (or write it with -o)"
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument(
-        "-o", "--output", metavar="FILE", help="write the schema to FILE instead of printing it"
-    )
+    parser.add_argument("-o", "--output", metavar="FILE", help="write the schema to FILE instead of printing it")
 
 
 def render() -> str:

@@ -39,9 +39,7 @@ def _tuple(text: str | None) -> tuple[str, ...] | None:
 def run(args) -> int:
     check_trials(args.trials)
     domain = load_domain(args.domain)
-    spec = RunSpec(
-        domain, args.layout, _tuple(args.feedback), _tuple(args.modalities), args.policy, args.seed
-    )
+    spec = RunSpec(domain, args.layout, _tuple(args.feedback), _tuple(args.modalities), args.policy, args.seed)
     model = worker_for(spec).model
     with progress_bar(args.trials, f"simulate {domain.name}") as advance:
         trials = run_trials(spec, args.trials, args.workers, args.executor, args.address, advance)
@@ -50,9 +48,7 @@ def run(args) -> int:
     if args.plot:
         label = f"{policy}, {model.world.layout_name}" if model.world.layout_name else policy
         groups = {label: participants(trials, participant_size(model.world.n))}
-        plot_participants(
-            groups, args.plot, f"{domain.name}: accuracy and time per simulated participant"
-        )
+        plot_participants(groups, args.plot, f"{domain.name}: accuracy and time per simulated participant")
     if args.json:
         described = model.describe()
         print(json.dumps({**summary.to_json(), **described, "policy": policy, "seed": args.seed}))

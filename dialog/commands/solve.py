@@ -27,12 +27,8 @@ HELP = "solve a domain offline (Perseus) and write the policy file --policy FILE
 
 def add_arguments(parser) -> None:
     add_model_arguments(parser)
-    parser.add_argument(
-        "--solver", default="perseus", metavar="NAME", help="an offline solver (default perseus)"
-    )
-    parser.add_argument(
-        "-o", "--output", required=True, metavar="FILE", help="the policy file to write (.json)"
-    )
+    parser.add_argument("--solver", default="perseus", metavar="NAME", help="an offline solver (default perseus)")
+    parser.add_argument("-o", "--output", required=True, metavar="FILE", help="the policy file to write (.json)")
     parser.add_argument("--seed", type=int, default=0, help="random seed of the solver (default 0)")
     parser.add_argument(
         "--option",
@@ -62,9 +58,7 @@ def run(args) -> int:
     policy = solver_policy(pomdp, args.solver, options, args.seed)
     seconds = time.perf_counter() - start
     if not hasattr(policy, "to_payload"):
-        raise UserError(
-            f"solver {args.solver!r} decides online and has nothing to write; use --policy {args.solver}"
-        )
+        raise UserError(f"solver {args.solver!r} decides online and has nothing to write; use --policy {args.solver}")
     config = model.registry.get("solver", args.solver).Config.model_validate(options)
     write_policy_file(args.output, model, args.solver, config.model_dump(), policy)
     decision = policy.decide(Belief.uniform(model.item_ids), StepContext())
@@ -80,8 +74,6 @@ def run(args) -> int:
         print(f"  {stats}")
     if decision.values:
         label = decision.action.label(model.item_ids)
-        print(
-            f"  value at the uniform belief: {max(decision.values.values()):.3f} (first action: {label})"
-        )
+        print(f"  value at the uniform belief: {max(decision.values.values()):.3f} (first action: {label})")
     print(f"wrote {args.output}")
     return 0

@@ -41,16 +41,10 @@ HELP = "run a user study's conditions (fetch, pvd) in simulation beside the thes
 
 def add_arguments(parser) -> None:
     parser.add_argument("study", metavar="STUDY", help="fetch or pvd")
-    parser.add_argument(
-        "--trials", type=int, metavar="N", help="trials per condition (default: the study's own)"
-    )
+    parser.add_argument("--trials", type=int, metavar="N", help="trials per condition (default: the study's own)")
     parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    parser.add_argument(
-        "--conditions", metavar="NAMES", help="run only these conditions, a comma list"
-    )
-    parser.add_argument(
-        "--markdown", action="store_true", help="print the tables as Markdown (docs/studies.md)"
-    )
+    parser.add_argument("--conditions", metavar="NAMES", help="run only these conditions, a comma list")
+    parser.add_argument("--markdown", action="store_true", help="print the tables as Markdown (docs/studies.md)")
     add_run_arguments(parser)
 
 
@@ -85,16 +79,10 @@ def run(args) -> int:
         print(study_markdown(study, results, checks), end="")
         return 0
     console = Console(highlight=False)
-    console.print(
-        rich_table(
-            STUDY_HEADER, study_rows(results), title=f"{study.description}: simulated and thesis"
-        )
-    )
+    console.print(rich_table(STUDY_HEADER, study_rows(results), title=f"{study.description}: simulated and thesis"))
     if checks:
         console.print()
-        console.print(
-            rich_table(CLAIM_HEADER, claim_rows(checks), title="differences the thesis reports")
-        )
+        console.print(rich_table(CLAIM_HEADER, claim_rows(checks), title="differences the thesis reports"))
     if args.plot:
         console.print(f"wrote {args.plot}")
     return 0

@@ -15,7 +15,9 @@ HELP = "check domain files and report every problem with its file and line"
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("files", nargs="+", metavar="FILE", help="domain YAML files (or shipped names: fetch, pvd, tabletop)")
+    parser.add_argument(
+        "files", nargs="+", metavar="FILE", help="domain YAML files (or shipped names: fetch, pvd, tabletop)"
+    )
 
 
 def run(args) -> int:

@@ -42,7 +42,10 @@ def check_references(domain: Domain, file: str, lines: LineMap, registry: Any = 
     for section, kind in (("transition", "transition"), ("policy", "solver")):
         value = getattr(domain, section)
         if not registry.has(kind, value.name):
-            report((section, "name"), f"unknown {kind} plugin {value.name!r} (known: {', '.join(registry.names(kind)) or 'none'})")
+            report(
+                (section, "name"),
+                f"unknown {kind} plugin {value.name!r} (known: {', '.join(registry.names(kind)) or 'none'})",
+            )
             continue
         problems.extend(_plugin_checks(registry.get(kind, value.name), value.options, (section,), domain, file, lines))
     problems.extend(_simulation_checks(domain, file, lines))
@@ -90,17 +93,25 @@ def _check_items(domain: Domain, report) -> None:
         first.setdefault(item.id, index)
         for word in item.words:
             if word in response:
-                report(("items", index, "words"), f"{word!r} is a response word (response_words); it cannot name an item")
+                report(
+                    ("items", index, "words"), f"{word!r} is a response word (response_words); it cannot name an item"
+                )
 
 
 def _check_layouts(domain: Domain, report) -> None:
     known = set(domain.item_ids)
     if domain.default_layout is not None and domain.default_layout not in domain.layouts:
-        report(("default_layout",), f"unknown layout {domain.default_layout!r} (the layouts are: {', '.join(domain.layouts) or 'none'})")
+        report(
+            ("default_layout",),
+            f"unknown layout {domain.default_layout!r} (the layouts are: {', '.join(domain.layouts) or 'none'})",
+        )
     for name, layout in domain.layouts.items():
         for item_id in layout.items:
             if item_id not in known:
-                report(("layouts", name, "items", item_id), f"unknown item {item_id!r} (the items are: {', '.join(domain.item_ids)})")
+                report(
+                    ("layouts", name, "items", item_id),
+                    f"unknown item {item_id!r} (the items are: {', '.join(domain.item_ids)})",
+                )
         missing = [i for i in domain.item_ids if i not in layout.items]
         if missing:
             report(("layouts", name, "items"), f"no position for item(s) {', '.join(missing)}")

@@ -50,9 +50,7 @@ def domain_schema(registry: Registry | None = None) -> dict[str, Any]:
     root = defs.pop(refs[(Domain, "validation")]["$ref"].removeprefix(REF))
     properties = root["properties"]
     for section, kind in KEYED_SECTIONS.items():
-        properties[section] = _keyed_section(
-            properties[section], kind, plugins[section], config_ref
-        )
+        properties[section] = _keyed_section(properties[section], kind, plugins[section], config_ref)
     for section, kind in NAMED_SECTIONS.items():
         section_def = defs[properties[section]["$ref"].removeprefix(REF)]
         properties[section] = _named_section(section_def, kind, plugins[section], config_ref, defs)
@@ -81,9 +79,7 @@ def _keyed_section(section: dict, kind: str, components: list, config_ref: dict)
     return {**section, "properties": entries, "additionalProperties": open_entry}
 
 
-def _named_section(
-    section: dict, kind: str, components: list, config_ref: dict, defs: dict
-) -> dict:
+def _named_section(section: dict, kind: str, components: list, config_ref: dict, defs: dict) -> dict:
     name_field = section["properties"]["name"]
     default = name_field["default"]
     choices = []

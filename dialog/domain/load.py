@@ -108,7 +108,9 @@ def _read_yaml(text: str, file: str) -> tuple[Any, LineMap]:
         raise DomainError([Problem(file, 1, "", "the file is empty; a domain is a mapping with 'name' and 'items'")])
     if not isinstance(data, dict):
         kind = type(data).__name__
-        raise DomainError([Problem(file, node.start_mark.line + 1, "", f"a domain must be a mapping of keys, not a {kind}")])
+        raise DomainError(
+            [Problem(file, node.start_mark.line + 1, "", f"a domain must be a mapping of keys, not a {kind}")]
+        )
     duplicates = list(_duplicate_keys(node, file))
     if duplicates:
         raise DomainError(duplicates)
@@ -122,7 +124,9 @@ def _duplicate_keys(node: yaml.Node, file: str, path: tuple[Any, ...] = ()) -> I
         for key_node, value_node in node.value:
             key, line = key_node.value, key_node.start_mark.line + 1
             if isinstance(key, str) and key in first:
-                yield Problem(file, line, dotted(path + (key,)), f"duplicate key {key!r} (first given on line {first[key]})")
+                yield Problem(
+                    file, line, dotted(path + (key,)), f"duplicate key {key!r} (first given on line {first[key]})"
+                )
             elif isinstance(key, str):
                 first[key] = line
             yield from _duplicate_keys(value_node, file, path + (key,))

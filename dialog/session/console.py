@@ -47,11 +47,15 @@ class HeadlessPrinter:
             self.console.print(f"[dim]{t:7.2f}s[/dim] [cyan]robot {record['text']}[/cyan]")
         elif kind == "trial" and record["status"] != "started":
             outcome = f"picked {record['item']}" if record["status"] == "picked" else "timed out"
-            self.console.print(f"[dim]{t:7.2f}s[/dim] [bold]trial {record['trial']} {outcome}[/bold] after {record['duration_s']:.1f} s")
+            self.console.print(
+                f"[dim]{t:7.2f}s[/dim] [bold]trial {record['trial']} {outcome}[/bold] after {record['duration_s']:.1f} s"
+            )
         elif kind == "error":
             self.console.print(f"[red]error[/red] {record['source']}: {record['message']}")
         elif kind == "end":
-            self.console.print(f"[dim]session ended ({record['reason']}): {record['steps']} steps, {record['idle_fraction']:.0%} idle[/dim]")
+            self.console.print(
+                f"[dim]session ended ({record['reason']}): {record['steps']} steps, {record['idle_fraction']:.0%} idle[/dim]"
+            )
 
 
 def _describe(observation: dict[str, Any]) -> str:

@@ -101,7 +101,14 @@ class Session:
                 listener(record)
             except Exception as exc:  # a broken listener must not end the session
                 self.listeners.remove(listener)
-                self.emit(event("error", source=getattr(listener, "__name__", repr(listener)), message=f"listener raised {exc!r}; removed", t=self.clock()))
+                self.emit(
+                    event(
+                        "error",
+                        source=getattr(listener, "__name__", repr(listener)),
+                        message=f"listener raised {exc!r}; removed",
+                        t=self.clock(),
+                    )
+                )
 
     def error(self, source: str, message: str) -> None:
         self.emit(event("error", source=source, message=message, t=round(self.clock(), 6)))
@@ -115,7 +122,9 @@ class Session:
 
     def _start_sources(self) -> None:
         for source in self.sources:
-            thread = threading.Thread(target=self._run_source, args=(source,), name=f"source-{source.name}", daemon=True)
+            thread = threading.Thread(
+                target=self._run_source, args=(source,), name=f"source-{source.name}", daemon=True
+            )
             thread.start()
             self._threads.append(thread)
 
@@ -140,7 +149,16 @@ class Session:
 
     def _end_trial(self, now: float, status: str, item: int | None) -> None:
         ids = self.model.item_ids
-        self.emit(event("trial", trial=self.trial, status=status, item=None if item is None else ids[item], t=round(now, 6), duration_s=round(now - self.trial_start, 6)))
+        self.emit(
+            event(
+                "trial",
+                trial=self.trial,
+                status=status,
+                item=None if item is None else ids[item],
+                t=round(now, 6),
+                duration_s=round(now - self.trial_start, 6),
+            )
+        )
         self.trials_done += 1
 
     # one step -------------------------------------------------------------------
@@ -196,8 +214,16 @@ class Session:
         text = self._perform(action, now)
         values = None if decision.values is None else {k: round(v, 6) for k, v in decision.values.items()}
         self.emit(
-            event("action", step=step, trial=self.trial, t=round(now, 6), action=action.to_json(self.model.item_ids),
-                  text=text, values=values, decision_ms=round(elapsed * 1000, 4))
+            event(
+                "action",
+                step=step,
+                trial=self.trial,
+                t=round(now, 6),
+                action=action.to_json(self.model.item_ids),
+                text=text,
+                values=values,
+                decision_ms=round(elapsed * 1000, 4),
+            )
         )
         if action.kind == PICK:
             self._end_trial(now, "picked", action.item)
@@ -270,6 +296,13 @@ class Session:
         finally:
             self.stop_event.set()
             self.stats.elapsed_s = self.clock()
-            self.emit(event("end", reason=reason, t=round(self.clock(), 6), steps=self.stats.steps,
-                            idle_fraction=round(self.stats.idle_fraction, 4)))
+            self.emit(
+                event(
+                    "end",
+                    reason=reason,
+                    t=round(self.clock(), 6),
+                    steps=self.stats.steps,
+                    idle_fraction=round(self.stats.idle_fraction, 4),
+                )
+            )
         return self.stats

@@ -65,8 +65,10 @@ def replay(path: str) -> ReplayResult:
             result.decisions += 1
             if decision.action != logged:
                 ids = model.item_ids
-                result.mismatch = (f"step {record['step']} (t={record['t']:.3f}s): action differs: "
-                                   f"logged {logged.label(ids)}, recomputed {decision.action.label(ids)}")
+                result.mismatch = (
+                    f"step {record['step']} (t={record['t']:.3f}s): action differs: "
+                    f"logged {logged.label(ids)}, recomputed {decision.action.label(ids)}"
+                )
                 return result
             if logged.is_question:
                 filt.asked(Question(logged.kind, logged.item), record["t"])

@@ -78,7 +78,9 @@ def open_sources(settings: SessionSettings, context: SourceContext) -> list[Runn
 def model_from_record(record: dict[str, Any]) -> tuple[DialogModel, Any]:
     """The model and policy a logged session ran with."""
     if record.get("format") != FORMAT or record.get("version") != VERSION:
-        raise UserError(f"not a {FORMAT} log of version {VERSION} (found {record.get('format')!r} version {record.get('version')!r})")
+        raise UserError(
+            f"not a {FORMAT} log of version {VERSION} (found {record.get('format')!r} version {record.get('version')!r})"
+        )
     domain = parse_domain(record["domain_text"], record.get("domain_file", "<logged domain>"))
     model = compile_model(domain, record["layout"], record["feedback"], modalities=record["modalities"])
     policy = resolve_policy(model, record["policy"], seed=record["seed"])

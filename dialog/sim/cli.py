@@ -19,22 +19,16 @@ from dialog.sim.runner import EXECUTORS
 
 
 def add_run_arguments(parser) -> None:
-    parser.add_argument(
-        "--workers", type=int, metavar="K", help="worker processes (default: every core)"
-    )
+    parser.add_argument("--workers", type=int, metavar="K", help="worker processes (default: every core)")
     parser.add_argument(
         "--executor",
         choices=EXECUTORS,
         default="local",
         help="where trials run: a local process pool (default) or a Ray cluster",
     )
-    parser.add_argument(
-        "--address", metavar="ADDR", help="the Ray cluster to join (default: start a local one)"
-    )
+    parser.add_argument("--address", metavar="ADDR", help="the Ray cluster to join (default: start a local one)")
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
-    parser.add_argument(
-        "--plot", metavar="FILE.png", help="draw accuracy against time per simulated participant"
-    )
+    parser.add_argument("--plot", metavar="FILE.png", help="draw accuracy against time per simulated participant")
 
 
 @contextmanager

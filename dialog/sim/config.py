@@ -53,9 +53,7 @@ class RequestConfig(Section):
         "hand me the",
         description="Words said before the item words (thesis 3.4.2: 'hand me the silver spoon').",
     )
-    deictic: str = Field(
-        "hand me that", description="A request with no item word (thesis 3.4.2: 'hand me that')."
-    )
+    deictic: str = Field("hand me that", description="A request with no item word (thesis 3.4.2: 'hand me that').")
     relational: str = Field(
         "next to the",
         description="Words before the landmark's noun (thesis 3.4.1: 'next to the garlic').",
@@ -122,20 +120,14 @@ class RayConfig(Section):
     robot's σ means (the RMS of its half-normal angle, eq. 4.7).
     """
 
-    enabled: bool = Field(
-        True, description="Whether the person makes these rays at all (and a tracker reports them)."
-    )
-    origin: str = Field(
-        "hand", pattern="^(head|hand|elbow)$", description="The joint the tracker's ray starts at."
-    )
+    enabled: bool = Field(True, description="Whether the person makes these rays at all (and a tracker reports them).")
+    origin: str = Field("hand", pattern="^(head|hand|elbow)$", description="The joint the tracker's ray starts at.")
     frame_hz: float = Field(
         14.0,
         gt=0.0,
         description="Rays per second while the gesture or fixation lasts (thesis 3.3: the filter ran at 14 Hz, each step seeing a fresh ray).",
     )
-    aim_sd: float = Field(
-        0.04, ge=0.0, description="RMS angle (rad) of the held aiming error. Assumption."
-    )
+    aim_sd: float = Field(0.04, ge=0.0, description="RMS angle (rad) of the held aiming error. Assumption.")
     jitter_sd_per_m: float = Field(
         0.0225,
         ge=0.0,
@@ -170,12 +162,8 @@ class GazeConfig(RayConfig):
         False,
         description="Whether an eye tracker reports the person's gaze (PVD's Magic Leap One, 7.3.3).",
     )
-    origin: str = Field(
-        "head", pattern="^(head|hand|elbow)$", description="Gaze rays start at the head (7.3.2)."
-    )
-    aim_sd: float = Field(
-        0.015, ge=0.0, description="RMS angle (rad) of a fixation's held error. Assumption."
-    )
+    origin: str = Field("head", pattern="^(head|hand|elbow)$", description="Gaze rays start at the head (7.3.2).")
+    aim_sd: float = Field(0.015, ge=0.0, description="RMS angle (rad) of a fixation's held error. Assumption.")
     jitter_sd_per_m: float = Field(
         0.0066,
         ge=0.0,

@@ -41,18 +41,10 @@ class SimulatedPerson:
         world = model.world
         self.speaker = Speaker(world, config)
         spatial = world.spatial
-        self.pointing = (
-            RayMaker(world, config.gesture, "gesture")
-            if spatial and config.gesture.enabled
-            else None
-        )
-        self.looking = (
-            RayMaker(world, config.gaze, "gaze") if spatial and config.gaze.enabled else None
-        )
+        self.pointing = RayMaker(world, config.gesture, "gesture") if spatial and config.gesture.enabled else None
+        self.looking = RayMaker(world, config.gaze, "gaze") if spatial and config.gaze.enabled else None
         self.transcript: list[Spoken] = []
-        self.readings: list[
-            tuple[Action, int]
-        ] = []  # each question and the item the person read it as
+        self.readings: list[tuple[Action, int]] = []  # each question and the item the person read it as
         self.desired = -1
         self.done = True
 
@@ -66,9 +58,7 @@ class SimulatedPerson:
         self._speech_end = time
         self._question_end = -math.inf
         self._item_words = 0
-        self._gives_up = (
-            time + self.config.timeout_s
-        )  # no repeats once the trial has timed out (7.4.3)
+        self._gives_up = time + self.config.timeout_s  # no repeats once the trial has timed out (7.4.3)
         self._request(time, first=True)
 
     def robot_acted(self, action: Action, time: float) -> None:

@@ -31,9 +31,7 @@ def tangent_basis(direction: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return horizontal, np.cross(direction, horizontal)
 
 
-def offset_directions(
-    direction: np.ndarray, basis: tuple[np.ndarray, np.ndarray], offsets: np.ndarray
-) -> np.ndarray:
+def offset_directions(direction: np.ndarray, basis: tuple[np.ndarray, np.ndarray], offsets: np.ndarray) -> np.ndarray:
     """Unit rays (m, 3) turned from ``direction`` by the 2-D angular ``offsets`` (m, 2), radians.
 
     The angle between each ray and ``direction`` is exactly the offset's length.
@@ -70,10 +68,7 @@ class Segment:
         directions = offset_directions(self.direction, self.basis, offsets)
         self.next_time = float(times[-1] + self.period)
         origin = self.origin.tolist()
-        return [
-            ray(self.kind, origin, d, float(t), "sim")
-            for t, d in zip(times, directions.tolist(), strict=True)
-        ]
+        return [ray(self.kind, origin, d, float(t), "sim") for t, d in zip(times, directions.tolist(), strict=True)]
 
 
 class RayMaker:
@@ -83,9 +78,7 @@ class RayMaker:
         self.config, self.kind = config, kind
         origin = {"head": world.head, "hand": world.hand, "elbow": world.elbow}[config.origin]
         if origin is None:
-            raise UserError(
-                f"simulation.{kind}.origin: the layout {world.layout_name!r} has no person.{config.origin}"
-            )
+            raise UserError(f"simulation.{kind}.origin: the layout {world.layout_name!r} has no person.{config.origin}")
         self.origin = origin
         to_items = world.positions - origin
         self.distances = np.linalg.norm(to_items, axis=1)
@@ -95,9 +88,7 @@ class RayMaker:
     def jitter_sd(self, item: int) -> float:
         return self.config.jitter_sd_per_m * float(self.distances[item])
 
-    def segment(
-        self, item: int, start: float, duration: float, rng: np.random.Generator
-    ) -> Segment:
+    def segment(self, item: int, start: float, duration: float, rng: np.random.Generator) -> Segment:
         aim = rng.normal(0.0, self.config.aim_sd / np.sqrt(2.0), 2)
         return Segment(
             self.kind,

@@ -106,9 +106,7 @@ def time_text(s: Summary) -> str:
     return f"{s.mean_time_s:.2f} ± {s.sd_time_s:.2f} s"
 
 
-def plot_participants(
-    groups: dict[str, tuple[np.ndarray, np.ndarray]], path: str, title: str
-) -> None:
+def plot_participants(groups: dict[str, tuple[np.ndarray, np.ndarray]], path: str, title: str) -> None:
     """Accuracy against time per simulated participant, with a one-SD ellipse per group (figure 4.6)."""
     try:
         import matplotlib
@@ -122,9 +120,7 @@ def plot_participants(
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for k, (label, (accuracy, time)) in enumerate(groups.items()):
         colour = colours[k % len(colours)]
-        axes.scatter(
-            time, 100 * accuracy, s=18, color=colour, alpha=0.7, label=f"{label} ({len(time)})"
-        )
+        axes.scatter(time, 100 * accuracy, s=18, color=colour, alpha=0.7, label=f"{label} ({len(time)})")
         if len(time) > 2:
             points = np.column_stack([time, 100 * accuracy])
             values, vectors = np.linalg.eigh(np.cov(points, rowvar=False))

@@ -104,13 +104,9 @@ class Worker:
         from dialog.policy import resolve_policy
 
         self.config = simulation_config(spec.domain)
-        self.model: DialogModel = compile_model(
-            spec.domain, spec.layout, spec.feedback, modalities=spec.modalities
-        )
+        self.model: DialogModel = compile_model(spec.domain, spec.layout, spec.feedback, modalities=spec.modalities)
         self.policy = resolve_policy(self.model, spec.policy, seed=spec.seed)
-        self.runner = TrialRunner(
-            self.model, compile_pomdp(self.model), self.policy, self.config.timeout_s
-        )
+        self.runner = TrialRunner(self.model, compile_pomdp(self.model), self.policy, self.config.timeout_s)
         self.person = SimulatedPerson(self.model, self.config, np.random.default_rng(spec.seed))
         self.seed = spec.seed
 
@@ -179,9 +175,7 @@ def run_trials(
             progress(len(part))
     table = np.concatenate(rows)
     table = table[np.argsort(table[:, 0], kind="stable")]
-    return Trials(
-        table[:, 1].astype(int), table[:, 2].astype(int), table[:, 3], table[:, 4].astype(int)
-    )
+    return Trials(table[:, 1].astype(int), table[:, 2].astype(int), table[:, 3], table[:, 4].astype(int))
 
 
 def _local(spec: RunSpec, parts: list[np.ndarray], workers: int) -> Iterator[np.ndarray]:
@@ -195,9 +189,7 @@ def _local(spec: RunSpec, parts: list[np.ndarray], workers: int) -> Iterator[np.
             yield future.result()
 
 
-def _ray(
-    spec: RunSpec, parts: list[np.ndarray], workers: int, address: str | None
-) -> Iterator[np.ndarray]:
+def _ray(spec: RunSpec, parts: list[np.ndarray], workers: int, address: str | None) -> Iterator[np.ndarray]:
     try:
         import ray
     except ImportError:

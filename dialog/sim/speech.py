@@ -52,12 +52,8 @@ class Speaker:
         self.weights = [np.arange(1, len(v) + 1, dtype=float) ** -s for v in self.vocabularies]
         response = world.domain.response_words
         self.positive, self.negative = response.positive[0], response.negative[0]
-        self.domain_words = tuple(
-            sorted(set(world.vocabulary) | set(response.positive) | set(response.negative))
-        )
-        self.out_of_vocabulary = tuple(
-            w for w in config.speech.out_of_vocabulary if w not in self.domain_words
-        )
+        self.domain_words = tuple(sorted(set(world.vocabulary) | set(response.positive) | set(response.negative)))
+        self.out_of_vocabulary = tuple(w for w in config.speech.out_of_vocabulary if w not in self.domain_words)
         if not self.out_of_vocabulary:
             raise UserError(
                 "simulation.speech.out_of_vocabulary: every word listed is a domain word; list at least one that is not"
@@ -69,11 +65,7 @@ class Speaker:
         positions = self.world.positions
         found: list[int | None] = []
         for i in range(self.world.n):
-            others = [
-                k
-                for k in range(self.world.n)
-                if set(self.vocabularies[k]) != set(self.vocabularies[i])
-            ]
+            others = [k for k in range(self.world.n) if set(self.vocabularies[k]) != set(self.vocabularies[i])]
             if not others:
                 found.append(None)
                 continue
@@ -95,9 +87,7 @@ class Speaker:
             weights[k] = 0.0
         return chosen
 
-    def request(
-        self, item: int, first: bool, previous_item_words: int, rng: np.random.Generator
-    ) -> Request:
+    def request(self, item: int, first: bool, previous_item_words: int, rng: np.random.Generator) -> Request:
         """A first request, or a repeat that refines the last one (one item word more, never deictic)."""
         c = self.request_config
         if first and rng.random() < c.p_deictic_only:
@@ -112,9 +102,7 @@ class Speaker:
         words = carrier + [(w, "item") for w in self.item_words(item, count, rng)]
         landmark = self.landmarks[item]
         if landmark is not None and rng.random() < c.p_relational:
-            words += [(w, "carrier") for w in c.relational.split()] + [
-                (self.vocabularies[landmark][0], "landmark")
-            ]
+            words += [(w, "carrier") for w in c.relational.split()] + [(self.vocabularies[landmark][0], "landmark")]
         return Request(tuple(words), count, len(carrier))
 
     def answer(self, yes: bool) -> tuple[tuple[str, str], ...]:
@@ -133,14 +121,10 @@ class Speaker:
                 return others[int(rng.integers(len(others)))]
         return self.out_of_vocabulary[int(rng.integers(len(self.out_of_vocabulary)))]
 
-    def say(
-        self, words: tuple[tuple[str, str], ...], start: float, rng: np.random.Generator
-    ) -> list[Spoken]:
+    def say(self, words: tuple[tuple[str, str], ...], start: float, rng: np.random.Generator) -> list[Spoken]:
         """The words spoken one after another from ``start``, each through the recogniser."""
         length = 1.0 / self.speech.words_per_s
         return [
-            Spoken(
-                start + k * length, start + (k + 1) * length, word, self.recognise(word, rng), role
-            )
+            Spoken(start + k * length, start + (k + 1) * length, word, self.recognise(word, rng), role)
             for k, (word, role) in enumerate(words)
         ]

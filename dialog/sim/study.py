@@ -190,9 +190,7 @@ def _fetch() -> Study:
         ),
         Claim("accuracy", both("pomdp"), both("no-feedback"), 5.21, True, "4.4.4 (p = .014)"),
         Claim("time", both("pomdp"), both("no-feedback"), -0.03, False, "4.4.4 ('just as fast')"),
-        Claim(
-            "accuracy", both("pomdp"), both("always-ask"), 2.1, False, "4.4.4 (no test reported)"
-        ),
+        Claim("accuracy", both("pomdp"), both("always-ask"), 2.1, False, "4.4.4 (no test reported)"),
         Claim("time", both("pomdp"), both("always-ask"), -2.17, True, "4.4.4 (p = 1.7e-17)"),
     )
     return Study(
@@ -252,9 +250,7 @@ def select(study: Study, names: list[str] | None) -> tuple[Condition, ...]:
     known = list(dict.fromkeys(c.name for c in study.conditions))
     unknown = [n for n in names if n not in known]
     if unknown:
-        raise UserError(
-            f"unknown condition {unknown[0]!r} for study {study.name} (known: {', '.join(known)})"
-        )
+        raise UserError(f"unknown condition {unknown[0]!r} for study {study.name} (known: {', '.join(known)})")
     return tuple(c for c in study.conditions if c.name in names)
 
 
@@ -357,11 +353,7 @@ def participant_groups(results: list[ConditionResult]) -> dict[str, tuple[np.nda
 
     groups = {}
     for r in results:
-        label = (
-            r.condition.name
-            if r.condition.layout is None
-            else f"{r.condition.name}, {r.condition.layout}"
-        )
+        label = r.condition.name if r.condition.layout is None else f"{r.condition.name}, {r.condition.layout}"
         items = len(r.spec.domain.items)
         groups[label] = participants(r.trials, participant_size(items))
     return groups

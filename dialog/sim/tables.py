@@ -47,9 +47,7 @@ def study_rows(results: list[ConditionResult]) -> list[tuple[str, ...]]:
     for r in results:
         s = r.summary
         cells = (str(s.trials), accuracy_text(s), time_text(s), f"{s.mean_questions:.2f}")
-        rows.append(
-            (r.condition.layout or "—", r.condition.name, *cells, *thesis_cells(r.condition.thesis))
-        )
+        rows.append((r.condition.layout or "—", r.condition.name, *cells, *thesis_cells(r.condition.thesis)))
     return rows
 
 
@@ -63,9 +61,7 @@ def claim_rows(checks: list[ClaimCheck]) -> list[tuple[str, ...]]:
     return rows
 
 
-def rich_table(
-    header: tuple[str, ...], rows: list[tuple[str, ...]], title: str | None = None
-) -> Table:
+def rich_table(header: tuple[str, ...], rows: list[tuple[str, ...]], title: str | None = None) -> Table:
     table = Table(*header, title=title, box=None, title_justify="left")
     for row in rows:
         table.add_row(*row)

@@ -72,11 +72,7 @@ def silence_is_neutral(model: DialogModel) -> bool:
                 values = np.asarray(modality.log_likelihood([], ctx), dtype=float)
             except Exception:  # a broken plugin: let the filter report it, tick by tick
                 return False
-            if (
-                values.shape != (model.world.n,)
-                or not np.all(np.isfinite(values))
-                or np.ptp(values) > 1e-12
-            ):
+            if values.shape != (model.world.n,) or not np.all(np.isfinite(values)) or np.ptp(values) > 1e-12:
                 return False
     return True
 
@@ -93,9 +89,7 @@ def reads_question_age(model: DialogModel, tries: int = 50) -> bool:
                     if not observations:
                         continue
                     rows = [
-                        np.asarray(
-                            modality.log_likelihood(observations, StepContext(Question(kind, 0), a))
-                        )
+                        np.asarray(modality.log_likelihood(observations, StepContext(Question(kind, 0), a)))
                         for a in ages
                     ]
                 except Exception:  # a broken plugin: take the careful path

@@ -111,8 +111,7 @@ class CompiledNod(CompiledModality):
         # the last slot is "no question pending": a back-channel nod, the same for every item.
         self.kinds = tuple(context.feedback)
         answers = [
-            c.p_nod
-            * (f.interpretation * c.reliability + (1.0 - f.interpretation) * (1.0 - c.reliability))
+            c.p_nod * (f.interpretation * c.reliability + (1.0 - f.interpretation) * (1.0 - c.reliability))
             for f in context.feedback.values()
         ]
         self.table = np.stack([*answers, np.full((n, n), c.p_unprompted / 2)])
@@ -151,15 +150,11 @@ class CompiledNod(CompiledModality):
             return [nod("no")]
         return []
 
-    def sample_likelihoods(
-        self, items: np.ndarray, batch: BatchContext, rng: np.random.Generator
-    ) -> np.ndarray:
+    def sample_likelihoods(self, items: np.ndarray, batch: BatchContext, rng: np.random.Generator) -> np.ndarray:
         """The planners' batch sampler: ``sample`` then ``likelihood`` for every row at once."""
         c = self.config
         # batch.kind == -1 (no question) picks the appended last entry, the unprompted slot
-        slots = np.array(
-            [self.slot.get(k, self.unprompted) for k in batch.kinds] + [self.unprompted]
-        )
+        slots = np.array([self.slot.get(k, self.unprompted) for k in batch.kinds] + [self.unprompted])
         s = slots[batch.kind]
         if c.window_s is not None:
             s = np.where(batch.since < c.window_s, s, self.unprompted)

@@ -41,17 +41,11 @@ CHUNK = 2_000_000  # array elements per projection chunk
 
 class PerseusConfig(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
-    samples_per_item: int = Field(
-        64, ge=1, le=4096, description="Observations K drawn per item and context."
-    )
-    beliefs: int = Field(
-        3000, ge=1, le=100_000, description="Belief points collected by random exploration."
-    )
+    samples_per_item: int = Field(64, ge=1, le=4096, description="Observations K drawn per item and context.")
+    beliefs: int = Field(3000, ge=1, le=100_000, description="Belief points collected by random exploration.")
     steps: int = Field(10, ge=1, le=200, description="Steps of each exploration trajectory.")
     iterations: int = Field(300, ge=1, le=10_000, description="Most Perseus stages.")
-    tolerance: float = Field(
-        1e-3, gt=0.0, description="Stop when no point's value improves more than this."
-    )
+    tolerance: float = Field(1e-3, gt=0.0, description="Stop when no point's value improves more than this.")
 
 
 def settling_age(pomdp: Pomdp, samples: int = 8) -> int:
@@ -72,9 +66,7 @@ def settling_age(pomdp: Pomdp, samples: int = 8) -> int:
     reference = pomdp.sample_likelihoods(items, settled, np.random.default_rng(0))
     for age in range(MAX_AGE):
         batch = BatchContext(kinds, kind, item, np.full(len(kind), age * wait_s))
-        if np.array_equal(
-            pomdp.sample_likelihoods(items, batch, np.random.default_rng(0)), reference
-        ):
+        if np.array_equal(pomdp.sample_likelihoods(items, batch, np.random.default_rng(0)), reference):
             return age
     return MAX_AGE
 
@@ -117,11 +109,7 @@ class Contexts:
         if q is None or q.kind not in self.pomdp.kinds:
             return 0
         wait_s = self.pomdp.model.domain.actions.wait.duration_s
-        age = (
-            SETTLED
-            if ctx.since_question >= self.ages * wait_s
-            else int(ctx.since_question // wait_s)
-        )
+        age = SETTLED if ctx.since_question >= self.ages * wait_s else int(ctx.since_question // wait_s)
         return self.index(self.pomdp.kinds.index(q.kind), q.item, age)
 
     def batch(self, c: int, m: int) -> BatchContext:
@@ -188,9 +176,7 @@ class DiscreteModel:
     def pomdp(self) -> Pomdp:
         return self.contexts.pomdp
 
-    def values(
-        self, vectors: list[np.ndarray], probs: np.ndarray, cs: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
+    def values(self, vectors: list[np.ndarray], probs: np.ndarray, cs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``V(b, c) = max_{α ∈ V_c} b·α`` per row, and which α of V_c attains it."""
         value, best = np.empty(len(probs)), np.empty(len(probs), dtype=int)
         for c in np.unique(cs):
@@ -200,9 +186,7 @@ class DiscreteModel:
             value[rows] = scores[np.arange(len(rows)), best[rows]]
         return value, best
 
-    def lookahead(
-        self, vectors: list[np.ndarray], probs: np.ndarray, cs: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray]:
+    def lookahead(self, vectors: list[np.ndarray], probs: np.ndarray, cs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Every action's backed-up α-vector ``α_a^b`` (m, A, n) and value ``b·α_a^b`` (m, A)."""
         p = self.pomdp
         alphas = np.repeat(p.reward_matrix[None], len(probs), axis=0)
@@ -210,9 +194,7 @@ class DiscreteModel:
             succ = self.successor[cs, j]
             for c in np.unique(succ):
                 rows = np.flatnonzero(succ == c)
-                alphas[rows, a] += p.discount * self._project(
-                    probs[rows], self.weights[c], vectors[c]
-                )
+                alphas[rows, a] += p.discount * self._project(probs[rows], self.weights[c], vectors[c])
         return np.einsum("mn,man->ma", probs, alphas), alphas
 
     @staticmethod
@@ -233,9 +215,7 @@ class DiscreteModel:
         count = self.contexts.count
         return [self.pomdp.reward_matrix[picks]] * count, [picks] * count
 
-    def explore(
-        self, count: int, steps: int, rng: np.random.Generator
-    ) -> tuple[np.ndarray, np.ndarray]:
+    def explore(self, count: int, steps: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         """Belief points from random trajectories of the discretised model (Spaan & Vlassis §4).
 
         Each trajectory starts at the uniform belief with no question, draws i_d uniformly and
@@ -261,9 +241,7 @@ class DiscreteModel:
                 cs.append(c)
         return np.array(probs[:count]), np.array(cs[:count])
 
-    def stage(
-        self, vectors, actions, probs, cs, rng
-    ) -> tuple[list[np.ndarray], list[np.ndarray], float]:
+    def stage(self, vectors, actions, probs, cs, rng) -> tuple[list[np.ndarray], list[np.ndarray], float]:
         """One Perseus stage (Spaan & Vlassis, Algorithm 1): ``V_{n+1}(b) >= V_n(b)`` for every point.
 
         Returns the new sets and the largest improvement over the points.
@@ -276,9 +254,7 @@ class DiscreteModel:
         added_a: dict[int, list[np.ndarray]] = {c: [] for c in members}
         todo = np.arange(len(probs))
         while todo.size:
-            chosen = rng.choice(
-                todo, size=max(1, math.ceil(BATCH_FRACTION * todo.size)), replace=False
-            )
+            chosen = rng.choice(todo, size=max(1, math.ceil(BATCH_FRACTION * todo.size)), replace=False)
             q, alphas = self.lookahead(vectors, probs[chosen], cs[chosen])
             act = q.argmax(axis=1)
             alpha = alphas[np.arange(len(chosen)), act]
@@ -306,9 +282,7 @@ class DiscreteModel:
 class PerseusPolicy(Policy):
     """Acts greedily on the solved value function: ``argmax_a Q(b, a)`` by one backup at b."""
 
-    def __init__(
-        self, model: DiscreteModel, vectors, actions, samples_per_item: int, seed: int, stats=None
-    ):
+    def __init__(self, model: DiscreteModel, vectors, actions, samples_per_item: int, seed: int, stats=None):
         self.model, self.vectors, self.actions = model, vectors, actions
         self.samples_per_item, self.seed, self.stats = samples_per_item, seed, stats or {}
 
@@ -380,9 +354,7 @@ def _action_index(pomdp: Pomdp, obj: _ActionJson, allowed: Literal["any", "quest
     action = Action(obj.kind, None if obj.item is None else ids.index(obj.item))
     if action not in pomdp.actions or (allowed == "question" and not action.is_question):
         label = obj.kind if obj.item is None else f"{obj.kind}({obj.item})"
-        raise ValueError(
-            f"{label} is not {'a question' if allowed == 'question' else 'an action'} of this model"
-        )
+        raise ValueError(f"{label} is not {'a question' if allowed == 'question' else 'an action'} of this model")
     return pomdp.actions.index(action)
 
 
@@ -415,38 +387,26 @@ def load_payload(pomdp: Pomdp, payload: Any) -> PerseusPolicy:
             )
         if vectors[c] is not None:
             raise ValueError(f"{_describe(entry)}: given twice")
-        ragged = any(len(row) != pomdp.n for row in entry.vectors) or len(entry.actions) != len(
-            entry.vectors
-        )
+        ragged = any(len(row) != pomdp.n for row in entry.vectors) or len(entry.actions) != len(entry.vectors)
         if ragged or not np.all(np.isfinite(entry.vectors)):
-            raise ValueError(
-                f"{_describe(entry)}: needs one action per vector and vectors of {pomdp.n} finite numbers"
-            )
+            raise ValueError(f"{_describe(entry)}: needs one action per vector and vectors of {pomdp.n} finite numbers")
         vectors[c] = np.array(entry.vectors, dtype=float)
         actions[c] = np.array([_action_index(pomdp, a, "any") for a in entry.actions])
     if any(v is None for v in vectors):
-        raise ValueError(
-            f"needs exactly one α-vector set for each of the {contexts.count} contexts"
-        )
-    model = DiscreteModel(
-        contexts, observation_weights(contexts, data.samples_per_item, data.observation_seed)
-    )
+        raise ValueError(f"needs exactly one α-vector set for each of the {contexts.count} contexts")
+    model = DiscreteModel(contexts, observation_weights(contexts, data.samples_per_item, data.observation_seed))
     return PerseusPolicy(model, vectors, actions, data.samples_per_item, data.observation_seed)
 
 
 class Perseus(Solver):
     name = "perseus"
     Config = PerseusConfig
-    description = (
-        "Offline randomized point-based value iteration (Spaan & Vlassis), one α-set per q."
-    )
+    description = "Offline randomized point-based value iteration (Spaan & Vlassis), one α-set per q."
 
     def solve(self, pomdp: Pomdp, config: PerseusConfig, rng: np.random.Generator) -> PerseusPolicy:
         seed = int(rng.integers(2**31))
         contexts = Contexts(pomdp, settling_age(pomdp))
-        model = DiscreteModel(
-            contexts, observation_weights(contexts, config.samples_per_item, seed)
-        )
+        model = DiscreteModel(contexts, observation_weights(contexts, config.samples_per_item, seed))
         probs, cs = model.explore(config.beliefs, config.steps, rng)
         vectors, actions = model.initial()
         improvement, stages = np.inf, 0
