@@ -25,6 +25,7 @@ from typing import Any
 from dialog.errors import UserError
 
 SAMPLE_RATE = 16000
+DEFAULT_ENGINE = "pocketsphinx"  # what ``--asr`` falls back to (the FETCH study's recogniser)
 SAMPLE_WIDTH = 2  # bytes per sample: 16-bit signed little-endian PCM, mono
 INSTALL_HINT = "pip install 'deixis[speech]'"
 

@@ -13,7 +13,7 @@ import threading
 from collections.abc import Iterator
 
 from dialog import hookimpl
-from dialog.asr import SAMPLE_RATE, RecognizedWord, Recognizer, get_engine
+from dialog.asr import DEFAULT_ENGINE, SAMPLE_RATE, RecognizedWord, Recognizer, get_engine
 from dialog.audio import CHUNK_S, SAMPLE_WIDTH, check_wav, open_microphone, wav_chunks
 from dialog.grammar import domain_words
 from dialog.inputs import Emit, InputError, InputSource, RunningSource, SourceContext
@@ -22,7 +22,7 @@ from dialog.observation import Observation
 
 def open_recognizer(context: SourceContext) -> Recognizer:
     options = context.options
-    engine = get_engine(options.get("asr") or "pocketsphinx", context.model.registry)
+    engine = get_engine(options.get("asr") or DEFAULT_ENGINE, context.model.registry)
     vocabulary, responses = domain_words(context.model.domain)
     engine_options = {"model": options["vosk_model"]} if options.get("vosk_model") else {}
     return engine.open(vocabulary, responses, options=engine_options)

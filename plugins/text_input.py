@@ -57,7 +57,7 @@ class Text(InputSource):
                     lines = handle.read().splitlines()
             except OSError as exc:
                 raise InputError(f"text:{argument}: cannot read the file ({exc.strerror})") from None
-            return TextSource(lines, context, "text")
+            return TextSource(lines, context, f"text:{argument}")
         return TextSource(context.text_lines if context.text_lines is not None else sys.stdin, context, "text")
 
 

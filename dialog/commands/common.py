@@ -6,8 +6,15 @@ from dialog.domain import load_domain
 from dialog.model import DialogModel, compile_model, parse_list_option
 
 
-def add_model_arguments(parser, domain_required: bool = True) -> None:
-    parser.add_argument("domain", metavar="DOMAIN", help="a domain YAML file, or a shipped name: fetch, pvd, tabletop")
+def add_model_arguments(parser, default_domain: str | None = None) -> None:
+    """DOMAIN and the options that shape the model; with ``default_domain`` DOMAIN may be left out."""
+    help = "a domain YAML file, or a shipped name: fetch, pvd, tabletop"
+    if default_domain is None:
+        parser.add_argument("domain", metavar="DOMAIN", help=help)
+    else:
+        parser.add_argument(
+            "domain", metavar="DOMAIN", nargs="?", default=default_domain, help=f"{help} (default {default_domain})"
+        )
     parser.add_argument("--layout", metavar="NAME", help="the layout to use (default: the domain's default)")
     parser.add_argument(
         "--feedback",

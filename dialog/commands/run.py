@@ -8,7 +8,6 @@ from standard input (``--input text``, the default) and prints what happens;
 from __future__ import annotations
 
 from dialog.commands.common import add_model_arguments, add_policy_arguments
-from dialog.inputs import SourceContext
 from dialog.model import parse_list_option
 from dialog.session.setup import SessionSettings
 
@@ -16,8 +15,8 @@ NAME = "run"
 HELP = "run a live session (the TUI, or --headless)"
 
 
-def add_arguments(parser) -> None:
-    add_model_arguments(parser)
+def add_arguments(parser, default_domain: str | None = None) -> None:
+    add_model_arguments(parser, default_domain)
     add_policy_arguments(parser)
     parser.add_argument(
         "--input",
@@ -66,39 +65,17 @@ def run(args) -> int:
 def run_headless(settings: SessionSettings, log: str | None = None, json_lines: bool = False) -> int:
     import sys
 
-    from dialog.policy import resolve_policy
     from dialog.session.console import HeadlessPrinter, JsonPrinter
-    from dialog.session.log import LogWriter
-    from dialog.session.loop import Session
-    from dialog.session.setup import build_model, open_sources, session_record
+    from dialog.session.setup import assemble_session, open_sources, source_context
 
-    model, text = build_model(settings)
-    policy = resolve_policy(model, settings.policy, seed=settings.seed)
-    listeners = [JsonPrinter() if json_lines else HeadlessPrinter()]
-    writer = LogWriter(log) if log else None
-    if writer:
-        listeners.insert(0, writer)
-    session = Session(
-        model,
-        policy,
-        [],
-        listeners,
-        rate_hz=settings.rate_hz,
-        trials=settings.trials,
-        timeout_s=settings.timeout_s,
-        settings=session_record(settings, model, text),
-    )
-    context = SourceContext(
-        model, session.clock, settings.options, report=lambda message: session.error("text", message)
-    )
-    session.sources = open_sources(settings, context)
+    session, writer = assemble_session(settings, [JsonPrinter() if json_lines else HeadlessPrinter()], log)
     try:
+        session.sources = open_sources(settings, source_context(session, settings))
         session.run()
     finally:
         if writer:
             writer.close()
     if session.stats.steps and not json_lines:
-        print(
-            f"deixis: {session.stats.steps_per_s:.1f} steps/s, {session.stats.idle_fraction:.1%} idle", file=sys.stderr
-        )
+        stats = session.stats
+        print(f"deixis: {stats.steps_per_s:.1f} steps/s, {stats.idle_fraction:.1%} idle", file=sys.stderr)
     return 0

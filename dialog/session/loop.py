@@ -279,6 +279,7 @@ class Session:
                 self.step(now)
                 self.stats.busy_s += time.perf_counter() - began
                 self.stats.steps += 1
+                self.stats.elapsed_s = self.clock()
                 if self.stop_event.is_set():
                     reason = "trials"
                     break

@@ -18,6 +18,8 @@ from dialog.inputs import RunningSource, SourceContext, split_spec
 from dialog.model import DialogModel, compile_model
 from dialog.policy import resolve_policy
 from dialog.session.events import FORMAT, VERSION
+from dialog.session.log import LogWriter
+from dialog.session.loop import Session
 
 
 @dataclass
@@ -64,15 +66,53 @@ def session_record(settings: SessionSettings, model: DialogModel, domain_text: s
     }
 
 
-def open_sources(settings: SessionSettings, context: SourceContext) -> list[RunningSource]:
+def open_source(spec: str, context: SourceContext) -> RunningSource:
+    """Open one input (``wav:FILE``); a source that cannot start raises a ``UserError``."""
     registry = context.model.registry
-    sources = []
-    for spec in settings.inputs:
-        name, argument = split_spec(spec)
-        if not registry.has("input", name):
-            raise UserError(f"unknown input {name!r} (known: {', '.join(registry.names('input'))})")
-        sources.append(registry.get("input", name).open(argument, context))
-    return sources
+    name, argument = split_spec(spec)
+    if not registry.has("input", name):
+        raise UserError(f"unknown input {name!r} (known: {', '.join(registry.names('input'))})")
+    source = registry.get("input", name).open(argument, context)
+    source.name = source.name or spec
+    return source
+
+
+def open_sources(settings: SessionSettings, context: SourceContext) -> list[RunningSource]:
+    return [open_source(spec, context) for spec in settings.inputs]
+
+
+def assemble_session(
+    settings: SessionSettings, listeners: list, log: str | None = None
+) -> tuple[Session, LogWriter | None]:
+    """The model, the policy and the session for ``settings``, with its sources still to open.
+
+    With ``log``, a ``LogWriter`` is the first listener (close it when the session ends).
+    """
+    model, text = build_model(settings)
+    policy = resolve_policy(model, settings.policy, seed=settings.seed)
+    writer = LogWriter(log) if log else None
+    session = Session(
+        model,
+        policy,
+        [],
+        [writer, *listeners] if writer else list(listeners),
+        rate_hz=settings.rate_hz,
+        trials=settings.trials,
+        timeout_s=settings.timeout_s,
+        settings=session_record(settings, model, text),
+    )
+    return session, writer
+
+
+def source_context(session: Session, settings: SessionSettings, text_lines=None, report=None) -> SourceContext:
+    """What the session's sources may use; bad input they meet becomes an ``error`` event."""
+    return SourceContext(
+        session.model,
+        session.clock,
+        settings.options,
+        text_lines=text_lines,
+        report=report or (lambda message: session.error("text", message)),
+    )
 
 
 def model_from_record(record: dict[str, Any]) -> tuple[DialogModel, Any]:
