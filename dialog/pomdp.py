@@ -110,8 +110,28 @@ class Pomdp:
     def child_contexts(self, parent: BatchContext, width: int) -> BatchContext:
         """Contexts after each non-terminal action, ``width`` rows each, for every parent row.
 
-        Row order: parent-major, then action, then sample (m, A_nt, width).
+        Row order: parent-major, then action, then sample (m, A_nt, width). A single
+        parent (the root of a planning tree) is cached: it recurs at every decision.
         """
+        if len(parent) == 1:
+            key = (int(parent.kind[0]), int(parent.item[0]), float(parent.since[0]), width)
+            cached = self._root_children.get(key)
+            if cached is None:
+                cached = self._root_children[key] = self._child_contexts(parent, width)
+                if len(self._root_children) > 4096:
+                    self._root_children.clear()
+            return cached
+        return self._child_contexts(parent, width)
+
+    @cached_property
+    def _root_children(self) -> dict[tuple, BatchContext]:
+        return {}
+
+    @cached_property
+    def _shared_contexts(self) -> dict[int, BatchContext]:
+        return {}
+
+    def _child_contexts(self, parent: BatchContext, width: int) -> BatchContext:
         kind, item, asks = self._child_context_arrays
         wait_s = self.model.domain.actions.wait.duration_s
         m, a = len(parent), len(kind)
@@ -149,7 +169,9 @@ class Pomdp:
         items = sample_items(probs, width, rng)  # (m * width,)
         children = self.child_contexts(batch, width)
         per_action_items = np.broadcast_to(items.reshape(m, 1, width), (m, a_nt, width)).reshape(-1)
-        shared_ctx = BatchContext.repeat(StepContext(), m * width, self.kinds)
+        shared_ctx = self._shared_contexts.get(m * width)
+        if shared_ctx is None:
+            shared_ctx = self._shared_contexts[m * width] = BatchContext.repeat(StepContext(), m * width, self.kinds)
         likelihood = np.ones((m, a_nt, width, n))
         for modality in self.model.modalities.values():
             if modality.depends_on_context:
@@ -158,9 +180,12 @@ class Pomdp:
                 likelihood *= modality.sample_likelihoods(items, shared_ctx, rng).reshape(m, 1, width, n)
         posterior = (probs[:, None, None, :] * likelihood).reshape(-1, n)
         total = posterior.sum(axis=1, keepdims=True)
-        parents = np.broadcast_to(probs[:, None, None, :], (m, a_nt, width, n)).reshape(-1, n)
-        # an observation impossible under the belief (underflow) leaves the belief as it was
-        return np.where(total > 0, posterior / np.where(total > 0, total, 1.0), parents), children
+        impossible = total[:, 0] <= 0
+        if impossible.any():  # an observation impossible under the belief (underflow) leaves it as it was
+            posterior[impossible] = np.repeat(probs, a_nt * width, axis=0)[impossible]
+            total[impossible] = 1.0
+        posterior /= total
+        return posterior, children
 
 
 def compile_pomdp(model: DialogModel) -> Pomdp:
