@@ -30,8 +30,8 @@ WHAT_IF = {
             {"simulation": {"speech": {"word_error_rate": 0.0}}},
         ),
         (
-            "the robot's question lasts until its answer is heard (feedback.point.duration_s = 4.5)",
-            {"feedback": {"point": {"duration_s": 4.5}}},
+            "the robot does not listen for the answer (feedback.point.answer_wait_s = 0)",
+            {"feedback": {"point": {"answer_wait_s": 0.0}}},
         ),
     ],
     "pvd": [

@@ -79,8 +79,12 @@ def study_markdown(study: Study, results: list[ConditionResult], checks: list[Cl
     parts = [
         f"### {study.description}",
         "",
-        f"{trials} simulated trials, seed {results[0].spec.seed if results else 0}. "
-        "Thesis values marked ≈ are solved from the differences chapter 4 reports.",
+        f"{trials} simulated trials, seed {results[0].spec.seed if results else 0}."
+        + (
+            " Thesis values marked ≈ are solved from the differences chapter 4 reports."
+            if study.name == "fetch"
+            else ""
+        ),
         "",
         markdown_table(STUDY_HEADER, study_rows(results)),
         "",
