@@ -114,14 +114,27 @@ def _phrases(world: World, verb: str) -> tuple[str, ...]:
     return tuple(f"{verb} {item.display_name} — this one?" for item in world.items)
 
 
-class Point(FeedbackKind):
+class ExactQuestion(FeedbackKind):
+    """A question the person always reads right (eq. 7.4); ``verb`` names it in the text line."""
+
+    verb: str
+
+    def compile(self, config: FeedbackConfig, world: World) -> CompiledFeedback:
+        return compiled(self.name, config, exact_interpretation(world.n), _phrases(world, self.verb))
+
+
+class Point(ExactQuestion):
     name = "point"
+    verb = "points at"
     Config = PointConfig
     description = "Point the arm at the item and ask 'this one?' (exact, eq. 7.4)."
 
-    def compile(self, config: PointConfig, world: World) -> CompiledFeedback:
-        phrases = _phrases(world, "points at")
-        return compiled(self.name, config, exact_interpretation(world.n), phrases)
+
+class Highlight(ExactQuestion):
+    name = "highlight"
+    verb = "highlights"
+    Config = HighlightConfig
+    description = "Show a mixed-reality sphere over the item and ask (exact, eq. 7.4)."
 
 
 class Look(FeedbackKind):
@@ -132,16 +145,6 @@ class Look(FeedbackKind):
     def compile(self, config: LookConfig, world: World) -> CompiledFeedback:
         matrix = look_interpretation(world, config.w0, config.w1)
         return compiled(self.name, config, matrix, _phrases(world, "looks at"))
-
-
-class Highlight(FeedbackKind):
-    name = "highlight"
-    Config = HighlightConfig
-    description = "Show a mixed-reality sphere over the item and ask (exact, eq. 7.4)."
-
-    def compile(self, config: HighlightConfig, world: World) -> CompiledFeedback:
-        phrases = _phrases(world, "highlights")
-        return compiled(self.name, config, exact_interpretation(world.n), phrases)
 
 
 class Speak(FeedbackKind):
