@@ -18,7 +18,7 @@ import importlib
 import os
 import reprlib
 import sys
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib import metadata
 from types import ModuleType
@@ -84,7 +84,7 @@ _short = reprlib.Repr()
 _short.maxstring = _short.maxother = 60
 
 
-def _show(args: dict[str, Any]) -> str:
+def _show(args: Mapping[str, Any]) -> str:
     """Hook arguments for a trace line: ``register`` by name, the rest as short reprs."""
     return ", ".join(k if k == "register" else f"{k}={_short.repr(v)}" for k, v in args.items())
 
@@ -290,11 +290,13 @@ def _check_hook_names(manager: pluggy.PluginManager) -> None:
 def _trace_direct_calls(manager: pluggy.PluginManager) -> None:
     """Trace calls made through ``manager.hook.NAME(...)`` (the registry's own calls trace themselves)."""
 
-    def before(hook_name: str, impls: list, kwargs: dict) -> None:
+    def before(hook_name: str, impls: Sequence[pluggy.HookImpl], kwargs: Mapping[str, Any]) -> None:
         plugins = ", ".join(impl.plugin_name for impl in impls) or "no plugin"
         print(f"deixis: trace: {plugins}: {hook_name}({_show(kwargs)})", file=sys.stderr, flush=True)
 
-    def after(outcome: Any, hook_name: str, impls: list, kwargs: dict) -> None:
+    def after(
+        outcome: pluggy.Result[Any], hook_name: str, impls: Sequence[pluggy.HookImpl], kwargs: Mapping[str, Any]
+    ) -> None:
         if outcome.exception is not None:
             print(
                 f"deixis: trace: {hook_name} raised {outcome.exception!r}",

@@ -59,9 +59,11 @@ def run_script(
 def carry_out(model: DialogModel, filt: BeliefFilter, action: Action, now: float) -> str:
     """Update the known state for an action and return its line of text."""
     if action.is_question:
+        assert action.item is not None  # a question names an item
         filt.asked(Question(action.kind, action.item), now)
         return model.feedback[action.kind].describe(action.item)
     if action.kind == "pick":
+        assert action.item is not None  # a pick names an item
         filt.reset()
         return f"picks {model.world.items[action.item].display_name}"
     return "waits"

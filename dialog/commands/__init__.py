@@ -64,7 +64,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         for problem in exc.problems:
             print(problem, file=sys.stderr)
         return 1
-    except (UserError, *user_errors()) as exc:
+    except (UserError,) + user_errors() as exc:  # concatenated, not unpacked: mypy rejects a starred tuple here
         print(f"deixis: error: {exc}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:

@@ -38,6 +38,8 @@ def run(args) -> int:
     for name in args.names or list(benches):
         print(f"\n## {name}\n", flush=True)
         spec = importlib.util.spec_from_file_location(f"deixis_bench_{name}", benches[name])
+        # a path ending in .py always gets a spec with a source loader
+        assert spec is not None and spec.loader is not None
         module = importlib.util.module_from_spec(spec)
         spec.loader.exec_module(module)
         module.main([])

@@ -8,6 +8,7 @@ plugins may add commands of their own.
 from __future__ import annotations
 
 import json
+from typing import Any
 
 from rich.console import Console
 
@@ -34,7 +35,7 @@ def run(args) -> int:
         if result.error:
             status = 1
         if args.json:
-            obj = {
+            obj: dict[str, Any] = {
                 "turn": result.turn,
                 "belief": result.belief.as_dict(),
                 "action": None if result.action is None else result.action.to_json(model.item_ids),

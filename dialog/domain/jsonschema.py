@@ -42,9 +42,8 @@ def domain_schema(registry: Registry | None = None) -> dict[str, Any]:
                 configs.append(config)
     from dialog.sim.config import SimulationConfig
 
-    refs, definitions = models_json_schema(
-        [(model, "validation") for model in (Domain, SimulationConfig, *configs)], ref_template=REF + "{model}"
-    )
+    models: list[type[BaseModel]] = [Domain, SimulationConfig, *configs]
+    refs, definitions = models_json_schema([(model, "validation") for model in models], ref_template=REF + "{model}")
     defs = definitions["$defs"]
     config_ref = {model: refs[(model, "validation")]["$ref"] for model in configs}
     root = defs.pop(refs[(Domain, "validation")]["$ref"].removeprefix(REF))

@@ -129,6 +129,11 @@ class TransitionSection(PluginSection):
     name: str = Field("static", description="Transition model for the belief's time update.")
 
 
+def _default_modalities() -> dict[str, dict[str, Any]]:
+    # a named function, not a lambda: mypy cannot infer a lambda's return type against Field's union of factories
+    return {"language": {}, "response": {}}
+
+
 class Domain(Strict):
     name: str = Field(min_length=1, description="Short name of the domain.")
     description: str = ""
@@ -141,7 +146,7 @@ class Domain(Strict):
     rate_hz: float = Field(14.0, gt=0.0, description="Steps per second of the live loop (thesis: 14 Hz).")
     discount: float = Field(0.99, gt=0.0, le=1.0, description="POMDP discount gamma.")
     modalities: dict[str, dict[str, Any]] = Field(
-        default_factory=lambda: {"language": {}, "response": {}},
+        default_factory=_default_modalities,
         description="Observation modalities by plugin name, each with its options.",
     )
     feedback: dict[str, dict[str, Any]] = Field(

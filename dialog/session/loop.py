@@ -233,6 +233,7 @@ class Session:
     def _perform(self, action: Action, now: float) -> str:
         """Carry out an action; return the line of text every front end shows."""
         if action.is_question:
+            assert action.item is not None  # a question names an item
             feedback = self.model.feedback[action.kind]
             plugin = self.model.registry.get("feedback", action.kind)
             try:
@@ -244,6 +245,7 @@ class Session:
             self.listening_after = now + feedback.duration_s
             self.busy_until = self.listening_after + feedback.answer_wait_s
         elif action.kind == PICK:
+            assert action.item is not None  # a pick names an item
             text = f"picks {self.model.world.items[action.item].display_name}"
         else:
             self.busy_until = now + self.model.domain.actions.wait.duration_s

@@ -71,6 +71,7 @@ def replay(path: str) -> ReplayResult:
                 )
                 return result
             if logged.is_question:
+                assert logged.item is not None  # it equals the policy's decision, and a question names an item
                 filt.asked(Question(logged.kind, logged.item), record["t"])
             elif logged.kind == PICK:
                 pass  # the trial events that follow reset the filter

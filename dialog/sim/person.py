@@ -132,6 +132,7 @@ class SimulatedPerson:
             if segment.kind == "gaze":
                 segment.end = min(segment.end, start)
         if duration > 0:
+            assert self.looking is not None  # only called when gaze is on
             self._rays.append(self.looking.segment(item, start, duration, self.rng))
 
     def _say(self, words: tuple[tuple[str, str], ...], start: float) -> list[Spoken]:

@@ -43,7 +43,7 @@ def thesis_cells(f: Figure) -> tuple[str, str]:
 
 
 def study_rows(results: list[ConditionResult]) -> list[tuple[str, ...]]:
-    rows = []
+    rows: list[tuple[str, ...]] = []
     for r in results:
         s = r.summary
         cells = (str(s.trials), accuracy_text(s), time_text(s), f"{s.mean_questions:.2f}")
@@ -52,7 +52,7 @@ def study_rows(results: list[ConditionResult]) -> list[tuple[str, ...]]:
 
 
 def claim_rows(checks: list[ClaimCheck]) -> list[tuple[str, ...]]:
-    rows = []
+    rows: list[tuple[str, ...]] = []
     for c in checks:
         unit = " pts" if c.claim.measure == "accuracy" else " s"
         low, high = c.ci95

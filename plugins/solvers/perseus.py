@@ -380,6 +380,7 @@ def load_payload(pomdp: Pomdp, payload: Any) -> PerseusPolicy:
             c = 0
         else:
             question = pomdp.actions[_action_index(pomdp, entry.question, "question")]
+            assert question.item is not None  # a question names an item
             c = contexts.index(
                 pomdp.kinds.index(question.kind),
                 question.item,

@@ -109,7 +109,7 @@ class DeixisApp(App[int]):
         bridge = SessionBridge(self, self.beliefs)
         try:
             live = open_live(settings, bridge, bridge.report, log)
-        except (UserError, *user_errors()) as exc:
+        except (UserError,) + user_errors() as exc:  # concatenated, not unpacked: mypy rejects a starred tuple here
             self._from_thread(self._not_built, generation, exc)
             return
         try:
@@ -165,6 +165,7 @@ class DeixisApp(App[int]):
 
     def _stop(self) -> None:
         if self.live is not None:
+            assert self.bridge is not None  # adopted together with the session
             self.bridge.detach()
             self.live.stop()
 
@@ -208,6 +209,7 @@ class DeixisApp(App[int]):
             return
         self.transcript.say("robot", message.text)
         if message.kind != PICK and self.live is not None:
+            assert message.item is not None  # a question names an item
             self.map.robot_asked(message.kind, self.live.model.world.index(message.item))
 
     def on_problem(self, message: Problem) -> None:
@@ -248,23 +250,29 @@ class DeixisApp(App[int]):
         return True
 
     def action_new_trial(self) -> None:
+        assert self.live is not None  # check_action disables the session keys until a session runs
         if self.live.session.stop_event.is_set():  # the session ended: start another
             self._open(self.settings)
         else:
             self.live.session.request_new_trial()
 
     def action_next_layout(self) -> None:
+        assert self.live is not None  # check_action disables the session keys until a session runs
         settings, note = next_layout(self.wanted, self.live.model)
         self._switch(settings, note)
 
     def action_next_policy(self) -> None:
+        assert self.live is not None  # check_action disables the session keys until a session runs
         self._switch(*next_policy(self.wanted, self.live.model))
 
     def action_microphone(self) -> None:
         self._switch(*toggle_microphone(self.wanted))
 
     def action_feedback(self) -> None:
+        assert self.live is not None  # check_action disables the session keys until a session runs
+
         def chosen(kinds: list[str] | None) -> None:
+            assert self.live is not None  # a session, once adopted, is only ever replaced by another
             if kinds is not None and kinds != list(self.live.model.feedback):
                 self._switch(*with_feedback(self.wanted, kinds))
 

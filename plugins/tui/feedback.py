@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterable
 
 from rich.table import Table
 from rich.text import Text
@@ -30,7 +30,7 @@ class FeedbackScreen(ModalScreen[list[str] | None]):
     }
     """
 
-    def __init__(self, model: DialogModel, enabled: Sequence[str]):
+    def __init__(self, model: DialogModel, enabled: Iterable[str]):
         super().__init__()
         self.kinds = list(model.domain.feedback)
         self.descriptions = {k: model.registry.get("feedback", k).description for k in self.kinds}
@@ -58,7 +58,9 @@ class FeedbackScreen(ModalScreen[list[str] | None]):
             )
         return table
 
-    def action_toggle(self, index: int) -> None:
+    # Textual's DOMNode has an async action_toggle(attribute_name: str); this screen's own toggle
+    # (bound to the digits) takes a kind's index, so the override differs from Textual's signature
+    def action_toggle(self, index: int) -> None:  # type: ignore[override]
         if index < len(self.kinds):
             self.enabled ^= {self.kinds[index]}
             self.query_one(Static).update(self.listing())

@@ -89,7 +89,7 @@ def open_live(
     for spec in settings.inputs:
         try:
             session.sources.append(open_source(spec, context))
-        except (UserError, *user_errors()) as exc:
+        except (UserError,) + user_errors() as exc:  # concatenated, not unpacked: mypy rejects a starred tuple here
             failed[spec] = str(exc)
         else:
             opened.append(spec)

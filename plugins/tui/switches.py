@@ -18,7 +18,7 @@ MIC = "mic"
 
 def cycle(options: Sequence[str], current: str | None) -> str:
     """The option after ``current`` (the first one when ``current`` is not among them)."""
-    if current in options:
+    if current is not None and current in options:
         return options[(list(options).index(current) + 1) % len(options)]
     return options[0]
 
