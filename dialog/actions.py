@@ -1,4 +1,4 @@
-"""Actions of the MSF-POMDP: ``wait``, ``pick(i)`` and a question ``KIND(i)`` (MODEL.md §2)."""
+"""Actions of the MSF-POMDP: ``wait``, ``pick(i)`` and a question ``KIND(i)`` (docs/model.md §2)."""
 
 from __future__ import annotations
 

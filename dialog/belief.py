@@ -1,4 +1,4 @@
-"""The belief over the desired item i_d (q is known: MODEL.md §2, mixed observability).
+"""The belief over the desired item i_d (q is known: docs/model.md §2, mixed observability).
 
 Kept in log space and renormalised on every update, so however long a run is, the
 belief never underflows, never goes NaN and always sums to 1: an item pushed to

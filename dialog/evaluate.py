@@ -1,4 +1,4 @@
-"""A policy's discounted return under the POMDP's own generative model (MODEL.md §2, §3).
+"""A policy's discounted return under the POMDP's own generative model (docs/model.md §2, §3).
 
 Each episode draws i_d uniformly and starts from the uniform belief with no question. Every
 step the policy decides; a pick ends the episode; a question sets q through

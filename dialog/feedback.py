@@ -2,7 +2,7 @@
 
 Each kind has a reward and a duration from the domain and an interpretation model
 ``Pr(k | j)``: how likely the person reads a question about item ``j`` as being
-about item ``k`` (MODEL.md §3.3). The response modality uses that matrix.
+about item ``k`` (docs/model.md §3.3). The response modality uses that matrix.
 """
 
 from __future__ import annotations

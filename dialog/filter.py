@@ -70,7 +70,7 @@ class BeliefFilter:
         self.question_time = float("-inf")
 
     def asked(self, question: Question | None, now: float) -> None:
-        """The robot asked ``question`` at ``now``: q := question (MODEL.md §2)."""
+        """The robot asked ``question`` at ``now``: q := question (docs/model.md §2)."""
         self.question = question
         self.question_time = now
 

@@ -1,4 +1,4 @@
-"""Observation modalities: the plugin interface (MODEL.md §3).
+"""Observation modalities: the plugin interface (docs/model.md §3).
 
 A modality reads observations of the kinds in ``reads`` and turns one step's
 worth of them into a likelihood vector over the items, ``Pr(o_m | i_d = k)`` for

@@ -63,10 +63,16 @@ def parse_list_option(text: str | None) -> list[str] | None:
     return [k.strip() for k in text.split(",") if k.strip()]
 
 
-def enabled_feedback(domain: Domain, override: Sequence[str] | None) -> list[str]:
+def enabled_feedback(domain: Domain, override: Sequence[str] | None, registry: Registry | None = None) -> list[str]:
+    """The feedback kinds the robot may use: the override, or those the domain enables."""
     if override is not None:
         return list(override)
-    return [name for name, options in domain.feedback.items() if options.get("enabled", True)]
+    registry = registry or default_registry()
+    return [
+        name
+        for name, options in domain.feedback.items()
+        if plugin_config(registry.get("feedback", name), options, f"feedback.{name}").enabled
+    ]
 
 
 def plugin_config(plugin: Any, options: dict[str, Any], where: str) -> Any:
@@ -129,7 +135,7 @@ def _compile_feedback(
     domain: Domain, world: World, override: Sequence[str] | None, registry: Registry
 ) -> dict[str, CompiledFeedback]:
     compiled = {}
-    for name in enabled_feedback(domain, override):
+    for name in enabled_feedback(domain, override, registry):
         plugin = registry.get("feedback", name)
         if plugin.spatial and not world.spatial:
             raise ModelError(f"feedback {name!r} needs item positions, but the domain has no layouts")

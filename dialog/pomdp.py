@@ -1,4 +1,4 @@
-"""The MSF-POMDP compiled from a DialogModel (MODEL.md §2; thesis 2.4, 4.3.1, 7.3.1).
+"""The MSF-POMDP compiled from a DialogModel (docs/model.md §2; thesis 2.4, 4.3.1, 7.3.1).
 
 State ``(i_d, q)``: the belief covers i_d, q is known (mixed observability). Actions
 are ``wait``, ``pick(i)`` (terminal) and ``KIND(i)`` for every enabled feedback kind,

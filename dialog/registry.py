@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import difflib
 import importlib
+import multiprocessing
 import os
 import reprlib
 import sys
@@ -332,10 +333,12 @@ _default: Registry | None = None
 
 
 def default_registry() -> Registry:
-    """The process-wide registry, built on first use; plugin failures are printed to stderr once."""
+    """The process-wide registry, built on first use; plugin failures are printed to stderr once
+    (by the main process: the simulator's workers build their own registries quietly)."""
     global _default
     if _default is None:
         _default = build_registry()
-        for failure in _default.failures:
-            print(f"deixis: warning: {failure}", file=sys.stderr)
+        if multiprocessing.parent_process() is None:
+            for failure in _default.failures:
+                print(f"deixis: warning: {failure}", file=sys.stderr)
     return _default

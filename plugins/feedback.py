@@ -1,4 +1,4 @@
-"""The built-in feedback kinds: ``point``, ``look``, ``highlight`` and ``speak`` (MODEL.md §3.3).
+"""The built-in feedback kinds: ``point``, ``look``, ``highlight`` and ``speak`` (docs/model.md §3.3).
 
 Each is a question about an item j; the person reads it as being about item k with
 ``Pr(k | j)``, row j of the kind's interpretation matrix:
@@ -10,7 +10,7 @@ Each is a question about an item j; the person reads it as being about item k wi
   is on both sides);
 - ``speak``: "the duck?" — the shortest description the items' attributes allow that
   singles out j as far as possible; the person reads it as uniform over the items it fits
-  (MODEL.md decision). It is the only kind a voice-only domain can use.
+  (docs/model.md decision). It is the only kind a voice-only domain can use.
 """
 
 from __future__ import annotations
@@ -44,7 +44,7 @@ class HighlightConfig(FeedbackConfig):
 
 
 class SpeakConfig(FeedbackConfig):
-    reward: float = Field(-3.0, description="MODEL.md decision: as look.")
+    reward: float = Field(-3.0, description="docs/model.md decision: as look.")
     duration_s: float = Field(1.5, ge=0.0, description="Seconds to say the question (our assumption).")
     voice: str = Field("en", description="espeak-ng voice used to say the question aloud.")
 

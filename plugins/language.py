@@ -1,4 +1,4 @@
-"""The ``language`` modality: the base utterance l_b (MODEL.md §3.1, §3.2).
+"""The ``language`` modality: the base utterance l_b (docs/model.md §3.1, §3.2).
 
 Two models, chosen per domain with ``model``:
 
@@ -6,7 +6,7 @@ Two models, chosen per domain with ``model``:
 - ``pragmatic``, PVD's soft-max speaker over a literal listener (eq. 7.2, 7.3).
 
 Words outside the domain's vocabulary and response words carry no evidence and are
-dropped (MODEL.md decision). An utterance with no word left is "no base utterance".
+dropped (docs/model.md decision). An utterance with no word left is "no base utterance".
 """
 
 from __future__ import annotations
@@ -130,7 +130,7 @@ class PragmaticLanguage(CompiledModality):
 
     ``Pr_lex(i | l_b) = ((1-α) l_b(i) + α) / ((1-α)|l_b| + α|I|)`` (eq. 7.2). ``U`` is
     every utterance of one to ``max_words`` words, words with the same referents
-    counting once since they make the same utterance vector (MODEL.md §3.2).
+    counting once since they make the same utterance vector (docs/model.md §3.2).
     """
 
     depends_on_context = False

@@ -1,4 +1,4 @@
-"""The ``gesture`` and ``gaze`` modalities: rays at items (MODEL.md §3.4).
+"""The ``gesture`` and ``gaze`` modalities: rays at items (docs/model.md §3.4).
 
 ``θ_i`` is the angle between the observed ray and the ray from its origin to item
 ``i``'s centre. ``Pr(g | i_d) = p_g N(θ_{i_d}; 0, σ²)`` for a ray, ``1 - p_g`` for none

@@ -1,4 +1,4 @@
-"""The ``response`` modality: yes/no answers to the robot's last question (MODEL.md §3.3).
+"""The ``response`` modality: yes/no answers to the robot's last question (docs/model.md §3.3).
 
 The person reads a question about item ``j`` as being about ``k`` with the feedback
 kind's interpretation ``Pr(k | j)`` (exact for point and highlight). With

@@ -3,7 +3,10 @@
 ``text`` reads standard input (or, in the TUI, the chat box); ``text:FILE`` reads a
 file. A line may start with ``@SECONDS`` to be delivered that many seconds after the
 session started (a script of timed turns): ``@1.5 the red one /point marker_2``.
-A line that cannot be understood is reported, and the source goes on.
+Lines that are not typed live (a pipe, a file) and carry no time take turns with the
+robot, as a script does: each waits until the robot has asked or picked after the
+previous one, or ``PACE_S`` seconds. A line that cannot be understood is reported, and
+the source goes on.
 """
 
 from __future__ import annotations
@@ -18,14 +21,20 @@ from dialog.inputs import Emit, InputError, InputSource, RunningSource, SourceCo
 from dialog.textlang import TextInputError, parse_turn
 
 TIMED = re.compile(r"^@(\d+(?:\.\d*)?)\s+(.*)$")
+PACE_S = 5.0
 
 
 class TextSource(RunningSource):
-    def __init__(self, lines: Iterable[str], context: SourceContext, name: str = "text"):
-        self.lines, self.context, self.name = lines, context, name
+    def __init__(self, lines: Iterable[str], context: SourceContext, name: str = "text", paced: bool = False):
+        self.lines, self.context, self.name, self.paced = lines, context, name, paced
+        self._robot_turn = threading.Event()
+
+    def robot_acted(self, action, text: str, time: float) -> None:
+        self._robot_turn.set()
 
     def run(self, emit: Emit, stop: threading.Event) -> None:
         model = self.context.model
+        waiting = False  # a paced line waits for the robot's turn after the previous one
         for raw in self.lines:
             if stop.is_set():
                 return
@@ -37,6 +46,12 @@ class TextSource(RunningSource):
                 due, line = float(timed.group(1)), timed.group(2)
                 if stop.wait(max(0.0, due - self.context.clock())):
                     return
+            elif self.paced and waiting:
+                self._robot_turn.wait(PACE_S)
+                if stop.is_set():
+                    return
+            self._robot_turn.clear()
+            waiting = True
             try:
                 observations = parse_turn(line, model.commands, model.world, self.context.clock(), self.name)
             except TextInputError as exc:
@@ -57,8 +72,10 @@ class Text(InputSource):
                     lines = handle.read().splitlines()
             except OSError as exc:
                 raise InputError(f"text:{argument}: cannot read the file ({exc.strerror})") from None
-            return TextSource(lines, context, f"text:{argument}")
-        return TextSource(context.text_lines if context.text_lines is not None else sys.stdin, context, "text")
+            return TextSource(lines, context, f"text:{argument}", paced=True)
+        if context.text_lines is not None:
+            return TextSource(context.text_lines, context, "text")
+        return TextSource(sys.stdin, context, "text", paced=not sys.stdin.isatty())
 
 
 @hookimpl

@@ -47,7 +47,7 @@ def test_with_gaze_expected_the_robot_waits_for_it_rather_than_ask():
     policy = solver_policy(compile_pomdp(model), "sparse-sampling", {"width": 200}, seed=0)
     result = next(run_script(model, ["glass"], policy))
     assert result.action == Action("wait")
-    # wait: -1 + 0.99 (0.8 * 10 + ...) against highlight: -2 + 0.99 (0.6 * 10 + ...), MODEL.md §3.3-3.4
+    # wait: -1 + 0.99 (0.8 * 10 + ...) against highlight: -2 + 0.99 (0.6 * 10 + ...), docs/model.md §3.3-3.4
     assert result.values["wait"] > result.values["highlight(glass_1)"] + 1.0
 
 

@@ -84,3 +84,12 @@ def test_spatial_feedback_needs_a_layout(build):
 
     with pytest.raises(ModelError, match="needs item positions"):
         build(SPEAK.replace("speak: {}", "point: {}"))
+
+
+def test_a_kind_switched_off_with_no_stays_off_and_needs_no_layout():
+    from dialog.domain import parse_domain
+    from dialog.model import compile_model
+
+    text = SPEAK.replace("speak: {}", "speak: {}\n  point: {enabled: no, reward: -6}")
+    model = compile_model(parse_domain(text))  # a voice-only domain may keep a disabled spatial kind
+    assert list(model.feedback) == ["speak"]

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import pkgutil
 import sys
 from collections.abc import Sequence
@@ -58,6 +59,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return 0
     args = commands[argv[0]].parse_intermixed_args(argv[1:])
+    if not sys.stdout.isatty():  # piped or redirected: rich tables get room instead of 80 columns
+        os.environ.setdefault("COLUMNS", "200")
     try:
         return int(args.run(args) or 0)
     except DomainError as exc:

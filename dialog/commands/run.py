@@ -8,6 +8,7 @@ from standard input (``--input text``, the default) and prints what happens;
 from __future__ import annotations
 
 from dialog.commands.common import add_model_arguments, add_policy_arguments
+from dialog.errors import UserError
 from dialog.model import parse_list_option
 from dialog.session.setup import SessionSettings
 
@@ -15,7 +16,8 @@ NAME = "run"
 HELP = "run a live session (the TUI, or --headless)"
 
 
-def add_arguments(parser, default_domain: str | None = None) -> None:
+def add_arguments(parser, default_domain: str | None = None, headless: bool = True) -> None:
+    """``run``'s options; the TUI (``headless=False``) leaves out --headless and --json."""
     add_model_arguments(parser, default_domain)
     add_policy_arguments(parser)
     parser.add_argument(
@@ -34,11 +36,20 @@ def add_arguments(parser, default_domain: str | None = None) -> None:
     parser.add_argument("--log", metavar="FILE", help="append every event to this JSONL file")
     parser.add_argument("--trials", type=int, metavar="N", help="end the session after N trials")
     parser.add_argument("--rate", type=float, metavar="HZ", help="steps per second (default: the domain's rate_hz)")
-    parser.add_argument("--headless", action="store_true", help="no TUI: read text turns from stdin and print events")
-    parser.add_argument("--json", action="store_true", help="with --headless: one JSON event per line")
+    if headless:
+        parser.add_argument(
+            "--headless", action="store_true", help="no TUI: read text turns from stdin and print events"
+        )
+        parser.add_argument("--json", action="store_true", help="with --headless: one JSON event per line")
+    else:
+        parser.set_defaults(headless=False, json=False)
 
 
 def settings_from(args) -> SessionSettings:
+    if args.rate is not None and not args.rate > 0:
+        raise UserError(f"--rate must be a positive number of steps per second (got {args.rate:g})")
+    if args.trials is not None and args.trials < 1:
+        raise UserError(f"--trials must be at least 1 (got {args.trials})")
     return SessionSettings(
         domain=args.domain,
         layout=args.layout,

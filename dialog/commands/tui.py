@@ -14,7 +14,7 @@ DEFAULT_DOMAIN = "pvd"
 
 
 def add_arguments(parser) -> None:
-    run_command.add_arguments(parser, default_domain=DEFAULT_DOMAIN)
+    run_command.add_arguments(parser, default_domain=DEFAULT_DOMAIN, headless=False)
 
 
 def run(args) -> int:

@@ -36,7 +36,7 @@ def check_references(domain: Domain, file: str, lines: LineMap, registry: Any = 
                 report(loc, f"unknown {kind} plugin {name!r} (known: {', '.join(registry.names(kind)) or 'none'})")
                 continue
             plugin = registry.get(kind, name)
-            if getattr(plugin, "spatial", False) and not domain.spatial and options.get("enabled", True):
+            if getattr(plugin, "spatial", False) and not domain.spatial and _enabled(plugin, options):
                 report(loc, f"{kind} {name!r} {spatial_needed}")
             problems.extend(_plugin_checks(plugin, options, loc, domain, file, lines))
     for section, kind in (("transition", "transition"), ("policy", "solver")):
@@ -50,6 +50,14 @@ def check_references(domain: Domain, file: str, lines: LineMap, registry: Any = 
         problems.extend(_plugin_checks(registry.get(kind, value.name), value.options, (section,), domain, file, lines))
     problems.extend(_simulation_checks(domain, file, lines))
     return problems
+
+
+def _enabled(plugin: Any, options: dict) -> bool:
+    """Whether a section is switched on, as its plugin reads ``enabled`` (``no`` is false)."""
+    try:
+        return bool(getattr(plugin.Config.model_validate(options), "enabled", True))
+    except ValidationError:
+        return True  # the section's own problems are reported by its Config
 
 
 def _plugin_checks(plugin: Any, options: dict, loc: tuple, domain: Domain, file: str, lines: LineMap) -> list[Problem]:

@@ -191,8 +191,9 @@ class Session:
         self.emit(event("belief", step=step, trial=self.trial, t=round(now, 6), belief=result.belief.as_dict()))
         record = {"step": step, "time": now, "belief": result.belief, "observations": observations, "action": None}
         trial = self.trial
-        if self.listening_after is not None and now >= self.listening_after and self._answered(observations):
-            self.busy_until, self.listening_after = now, None  # the answer came: decide now
+        if self.listening_after is not None and self._answered(observations):
+            # the answer came (even while the question was still being asked): decide once it is over
+            self.busy_until, self.listening_after = max(now, self.listening_after), None
         if self.trial_observed and now >= self.busy_until:  # the robot acts once addressed
             record["action"] = self._decide(now, step)
         if self.trial == trial and self.trial_observed and now - self.trial_start >= self.timeout_s:

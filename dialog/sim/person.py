@@ -8,7 +8,7 @@ The live ``sim`` input source and the offline trial runner drive the same object
   returned, stamped with its time and the source ``"sim"``, in time order;
 - ``robot_acted(action, time)``: the robot began ``action`` at ``time``. A question
   about item j is read, by the person, as being about k with the feedback kind's
-  ``Pr(k | j)`` (MODEL.md §3.3); their gaze goes to k (7.3.2) and, once the question is
+  ``Pr(k | j)`` (docs/model.md §3.3); their gaze goes to k (7.3.2) and, once the question is
   over and after a reaction time, they answer yes or no for k, truthfully with
   ``p_truthful``, through the same error-prone recogniser as every other word;
 - ``next_time()``: when the next observation will be made (the live source sleeps

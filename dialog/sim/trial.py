@@ -140,11 +140,15 @@ class TrialRunner:
 
     def _listen(self, filt: BeliefFilter, person: SimulatedPerson, asked_at: float, feedback) -> float:
         """Take in what comes while the robot asks and then listens for the answer, as the
-        live loop does; return when the robot decides again: at the first spoken yes or no
-        after the question, or when its ``answer_wait_s`` is over."""
+        live loop does; return when the robot decides again: when the question is over if
+        a yes or no came while it was asked, else at the first live tick that brings one,
+        or when its ``answer_wait_s`` is over."""
         question_end = min(asked_at + feedback.duration_s, self.timeout_s)
-        self._take_in(filt, person.observations(question_end), asked_at, question_end, self.ticks_while_asking)
+        during = person.observations(question_end)
+        self._take_in(filt, during, asked_at, question_end, self.ticks_while_asking)
         answers = self.model.world.positive_words | self.model.world.negative_words
+        if any(w in answers for w in words_of(during)):
+            return question_end  # answered while being asked
         t, deadline = question_end, min(question_end + feedback.answer_wait_s, self.timeout_s)
         while t < deadline:
             previous, t = t, min(t + self.tick, deadline)

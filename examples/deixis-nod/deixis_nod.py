@@ -8,7 +8,7 @@ adds the chat commands ``/nod`` and ``/shake`` to every text source.
 The model
 ---------
 A nod answers the robot's last question ``q = (kind, j)`` the way a spoken "yes"
-does in PVD's response model (thesis 7.4-7.8, MODEL.md §3.3). The person reads a
+does in PVD's response model (thesis 7.4-7.8, docs/model.md §3.3). The person reads a
 question about item ``j`` as being about item ``k`` with the feedback kind's
 interpretation ``Pr(k | j)`` (row ``j`` of ``CompiledFeedback.interpretation``: exact
 for point and highlight, spread over nearby items for look). With
@@ -35,7 +35,7 @@ one is the person's answer.
 
 Assumptions worth knowing
 -------------------------
-- The framework multiplies modality likelihoods (MODEL.md §3), so a nod and a
+- The framework multiplies modality likelihoods (docs/model.md §3), so a nod and a
   spoken "yes" to the same question count as two independent answers, each with
   its own reading of the question. When people nod *while* saying yes, the two
   are correlated and the product is overconfident; lower ``reliability`` (or

@@ -1,4 +1,4 @@
-"""The user studies' baseline policies (MODEL.md §4; thesis 3.4.3 and 4.4).
+"""The user studies' baseline policies (docs/model.md §4; thesis 3.4.3 and 4.4).
 
 - ``no-feedback``: never asks; picks the most likely item once its belief passes a
   threshold (0.7, as in 3.4.3), and waits otherwise.

@@ -2,7 +2,7 @@
 
 The thesis solved PVD with Perseus offline (7.3.3). Mixed observability: i_d is hidden, the
 rest of the state is known, so there is one α-vector set ``V_c`` over i_d (length n) per
-*context* ``c``: the last question q (MODEL.md §2) and, for a question, its age in wait
+*context* ``c``: the last question q (docs/model.md §2) and, for a question, its age in wait
 steps until the observation model stops depending on it (gaze is ignored for 1 s after a
 question, 7.3.2); see ``settling_age``. ``V(b, c) = max_{α ∈ V_c} b·α``.
 
