@@ -193,6 +193,16 @@ class CompiledRay(CompiledModality):
         return np.where(pointed[:, None], rows, 1.0 - c.p_g)
 
 
+def _leading_numbers(args: Sequence[str]) -> list[float]:
+    numbers = []
+    for arg in args:
+        try:
+            numbers.append(float(arg))
+        except ValueError:
+            break
+    return numbers
+
+
 def target_command(kind: str, start: str, noun: str) -> ChatCommand:
     """``/point ITEM`` or ``/point X Y Z``: a ray from the person's ``start`` at a target."""
 
@@ -202,14 +212,13 @@ def target_command(kind: str, start: str, noun: str) -> ChatCommand:
         if not world.spatial:
             raise ChatCommandError(f"/{noun} needs positions, but domain {world.domain.name!r} has no layouts")
         origin = ray_origin(world, start)
-        try:
-            target = np.array([float(a) for a in args[:3]])
-            used = 3
-            if len(target) < 3:
-                raise ValueError
-        except ValueError:
-            target = world.positions[world.index(args[0])]
-            used = 1
+        numbers = _leading_numbers(args[:3])
+        if numbers:
+            if len(numbers) < 3:
+                raise ChatCommandError(f"/{noun} X Y Z needs three numbers (got {len(numbers)})")
+            target, used = np.array(numbers), 3
+        else:
+            target, used = world.positions[world.index(args[0])], 1
         if not np.all(np.isfinite(target)):  # "nan" and "1e999" parse as floats
             raise ChatCommandError(f"/{noun} needs a finite point, not {' '.join(args[:3])}")
         direction = target - origin

@@ -100,7 +100,12 @@ def test_unknown_command_names_the_known_ones(model):
     assert str(info.value) == "unknown command /nod (commands: /gaze, /point)"
 
 
-@pytest.mark.parametrize("text", ["/point teapot", "/gaze teapot red", "/point 1 2"])
+def test_a_point_needs_three_numbers(model):
+    with pytest.raises(TextInputError, match=r"/point X Y Z needs three numbers \(got 2\)"):
+        parse(model, "/point 1 2")
+
+
+@pytest.mark.parametrize("text", ["/point teapot", "/gaze teapot red"])
 def test_unknown_item_names_the_known_ones(model, text):
     with pytest.raises(TextInputError) as info:
         parse(model, text)

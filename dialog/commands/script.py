@@ -13,6 +13,7 @@ from typing import Any
 from rich.console import Console
 
 from dialog.commands.common import add_model_arguments, add_policy_arguments, load_model, load_policy
+from dialog.errors import UserError
 from dialog.script import run_script
 
 NAME = "script"
@@ -27,6 +28,8 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
+    if not args.turns:
+        raise UserError('give one or more turns, e.g.: deixis script pvd "the glass" "no"')
     model = load_model(args)
     policy = load_policy(args, model)
     console = Console(highlight=False)

@@ -79,6 +79,12 @@ def problems_from_validation(
             message = f"missing required key {loc[-1]!r}"
         elif detail["type"] == "value_error":
             message = message.removeprefix("Value error, ")  # our validators' own words
+        elif detail["type"] == "string_pattern_mismatch":
+            message = (
+                f"{detail['input']!r} is not an id: use letters, digits, '_' and '-', starting with a letter or digit"
+            )
+        elif detail["type"] in {"model_type", "dict_type", "model_attributes_type"}:
+            message = "should be a mapping of keys to values, e.g. {name: sticky, stay: 0.9995}"
         problems.append(Problem(file, line_for(lines, loc), dotted(loc), message))
     return problems
 
