@@ -17,8 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from dialog.acting import carry_out
 from dialog.actions import PICK, WAIT
-from dialog.context import Question
 from dialog.filter import BeliefFilter
 from dialog.pomdp import Pomdp
 
@@ -68,10 +68,9 @@ def simulate_return(pomdp: Pomdp, policy, episodes: int, seed: int = 0, horizon:
             if action.kind == PICK:
                 correct[e] = action.item == desired
                 break
+            carry_out(model, filt, action, now)
             if action.kind == WAIT:
                 now += wait_s
-            else:
-                filt.asked(Question(action.kind, action.item), now)
             ctx = filt.context(now)
             observations = [o for modality in model.modalities.values() for o in modality.sample(desired, ctx, rng)]
             filt.step(observations, now)

@@ -61,9 +61,10 @@ def register_asr_engines(register: Register) -> None:
 
 @hookspec
 def session_started(session: Any) -> None:
-    """Called once when a session (script, live run or simulated trial batch) starts.
+    """Called once when a live session (``deixis run``, the TUI) or a script run starts.
 
-    ``session.model`` is the session's ``DialogModel``. An implementation that raises is
+    ``session.model`` is the session's ``DialogModel`` (a script passes its ``BeliefFilter``,
+    which has ``model`` too). The simulator does not call the lifecycle hooks. An implementation that raises is
     reported by name and receives no further lifecycle calls.
     """
 

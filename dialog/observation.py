@@ -61,3 +61,8 @@ def ray(
 def words_of(observations: Sequence[Observation]) -> list[str]:
     """All words of the speech observations, in order."""
     return [w for o in observations if o.kind == "speech" for w in o.data.get("words", ())]
+
+
+def answered(observations: Sequence[Observation], world: Any) -> bool:
+    """Whether a spoken yes or no (the domain's response words) is among the observations."""
+    return any(w in world.response_words for w in words_of(observations))

@@ -10,9 +10,9 @@ from __future__ import annotations
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 
-from dialog.actions import Action
+from dialog.acting import carry_out
+from dialog.actions import PICK, Action
 from dialog.belief import Belief
-from dialog.context import Question
 from dialog.filter import BeliefFilter, FilterError
 from dialog.model import DialogModel
 from dialog.textlang import TextInputError, parse_turn
@@ -48,22 +48,11 @@ def run_script(
             decision = policy.decide(filt.belief, filt.context(now))
             action, values = decision.action, decision.values
             line = carry_out(model, filt, action, now)
+            if action.kind == PICK:
+                filt.reset()  # the next turn starts a new trial
         record = {"step": index, "time": now, "belief": step.belief, "observations": observations, "action": action}
         failures = registry.notify("step_completed", session=filt, step=record)
         errors = observer_errors + step.errors + tuple(FilterError(f.plugin, f.message) for f in failures)
         observer_errors = ()
         yield TurnResult(turn, step.belief, action, values, plugin_errors=errors, carried_out=line)
         now += turn_seconds
-
-
-def carry_out(model: DialogModel, filt: BeliefFilter, action: Action, now: float) -> str:
-    """Update the known state for an action and return its line of text."""
-    if action.is_question:
-        assert action.item is not None  # a question names an item
-        filt.asked(Question(action.kind, action.item), now)
-        return model.feedback[action.kind].describe(action.item)
-    if action.kind == "pick":
-        assert action.item is not None  # a pick names an item
-        filt.reset()
-        return f"picks {model.world.items[action.item].display_name}"
-    return "waits"

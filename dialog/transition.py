@@ -25,9 +25,6 @@ class CompiledTransition:
     def predict(self, probs: np.ndarray) -> np.ndarray:
         raise NotImplementedError
 
-    def picked(self, item: int) -> None:
-        """Told when an item is handed over (contextual models condition on it)."""
-
 
 class Transition:
     name: ClassVar[str]

@@ -73,6 +73,11 @@ class World:
     def negative_words(self) -> frozenset[str]:
         return frozenset(self.domain.response_words.negative)
 
+    @cached_property
+    def response_words(self) -> frozenset[str]:
+        """The words of l_r, positive and negative (4.3.2)."""
+        return self.positive_words | self.negative_words
+
     # geometry -----------------------------------------------------------------
     @property
     def spatial(self) -> bool:
@@ -104,16 +109,3 @@ class World:
     @cached_property
     def face(self) -> np.ndarray:
         return np.array(self._layout().robot.face, dtype=float)
-
-
-def angles_to_items(origin: np.ndarray, direction: np.ndarray, positions: np.ndarray) -> np.ndarray:
-    """Angle (radians) between a ray and the ray from its origin to each item's centre.
-
-    ``origin`` and ``direction`` may be (3,) or batched (m, 3); the result is (n,) or (m, n).
-    """
-    to_items = positions[None, :, :] - np.atleast_2d(origin)[:, None, :]
-    d = np.atleast_2d(direction)
-    d = d / np.linalg.norm(d, axis=-1, keepdims=True)
-    cos = np.einsum("mnk,mk->mn", to_items, d) / np.linalg.norm(to_items, axis=-1)
-    angles = np.arccos(np.clip(cos, -1.0, 1.0))
-    return angles[0] if np.ndim(direction) == 1 else angles

@@ -31,6 +31,7 @@ from dialog.modality import (
     CompileContext,
     CompiledModality,
     Modality,
+    frozen,
 )
 from dialog.observation import Observation, ray
 from dialog.world import World
@@ -85,18 +86,12 @@ def _person_points(world: World) -> list[np.ndarray]:
     return [p for p in (world.head, world.hand, world.elbow) if p is not None]
 
 
-def _frozen(array: np.ndarray) -> np.ndarray:
-    array.setflags(write=False)
-    return array
-
-
 class CompiledRay(CompiledModality):
     def __init__(self, config: RayConfig, world: World, kind: str):
         self.config, self.world, self.kind = config, world, kind
         self.positions = world.positions
         self.origin = ray_origin(world, config.origin)
-        to_items = self.positions - self.origin
-        self.unit_to_items = to_items / np.linalg.norm(to_items, axis=1, keepdims=True)  # from the sampling origin
+        self.unit_to_items = _unit_rows(self.positions - self.origin)  # from the sampling origin
         self.log_gauss_norm = -np.log(config.sigma) - LOG_SQRT_2PI
         self._bank: np.ndarray | None = None
         self.depends_on_context = config.ignore_after_question_s > 0
@@ -107,19 +102,16 @@ class CompiledRay(CompiledModality):
         self._half_precision = 1.0 / (2.0 * config.sigma**2)
         # every item more than ``threshold`` away <=> every cosine below cos(threshold)
         self._far_cos = float(np.cos(config.threshold)) if config.threshold < np.pi else -np.inf
-        self._none = _frozen(np.full(world.n, np.log1p(-config.p_g) if config.p_g < 1 else -np.inf))
-        self._ignore = _frozen(np.zeros(world.n))
+        self._none = frozen(np.full(world.n, np.log1p(-config.p_g) if config.p_g < 1 else -np.inf))
+        self._ignore = frozen(np.zeros(world.n))
 
     def _ignored(self, ctx: StepContext) -> bool:
         return ctx.since_question < self.config.ignore_after_question_s
 
     def _log_rays(self, angles: np.ndarray) -> np.ndarray:
         """Log-likelihood rows for rays with the given angles (m, n) to every item."""
-        c = self.config
-        gesture = np.log(c.p_g) + self.log_gauss_norm - angles**2 / (2 * c.sigma**2) if c.p_g > 0 else -np.inf
-        none = np.log1p(-c.p_g) if c.p_g < 1 else -np.inf
-        far = np.all(angles > c.threshold, axis=-1, keepdims=True)
-        return np.where(far, none, gesture)
+        far = np.all(angles > self.config.threshold, axis=-1, keepdims=True)
+        return np.where(far, self._none, self._log_peak - angles**2 * self._half_precision)
 
     def log_likelihood(self, observations: Sequence[Observation], ctx: StepContext) -> np.ndarray:
         if self._ignored(ctx):
@@ -231,6 +223,15 @@ def target_command(kind: str, start: str, noun: str) -> ChatCommand:
     )
 
 
+def missing_origins(domain, config: RayConfig):
+    """A check for validation: every layout must have the person's joint the rays start from."""
+    if config.origin != "elbow":
+        return
+    for name, layout in domain.layouts.items():
+        if layout.person.elbow is None:
+            yield ("origin",), f"rays start at the elbow, but layout {name!r} has no person.elbow"
+
+
 class Gesture(Modality):
     name = "gesture"
     reads = ("gesture",)
@@ -243,6 +244,9 @@ class Gesture(Modality):
 
     def compile(self, config: RayConfig, context: CompileContext) -> CompiledModality:
         return CompiledRay(config, context.world, "gesture")
+
+    def check_domain(self, domain, config: RayConfig):
+        return missing_origins(domain, config)
 
 
 class Gaze(Modality):
@@ -257,6 +261,9 @@ class Gaze(Modality):
 
     def compile(self, config: GazeConfig, context: CompileContext) -> CompiledModality:
         return CompiledRay(config, context.world, "gaze")
+
+    def check_domain(self, domain, config: GazeConfig):
+        return missing_origins(domain, config)
 
 
 @hookimpl

@@ -184,3 +184,46 @@ def test_a_wav_run_in_which_the_spoken_item_wins_the_belief(tmp_path, domain, cl
     after_speech = [b for b in beliefs if b["step"] >= max(observed_steps)][0]["belief"]
     assert max(after_speech, key=after_speech.get) == item, (heard, after_speech)
     assert replay(str(log)).ok
+
+
+def test_a_malformed_log_event_is_one_line_not_a_traceback(tmp_path, capsys):
+    log = tmp_path / "session.jsonl"
+    run_headless(
+        SessionSettings("pvd", inputs=[timed_turns(tmp_path, "@0.1 duck /point duck")], trials=1), log=str(log)
+    )
+    lines = log.read_text().splitlines()
+    lines = [line.replace('"item":"duck"', '"item":"teapot"') if '"event":"action"' in line else line for line in lines]
+    log.write_text("\n".join(lines) + "\n")
+    assert main(["replay", str(log)]) == 1
+    err = capsys.readouterr().err
+    assert "is malformed" in err and "Traceback" not in err
+
+
+class BadPolicy:
+    """A plugin policy with a bug: it asks with a kind the model does not have."""
+
+    calls = 0
+
+    def decide(self, belief, ctx):
+        from dialog.actions import Action
+        from dialog.solver import Decision
+
+        BadPolicy.calls += 1
+        return Decision(Action("wave", 0))
+
+
+def test_a_policy_returning_an_unknown_action_is_reported_and_the_robot_waits(tmp_path):
+    from dialog.session.setup import assemble_session, open_sources, source_context
+
+    records = []
+    settings = SessionSettings("pvd", inputs=[timed_turns(tmp_path, "@0.05 the glass")], rate_hz=40)
+    session, _ = assemble_session(settings, [records.append])
+    session.policy = BadPolicy()
+    session.sources = open_sources(settings, source_context(session, settings))
+    session.timeout_s = 1.0  # the trial times out, and the end of input ends the session
+    session.run()
+    errors = [r for r in records if r["event"] == "error" and r["source"] == "policy"]
+    assert errors and "not an action of this model" in errors[0]["message"]
+    # one wait (0.5 s) between calls, not a call every 25 ms tick
+    assert BadPolicy.calls <= 4
+    assert records[-1]["event"] == "end"

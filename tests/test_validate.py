@@ -187,3 +187,21 @@ def test_shipped_domains_match_the_schema():
     assert [e.message for e in validator.iter_errors(data)] == [
         "Additional properties are not allowed ('sigmaa' was unexpected)"
     ]
+
+
+def test_rays_from_an_elbow_need_an_elbow_in_every_layout(tmp_path, capsys):
+    text = (
+        (ROOT / "domains" / "fetch.yaml")
+        .read_text()
+        .replace("threshold: 0.3, origin: head}", "threshold: 0.3, origin: elbow}")
+    )
+    assert "origin: elbow}" in text
+    path = tmp_path / "elbow.yaml"
+    path.write_text(text)
+    line = next(i for i, row in enumerate(text.splitlines(), start=1) if "origin: elbow}" in row)
+    assert main(["validate", str(path)]) == 1
+    out = capsys.readouterr().out
+    assert (
+        f"{path}:{line}: modalities.gesture.origin: rays start at the elbow, but layout 'unambiguous' has no person.elbow"
+        in out
+    )

@@ -24,12 +24,12 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from dialog.actions import PICK, Action
-from dialog.context import Question
+from dialog.acting import carry_out, check_action
+from dialog.actions import PICK, WAIT, Action
 from dialog.filter import BeliefFilter
 from dialog.inputs import RunningSource
 from dialog.model import DialogModel
-from dialog.observation import Observation, words_of
+from dialog.observation import Observation, answered
 from dialog.session.events import event
 
 Listener = Callable[[dict[str, Any]], None]
@@ -76,7 +76,6 @@ class Session:
         self.inbox: queue.SimpleQueue[Observation] = queue.SimpleQueue()
         self.stop_event = threading.Event()
         self.stats = LoopStats()
-        self.step_index = 0
         self.trial = 0
         self.trial_start = 0.0
         self.trial_observed = False
@@ -85,6 +84,7 @@ class Session:
         self._threads: list[threading.Thread] = []
         self._new_trial = threading.Event()
         self.listening_after: float | None = None  # when the question ended, while its answer is awaited
+        self.end_reason = "stopped"
 
     def request_new_trial(self) -> None:
         """Abandon the trial under way at the next step and start a new one (thread-safe)."""
@@ -177,8 +177,8 @@ class Session:
             self._end_trial(now, "abandoned", None)
             self._start_trial(now)
         observations = self._drain()
-        self.step_index += 1
-        step = self.step_index
+        self.stats.steps += 1
+        step = self.stats.steps
         for obs in observations:
             self.emit(event("observation", step=step, t=round(now, 6), observation=obs.to_json()))
         if observations and not self.trial_observed:
@@ -191,7 +191,7 @@ class Session:
         self.emit(event("belief", step=step, trial=self.trial, t=round(now, 6), belief=result.belief.as_dict()))
         record = {"step": step, "time": now, "belief": result.belief, "observations": observations, "action": None}
         trial = self.trial
-        if self.listening_after is not None and self._answered(observations):
+        if self.listening_after is not None and answered(observations, self.model.world):
             # the answer came (even while the question was still being asked): decide once it is over
             self.busy_until, self.listening_after = max(now, self.listening_after), None
         if self.trial_observed and now >= self.busy_until:  # the robot acts once addressed
@@ -206,9 +206,11 @@ class Session:
         started = time.perf_counter()
         try:
             decision = self.policy.decide(self.filter.belief, self.filter.context(now))
-        except Exception as exc:
-            self.error("policy", f"raised {exc!r}; waiting")
-            return Action("wait")
+            check_action(self.model, decision.action)
+        except Exception as exc:  # a policy's bug: report it and wait (one wait, not every tick)
+            self.error("policy", f"{exc!r}; waiting")
+            self._perform(Action(WAIT), now)
+            return Action(WAIT)
         elapsed = time.perf_counter() - started
         self.stats.decision_s.append(elapsed)
         action = decision.action
@@ -232,35 +234,25 @@ class Session:
         return action
 
     def _perform(self, action: Action, now: float) -> str:
-        """Carry out an action; return the line of text every front end shows."""
+        """Carry out an action (``dialog.acting``) and time it; return its line of text."""
+        if action.kind == WAIT:
+            self.busy_until = now + self.model.domain.actions.wait.duration_s
+            return carry_out(self.model, self.filter, action, now)
+        try:
+            text = carry_out(self.model, self.filter, action, now, perform=True)
+        except Exception as exc:  # the feedback plugin failed: the question stays a line of text
+            self.error(action.kind, f"perform raised {exc!r}")
+            text = carry_out(self.model, self.filter, action, now)
         if action.is_question:
-            assert action.item is not None  # a question names an item
             feedback = self.model.feedback[action.kind]
-            plugin = self.model.registry.get("feedback", action.kind)
-            try:
-                text = plugin.perform(feedback, action.item, self.model.world)
-            except Exception as exc:
-                self.error(action.kind, f"perform raised {exc!r}")
-                text = feedback.describe(action.item)
-            self.filter.asked(Question(action.kind, action.item), now)
             self.listening_after = now + feedback.duration_s
             self.busy_until = self.listening_after + feedback.answer_wait_s
-        elif action.kind == PICK:
-            assert action.item is not None  # a pick names an item
-            text = f"picks {self.model.world.items[action.item].display_name}"
-        else:
-            self.busy_until = now + self.model.domain.actions.wait.duration_s
-            return "waits"
         self._tell_sources("robot_acted", action, text, now)
         return text
 
-    def _answered(self, observations: Sequence[Observation]) -> bool:
-        """Whether a spoken yes or no is among the observations."""
-        answers = self.model.world.positive_words | self.model.world.negative_words
-        return any(w in answers for w in words_of(observations))
-
     def _next_trial_or_stop(self, now: float) -> None:
         if self.trials is not None and self.trials_done >= self.trials:
+            self.end_reason = "trials"
             self.stop_event.set()
             return
         self._start_trial(now)
@@ -281,10 +273,9 @@ class Session:
                 began = time.perf_counter()
                 self.step(now)
                 self.stats.busy_s += time.perf_counter() - began
-                self.stats.steps += 1
                 self.stats.elapsed_s = self.clock()
                 if self.stop_event.is_set():
-                    reason = "trials"
+                    reason = self.end_reason
                     break
                 if self._sources_done() and self.inbox.empty() and not self.trial_observed:
                     reason = "end of input"

@@ -15,8 +15,8 @@ from typing import Any
 
 import numpy as np
 
-from dialog.actions import PICK, Action
-from dialog.context import Question
+from dialog.acting import carry_out
+from dialog.actions import Action
 from dialog.errors import UserError
 from dialog.filter import BeliefFilter
 from dialog.observation import Observation
@@ -46,35 +46,13 @@ def replay(path: str) -> ReplayResult:
     model, policy = model_from_record(events[0])
     filt = BeliefFilter(model)
     pending: dict[int, list[Observation]] = {}
-    for record in events[1:]:
-        kind = record["event"]
-        if kind == "trial" and record["status"] == "started":
-            filt.reset()
-        elif kind == "observation":
-            pending.setdefault(record["step"], []).append(Observation.from_json(record["observation"]))
-        elif kind == "belief":
-            filt.step(pending.pop(record["step"], []), record["t"])
-            result.steps += 1
-            difference = _belief_difference(record["belief"], filt.belief.as_dict())
-            if difference:
-                result.mismatch = f"step {record['step']} (t={record['t']:.3f}s): belief differs: {difference}"
-                return result
-        elif kind == "action":
-            decision = policy.decide(filt.belief, filt.context(record["t"]))
-            logged = Action.from_json(record["action"], model.item_ids)
-            result.decisions += 1
-            if decision.action != logged:
-                ids = model.item_ids
-                result.mismatch = (
-                    f"step {record['step']} (t={record['t']:.3f}s): action differs: "
-                    f"logged {logged.label(ids)}, recomputed {decision.action.label(ids)}"
-                )
-                return result
-            if logged.is_question:
-                assert logged.item is not None  # it equals the policy's decision, and a question names an item
-                filt.asked(Question(logged.kind, logged.item), record["t"])
-            elif logged.kind == PICK:
-                pass  # the trial events that follow reset the filter
+    for number, record in enumerate(events[1:], start=2):
+        try:
+            done = _replay_event(record, model, policy, filt, pending, result)
+        except (KeyError, ValueError, TypeError) as exc:
+            raise UserError(f"{path}: event {number} ({record.get('event')!r}) is malformed: {exc!r}") from None
+        if done:
+            return result
     return result
 
 
@@ -88,3 +66,39 @@ def _belief_difference(logged: dict[str, Any], recomputed: dict[str, float]) -> 
     if abs(a[worst] - b[worst]) > TOLERANCE:
         return f"{ids[worst]}: logged {a[worst]:.12g}, recomputed {b[worst]:.12g}"
     return None
+
+
+def _replay_event(
+    record: dict[str, Any],
+    model,
+    policy,
+    filt: BeliefFilter,
+    pending: dict[int, list[Observation]],
+    result: ReplayResult,
+) -> bool:
+    """Replay one event; True when a step differs (``result.mismatch`` says how)."""
+    kind = record["event"]
+    if kind == "trial" and record["status"] == "started":
+        filt.reset()
+    elif kind == "observation":
+        pending.setdefault(record["step"], []).append(Observation.from_json(record["observation"]))
+    elif kind == "belief":
+        filt.step(pending.pop(record["step"], []), record["t"])
+        result.steps += 1
+        difference = _belief_difference(record["belief"], filt.belief.as_dict())
+        if difference:
+            result.mismatch = f"step {record['step']} (t={record['t']:.3f}s): belief differs: {difference}"
+            return True
+    elif kind == "action":
+        decision = policy.decide(filt.belief, filt.context(record["t"]))
+        logged = Action.from_json(record["action"], model.item_ids)
+        result.decisions += 1
+        if decision.action != logged:
+            ids = model.item_ids
+            result.mismatch = (
+                f"step {record['step']} (t={record['t']:.3f}s): action differs: "
+                f"logged {logged.label(ids)}, recomputed {decision.action.label(ids)}"
+            )
+            return True
+        carry_out(model, filt, logged, record["t"])  # a pick's trial events reset the filter
+    return False

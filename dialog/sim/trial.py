@@ -5,7 +5,7 @@ begins the request"). The robot takes part from the first observation that reach
 (7.4: a trial "began when the robot heard the user speak"): it does not ask about a
 uniform belief before the person has said or shown anything. It then runs as the live
 loop does, with the same ``BeliefFilter``, policy and
-``carry_out``, but jumps from one decision epoch to the next instead of ticking at the
+``dialog.acting.carry_out``, but jumps from one decision epoch to the next instead of ticking at the
 domain's ``rate_hz``:
 
 - a ``wait`` lasts the domain's ``actions.wait.duration_s``; a question its kind's
@@ -34,13 +34,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from dialog.acting import carry_out
 from dialog.actions import PICK
 from dialog.context import Question, StepContext
 from dialog.filter import BeliefFilter
 from dialog.model import DialogModel
-from dialog.observation import Observation, words_of
+from dialog.observation import Observation, answered
 from dialog.pomdp import Pomdp
-from dialog.script import carry_out
 from dialog.sim.person import SimulatedPerson
 
 
@@ -146,15 +146,14 @@ class TrialRunner:
         question_end = min(asked_at + feedback.duration_s, self.timeout_s)
         during = person.observations(question_end)
         self._take_in(filt, during, asked_at, question_end, self.ticks_while_asking)
-        answers = self.model.world.positive_words | self.model.world.negative_words
-        if any(w in answers for w in words_of(during)):
+        if answered(during, self.model.world):
             return question_end  # answered while being asked
         t, deadline = question_end, min(question_end + feedback.answer_wait_s, self.timeout_s)
         while t < deadline:
             previous, t = t, min(t + self.tick, deadline)
             observations = person.observations(t)
             self._take_in(filt, observations, previous, t, self.ticks_while_asking)
-            if any(w in answers for w in words_of(observations)):
+            if answered(observations, self.model.world):
                 break
         return t
 
