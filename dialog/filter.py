@@ -58,10 +58,20 @@ class BeliefFilter:
     question: Question | None = None
     question_time: float = float("-inf")
     disabled: set[str] = field(default_factory=set)
+    # compiled once from the model: per modality (name, modality, the kinds it reads, whether it
+    # has its own log_likelihood), and every kind some modality reads
+    _modalities: list[tuple[str, CompiledModality, frozenset[str], bool]] = field(init=False, repr=False, compare=False)
+    _read: frozenset[str] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if self.belief is None:
             self.belief = Belief.uniform(self.model.item_ids)
+        reads = self.model.reads
+        self._modalities = [
+            (name, modality, frozenset(reads[name]), type(modality).log_likelihood is not _base_log_likelihood)
+            for name, modality in self.model.modalities.items()
+        ]
+        self._read = frozenset().union(*(kinds for _, _, kinds, _ in self._modalities))
 
     def reset(self) -> None:
         """A new trial: uniform belief, no question asked."""
@@ -88,18 +98,14 @@ class BeliefFilter:
         belief = self._predicted(self.belief, errors)
         ctx = self.context(now)
         n = self.model.world.n
-        reads = self.model.reads
-        read: set[str] = set()
         parts: list[tuple[str, np.ndarray]] = []
         total = None
-        for name, modality in self.model.modalities.items():
-            kinds = reads[name]
-            read.update(kinds)
+        for name, modality, kinds, uses_log in self._modalities:
             if name in self.disabled:
                 continue
             mine = [o for o in observations if o.kind in kinds]
             try:
-                values = self._log_likelihood(modality, mine, ctx, n)
+                values = self._log_likelihood(modality, uses_log, mine, ctx, n)
             except Exception as exc:  # a plugin's bug: report it and go on without it
                 self._disable(name, f"raised {exc!r}", errors)
                 continue
@@ -111,7 +117,7 @@ class BeliefFilter:
         if total is not None:
             belief = self._updated(belief, total, parts, errors)
         self.belief = belief
-        ignored = tuple(o for o in observations if o.kind not in read)
+        ignored = tuple(o for o in observations if o.kind not in self._read)
         return StepResult(belief, tuple(errors), ignored)
 
     def _disable(self, name: str, problem: str, errors: list[FilterError]) -> None:
@@ -151,9 +157,12 @@ class BeliefFilter:
             return belief
         return self._updated(belief, np.sum(good, axis=0), [], errors)
 
-    def _log_likelihood(self, modality, observations, ctx, n: int) -> np.ndarray | str:
-        """A modality's log-likelihood vector, or why it is unusable (its shape; NaN is found later)."""
-        if type(modality).log_likelihood is not _base_log_likelihood:
+    def _log_likelihood(self, modality, uses_log: bool, observations, ctx, n: int) -> np.ndarray | str:
+        """A modality's log-likelihood vector, or why it is unusable (its shape; NaN is found later).
+
+        ``uses_log``: the modality has its own ``log_likelihood`` (else its ``likelihood`` is checked).
+        """
+        if uses_log:
             values = modality.log_likelihood(observations, ctx)
             if not isinstance(values, np.ndarray) or values.dtype.kind != "f":
                 values = np.asarray(values, dtype=float)

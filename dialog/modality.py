@@ -29,6 +29,12 @@ if TYPE_CHECKING:
     from dialog.world import World
 
 
+def frozen(array: np.ndarray) -> np.ndarray:
+    """``array``, made read-only (a constant row a modality returns again and again), for chaining."""
+    array.setflags(write=False)
+    return array
+
+
 class NoOptions(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
 

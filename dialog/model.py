@@ -14,6 +14,7 @@ from typing import Any
 from pydantic import ValidationError
 
 from dialog.domain.schema import Domain
+from dialog.errors import first_validation_error
 from dialog.feedback import CompiledFeedback
 from dialog.modality import ChatCommand, CompileContext, CompiledModality
 from dialog.registry import Registry, UnknownComponent, default_registry
@@ -67,21 +68,24 @@ def enabled_feedback(domain: Domain, override: Sequence[str] | None, registry: R
     """The feedback kinds the robot may use: the override, or those the domain enables."""
     if override is not None:
         return list(override)
-    registry = registry or default_registry()
-    return [
-        name
-        for name, options in domain.feedback.items()
-        if plugin_config(registry.get("feedback", name), options, f"feedback.{name}").enabled
-    ]
+    return list(_enabled_feedback_configs(domain, registry or default_registry()))
+
+
+def _enabled_feedback_configs(domain: Domain, registry: Registry) -> dict[str, Any]:
+    """The feedback kinds the domain enables, with their validated configs (every kind is validated)."""
+    configs = {}
+    for name, options in domain.feedback.items():
+        config = plugin_config(registry.get("feedback", name), options, f"feedback.{name}")
+        if config.enabled:
+            configs[name] = config
+    return configs
 
 
 def plugin_config(plugin: Any, options: dict[str, Any], where: str) -> Any:
     try:
         return plugin.Config.model_validate(options)
     except ValidationError as exc:
-        first = exc.errors()[0]
-        loc = ".".join(str(p) for p in first["loc"])
-        raise ModelError(f"{where}.{loc}: {first['msg']}") from None
+        raise ModelError(f"{where}.{first_validation_error(exc)}") from None
 
 
 def compile_model(
@@ -134,12 +138,18 @@ def compile_model(
 def _compile_feedback(
     domain: Domain, world: World, override: Sequence[str] | None, registry: Registry
 ) -> dict[str, CompiledFeedback]:
+    if override is None:  # the domain's enabled kinds, validated once, all before any is compiled
+        configs = _enabled_feedback_configs(domain, registry)
+        names = list(configs)
+    else:
+        configs, names = {}, list(override)
     compiled = {}
-    for name in enabled_feedback(domain, override, registry):
+    for name in names:
         plugin = registry.get("feedback", name)
         if plugin.spatial and not world.spatial:
             raise ModelError(f"feedback {name!r} needs item positions, but the domain has no layouts")
-        options = {k: v for k, v in domain.feedback.get(name, {}).items()}
-        config = plugin_config(plugin, options, f"feedback.{name}")
+        config = configs.get(name)
+        if config is None:  # a kind of the override: validated here, as it comes
+            config = plugin_config(plugin, domain.feedback.get(name, {}), f"feedback.{name}")
         compiled[name] = plugin.compile(config, world)
     return compiled

@@ -24,7 +24,7 @@ from typing import Any
 
 from pydantic import BaseModel, ConfigDict, ValidationError
 
-from dialog.errors import UserError
+from dialog.errors import UserError, first_validation_error
 from dialog.model import DialogModel
 from dialog.pomdp import compile_pomdp
 from dialog.registry import UnknownComponent
@@ -100,10 +100,7 @@ def read_policy_file(path: str | Path, model: DialogModel):
     try:
         envelope = PolicyEnvelope.model_validate(raw)
     except ValidationError as exc:
-        first = exc.errors()[0]
-        raise UserError(
-            f"{path} is not a valid policy file: {'.'.join(map(str, first['loc']))}: {first['msg']}"
-        ) from None
+        raise UserError(f"{path} is not a valid policy file: {first_validation_error(exc)}") from None
     _check_fits(path, envelope, model)
     try:
         solver = model.registry.get("solver", envelope.solver)

@@ -16,6 +16,7 @@ import numpy as np
 from dialog.actions import PICK, WAIT, Action
 from dialog.context import BatchContext, StepContext
 from dialog.model import DialogModel
+from dialog.sampling import sample_items
 
 
 @dataclass(eq=False)
@@ -28,7 +29,7 @@ class Pomdp:
 
     @cached_property
     def kinds(self) -> tuple[str, ...]:
-        return tuple(self.model.feedback)
+        return self.model.feedback_kinds
 
     @cached_property
     def actions(self) -> tuple[Action, ...]:
@@ -163,8 +164,6 @@ class Pomdp:
         does not depend on the question; the others are sampled per action. Returns the
         normalised posteriors (m * A_nt * width, n), parent-major, and their contexts.
         """
-        from plugins.solvers.sparse_sampling import sample_items
-
         m, a_nt, n = len(probs), len(self.nonterminal), self.n
         items = sample_items(probs, width, rng)  # (m * width,)
         children = self.child_contexts(batch, width)
@@ -182,7 +181,7 @@ class Pomdp:
         total = posterior.sum(axis=1, keepdims=True)
         impossible = total[:, 0] <= 0
         if impossible.any():  # an observation impossible under the belief (underflow) leaves it as it was
-            posterior[impossible] = np.repeat(probs, a_nt * width, axis=0)[impossible]
+            posterior[impossible] = probs[np.flatnonzero(impossible) // (a_nt * width)]
             total[impossible] = 1.0
         posterior /= total
         return posterior, children

@@ -21,7 +21,7 @@ from pydantic import BaseModel, ValidationError
 from dialog.actions import Action
 from dialog.belief import Belief
 from dialog.context import StepContext
-from dialog.errors import UserError
+from dialog.errors import UserError, first_validation_error
 from dialog.modality import NoOptions
 from dialog.pomdp import Pomdp
 
@@ -57,8 +57,7 @@ def solver_policy(pomdp: Pomdp, name: str, options: dict[str, Any], seed: int = 
     try:
         config = solver.Config.model_validate(options)
     except ValidationError as exc:
-        first = exc.errors()[0]
-        raise UserError(f"solver {name!r}: {'.'.join(map(str, first['loc']))}: {first['msg']}") from None
+        raise UserError(f"solver {name!r}: {first_validation_error(exc)}") from None
     return solver.solve(pomdp, config, np.random.default_rng(seed))
 
 

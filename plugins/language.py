@@ -21,8 +21,9 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from dialog import hookimpl
 from dialog.context import BatchContext, StepContext
-from dialog.modality import CompileContext, CompiledModality, Modality
+from dialog.modality import CompileContext, CompiledModality, Modality, frozen
 from dialog.observation import Observation, speech, words_of
+from dialog.sampling import sample_cumulative
 from dialog.world import World
 
 
@@ -52,11 +53,6 @@ def _rows_of(observations: Sequence[Observation], rows: dict[str, int]) -> list[
     return [rows[w] for o in observations if o.kind == "speech" for w in o.data.get("words", ()) if w in rows]
 
 
-def _frozen(array: np.ndarray) -> np.ndarray:
-    array.setflags(write=False)
-    return array
-
-
 class UnigramLanguage(CompiledModality):
     """``Pr(l_b | i) = p_l Π p(w | i)``, ``p(w | i) = (1[w ∈ vocab(i)] + α) / (|vocab(i)| + α|words|)``."""
 
@@ -67,13 +63,13 @@ class UnigramLanguage(CompiledModality):
         sizes = world.word_matrix.sum(axis=0)  # |vocab(i)|
         self.word_probs = (world.word_matrix + config.alpha) / (sizes + config.alpha * len(world.vocabulary))
         self.log_word_probs = np.log(self.word_probs)  # (V, n)
-        self._cumulative = np.cumsum(self.word_probs, axis=0)
+        self._cumulative = np.ascontiguousarray(np.cumsum(self.word_probs, axis=0).T)  # (n, V), per item
         # compiled once for log_likelihood: the rows of l_b's words, read-only constant vectors
         self._rows = base_word_rows(world)
         with np.errstate(divide="ignore"):
             self._log_p_l = float(np.log(config.p_l))
-        self._log_first = _frozen(self._log_p_l + self.log_word_probs)  # p_l times a first word
-        self._none = _frozen(np.full(world.n, np.log1p(-config.p_l) if config.p_l < 1 else -np.inf))
+        self._log_first = frozen(self._log_p_l + self.log_word_probs)  # p_l times a first word
+        self._none = frozen(np.full(world.n, np.log1p(-config.p_l) if config.p_l < 1 else -np.inf))
 
     def log_likelihood(self, observations: Sequence[Observation], ctx: StepContext) -> np.ndarray:
         rows = _rows_of(observations, self._rows)
@@ -89,16 +85,13 @@ class UnigramLanguage(CompiledModality):
     def sample(self, item: int, ctx: StepContext, rng: np.random.Generator) -> list[Observation]:
         if rng.random() >= self.p_l:
             return []
-        w = int(np.searchsorted(self._cumulative[:, item], rng.random() * self._cumulative[-1, item]))
+        w = int(np.searchsorted(self._cumulative[item], rng.random() * self._cumulative[item, -1]))
         return [speech([self.world.vocabulary[min(w, len(self.world.vocabulary) - 1)]])]
 
     def sample_likelihoods(self, items: np.ndarray, batch: BatchContext, rng: np.random.Generator) -> np.ndarray:
         """One-word utterances, as FETCH's planner sampled them (4.3.3)."""
-        m = len(items)
-        cum = self._cumulative[:, items]  # (V, m)
-        u = rng.random(m) * cum[-1]
-        w = np.minimum((cum < u).sum(axis=0), len(self.world.vocabulary) - 1)
-        spoke = rng.random(m) < self.p_l
+        w = sample_cumulative(self._cumulative[items], 1, rng)
+        spoke = rng.random(len(items)) < self.p_l
         out = np.where(spoke[:, None], self.p_l * self.word_probs[w], 1.0 - self.p_l)
         return out
 
@@ -153,7 +146,12 @@ class PragmaticLanguage(CompiledModality):
         self.single_word_likelihood = self.p_l * np.exp(single - self.log_normaliser)
         synonyms = np.bincount(word_class.ravel())[word_class.ravel()]  # words in each word's class
         choice = np.exp(single - single.max(axis=0)) / synonyms[:, None]
-        self._cumulative = np.cumsum(choice / choice.sum(axis=0), axis=0)
+        self._cumulative = np.ascontiguousarray(np.cumsum(choice / choice.sum(axis=0), axis=0).T)  # (n, V)
+        # compiled once for log_likelihood, as UnigramLanguage's: the rows of l_b's words, constants
+        self._rows = base_word_rows(world)
+        with np.errstate(divide="ignore"):
+            self._log_p_l = float(np.log(config.p_l))
+        self._none = frozen(np.full(world.n, np.log1p(-config.p_l) if config.p_l < 1 else -np.inf))
 
     def _lex(self, a, s):
         n = self.world.n
@@ -167,21 +165,21 @@ class PragmaticLanguage(CompiledModality):
         return self._lex(counts, counts.sum())
 
     def log_likelihood(self, observations: Sequence[Observation], ctx: StepContext) -> np.ndarray:
-        words = base_words(observations, self.world)
-        if not words:
-            return np.full(self.world.n, np.log1p(-self.p_l) if self.p_l < 1 else -np.inf)
-        return np.log(self.p_l) + self.theta * self.literal_listener(words) - self.log_normaliser
+        rows = _rows_of(observations, self._rows)
+        if not rows:
+            return self._none
+        counts = self.world.word_matrix[rows].sum(axis=0)
+        return self._log_p_l + self.theta * self._lex(counts, counts.sum()) - self.log_normaliser
 
     def sample(self, item: int, ctx: StepContext, rng: np.random.Generator) -> list[Observation]:
         if rng.random() >= self.p_l:
             return []
-        w = int(np.searchsorted(self._cumulative[:, item], rng.random()))
+        w = int(np.searchsorted(self._cumulative[item], rng.random()))
         return [speech([self.world.vocabulary[min(w, len(self.world.vocabulary) - 1)]])]
 
     def sample_likelihoods(self, items: np.ndarray, batch: BatchContext, rng: np.random.Generator) -> np.ndarray:
-        m = len(items)
-        w = np.minimum((self._cumulative[:, items] < rng.random(m)).sum(axis=0), len(self.world.vocabulary) - 1)
-        spoke = rng.random(m) < self.p_l
+        w = sample_cumulative(self._cumulative[items], 1, rng, normalised=True)
+        spoke = rng.random(len(items)) < self.p_l
         return np.where(spoke[:, None], self.single_word_likelihood[w], 1.0 - self.p_l)
 
 

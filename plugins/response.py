@@ -23,7 +23,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from dialog import hookimpl
 from dialog.context import BatchContext, StepContext
-from dialog.modality import CompileContext, CompiledModality, Modality
+from dialog.modality import CompileContext, CompiledModality, Modality, frozen
 from dialog.observation import Observation, speech, words_of
 
 
@@ -44,11 +44,6 @@ class _AnswerRows(NamedTuple):
     first_no: np.ndarray
 
 
-def _frozen(array: np.ndarray) -> np.ndarray:
-    array.setflags(write=False)
-    return array
-
-
 class CompiledResponse(CompiledModality):
     def __init__(self, config: ResponseConfig, context: CompileContext):
         self.config, self.world = config, context.world
@@ -67,7 +62,7 @@ class CompiledResponse(CompiledModality):
         with np.errstate(divide="ignore"):
             self._log_p_l = float(np.log(config.p_l)) if config.model == "fetch" else 0.0
         p_none = config.p_l if config.model == "fetch" else config.p_r
-        self._none = _frozen(np.full(self.world.n, np.log1p(-p_none) if p_none < 1 else -np.inf))
+        self._none = frozen(np.full(self.world.n, np.log1p(-p_none) if p_none < 1 else -np.inf))
 
     def _negative(self, p_pos):
         """Pr(negative | ·) from Pr(positive | ·): 1 - p (fetch, per word), p_r - p (pvd)."""
@@ -117,7 +112,7 @@ class CompiledResponse(CompiledModality):
             p_pos = self.yes[key[0]][key[1]] if key[0] is not None else np.full(self.world.n, self._unasked())
             with np.errstate(divide="ignore"):
                 yes, no = np.log(p_pos), np.log(self._negative(p_pos))
-            rows = _AnswerRows(*(_frozen(r) for r in (yes, no, self._log_p_l + yes, self._log_p_l + no)))
+            rows = _AnswerRows(*(frozen(r) for r in (yes, no, self._log_p_l + yes, self._log_p_l + no)))
             self._answer_rows[key] = rows
         return rows
 

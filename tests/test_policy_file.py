@@ -165,6 +165,20 @@ def test_refuses_a_policy_file_of_the_wrong_shape(solved, tmp_path):
     assert "the α-vector set for no question: given twice" in refusal(twice, model)
 
 
+def test_refuses_a_set_past_the_settling_age(solved, tmp_path):
+    model, _, path = solved
+
+    def age_past(d):
+        policy = d["policy"]
+        settled = next(s for s in policy["sets"] if s["question"] is not None and s["age"] is None)
+        settled["age"] = policy["settling_age"]
+
+    says = refusal(rewrite(path, tmp_path, age_past), model)
+    assert "is not a valid perseus policy: the α-vector set for highlight(" in says
+    ages = json.loads(path.read_text())["policy"]["settling_age"]
+    assert f"age {ages} is past the settling age, {ages}" in says
+
+
 def test_deixis_solve_writes_a_policy_that_script_uses(tmp_path, capsys):
     domain = tmp_path / "pair.yaml"
     domain.write_text(DOMAIN)

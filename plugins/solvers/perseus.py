@@ -21,7 +21,8 @@ is at least what it was. ``V_c`` starts at ``{R[pick i]}``, a lower bound.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from functools import cached_property
 from typing import Any, Literal
 
 import numpy as np
@@ -30,6 +31,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 from dialog.actions import Action
 from dialog.belief import Belief
 from dialog.context import BatchContext, Question, StepContext
+from dialog.errors import first_validation_error
 from dialog.pomdp import Pomdp
 from dialog.solver import Decision, Policy, Solver, values_dict
 
@@ -123,8 +125,9 @@ class Contexts:
         ctx = StepContext(Question(self.pomdp.kinds[kind], item), since)
         return BatchContext.repeat(ctx, m, self.pomdp.kinds)
 
-    @property
+    @cached_property
     def successor(self) -> np.ndarray:
+        """Made once (the planners index it in their inner loops); read-only."""
         table = np.zeros((self.count, len(self.pomdp.nonterminal)), dtype=int)
         for c in range(self.count):
             key = self.key(c)
@@ -135,6 +138,7 @@ class Contexts:
                 elif key is not None:  # wait: the question ages one step
                     kind, item, age = key
                     table[c, j] = self.index(kind, item, SETTLED if age == SETTLED else age + 1)
+        table.setflags(write=False)
         return table
 
 
@@ -167,10 +171,10 @@ class DiscreteModel:
 
     contexts: Contexts
     weights: list[np.ndarray]
-    successor: np.ndarray = field(init=False)
 
-    def __post_init__(self) -> None:
-        self.successor = self.contexts.successor
+    @property
+    def successor(self) -> np.ndarray:
+        return self.contexts.successor
 
     @property
     def pomdp(self) -> Pomdp:
@@ -370,8 +374,7 @@ def load_payload(pomdp: Pomdp, payload: Any) -> PerseusPolicy:
     try:
         data = _PayloadJson.model_validate(payload)
     except ValidationError as exc:
-        first = exc.errors()[0]
-        raise ValueError(f"{'.'.join(map(str, first['loc']))}: {first['msg']}") from None
+        raise ValueError(first_validation_error(exc)) from None
     contexts = Contexts(pomdp, data.settling_age)
     vectors: list[np.ndarray | None] = [None] * contexts.count
     actions: list[np.ndarray | None] = [None] * contexts.count
@@ -381,6 +384,11 @@ def load_payload(pomdp: Pomdp, payload: Any) -> PerseusPolicy:
         else:
             question = pomdp.actions[_action_index(pomdp, entry.question, "question")]
             assert question.item is not None  # a question names an item
+            if entry.age is not None and entry.age >= data.settling_age:
+                raise ValueError(
+                    f"{_describe(entry)}: age {entry.age} is past the settling age, {data.settling_age}"
+                    " (a settled question's set has age null)"
+                )
             c = contexts.index(
                 pomdp.kinds.index(question.kind),
                 question.item,

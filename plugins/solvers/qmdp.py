@@ -20,9 +20,8 @@ from dialog.solver import Decision, Policy, Solver, values_dict
 class QmdpPolicy(Policy):
     def __init__(self, pomdp: Pomdp):
         self.pomdp = pomdp
-        best = pomdp.model.domain.actions.pick.reward_correct
         q = pomdp.reward_matrix.copy()  # Q[a, i]
-        q[pomdp.nonterminal] += pomdp.discount * best
+        q[pomdp.nonterminal] += pomdp.discount * pomdp.reward_correct
         self.q_matrix = q
 
     def decide(self, belief: Belief, ctx: StepContext) -> Decision:

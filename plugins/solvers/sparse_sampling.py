@@ -18,6 +18,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from dialog.belief import Belief
 from dialog.context import BatchContext, StepContext
 from dialog.pomdp import Pomdp
+from dialog.sampling import sample_items as sample_items  # re-exported: it was defined here
 from dialog.solver import Decision, Policy, Solver, values_dict
 
 
@@ -25,14 +26,6 @@ class SparseSamplingConfig(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
     depth: int = Field(2, ge=1, le=6, description="Tree depth d in actions (FETCH: 2).")
     width: int = Field(10, ge=1, le=100_000, description="Observations sampled per action node, n (FETCH: 10).")
-
-
-def sample_items(probs: np.ndarray, repeats: int, rng: np.random.Generator) -> np.ndarray:
-    """For each belief row (m, n), ``repeats`` draws of i ~ b: shape (m * repeats,)."""
-    cumulative = np.cumsum(probs, axis=1)
-    u = rng.random((len(probs), repeats)) * cumulative[:, -1:]
-    draws = (cumulative[:, None, :] < u[:, :, None]).sum(axis=2)
-    return np.minimum(draws, probs.shape[1] - 1).reshape(-1)
 
 
 class SparseSamplingPolicy(Policy):

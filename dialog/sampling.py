@@ -1,0 +1,25 @@
+"""Draws from discrete distributions, row by row, as the planners and the modalities' samplers make them."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def sample_cumulative(
+    cumulative: np.ndarray, repeats: int, rng: np.random.Generator, normalised: bool = False
+) -> np.ndarray:
+    """For each row of cumulative weights (m, n), ``repeats`` draws of an index: shape (m * repeats,).
+
+    A draw is the number of cumulative weights below a uniform number scaled by the row's
+    total (not scaled when ``normalised``: the rows end at 1), capped at n - 1.
+    """
+    u = rng.random((len(cumulative), repeats))
+    if not normalised:
+        u = u * cumulative[:, -1:]
+    draws = (cumulative[:, None, :] < u[:, :, None]).sum(axis=2)
+    return np.minimum(draws, cumulative.shape[1] - 1).reshape(-1)
+
+
+def sample_items(probs: np.ndarray, repeats: int, rng: np.random.Generator) -> np.ndarray:
+    """For each belief row (m, n), ``repeats`` draws of i ~ b: shape (m * repeats,)."""
+    return sample_cumulative(np.cumsum(probs, axis=1), repeats, rng)
