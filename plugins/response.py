@@ -55,7 +55,7 @@ class CompiledResponse(CompiledModality):
                 self.yes[kind] = r * config.p_right + (1 - r) * config.p_wrong
             else:
                 self.yes[kind] = config.p_r * (r * config.p_rc + (1 - r) * (1 - config.p_rc))
-        self._tables: dict[tuple[str, ...], np.ndarray] = {}
+        self._tables: dict[tuple[str, ...], tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}
         # for log_likelihood: the log rows of the answers to each question asked, made on first
         # use (a full table would be n × n per kind and per answer), and read-only constants
         self._answer_rows: dict[tuple[str | None, int], _AnswerRows] = {}
@@ -136,22 +136,26 @@ class CompiledResponse(CompiledModality):
 
     def sample_likelihoods(self, items: np.ndarray, batch: BatchContext, rng: np.random.Generator) -> np.ndarray:
         """One-word responses (4.3.3): each row is the likelihood of yes, no or nothing."""
-        table = self._batch_table(batch.kinds)
-        p_pos = table[np.where(batch.kind < 0, len(batch.kinds), batch.kind), batch.item]  # (m, n)
-        pos, neg, none = self._outcome_rows(p_pos)
+        positive, either, negative, none = self._batch_tables(batch.kinds)
+        slot = np.where(batch.kind < 0, len(batch.kinds), batch.kind)
+        pos, both = positive[slot, batch.item], either[slot, batch.item]  # (m, n)
         rows = np.arange(len(items))
-        u = rng.random(len(items))[:, None]
-        return np.where(u < pos[rows, items][:, None], pos, np.where(u < (pos + neg)[rows, items][:, None], neg, none))
+        u = rng.random(len(items))
+        said_yes = (u < pos[rows, items])[:, None]
+        said_no = (u < both[rows, items])[:, None]
+        return np.where(said_yes, pos, np.where(said_no, negative[slot, batch.item], none))
 
-    def _batch_table(self, kinds: tuple[str, ...]) -> np.ndarray:
-        """Pr(positive | i_d, q) as (kinds + 1, n, n); the last slot is "no question"."""
+    def _batch_tables(self, kinds: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Likelihood tables of a positive answer, of any answer and of a negative one, as
+        (kinds + 1, n, n) indexed by (kind, item asked about) with the last slot for "no
+        question", and the row of no answer."""
         cached = self._tables.get(kinds)
         if cached is None:
             n = self.world.n
             unasked = np.full((1, n, n), self._unasked())
-            asked = [self.yes[k][None] for k in kinds]
-            cached = np.concatenate([*asked, unasked])
-            self._tables[kinds] = cached
+            p_pos = np.concatenate([*(self.yes[k][None] for k in kinds), unasked])
+            positive, negative, none = self._outcome_rows(p_pos)
+            cached = self._tables[kinds] = (positive, positive + negative, negative, none[0, 0])
         return cached
 
 
