@@ -118,10 +118,32 @@ class CompiledRay(CompiledModality):
             return self._ignore
         if not observations:
             return self._none
+        if len(observations) > 2:  # a held gesture: many rays a step, one matrix product
+            return self._log_many(observations)
         total = None
         for observation in observations:  # several rays (two arms) multiply, eq. 3.2
             log = self._log_ray(observation.data["origin"], observation.data["direction"])
             total = log if total is None else total + log
+        return total
+
+    def _log_many(self, observations: Sequence[Observation]) -> np.ndarray:
+        """The sum of ``_log_ray`` over the rays, those from the person's joints in one product."""
+        total = np.zeros(self.world.n)
+        by_origin: dict[tuple, list] = {}
+        for observation in observations:
+            origin, direction = tuple(observation.data["origin"]), observation.data["direction"]
+            length = math.hypot(*direction)
+            if not 0.0 < length < math.inf:
+                total += self._none
+            elif origin in self._units:
+                by_origin.setdefault(origin, []).append([d / length for d in direction])
+            else:
+                total += self._log_ray(origin, direction)
+        for origin, directions in by_origin.items():
+            cos = np.clip(np.asarray(directions) @ self._units[origin].T, -1.0, 1.0)  # (k, n)
+            far = cos.max(axis=1) < self._far_cos
+            theta = np.arccos(cos[~far])
+            total += far.sum() * self._none + (self._log_peak - theta * theta * self._half_precision).sum(axis=0)
         return total
 
     def _log_ray(self, origin: Sequence[float], direction: Sequence[float]) -> np.ndarray:

@@ -267,3 +267,21 @@ def test_constant_rows_are_not_shared_state(gesture, gaze):
     with pytest.raises(ValueError):
         ignored[0] = 1.0  # the constants handed out are read-only
     assert probs(gaze, [], StepContext(Question("point", 0), 0.0)) == pytest.approx([1.0] * 3, abs=0)
+
+
+def test_many_rays_in_one_step_add_up_like_single_rays():
+    """A held gesture gives several rays a step; their joint likelihood is the product (eq. 3.2)."""
+    from dialog.domain import load_domain
+    from dialog.model import compile_model
+
+    model = compile_model(load_domain("fetch"), layout="ambiguous")
+    gesture, world = model.modalities["gesture"], model.world
+    rng = np.random.default_rng(3)
+    for _ in range(100):
+        rays = [
+            ray("gesture", world.head, world.positions[rng.integers(world.n)] - world.head + rng.normal(0, 0.05, 3))
+            for _ in range(rng.integers(3, 9))
+        ]
+        rays += [ray("gesture", [0.1, 2.0, 0.5], [0.0, -1.0, -0.2]), ray("gesture", world.head, [0.0, 0.0, 0.0])]
+        one_by_one = sum(gesture.log_likelihood([r], StepContext()) for r in rays)
+        np.testing.assert_allclose(gesture.log_likelihood(rays, StepContext()), one_by_one, rtol=1e-12)
