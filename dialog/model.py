@@ -88,6 +88,16 @@ def plugin_config(plugin: Any, options: dict[str, Any], where: str) -> Any:
         raise ModelError(f"{where}.{first_validation_error(exc)}") from None
 
 
+def compile_plugin(kind: str, name: str, compile: Any, *args: Any) -> Any:
+    """Call a plugin's ``compile``; a plugin that raises is named in one ``ModelError``."""
+    try:
+        return compile(*args)
+    except ModelError:
+        raise
+    except Exception as exc:
+        raise ModelError(f"{kind} plugin {name!r} failed to compile the domain: {exc}") from None
+
+
 def compile_model(
     domain: Domain,
     layout: str | None = None,
@@ -121,7 +131,7 @@ def compile_model(
             if plugin.spatial and not world.spatial:
                 raise ModelError(f"modality {name!r} needs item positions, but the domain has no layouts")
             config = plugin_config(plugin, options, f"modalities.{name}")
-            compiled = plugin.compile(config, context)
+            compiled = compile_plugin("modality", name, plugin.compile, config, context)
             compiled.name = name
             compiled_modalities[name] = compiled
             reads[name] = tuple(plugin.reads)
@@ -129,7 +139,9 @@ def compile_model(
                 commands.setdefault(command.name, command)
         transition_plugin = registry.get("transition", domain.transition.name)
         transition_config = plugin_config(transition_plugin, domain.transition.options, "transition")
-        transition = transition_plugin.compile(transition_config, world)
+        transition = compile_plugin(
+            "transition", domain.transition.name, transition_plugin.compile, transition_config, world
+        )
     except UnknownComponent as exc:
         raise ModelError(str(exc)) from None
     return DialogModel(domain, world, compiled_modalities, reads, compiled_feedback, transition, commands, registry)
@@ -151,5 +163,5 @@ def _compile_feedback(
         config = configs.get(name)
         if config is None:  # a kind of the override: validated here, as it comes
             config = plugin_config(plugin, domain.feedback.get(name, {}), f"feedback.{name}")
-        compiled[name] = plugin.compile(config, world)
+        compiled[name] = compile_plugin("feedback", name, plugin.compile, config, world)
     return compiled

@@ -296,3 +296,27 @@ def test_nan_found_in_the_sum_names_every_culprit(build, registry_with):
     assert sorted(e.source for e in result.errors) == ["nan_words", "plus_inf"]
     assert filt.disabled == {"nan_words", "plus_inf"}
     assert result.belief.probs.argmax() == 2 and np.all(np.isfinite(result.belief.probs))
+
+
+def test_a_plugin_that_raises_while_compiling_is_named_in_one_error(registry_with):
+    """A third-party modality's compile bug is a ModelError naming it (the CLI prints one line)."""
+    import types
+
+    from dialog import hookimpl
+    from dialog.modality import Modality
+    from dialog.model import ModelError
+    from tests.conftest import compile_yaml
+
+    class Broken(Modality):
+        name = "broken"
+        reads = ("broken",)
+
+        def compile(self, config, context):
+            raise RuntimeError("no calibration file")
+
+    module = types.ModuleType("broken_plugin")
+    module.register_modalities = hookimpl(lambda register: register(Broken()))
+    registry = registry_with(module)
+    text = "name: b\nitems:\n  - {id: a, words: [cup]}\nmodalities:\n  broken: {}\n"
+    with pytest.raises(ModelError, match="modality plugin 'broken' failed to compile the domain: no calibration file"):
+        compile_yaml(text, registry=registry)
