@@ -44,6 +44,10 @@ class BatchContext:
             return StepContext()
         return StepContext(Question(self.kinds[self.kind[r]], int(self.item[r])), float(self.since[r]))
 
+    def take(self, rows: np.ndarray) -> BatchContext:
+        """The contexts of the selected rows (a boolean mask or indices)."""
+        return BatchContext(self.kinds, self.kind[rows], self.item[rows], self.since[rows])
+
     @classmethod
     def repeat(cls, ctx: StepContext, m: int, kinds: tuple[str, ...]) -> BatchContext:
         """The same context for ``m`` rows."""

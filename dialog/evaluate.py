@@ -1,10 +1,11 @@
 """A policy's discounted return under the POMDP's own generative model (docs/model.md §2, §3).
 
 Each episode draws i_d uniformly and starts from the uniform belief with no question. Every
-step the policy decides; a pick ends the episode; a question sets q through
-``BeliefFilter.asked`` and its observation comes at once (``since_question = 0``), a wait
+step the policy decides and acts (``dialog.turns.decide_and_act``); a pick ends the episode;
+a question sets q and its observation comes at once (``since_question = 0``), a wait
 advances the clock by its duration — the same time model as ``Pomdp.child_contexts``. Then
-every modality's ``sample(i_d, ctx, rng)`` makes the step's observations and
+every modality the planning model expects (``Pomdp.expected``: all of them with every
+modality streamed) makes the step's observations with ``sample(i_d, ctx, rng)`` and
 ``BeliefFilter.step`` updates the belief. The return is ``Σ_t γ^t R(i_d, a_t)``; an episode
 still going after ``horizon`` decisions is cut off there. Episode e draws its randomness from
 ``default_rng([seed, e])``, so two policies see the same desired items and, while they act
@@ -17,10 +18,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dialog.acting import carry_out
 from dialog.actions import PICK, WAIT
 from dialog.filter import BeliefFilter
 from dialog.pomdp import Pomdp
+from dialog.turns import decide_and_act
 
 
 @dataclass(frozen=True)
@@ -55,24 +56,23 @@ def simulate_return(pomdp: Pomdp, policy, episodes: int, seed: int = 0, horizon:
         np.zeros(episodes, dtype=bool),
         np.zeros(episodes, dtype=int),
     )
-    filt = BeliefFilter(model)
+    filt = BeliefFilter(model, sensors=pomdp.sensors)
     for e in range(episodes):
         rng = np.random.default_rng([seed, e])
         desired = int(rng.integers(pomdp.n))
         filt.reset()
         now, discount = 0.0, 1.0
         for t in range(horizon):
-            action = policy.decide(filt.belief, filt.context(now)).action
+            action = decide_and_act(model, filt, policy, None, now).action
             returns[e] += discount * pomdp.reward_matrix[index[action], desired]
             steps[e] = t + 1
             if action.kind == PICK:
                 correct[e] = action.item == desired
                 break
-            carry_out(model, filt, action, now)
             if action.kind == WAIT:
                 now += wait_s
             ctx = filt.context(now)
-            observations = [o for modality in model.modalities.values() for o in modality.sample(desired, ctx, rng)]
+            observations = [o for modality in pomdp.expected(ctx) for o in modality.sample(desired, ctx, rng)]
             filt.step(observations, now)
             discount *= pomdp.discount
     return Returns(returns, correct, steps)

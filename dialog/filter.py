@@ -4,6 +4,11 @@ Script runs, the live loop, the simulator and replay all step a ``BeliefFilter``
 It also keeps the known part of the state, the last question q, and hands every
 modality a ``StepContext``. A modality that raises or returns garbage (NaN, negative,
 the wrong shape) is reported by name and taken out of the filter; the session goes on.
+
+Given the session's ``Sensors``, a modality that does not stream is not asked on a step
+without its observations: its absence is not evidence (docs/model.md §5c). Observations
+that moved no item's likelihood relative to another (an unknown word, a "no" with no
+question pending) are returned as ``uninformative``, so front ends can say so.
 """
 
 from __future__ import annotations
@@ -18,6 +23,7 @@ from dialog.context import Question, StepContext
 from dialog.modality import CompiledModality
 from dialog.model import DialogModel
 from dialog.observation import Observation
+from dialog.sensors import Sensors
 
 
 @dataclass(frozen=True)
@@ -34,6 +40,8 @@ class StepResult:
     belief: Belief
     errors: tuple[FilterError, ...] = ()
     ignored: tuple[Observation, ...] = ()  # observations no modality reads
+    uninformative: tuple[Observation, ...] = ()  # observations that favoured no item over another
+    evidence: tuple[Observation, ...] = ()  # the others that some modality read: they moved the belief
 
 
 def check_likelihood(values: object, n: int, log: bool) -> str | None:
@@ -58,6 +66,7 @@ class BeliefFilter:
     question: Question | None = None
     question_time: float = float("-inf")
     disabled: set[str] = field(default_factory=set)
+    sensors: Sensors | None = None  # None: every modality streams (asked on every step)
     # compiled once from the model: per modality (name, modality, the kinds it reads, whether it
     # has its own log_likelihood), and every kind some modality reads
     _modalities: list[tuple[str, CompiledModality, frozenset[str], bool]] = field(init=False, repr=False, compare=False)
@@ -72,6 +81,10 @@ class BeliefFilter:
             for name, modality in self.model.modalities.items()
         ]
         self._read = frozenset().union(*(kinds for _, _, kinds, _ in self._modalities))
+        sensors = self.sensors
+        self._silent_ok = frozenset(
+            () if sensors is None else (name for name in self.model.modalities if not sensors.planned_always(name))
+        )
 
     def reset(self) -> None:
         """A new trial: uniform belief, no question asked."""
@@ -100,10 +113,13 @@ class BeliefFilter:
         n = self.model.world.n
         parts: list[tuple[str, np.ndarray]] = []
         total = None
+        informative: set[str] = set()  # kinds some modality read with evidence this step
         for name, modality, kinds, uses_log in self._modalities:
             if name in self.disabled:
                 continue
             mine = [o for o in observations if o.kind in kinds]
+            if not mine and name in self._silent_ok:
+                continue
             try:
                 values = self._log_likelihood(modality, uses_log, mine, ctx, n)
             except Exception as exc:  # a plugin's bug: report it and go on without it
@@ -114,11 +130,17 @@ class BeliefFilter:
                 continue
             parts.append((name, values))
             total = values if total is None else total + values
+            if mine and not _flat(values):
+                informative.update(kinds)
         if total is not None:
             belief = self._updated(belief, total, parts, errors)
         self.belief = belief
+        if not observations:
+            return StepResult(belief, tuple(errors))
         ignored = tuple(o for o in observations if o.kind not in self._read)
-        return StepResult(belief, tuple(errors), ignored)
+        uninformative = tuple(o for o in observations if o.kind in self._read and o.kind not in informative)
+        evidence = tuple(o for o in observations if o.kind in informative)
+        return StepResult(belief, tuple(errors), ignored, uninformative, evidence)
 
     def _disable(self, name: str, problem: str, errors: list[FilterError]) -> None:
         errors.append(FilterError(name, f"{problem}; modality disabled"))
@@ -173,6 +195,12 @@ class BeliefFilter:
             return problem
         with np.errstate(divide="ignore"):
             return np.log(np.asarray(values, dtype=float))
+
+
+def _flat(values: np.ndarray) -> bool:
+    """Whether a log-likelihood row is the same for every item (it favours none over another)."""
+    top, bottom = values.max(), values.min()
+    return bool(top == bottom or top - bottom < 1e-12)
 
 
 _base_log_likelihood = CompiledModality.log_likelihood

@@ -5,8 +5,18 @@ A source is named on the command line as ``NAME`` or ``NAME:ARGUMENT`` (``text``
 with ``open(argument, context)`` and runs the result in a thread of its own, so a slow
 source never stalls a step: ``run(emit, stop)`` blocks, calls ``emit(observation)``
 as observations happen (stamped with ``context.clock()``), and returns at the end of
-its input. The session tells running sources what happens through ``trial_started``
-and ``robot_acted`` (a simulated person answers the robot's questions).
+its input. The session tells running sources what happens through ``trial_started``,
+``robot_acted`` (a simulated person answers the robot's questions) and ``person_turn``
+(the robot has finished acting: a source that takes turns may give the next one).
+
+A source that can say at once what it has made up to a time (a simulated person) also
+implements ``poll(now)`` and sets ``polled``; the session then asks it in every step
+instead of running it in a thread, so its observations land in the step they belong to.
+
+Every source declares, per observation kind it makes, how it delivers it
+(``delivers``): streamed at a rate (a microphone's incremental words, an eye tracker,
+the simulated person) or only as events inside turns (a typed chat line and its
+``/point``). The session plans with that (``dialog.sensors``, docs/model.md §5c).
 """
 
 from __future__ import annotations
@@ -14,6 +24,7 @@ from __future__ import annotations
 import threading
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from types import MappingProxyType
 from typing import TYPE_CHECKING, Any, ClassVar
 
 from dialog.actions import Action
@@ -24,6 +35,25 @@ if TYPE_CHECKING:
     from dialog.model import DialogModel
 
 Emit = Callable[[Observation], None]
+ANY_KIND = "*"  # a ``delivers`` key: every kind the source makes (a chat line's words and commands)
+
+
+@dataclass(frozen=True)
+class Delivery:
+    """How a source delivers observations of one kind: ``streamed`` (at ``rate_hz``, when
+    known) while the person acts, or only inside turns the person completes."""
+
+    streamed: bool
+    rate_hz: float | None = None
+
+    def __str__(self) -> str:
+        if not self.streamed:
+            return "in turns"
+        return f"streamed at {self.rate_hz:g} Hz" if self.rate_hz else "streamed"
+
+
+IN_TURNS = Delivery(streamed=False)
+STREAMED = Delivery(streamed=True)
 
 
 class InputError(UserError):
@@ -42,21 +72,37 @@ class SourceContext:
 
 
 class RunningSource:
+    """An opened source. ``delivers`` maps observation kinds (or ``ANY_KIND``) to their
+    ``Delivery``; left empty, the session uses its ``InputSource``'s declaration."""
+
     name: str = ""
+    delivers: Mapping[str, Delivery] = MappingProxyType({})
+    polled: ClassVar[bool] = False
 
     def run(self, emit: Emit, stop: threading.Event) -> None:
+        raise NotImplementedError
+
+    def poll(self, now: float) -> list[Observation]:
+        """A polled source: every observation made up to ``now`` and not returned yet."""
         raise NotImplementedError
 
     def trial_started(self, trial: int, time: float) -> None:
         """A new trial begins (the simulated person chooses its next item)."""
 
     def robot_acted(self, action: Action, text: str, time: float) -> None:
-        """The robot carried out ``action`` at ``time`` (``text`` is what every front end shows)."""
+        """The robot began ``action`` at ``time`` (``text`` is what every front end shows)."""
+
+    def person_turn(self, time: float) -> None:
+        """The robot has finished acting on the person's last turn: the person has the floor."""
 
 
 class InputSource:
+    """The plugin object registered with ``register_inputs``; ``delivers`` is what
+    ``deixis plugins`` lists and what an opened source delivers unless it says otherwise."""
+
     name: ClassVar[str]
     description: ClassVar[str] = ""
+    delivers: ClassVar[Mapping[str, Delivery]] = MappingProxyType({})
 
     def open(self, argument: str | None, context: SourceContext) -> RunningSource:
         raise NotImplementedError

@@ -61,16 +61,34 @@ class ChatCommand:
     parse: Callable[[Sequence[str], World], tuple[Observation, int]]
 
 
+@dataclass(frozen=True, eq=False)
+class Outcomes:
+    """Every observation a discrete modality can make in each of m contexts, as arrays
+    broadcastable to (m, K, n): ``likelihood[r, k, i] = Pr(o_k | i_d = i)`` as the belief
+    update uses it, and ``probability[r, k, i]``, the chance the planner gives o_k when the
+    person wants i (the same array, unless the planner's samples are a simplification of
+    the model, as the one-word utterances of 4.3.3 are). ``probability`` sums to 1 over k."""
+
+    probability: np.ndarray
+    likelihood: np.ndarray
+
+
 class CompiledModality:
     """A modality bound to one world and configuration. Subclass and override.
 
     ``depends_on_context`` is False for a modality whose observations do not depend
     on the last question or its age; the planners then sample it once per desired
     item and share the sample across the actions they compare.
+
+    ``answers_questions`` is True for a modality whose observations are the person's
+    answers to the robot's questions (the response, a head nod): in a session where it
+    arrives only in turns, the planner expects it in the reply to a question and at no
+    other step (``dialog.sensors``, docs/model.md §5c).
     """
 
     name: str = ""
     depends_on_context: bool = True
+    answers_questions: bool = False
 
     def likelihood(self, observations: Sequence[Observation], ctx: StepContext) -> np.ndarray:
         """``Pr(o | i_d = k)`` for every item k; ``observations`` are this step's, of the kinds read."""
@@ -95,6 +113,12 @@ class CompiledModality:
             ctx = batch.row(r)
             rows.append(self.likelihood(self.sample(int(item), ctx, rng), ctx))
         return np.stack(rows) if rows else np.empty((0, 0))
+
+    def discrete_outcomes(self, batch: BatchContext) -> Outcomes | None:
+        """Every observation this modality can make in the contexts of ``batch``, for planners
+        that take an exact expectation instead of sampling; None (the default) when its
+        observations are continuous or too many to list."""
+        return None
 
 
 class Modality:

@@ -2,16 +2,22 @@
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from dialog.model import DialogModel
 
+if TYPE_CHECKING:
+    from dialog.sensors import Sensors
 
-def resolve_policy(model: DialogModel, spec: str | None, seed: int = 0):
-    """``spec`` is a solver name, a policy file, or None for the domain's own solver."""
+
+def resolve_policy(model: DialogModel, spec: str | None, seed: int = 0, sensors: Sensors | None = None):
+    """``spec`` is a solver name, a policy file, or None for the domain's own solver; the
+    policy plans for ``sensors`` (None: every modality streamed, the thesis's lab)."""
     from dialog.pomdp import compile_pomdp
     from dialog.solver import load_policy_file, solver_policy
 
     if spec is not None and (spec.endswith(".json") or "/" in spec):
-        return load_policy_file(spec, model)
+        return load_policy_file(spec, model, sensors)
     name = spec or model.domain.policy.name
     options = model.domain.policy.options if spec is None or spec == model.domain.policy.name else {}
-    return solver_policy(compile_pomdp(model), name, options, seed)
+    return solver_policy(compile_pomdp(model, sensors), name, options, seed)

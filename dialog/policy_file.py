@@ -6,13 +6,14 @@ A JSON object::
      "domain": {"name": "pvd", "fingerprint": "<sha256 of the domain's canonical JSON>"},
      "layout": "table", "feedback": ["highlight"], "items": ["duck", ...],
      "modalities": ["language", "response", "gesture", "gaze"],
-     "policy": {...}}
+     "sensors": {"language": "streamed", ...}, "policy": {...}}
 
 ``policy`` is the solver's own data (Perseus: its α-vector sets per context, with their
 actions). The solver named in the file rebuilds the policy with ``load_policy(pomdp, data)``
 and writes it with ``policy.to_payload()``. A file is refused, with one sentence naming what
 differs, when it was made for another domain (name or contents), layout, feedback set,
-set of modalities (``--modalities``) or format version, or when it is not a policy file at all.
+set of modalities (``--modalities``), sensors (``deixis solve --input``: a policy planned for
+the thesis's streams does not fit a chat) or format version, or when it is not a policy file at all.
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ from dialog.errors import UserError, first_validation_error
 from dialog.model import DialogModel
 from dialog.pomdp import compile_pomdp
 from dialog.registry import UnknownComponent
+from dialog.sensors import Sensors
 
 FORMAT = "deixis-policy"
 VERSION = 1
@@ -50,6 +52,7 @@ class PolicyEnvelope(BaseModel):
     feedback: list[str]
     items: list[str]
     modalities: list[str]
+    sensors: dict[str, str] | None = None  # None: every modality streamed (files made before sensors)
     policy: dict[str, Any]
 
 
@@ -58,7 +61,11 @@ def fingerprint(model: DialogModel) -> str:
     return hashlib.sha256(model.domain.model_dump_json().encode()).hexdigest()
 
 
-def write_policy_file(path: str | Path, model: DialogModel, solver: str, options: dict[str, Any], policy) -> None:
+def write_policy_file(
+    path: str | Path, model: DialogModel, solver: str, options: dict[str, Any], policy, sensors: Sensors | None = None
+) -> None:
+    """Write ``policy``, solved by ``solver`` for ``model`` observed by ``sensors`` (None: all streamed)."""
+    sensors = sensors or Sensors.streaming(model)
     envelope = PolicyEnvelope(
         format=FORMAT,
         version=VERSION,
@@ -69,6 +76,7 @@ def write_policy_file(path: str | Path, model: DialogModel, solver: str, options
         feedback=list(model.feedback_kinds),
         items=list(model.item_ids),
         modalities=list(model.modalities),
+        sensors=sensors.to_json(),
         policy=policy.to_payload(),
     )
     try:
@@ -81,8 +89,10 @@ def _kinds(kinds: list[str]) -> str:
     return ", ".join(kinds) if kinds else "none"
 
 
-def read_policy_file(path: str | Path, model: DialogModel):
-    """The policy in ``path``, for ``model``; ``UserError`` when the file does not fit it."""
+def read_policy_file(path: str | Path, model: DialogModel, sensors: Sensors | None = None):
+    """The policy in ``path``, for ``model`` observed by ``sensors`` (None: all streamed);
+    ``UserError`` when the file does not fit them."""
+    sensors = sensors or Sensors.streaming(model)
     try:
         text = Path(path).read_text()
     except OSError as exc:
@@ -101,7 +111,7 @@ def read_policy_file(path: str | Path, model: DialogModel):
         envelope = PolicyEnvelope.model_validate(raw)
     except ValidationError as exc:
         raise UserError(f"{path} is not a valid policy file: {first_validation_error(exc)}") from None
-    _check_fits(path, envelope, model)
+    _check_fits(path, envelope, model, sensors)
     try:
         solver = model.registry.get("solver", envelope.solver)
     except UnknownComponent:
@@ -109,13 +119,13 @@ def read_policy_file(path: str | Path, model: DialogModel):
     if not hasattr(solver, "load_policy"):
         raise UserError(f"{path} was solved by {envelope.solver!r}, which cannot load policy files")
     try:
-        return solver.load_policy(compile_pomdp(model), envelope.policy)
+        return solver.load_policy(compile_pomdp(model, sensors), envelope.policy)
     except ValueError as exc:
         raise UserError(f"{path} is not a valid {envelope.solver} policy: {exc}") from None
 
 
-def _check_fits(path, envelope: PolicyEnvelope, model: DialogModel) -> None:
-    """Refuse a file solved for another domain, domain version, layout, feedback or modalities."""
+def _check_fits(path, envelope: PolicyEnvelope, model: DialogModel, sensors: Sensors) -> None:
+    """Refuse a file solved for another domain, domain version, layout, feedback, modalities or sensors."""
     if envelope.domain.name != model.domain.name:
         raise UserError(f"{path} was solved for domain {envelope.domain.name!r}, not {model.domain.name!r}")
     if envelope.domain.fingerprint != fingerprint(model):
@@ -131,4 +141,13 @@ def _check_fits(path, envelope: PolicyEnvelope, model: DialogModel) -> None:
     if sorted(envelope.modalities) != sorted(model.modalities):
         raise UserError(
             f"{path} was solved with modalities {_kinds(envelope.modalities)}, not {_kinds(list(model.modalities))} (use --modalities)"
+        )
+    solved_for = envelope.sensors or Sensors.streaming(model).to_json()
+    if solved_for != sensors.to_json():
+        found = (
+            Sensors.with_modes(model, solved_for).describe() if set(solved_for) == set(model.modalities) else solved_for
+        )
+        raise UserError(
+            f"{path} was solved for sensors ({found}), not this session's ({sensors.describe()}): "
+            "solve it again with the same --input"
         )

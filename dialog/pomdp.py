@@ -3,7 +3,10 @@
 State ``(i_d, q)``: the belief covers i_d, q is known (mixed observability). Actions
 are ``wait``, ``pick(i)`` (terminal) and ``KIND(i)`` for every enabled feedback kind,
 in that order. A question sets ``q := (KIND, i)`` deterministically; i_d never moves
-within a trial. Observations are the product of the modalities' (eq. 4.3, 7.1).
+within a trial. Observations are the product of the modalities' (eq. 4.3, 7.1), each
+expected as the session's ``Sensors`` say (docs/model.md §5c): a streamed modality at
+every step, one that answers questions in turns only in the reply to a question, the
+others never. With every modality streamed (the default) this is the thesis's POMDP.
 """
 
 from __future__ import annotations
@@ -15,13 +18,20 @@ import numpy as np
 
 from dialog.actions import PICK, WAIT, Action
 from dialog.context import BatchContext, StepContext
+from dialog.modality import CompiledModality
 from dialog.model import DialogModel
 from dialog.sampling import sample_items
+from dialog.sensors import Sensors
 
 
 @dataclass(eq=False)
 class Pomdp:
     model: DialogModel
+    sensors: Sensors = None  # type: ignore[assignment]  # None: every modality streamed
+
+    def __post_init__(self) -> None:
+        if self.sensors is None:
+            self.sensors = Sensors.streaming(self.model)
 
     @cached_property
     def n(self) -> int:
@@ -53,6 +63,24 @@ class Pomdp:
     def nonterminal(self) -> np.ndarray:
         """Indices of wait and the questions: the actions after which the trial goes on."""
         return np.array([0] + list(range(1 + self.n, len(self.actions))))
+
+    @cached_property
+    def waiting_pays(self) -> bool:
+        """Whether a planner should consider waiting. When no modality streams, a wait brings
+        no observation: it is a self-loop that costs ``R_wait`` per step, so with
+        ``R_wait < 0`` and ``R_wrong > R_wait / (1 - γ)`` acting now (a pick is worth at
+        least ``R_wrong``) beats waiting forever, and any wait followed by an action is worse
+        than that action now. Then waiting is dominated and left out (docs/decisions.md)."""
+        if self.sensors.waiting_informs:
+            return True
+        wait = self.model.domain.actions.wait.reward
+        return not (wait < 0 and self.reward_wrong * (1 - self.discount) > wait)
+
+    @cached_property
+    def expanded(self) -> np.ndarray:
+        """The non-terminal actions a planning tree expands: ``nonterminal`` without wait
+        when waiting does not pay (``waiting_pays``)."""
+        return self.nonterminal if self.waiting_pays else self.nonterminal[1:]
 
     @cached_property
     def constant_rewards(self) -> np.ndarray:
@@ -99,9 +127,9 @@ class Pomdp:
 
     @cached_property
     def _child_context_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Per non-terminal action: its kind index (-1 for wait), item, and whether it asks."""
+        """Per expanded action: its kind index (-1 for wait), item, and whether it asks."""
         kinds, items = [], []
-        for index in self.nonterminal:
+        for index in self.expanded:
             action = self.actions[index]
             kinds.append(-1 if action.kind == WAIT else self.kinds.index(action.kind))
             items.append(action.item or 0)
@@ -109,7 +137,7 @@ class Pomdp:
         return kind, np.array(items), kind >= 0
 
     def child_contexts(self, parent: BatchContext, width: int) -> BatchContext:
-        """Contexts after each non-terminal action, ``width`` rows each, for every parent row.
+        """Contexts after each expanded action, ``width`` rows each, for every parent row.
 
         Row order: parent-major, then action, then sample (m, A_nt, width). A single
         parent (the root of a planning tree) is cached: it recurs at every decision.
@@ -147,45 +175,124 @@ class Pomdp:
             np.broadcast_to(new_since[:, :, None], shape).reshape(-1),
         )
 
+    @cached_property
+    def _planned(self) -> tuple[tuple[str, CompiledModality, bool], ...]:
+        """Per modality the planner expects at all: (name, compiled modality, at every step?)."""
+        sensors = self.sensors
+        return tuple(
+            (name, modality, sensors.planned_always(name))
+            for name, modality in self.model.modalities.items()
+            if sensors.planned_in_reply(name)
+        )
+
+    def expected(self, ctx: StepContext) -> list[CompiledModality]:
+        """The compiled modalities the planning model expects a step in ``ctx`` to bring."""
+        reply = ctx.question is not None and ctx.since_question == 0.0
+        return [modality for _, modality, always in self._planned if always or reply]
+
+    @staticmethod
+    def replies(batch: BatchContext) -> np.ndarray:
+        """The rows of ``batch`` that are the step right after a question (its reply)."""
+        return (batch.kind >= 0) & (batch.since == 0.0)
+
     def sample_likelihoods(self, items: np.ndarray, batch: BatchContext, rng: np.random.Generator) -> np.ndarray:
         """The joint observation likelihood rows (m, n) for sampled observations (eq. 4.3, 7.1)."""
         total = np.ones((len(items), self.n))
-        for modality in self.model.modalities.values():
-            total *= modality.sample_likelihoods(items, batch, rng)
+        replies = None
+        for _, modality, always in self._planned:
+            if always:
+                total *= modality.sample_likelihoods(items, batch, rng)
+                continue
+            replies = self.replies(batch) if replies is None else replies
+            if replies.any():
+                total[replies] *= modality.sample_likelihoods(items[replies], batch.take(replies), rng)
         return total
+
+    @cached_property
+    def exact(self) -> bool:
+        """Whether every planned modality lists its outcomes, so that a planner can take the
+        exact expectation over observations instead of sampling them (docs/decisions.md)."""
+        probe = BatchContext.repeat(StepContext(), 1, self.kinds)
+        return all(modality.discrete_outcomes(probe) is not None for _, modality, _ in self._planned)
 
     def sample_children(
         self, probs: np.ndarray, batch: BatchContext, width: int, rng: np.random.Generator
     ) -> tuple[np.ndarray, BatchContext]:
-        """Sampled posteriors after every non-terminal action: ``width`` per action and belief row.
+        """Sampled posteriors after every expanded action: ``width`` per action and belief row.
 
         For each belief row, ``width`` desired items ``i ~ b`` are drawn and shared by all
         its actions (common random numbers), as are the samples of every modality that
         does not depend on the question; the others are sampled per action. Returns the
-        normalised posteriors (m * A_nt * width, n), parent-major, and their contexts.
+        normalised posteriors (m * A_x * width, n), parent-major, and their contexts.
         """
-        m, a_nt, n = len(probs), len(self.nonterminal), self.n
+        m, a_x, n = len(probs), len(self.expanded), self.n
         items = sample_items(probs, width, rng)  # (m * width,)
         children = self.child_contexts(batch, width)
-        per_action_items = np.broadcast_to(items.reshape(m, 1, width), (m, a_nt, width)).reshape(-1)
+        per_action_items = np.broadcast_to(items.reshape(m, 1, width), (m, a_x, width)).reshape(-1)
         shared_ctx = self._shared_contexts.get(m * width)
         if shared_ctx is None:
             shared_ctx = self._shared_contexts[m * width] = BatchContext.repeat(StepContext(), m * width, self.kinds)
-        likelihood = np.ones((m, a_nt, width, n))
-        for modality in self.model.modalities.values():
-            if modality.depends_on_context:
-                likelihood *= modality.sample_likelihoods(per_action_items, children, rng).reshape(m, a_nt, width, n)
+        likelihood = np.ones((m, a_x, width, n))
+        replies = None
+        for _, modality, always in self._planned:
+            if not always:  # an answer in turns: only in the reply to a question
+                replies = self.replies(children) if replies is None else replies
+                if replies.any():
+                    flat = likelihood.reshape(-1, n)
+                    flat[replies] *= modality.sample_likelihoods(per_action_items[replies], children.take(replies), rng)
+            elif modality.depends_on_context:
+                likelihood *= modality.sample_likelihoods(per_action_items, children, rng).reshape(m, a_x, width, n)
             else:
                 likelihood *= modality.sample_likelihoods(items, shared_ctx, rng).reshape(m, 1, width, n)
         posterior = (probs[:, None, None, :] * likelihood).reshape(-1, n)
-        total = posterior.sum(axis=1, keepdims=True)
-        impossible = total[:, 0] <= 0
-        if impossible.any():  # an observation impossible under the belief (underflow) leaves it as it was
-            posterior[impossible] = probs[np.flatnonzero(impossible) // (a_nt * width)]
-            total[impossible] = 1.0
-        posterior /= total
-        return posterior, children
+        return _normalised(posterior, probs, a_x * width), children
+
+    def enumerate_children(self, probs: np.ndarray, batch: BatchContext) -> tuple[np.ndarray, np.ndarray, BatchContext]:
+        """Every posterior after every expanded action, with its probability: the exact
+        expectation over the planned modalities' outcomes (``exact`` must hold).
+
+        Returns the posteriors (m * A_x * K, n), parent-major, their weights (m * A_x, K)
+        (each row sums to 1: ``Pr(o_k | b) = Σ_i b(i) Pr(o_k | i)``) and their contexts. K is
+        the product of the planned modalities' outcome counts; in a row where a modality is
+        not expected (not the reply to a question) its only outcome is "nothing".
+        """
+        m, a_x, n = len(probs), len(self.expanded), self.n
+        rows = self.child_contexts(batch, 1)  # (m * A_x) rows, one per action
+        probability = np.ones((m * a_x, 1, n))
+        likelihood = np.ones((m * a_x, 1, n))
+        for _, modality, always in self._planned:
+            outcomes = modality.discrete_outcomes(rows)
+            assert outcomes is not None  # ``exact`` holds
+            p = np.broadcast_to(outcomes.probability, (m * a_x, *np.shape(outcomes.probability)[1:]))
+            lik = np.broadcast_to(outcomes.likelihood, p.shape)
+            if not always:  # in the rows that are not a reply: one outcome, nothing, certain
+                quiet = ~self.replies(rows)
+                if quiet.any():
+                    p, lik = p.copy(), lik.copy()
+                    p[quiet], lik[quiet] = 0.0, 1.0
+                    p[quiet, 0] = 1.0
+            probability = (probability[:, :, None, :] * p[:, None, :, :]).reshape(m * a_x, -1, n)
+            likelihood = (likelihood[:, :, None, :] * lik[:, None, :, :]).reshape(m * a_x, -1, n)
+        k = probability.shape[1]
+        parent = np.repeat(probs, a_x, axis=0)  # (m * A_x, n)
+        weights = np.einsum("rki,ri->rk", probability, parent)
+        posterior = (parent[:, None, :] * likelihood).reshape(-1, n)
+        children = self.child_contexts(batch, k)
+        return _normalised(posterior, probs, a_x * k), weights, children
 
 
-def compile_pomdp(model: DialogModel) -> Pomdp:
-    return Pomdp(model)
+def _normalised(posterior: np.ndarray, probs: np.ndarray, per_parent: int) -> np.ndarray:
+    """Posterior rows normalised in place; a row impossible under its belief (underflow, or an
+    outcome of probability zero) is left as its parent belief (row r's parent: r // per_parent)."""
+    total = posterior.sum(axis=1, keepdims=True)
+    impossible = total[:, 0] <= 0
+    if impossible.any():
+        posterior[impossible] = probs[np.flatnonzero(impossible) // per_parent]
+        total[impossible] = 1.0
+    posterior /= total
+    return posterior
+
+
+def compile_pomdp(model: DialogModel, sensors: Sensors | None = None) -> Pomdp:
+    """The POMDP of ``model`` as a session with ``sensors`` observes it (None: all streamed)."""
+    return Pomdp(model, sensors)  # type: ignore[arg-type]

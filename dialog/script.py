@@ -1,8 +1,10 @@
-"""Scripted turns: one chat turn per string, the belief after each, and the action chosen.
+"""Scripted turns: one chat turn per string, the belief after each, and the robot's reply.
 
-The action chosen after a turn is carried out before the next turn's observations,
-so a "no" in the next turn answers the question just asked. A pick ends the trial;
-the next turn starts a new one with a uniform belief.
+A script is a chat (``Sensors.chat``): the robot plans for turns, and follows the rules of
+a turn (``dialog.turns``) on a clock of its own. Each turn comes when the robot's reply to
+the previous one is carried out (a question takes its ``duration_s``), the robot replies to
+it at once, and a pick ends the trial: the next turn starts a new one with a uniform
+belief. So ``deixis script`` decides as ``deixis run`` does with the same turns piped in.
 """
 
 from __future__ import annotations
@@ -10,12 +12,16 @@ from __future__ import annotations
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 
-from dialog.acting import carry_out
 from dialog.actions import PICK, Action
 from dialog.belief import Belief
+from dialog.evidence import no_evidence_reason
 from dialog.filter import BeliefFilter, FilterError
 from dialog.model import DialogModel
+from dialog.sensors import Sensors
 from dialog.textlang import TextInputError, parse_turn
+from dialog.turns import Floor, TurnRules, decide_and_act
+
+UNDECIDED_TURN_S = 1.0  # the time between turns the robot did not reply to (no policy, or nothing heard)
 
 
 @dataclass(frozen=True)
@@ -27,12 +33,19 @@ class TurnResult:
     error: str | None = None
     plugin_errors: tuple[FilterError, ...] = ()
     carried_out: str | None = None
+    no_evidence: tuple[tuple[str, str], ...] = ()  # (what was typed, why it moved nothing)
+    time: float = 0.0
+    waiting_for: str | None = None
 
 
 def run_script(
-    model: DialogModel, turns: Sequence[str], policy=None, turn_seconds: float = 1.0
+    model: DialogModel, turns: Sequence[str], policy=None, sensors: Sensors | None = None
 ) -> Iterator[TurnResult]:
-    filt = BeliefFilter(model)
+    """Run ``turns`` through the filter and, with a ``policy``, the robot's replies."""
+    sensors = sensors or Sensors.chat(model)
+    filt = BeliefFilter(model, sensors=sensors)
+    rules = TurnRules.of(model, sensors)
+    floor = Floor(rules, 0.0)
     registry = model.registry
     observer_errors = tuple(FilterError(f.plugin, f.message) for f in registry.notify("session_started", session=filt))
     now = 0.0
@@ -40,19 +53,52 @@ def run_script(
         try:
             observations = parse_turn(turn, model.commands, model.world, time=now, source="script")
         except TextInputError as exc:
-            yield TurnResult(turn, filt.belief, error=str(exc))
+            yield TurnResult(turn, filt.belief, error=str(exc), time=now)
             continue
+        context = filt.context(now)
         step = filt.step(observations, now)
-        action = values = line = None
-        if policy is not None:
-            decision = policy.decide(filt.belief, filt.context(now))
-            action, values = decision.action, decision.values
-            line = carry_out(model, filt, action, now)
-            if action.kind == PICK:
-                filt.reset()  # the next turn starts a new trial
-        record = {"step": index, "time": now, "belief": step.belief, "observations": observations, "action": action}
+        floor.heard(step.evidence, now, model.world)
+        unmoved = tuple((_typed(o), no_evidence_reason(o, model.world, context)) for o in step.uninformative)
+        act = None
+        if policy is not None and floor.may_decide(now):
+            act = decide_and_act(model, filt, policy, floor, now)
+        record = {
+            "step": index,
+            "time": now,
+            "belief": step.belief,
+            "observations": observations,
+            "action": act.action if act else None,
+        }
         failures = registry.notify("step_completed", session=filt, step=record)
-        errors = observer_errors + step.errors + tuple(FilterError(f.plugin, f.message) for f in failures)
+        errors = (
+            observer_errors
+            + step.errors
+            + tuple(FilterError(source, message) for source, message in (act.errors if act else ()))
+            + tuple(FilterError(f.plugin, f.message) for f in failures)
+        )
         observer_errors = ()
-        yield TurnResult(turn, step.belief, action, values, plugin_errors=errors, carried_out=line)
-        now += turn_seconds
+        yield TurnResult(
+            turn,
+            step.belief,
+            act.action if act else None,
+            act.values if act else None,
+            plugin_errors=errors,
+            carried_out=act.text if act else None,
+            no_evidence=unmoved,
+            time=now,
+            waiting_for=floor.waiting_for() if act else None,
+        )
+        if act is None:
+            now += UNDECIDED_TURN_S
+            continue
+        now = max(now, floor.action_end)
+        if act.action.kind == PICK:  # the next turn starts a new trial
+            filt.reset()
+            floor = Floor(rules, now)
+
+
+def _typed(observation) -> str:
+    """An observation as the person typed it: its words, or its command and payload."""
+    if observation.kind == "speech":
+        return " ".join(str(w) for w in observation.data.get("words", ()))
+    return f"/{observation.kind}"

@@ -61,11 +61,23 @@ def solver_policy(pomdp: Pomdp, name: str, options: dict[str, Any], seed: int = 
     return solver.solve(pomdp, config, np.random.default_rng(seed))
 
 
+TIE = 1e-9  # relative: values this close are equal
+
+
+def best_index(q: np.ndarray) -> int:
+    """The first action whose value is within rounding of the best. Actions of equal value (a
+    question about either of two identical glasses) then go to the first in the action order,
+    on every machine, instead of to the last bit of floating-point noise."""
+    top = float(q.max())
+    return int(np.flatnonzero(q >= top - TIE * max(1.0, abs(top)))[0])
+
+
 def values_dict(pomdp: Pomdp, q: np.ndarray) -> dict[str, float]:
-    return {label: float(v) for label, v in zip(pomdp.labels, q, strict=True)}
+    """Every action's value by its label; actions a policy left out (value -inf) are not listed."""
+    return {label: float(v) for label, v in zip(pomdp.labels, q, strict=True) if v > -np.inf}
 
 
-def load_policy_file(path: str, model) -> Policy:
+def load_policy_file(path: str, model, sensors=None) -> Policy:
     from dialog.policy_file import read_policy_file
 
-    return read_policy_file(path, model)
+    return read_policy_file(path, model, sensors)

@@ -21,7 +21,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from dialog import hookimpl
 from dialog.context import BatchContext, StepContext
-from dialog.modality import CompileContext, CompiledModality, Modality, frozen
+from dialog.modality import CompileContext, CompiledModality, Modality, Outcomes, frozen
 from dialog.observation import Observation, speech, words_of
 from dialog.sampling import sample_cumulative
 from dialog.world import World
@@ -51,6 +51,24 @@ def base_word_rows(world: World) -> dict[str, int]:
 def _rows_of(observations: Sequence[Observation], rows: dict[str, int]) -> list[int]:
     """The rows of the base utterance's words, in order (as ``base_words``, without the strings)."""
     return [rows[w] for o in observations if o.kind == "speech" for w in o.data.get("words", ()) if w in rows]
+
+
+def one_word_outcomes(world: World, probability: np.ndarray, likelihood: np.ndarray, p_l: float) -> Outcomes:
+    """The planners' observations of a base utterance, all of them: nothing (``1 - p_l``),
+    or one word (4.3.3) drawn with ``probability[w, i]`` (V, n) and read with
+    ``likelihood[w]``. Words that refer to the same items are one outcome: they move the
+    belief alike, so their probabilities add."""
+    _, word_class = np.unique(world.word_matrix, axis=0, return_inverse=True)
+    word_class = word_class.ravel()
+    classes = int(word_class.max()) + 1
+    first = np.zeros(classes, dtype=int)
+    first[word_class[::-1]] = np.arange(len(word_class))[::-1]  # a word of each class
+    class_probability = np.zeros((classes, world.n))
+    np.add.at(class_probability, word_class, probability)
+    nothing = np.full((1, world.n), 1.0 - p_l)
+    prob = np.concatenate([nothing, p_l * class_probability])[None]
+    lik = np.concatenate([nothing, likelihood[first]])[None]
+    return Outcomes(frozen(prob), frozen(lik))
 
 
 class UnigramLanguage(CompiledModality):
@@ -94,6 +112,14 @@ class UnigramLanguage(CompiledModality):
         spoke = rng.random(len(items)) < self.p_l
         out = np.where(spoke[:, None], self.p_l * self.word_probs[w], 1.0 - self.p_l)
         return out
+
+    def discrete_outcomes(self, batch: BatchContext) -> Outcomes:
+        """Exactly what ``sample_likelihoods`` draws from, listed (the same for every context)."""
+        if self._outcomes is None:
+            self._outcomes = one_word_outcomes(self.world, self.word_probs, self.p_l * self.word_probs, self.p_l)
+        return self._outcomes
+
+    _outcomes: Outcomes | None = None
 
 
 def utterance_counts(class_sizes: Sequence[int], contains: Sequence[bool], max_words: int) -> Counter:
@@ -181,6 +207,15 @@ class PragmaticLanguage(CompiledModality):
         w = sample_cumulative(self._cumulative[items], 1, rng, normalised=True)
         spoke = rng.random(len(items)) < self.p_l
         return np.where(spoke[:, None], self.single_word_likelihood[w], 1.0 - self.p_l)
+
+    def discrete_outcomes(self, batch: BatchContext) -> Outcomes:
+        """Exactly what ``sample_likelihoods`` draws from, listed (the same for every context)."""
+        if self._outcomes is None:
+            choice = np.diff(self._cumulative, axis=1, prepend=0.0).T  # (V, n): Pr(word | item)
+            self._outcomes = one_word_outcomes(self.world, choice, self.single_word_likelihood, self.p_l)
+        return self._outcomes
+
+    _outcomes: Outcomes | None = None
 
 
 class Language(Modality):

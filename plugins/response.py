@@ -23,7 +23,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from dialog import hookimpl
 from dialog.context import BatchContext, StepContext
-from dialog.modality import CompileContext, CompiledModality, Modality, frozen
+from dialog.modality import CompileContext, CompiledModality, Modality, Outcomes, frozen
 from dialog.observation import Observation, speech, words_of
 
 
@@ -45,6 +45,8 @@ class _AnswerRows(NamedTuple):
 
 
 class CompiledResponse(CompiledModality):
+    answers_questions = True
+
     def __init__(self, config: ResponseConfig, context: CompileContext):
         self.config, self.world = config, context.world
         # yes[kind][j, i] = Pr(positive response | i_d = i, q = (kind, j))
@@ -144,6 +146,14 @@ class CompiledResponse(CompiledModality):
         said_yes = (u < pos[rows, items])[:, None]
         said_no = (u < both[rows, items])[:, None]
         return np.where(said_yes, pos, np.where(said_no, negative[slot, batch.item], none))
+
+    def discrete_outcomes(self, batch: BatchContext) -> Outcomes:
+        """No answer, a yes or a no (one-word responses, 4.3.3) in every context row: exact."""
+        positive, _, negative, none = self._batch_tables(batch.kinds)
+        slot = np.where(batch.kind < 0, len(batch.kinds), batch.kind)
+        pos, neg = positive[slot, batch.item], negative[slot, batch.item]  # (m, n)
+        rows = np.stack([np.full_like(pos, none), pos, neg], axis=1)
+        return Outcomes(rows, rows)
 
     def _batch_tables(self, kinds: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Likelihood tables of a positive answer, of any answer and of a negative one, as

@@ -4,26 +4,32 @@
 against the session's clock: each trial the person wants the next item of a shuffled
 cycle (every item once per cycle, as the studies gave every item equally often), asks
 for it, points and looks as the domain's ``simulation`` section says, and answers the
-robot's questions by its own reading of them (docs/simulation.md).
+robot's questions by its own reading of them (docs/simulation.md). It streams every kind it
+makes, so the robot plans with the thesis's model; and it is polled in every step (its
+observations are made as the session's clock passes), so a session with it is
+deterministic for a seed, on a real or a fake clock.
 """
 
 from __future__ import annotations
 
-import threading
+from types import MappingProxyType
 
 import numpy as np
 
 from dialog import hookimpl
 from dialog.actions import Action
-from dialog.inputs import Emit, InputError, InputSource, RunningSource, SourceContext
+from dialog.inputs import ANY_KIND, Delivery, InputError, InputSource, RunningSource, SourceContext
+from dialog.observation import Observation
 from dialog.sim.config import SimulationConfig
 from dialog.sim.person import SimulatedPerson
 
-POLL_S = 0.05  # the longest the source sleeps, so that it notices a new trial or a stop soon
+STREAMS_ALL = MappingProxyType({ANY_KIND: Delivery(streamed=True)})
 
 
 class RunningPerson(RunningSource):
     name = "sim"
+    polled = True
+    delivers = STREAMS_ALL
 
     def __init__(self, context: SourceContext, seed: int):
         self.context = context
@@ -31,8 +37,6 @@ class RunningPerson(RunningSource):
         self.rng = np.random.default_rng(seed)
         self.person = SimulatedPerson(context.model, config, self.rng)
         self.order: list[int] = []
-        self.lock = threading.Lock()
-        self.wake = threading.Event()
 
     def next_item(self) -> int:
         if not self.order:
@@ -40,30 +44,19 @@ class RunningPerson(RunningSource):
         return int(self.order.pop(0))
 
     def trial_started(self, trial: int, time: float) -> None:
-        with self.lock:
-            self.person.start_trial(self.next_item(), time)
-        self.wake.set()
+        self.person.start_trial(self.next_item(), time)
 
     def robot_acted(self, action: Action, text: str, time: float) -> None:
-        with self.lock:
-            self.person.robot_acted(action, time)
-        self.wake.set()
+        self.person.robot_acted(action, time)
 
-    def run(self, emit: Emit, stop: threading.Event) -> None:
-        clock = self.context.clock
-        while not stop.is_set():
-            with self.lock:
-                observations = self.person.observations(clock())
-                due = self.person.next_time()
-            for observation in observations:
-                emit(observation)
-            self.wake.wait(max(0.0, min(due - clock(), POLL_S)))
-            self.wake.clear()
+    def poll(self, now: float) -> list[Observation]:
+        return self.person.observations(now)
 
 
 class SimInput(InputSource):
     name = "sim"
     description = "A simulated person (the domain's simulation section) asking, pointing and answering in real time."
+    delivers = STREAMS_ALL
 
     def open(self, argument: str | None, context: SourceContext) -> RunningSource:
         try:

@@ -11,12 +11,13 @@ from __future__ import annotations
 
 import threading
 from collections.abc import Iterator
+from types import MappingProxyType
 
 from dialog import hookimpl
 from dialog.asr import DEFAULT_ENGINE, SAMPLE_RATE, RecognizedWord, Recognizer, get_engine
 from dialog.audio import CHUNK_S, SAMPLE_WIDTH, check_wav, open_microphone, wav_chunks
 from dialog.grammar import domain_words
-from dialog.inputs import Emit, InputError, InputSource, RunningSource, SourceContext
+from dialog.inputs import STREAMED, Emit, InputError, InputSource, RunningSource, SourceContext
 from dialog.observation import Observation
 
 
@@ -64,6 +65,7 @@ class SpeechSource(RunningSource):
 class Wav(InputSource):
     name = "wav"
     description = "Speech from a WAV file (wav:FILE), played in real time through --asr ENGINE."
+    delivers = MappingProxyType({"speech": STREAMED})  # word by word, as it is recognised
 
     def open(self, argument: str | None, context: SourceContext) -> RunningSource:
         if not argument:
@@ -88,6 +90,7 @@ class MicrophoneSource(SpeechSource):
 class Mic(InputSource):
     name = "mic"
     description = "Speech from the microphone (mic or mic:DEVICE) through --asr ENGINE."
+    delivers = MappingProxyType({"speech": STREAMED})  # word by word, as it is recognised
 
     def open(self, argument: str | None, context: SourceContext) -> RunningSource:
         device = int(argument) if argument and argument.isdigit() else argument

@@ -4,9 +4,12 @@
 file. A line may start with ``@SECONDS`` to be delivered that many seconds after the
 session started (a script of timed turns): ``@1.5 the red one /point marker_2``.
 Lines that are not typed live (a pipe, a file) and carry no time take turns with the
-robot, as a script does: each waits until the robot has asked or picked after the
-previous one, or ``PACE_S`` seconds. A line that cannot be understood is reported, and
-the source goes on.
+robot, as a script does: each waits until the robot has acted on the previous one and
+its action is over (``person_turn``), or ``PACE_S`` seconds at most. A line that cannot
+be understood is reported, and the source goes on (and takes no turn).
+
+Every line is a turn the person completes: the source delivers everything in turns
+(``IN_TURNS``), and the robot, with nothing streaming, waits for the next one.
 """
 
 from __future__ import annotations
@@ -15,22 +18,23 @@ import re
 import sys
 import threading
 from collections.abc import Iterable
+from types import MappingProxyType
 
 from dialog import hookimpl
-from dialog.inputs import Emit, InputError, InputSource, RunningSource, SourceContext
+from dialog.inputs import ANY_KIND, IN_TURNS, Emit, InputError, InputSource, RunningSource, SourceContext
 from dialog.textlang import TextInputError, parse_turn
 
 TIMED = re.compile(r"^@(\d+(?:\.\d*)?)\s+(.*)$")
-PACE_S = 5.0
+PACE_S = 30.0  # a paced line waits this long at most for the robot to give the turn back
 
 
 class TextSource(RunningSource):
     def __init__(self, lines: Iterable[str], context: SourceContext, name: str = "text", paced: bool = False):
         self.lines, self.context, self.name, self.paced = lines, context, name, paced
-        self._robot_turn = threading.Event()
+        self._your_turn = threading.Event()
 
-    def robot_acted(self, action, text: str, time: float) -> None:
-        self._robot_turn.set()
+    def person_turn(self, time: float) -> None:
+        self._your_turn.set()
 
     def run(self, emit: Emit, stop: threading.Event) -> None:
         model = self.context.model
@@ -47,16 +51,16 @@ class TextSource(RunningSource):
                 if stop.wait(max(0.0, due - self.context.clock())):
                     return
             elif self.paced and waiting:
-                self._robot_turn.wait(PACE_S)
+                self._your_turn.wait(PACE_S)
                 if stop.is_set():
                     return
-            self._robot_turn.clear()
-            waiting = True
             try:
                 observations = parse_turn(line, model.commands, model.world, self.context.clock(), self.name)
             except TextInputError as exc:
                 self.context.report(f"{line!r}: {exc}")
                 continue
+            self._your_turn.clear()
+            waiting = bool(observations)
             for observation in observations:
                 emit(observation)
 
@@ -64,6 +68,7 @@ class TextSource(RunningSource):
 class Text(InputSource):
     name = "text"
     description = "Typed chat turns (words, /point, /gaze, ...) from stdin, a file (text:FILE) or the TUI."
+    delivers = MappingProxyType({ANY_KIND: IN_TURNS})
 
     def open(self, argument: str | None, context: SourceContext) -> RunningSource:
         if argument:

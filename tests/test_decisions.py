@@ -148,11 +148,24 @@ def test_baselines_follow_their_thresholds():
 
 
 def test_a_no_answers_the_question_just_asked():
-    model = hand_model(0.999)
+    """A turn opens the trial, the robot asks about the likelier item, and "no" answers that question."""
+    from dialog.domain import parse_domain
+
+    # p_r < 1: with p_r = 1 a turn without yes or no (the first) would be impossible
+    text = (
+        HAND.replace("P_RC", "0.999").replace("p_r: 1.0", "p_r: 0.6").replace("words: [cup]}", "words: [cup, red]}", 1)
+    )
+    text = text.replace("words: [cup]}", "words: [cup, blue]}").replace(
+        "modalities:\n", "modalities:\n  language: {}\n"
+    )
+    model = compile_model(parse_domain(text))
     policy = solver_policy(compile_pomdp(model), "always-ask", {}, seed=0)
-    results = list(run_script(model, ["", "no"], policy))
-    assert results[0].action == Action("highlight", 0)  # ties go to the first item
-    assert results[1].belief.probs[1] == pytest.approx(0.999)
+    results = list(run_script(model, ["red", "no"], policy))
+    # unigram (eq. 4.5, α = 0.2, three words, two per item): p(red | a) = 1.2 / 2.6, p(red | b) = 0.2 / 2.6
+    assert results[0].belief.probs == pytest.approx([6 / 7, 1 / 7])
+    assert results[0].action == Action("highlight", 0)
+    # "no" to a question about a: Pr(no | a) = p_r (1 - p_rc), Pr(no | b) = p_r p_rc (eq. 7.7, 7.8); p_r cancels
+    assert results[1].belief.probs[1] == pytest.approx((0.999 / 7) / (0.999 / 7 + 6 * 0.001 / 7))
     assert results[1].action == Action("pick", 1)
 
 

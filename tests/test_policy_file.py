@@ -194,6 +194,8 @@ def test_deixis_solve_writes_a_policy_that_script_uses(tmp_path, capsys):
         "beliefs=150",
         "--option",
         "samples_per_item=16",
+        "--input",
+        "text",  # a script is a chat: solve for its sensors
     ]
     assert main(args) == 0
     printed = capsys.readouterr().out
@@ -204,6 +206,12 @@ def test_deixis_solve_writes_a_policy_that_script_uses(tmp_path, capsys):
     # the same file on another layout is refused with one line, no traceback
     assert main(["script", str(domain), "--policy", str(out), "cup"]) == 1
     assert "solved for layout 'wide', not 'near'" in capsys.readouterr().err
+    # and a policy solved for the thesis's streams (the default) is refused by a chat, naming the sensors
+    assert main([*args[:-2], "-o", str(tmp_path / "streams.json")]) == 0
+    capsys.readouterr()
+    streams = ["script", str(domain), "--layout", "wide", "--policy", str(tmp_path / "streams.json"), "cup"]
+    assert main(streams) == 1
+    assert "solved for sensors (streamed: " in capsys.readouterr().err
 
 
 def test_deixis_solve_refuses_an_online_solver(tmp_path, capsys):

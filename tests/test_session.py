@@ -213,15 +213,13 @@ class BadPolicy:
 
 
 def test_a_policy_returning_an_unknown_action_is_reported_and_the_robot_waits(tmp_path):
-    from dialog.session.setup import assemble_session, open_sources, source_context
+    from dialog.session.setup import assemble_session
 
     records = []
-    settings = SessionSettings("pvd", inputs=[timed_turns(tmp_path, "@0.05 the glass")], rate_hz=40)
-    session, _ = assemble_session(settings, [records.append])
+    settings = SessionSettings("pvd", inputs=[timed_turns(tmp_path, "@0.05 the glass")], rate_hz=40, timeout_s=1.0)
+    session = assemble_session(settings, [records.append]).session
     session.policy = BadPolicy()
-    session.sources = open_sources(settings, source_context(session, settings))
-    session.timeout_s = 1.0  # the trial times out, and the end of input ends the session
-    session.run()
+    session.run()  # the robot waits, so the trial times out, and the end of input ends the session
     errors = [r for r in records if r["event"] == "error" and r["source"] == "policy"]
     assert errors and "not an action of this model" in errors[0]["message"]
     # one wait (0.5 s) between calls, not a call every 25 ms tick

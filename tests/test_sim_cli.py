@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import json
-import threading
-import time
 from pathlib import Path
 
 import pytest
@@ -98,26 +96,20 @@ def test_bad_input_is_one_line_without_a_traceback(capsys, tmp_path, argv, messa
 
 
 def test_the_live_sim_source_asks_and_answers_on_the_session_clock():
+    """The source is polled in every step of the session: it gives what the person made by then."""
     model = compile_model(load_domain("fetch"), "unambiguous")
-    start = time.monotonic()
-    speed = 40.0  # simulated seconds per real second
-
-    def clock():
-        return (time.monotonic() - start) * speed
-
-    source = SimInput().open("5", SourceContext(model, clock))
+    source = SimInput().open("5", SourceContext(model, lambda: 0.0))
+    assert source.polled and source.delivers["*"].streamed
     got: list = []
-    stop = threading.Event()
-    thread = threading.Thread(target=source.run, args=(got.append, stop), daemon=True)
-    thread.start()
-    source.trial_started(1, clock())
-    time.sleep(3.0 / speed)
-    asked = clock()
-    source.robot_acted(Action("point", source.person.desired), "points", asked)
-    time.sleep(6.0 / speed)
-    stop.set()
-    thread.join(1.0)
-    assert not thread.is_alive()
+    source.trial_started(1, 0.0)
+    ticks = [k / 20 for k in range(20 * 9 + 1)]
+    asked = 3.0
+    for now in ticks:
+        if now == asked:
+            source.robot_acted(Action("point", source.person.desired), "points", asked)
+        made = source.poll(now)
+        assert all(o.time <= now for o in made)
+        got.extend(made)
     assert got and all(o.source == "sim" for o in got)
     times = [o.time for o in got]
     assert times == sorted(times)

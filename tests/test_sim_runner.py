@@ -41,19 +41,26 @@ def person(model, seed=0, **sections):
     return SimulatedPerson(model, SimulationConfig.model_validate(sections), np.random.default_rng(seed))
 
 
-def test_the_robot_starts_at_the_first_observation_and_time_adds_up(fetch):
-    """Time runs from the first word; the robot acts from the first thing it perceives (7.4)."""
+def test_the_robot_starts_at_the_first_evidence_and_time_adds_up(fetch):
+    """Time runs from the first word; the robot acts from the first thing it understands (7.4),
+    on the live loop's ticks."""
     wait, point = fetch.domain.actions.wait.duration_s, fetch.feedback["point"].duration_s
     policy = Scripted([Action("wait"), Action("point", 2), Action("wait"), Action("pick", 2)])
     runner = TrialRunner(fetch, compile_pomdp(fetch), policy, 30.0)
-    p = person(fetch, gesture={"p_point": 0.0}, speech={"word_error_rate": 0.0})
+    request = {"p_deictic_only": 0.0, "p_relational": 0.0}
+    p = person(fetch, gesture={"p_point": 0.0}, speech={"word_error_rate": 0.0}, request=request)
     result = runner.run(p, 2)
-    first_heard = 1 / 2.5 + 1.0  # the first word's end plus the recogniser's delay
-    question_end = first_heard + wait + point
-    # the answer: 0.5 s to start, one word at 2.5 words/s, 1 s to recognise; the robot, listening
-    # tick by tick from the question's end, hears it at the first tick after that
     tick = 1 / fetch.domain.rate_hz
-    heard = question_end + math.ceil((0.5 + 1 / 2.5 + 1.0) / tick - 1e-9) * tick
+
+    def on_tick(t):
+        return math.ceil(t / tick - 1e-9) * tick
+
+    # "hand me the" carries no evidence: the first item word (the 4th, at 2.5 words/s, then 1 s
+    # to recognise) opens the trial, at the tick that takes it in
+    addressed = on_tick(4 / 2.5 + 1.0)
+    question_end = addressed + wait + point
+    # the answer: 0.5 s to start, one word at 2.5 words/s, 1 s to recognise, heard at the next tick
+    heard = on_tick(question_end + 0.5 + 1 / 2.5 + 1.0)
     assert result.time_s == pytest.approx(heard + wait)
     assert result.questions == 1 and result.correct and not result.timed_out
     assert len(policy.times) == 4 and policy.times[2].question is not None

@@ -116,7 +116,8 @@ def test_a_request_moves_the_bars_and_the_robot_asks():
         assert decided.kind == "highlight" and decided.values[decided.label] == max(decided.values.values())
         assert app.map.asked == ("highlight", world.index(asked))
         rendered = app.decision.render().plain.splitlines()
-        assert rendered[0].startswith("▶ " + decided.label) and len(rendered) > 1
+        assert rendered[0] == "waiting for your answer"
+        assert rendered[1].startswith("▶ " + decided.label) and len(rendered) > 2
 
     drive(scenario)
 
@@ -527,3 +528,67 @@ def test_a_ray_ends_where_it_meets_the_table():
 def test_cycling_wraps_around_and_starts_over_from_an_unknown_choice():
     assert cycle(["a", "b", "c"], "c") == "a" and cycle(["a", "b"], "a") == "b"
     assert cycle(["a", "b"], "policy.json") == "a"
+
+
+# the TUI tells the truth ----------------------------------------------------------------
+def test_a_new_trial_clears_the_decision_panel_after_a_pick_and_after_ctrl_n():
+    async def scenario(pilot):
+        app = pilot.app
+        await ask_for_a_glass(pilot)
+        await say(pilot, "yes")
+        await until(pilot, lambda: "trial 2" in transcript(app), "the next trial")
+        assert app.decision.decided is None
+        assert app.decision.render().plain.startswith("trial 2: no decision yet")
+        assert "ended with pick(" in app.decision.render().plain
+        await say(pilot, "the marker")
+        await until(pilot, lambda: app.decision.decided is not None, "a question in trial 2")
+        await pilot.press("ctrl+n")
+        await until(pilot, lambda: "trial 3" in transcript(app), "the abandoned trial's successor")
+        assert app.decision.decided is None
+
+    drive(scenario)
+
+
+def test_transcript_lines_wrap_and_are_never_clipped_once_it_scrolls():
+    async def scenario(pilot):
+        app = pilot.app
+        for trial in range(2, 10):  # more than the panel holds: it scrolls
+            await say(pilot, "the duck")
+            await until(pilot, lambda t=trial: f"trial {t}" in transcript(app), f"trial {trial}")
+        log = app.transcript
+        assert log.max_scroll_y > 0
+        assert log.virtual_size.width <= log.scrollable_content_region.width
+        assert all(strip.cell_length <= log.scrollable_content_region.width for strip in log.lines)
+
+    drive(scenario)
+
+
+def test_long_item_names_are_shortened_with_an_ellipsis_and_stay_aligned(tmp_path):
+    domain = tmp_path / "long.yaml"
+    domain.write_text(
+        "name: long\nitems:\n"
+        "  - {id: a, name: an extraordinarily long item name indeed, words: [long]}\n"
+        "  - {id: b, name: 短い名前の品物です, words: [short]}\n"
+        "modalities:\n  language: {}\n"
+    )
+
+    async def scenario(pilot):
+        app = pilot.app
+        from rich.cells import cell_len
+
+        lines = app.beliefs.render().plain.splitlines()
+        assert "…" in lines[0] and "短い" in lines[1]
+        assert len({cell_len(line) for line in lines}) == 1  # the bars and numbers line up
+
+    drive(scenario, SessionSettings(str(domain)))
+
+
+def test_what_the_robot_did_not_understand_is_in_the_transcript():
+    async def scenario(pilot):
+        app = pilot.app
+        await say(pilot, "the banana")
+        await until(pilot, lambda: "moved nothing" in transcript(app), "the note")
+        assert "“the banana” moved nothing: no word the robot knows" in transcript(app)
+        assert app.decision.decided is None  # it opened no trial: the robot has nothing to act on
+
+    drive(scenario)

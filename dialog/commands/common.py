@@ -42,7 +42,8 @@ def load_model(args) -> DialogModel:
     )
 
 
-def load_policy(args, model: DialogModel):
+def load_policy(args, model: DialogModel, sensors=None):
+    """The policy of ``--policy`` and ``--seed``, planning for ``sensors`` (None: all streamed)."""
     from dialog.policy import resolve_policy
 
-    return resolve_policy(model, args.policy, seed=args.seed)
+    return resolve_policy(model, args.policy, seed=args.seed, sensors=sensors)

@@ -1,6 +1,8 @@
 """List every registered component: its kind, name, the plugin that provides it and its version.
 
-Kinds are modality, feedback, solver, input, transition and asr; a plugin that only
+Kinds are modality, feedback, solver, input, transition and asr; an input lists the
+observation kinds it makes and how it delivers them (streamed, or in turns: the robot
+plans with that, docs/model.md §5c). A plugin that only
 implements lifecycle hooks (session_started, step_completed) is listed as an
 ``observer`` named after the plugin. Plugins that failed to load are reported on
 standard error, by name, with the reason (see docs/plugins.md).
@@ -11,6 +13,7 @@ from __future__ import annotations
 import json
 import shutil
 
+from dialog.inputs import ANY_KIND
 from dialog.registry import Registry, default_registry
 
 NAME = "plugins"
@@ -21,17 +24,33 @@ def add_arguments(parser) -> None:
     parser.add_argument("--json", action="store_true", help="print a JSON array of components")
 
 
-def rows(registry: Registry) -> list[dict[str, str]]:
-    found = [
-        {
+def delivers(component) -> dict[str, str]:
+    """An input's declared kinds and how it delivers each ("*": every kind it makes)."""
+    return {kind: str(how) for kind, how in getattr(component.obj, "delivers", {}).items()}
+
+
+def describe(component) -> str:
+    text = str(getattr(component.obj, "description", "") or "")
+    if component.kind != "input":
+        return text
+    ways = delivers(component)
+    listed = ", ".join(f"{'every kind' if k == ANY_KIND else k} {how}" for k, how in ways.items()) or "nothing declared"
+    return f"{text} [{listed}]"
+
+
+def rows(registry: Registry) -> list[dict]:
+    found: list[dict] = []
+    for c in sorted(registry.components.values(), key=lambda c: (c.kind, c.name)):
+        row: dict = {
             "kind": c.kind,
             "name": c.name,
             "plugin": c.plugin,
             "version": c.version,
-            "description": str(getattr(c.obj, "description", "") or ""),
+            "description": describe(c),
         }
-        for c in sorted(registry.components.values(), key=lambda c: (c.kind, c.name))
-    ]
+        if c.kind == "input":
+            row["delivers"] = delivers(c)
+        found.append(row)
     for plugin, hooks in sorted(registry.observers().items()):
         if plugin in registry.disabled:
             continue
@@ -51,7 +70,7 @@ def rows(registry: Registry) -> list[dict[str, str]]:
 COLUMNS = ("kind", "name", "plugin", "version", "description")
 
 
-def print_table(listed: list[dict[str, str]], width: int) -> None:
+def print_table(listed: list[dict], width: int) -> None:
     """One line per component; the description is cut to the terminal (``--json`` has it whole)."""
     widths = [max(len(column), *(len(r[column]) for r in listed)) for column in COLUMNS[:-1]]
     room = max(width - sum(widths) - 2 * len(widths) - 1, 12)

@@ -3,6 +3,9 @@
 Without ``--headless`` the session opens in the TUI; ``--headless`` reads text turns
 from standard input (``--input text``, the default) and prints what happens;
 ``--json`` prints one JSON event per line instead (the same events as ``--log``).
+The robot plans with the sensors its inputs have: in a chat it answers every turn; with
+``--input sim`` it plans as the thesis's robots did. An interactive session never times
+out; piped or file input ends once its last turn has been answered.
 """
 
 from __future__ import annotations
@@ -10,7 +13,25 @@ from __future__ import annotations
 from dialog.commands.common import add_model_arguments, add_policy_arguments
 from dialog.errors import UserError
 from dialog.model import parse_list_option
-from dialog.session.setup import SessionSettings
+from dialog.session.setup import DEFAULT, SessionSettings
+
+
+def timeout_option(text: str) -> float | None | str:
+    """``--trial-timeout``: a positive number of seconds, ``none``, or ``default`` (its default)."""
+    if text.strip().lower() == "none":
+        return None
+    if text == DEFAULT:
+        return DEFAULT
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not 0 < value < float("inf"):
+        import argparse
+
+        raise argparse.ArgumentTypeError(f"expected a positive number of seconds or 'none', not {text!r}")
+    return value
+
 
 NAME = "run"
 HELP = "run a live session (the TUI, or --headless)"
@@ -36,6 +57,14 @@ def add_arguments(parser, default_domain: str | None = None, headless: bool = Tr
     parser.add_argument("--log", metavar="FILE", help="append every event to this JSONL file")
     parser.add_argument("--trials", type=int, metavar="N", help="end the session after N trials")
     parser.add_argument("--rate", type=float, metavar="HZ", help="steps per second (default: the domain's rate_hz)")
+    parser.add_argument(
+        "--trial-timeout",
+        type=timeout_option,
+        default=DEFAULT,
+        metavar="SECONDS|none",
+        help="a trial with no pick after this long times out (default: none; with --input sim, "
+        "the domain's simulation.timeout_s, 30 s as in the thesis's studies)",
+    )
     if headless:
         parser.add_argument(
             "--headless", action="store_true", help="no TUI: read text turns from stdin and print events"
@@ -60,6 +89,7 @@ def settings_from(args) -> SessionSettings:
         inputs=args.inputs or ["text"],
         rate_hz=args.rate,
         trials=args.trials,
+        timeout_s=args.trial_timeout,
         options={"asr": args.asr, "vosk_model": args.vosk_model},
     )
 
@@ -77,11 +107,11 @@ def run_headless(settings: SessionSettings, log: str | None = None, json_lines: 
     import sys
 
     from dialog.session.console import HeadlessPrinter, JsonPrinter
-    from dialog.session.setup import assemble_session, open_sources, source_context
+    from dialog.session.setup import assemble_session
 
-    session, writer = assemble_session(settings, [JsonPrinter() if json_lines else HeadlessPrinter()], log)
+    assembled = assemble_session(settings, [JsonPrinter() if json_lines else HeadlessPrinter()], log)
+    session, writer = assembled.session, assembled.writer
     try:
-        session.sources = open_sources(settings, source_context(session, settings))
         session.run()
     finally:
         if writer:

@@ -15,6 +15,7 @@ from rich.console import Console
 from dialog.commands.common import add_model_arguments, add_policy_arguments, load_model, load_policy
 from dialog.errors import UserError
 from dialog.script import run_script
+from dialog.sensors import Sensors
 
 NAME = "script"
 HELP = "run scripted chat turns and print the belief after each"
@@ -31,10 +32,11 @@ def run(args) -> int:
     if not args.turns:
         raise UserError('give one or more turns, e.g.: deixis script pvd "the glass" "no"')
     model = load_model(args)
-    policy = load_policy(args, model)
+    sensors = Sensors.chat(model)  # a script is a chat: the robot plans for turns
+    policy = load_policy(args, model, sensors)
     console = Console(highlight=False)
     status = 0
-    for result in run_script(model, args.turns, policy):
+    for result in run_script(model, args.turns, policy, sensors):
         if result.error:
             status = 1
         if args.json:
@@ -49,6 +51,8 @@ def run(args) -> int:
                 obj["error"] = result.error
             if result.plugin_errors:
                 obj["plugin_errors"] = [str(e) for e in result.plugin_errors]
+            if result.no_evidence:
+                obj["no_evidence"] = [{"input": typed, "reason": why} for typed, why in result.no_evidence]
             print(json.dumps(obj), flush=True)
             continue
         console.print(f"[bold]> {result.turn}[/bold]")
@@ -57,9 +61,12 @@ def run(args) -> int:
         if result.error:
             console.print(f"  [red]error:[/red] {result.error}")
             continue
+        for typed, why in result.no_evidence:
+            console.print(f"  [yellow]no evidence:[/yellow] {typed!r}: {why}")
+        width = max(16, *(len(i) for i in model.item_ids))
         for item_id, p in result.belief.top(len(model.item_ids)):
             bar = "█" * round(p * 30)
-            console.print(f"  {item_id:<16} {p:6.1%} {bar}")
+            console.print(f"  {item_id:<{width}} {p:6.1%} {bar}")
         if result.action is not None:
             console.print(f"  [cyan]robot:[/cyan] {result.action.label(model.item_ids)} — {result.carried_out}")
     return status

@@ -19,6 +19,7 @@ from dialog.errors import UserError
 from dialog.model import DialogModel
 from dialog.policy_file import write_policy_file
 from dialog.pomdp import compile_pomdp
+from dialog.session.setup import declared_sensors
 from dialog.solver import solver_policy
 
 NAME = "solve"
@@ -30,6 +31,14 @@ def add_arguments(parser) -> None:
     parser.add_argument("--solver", default="perseus", metavar="NAME", help="an offline solver (default perseus)")
     parser.add_argument("-o", "--output", required=True, metavar="FILE", help="the policy file to write (.json)")
     parser.add_argument("--seed", type=int, default=0, help="random seed of the solver (default 0)")
+    parser.add_argument(
+        "--input",
+        action="append",
+        metavar="SOURCE",
+        dest="inputs",
+        help="the inputs the policy will run with, as for deixis run: it plans for their sensors "
+        "(default sim: every modality streamed, the thesis's lab; text: a chat)",
+    )
     parser.add_argument(
         "--option",
         action="append",
@@ -52,7 +61,8 @@ def solver_options(model: DialogModel, solver: str, pairs: list[str]) -> dict:
 
 def run(args) -> int:
     model = load_model(args)
-    pomdp = compile_pomdp(model)
+    sensors = declared_sensors(model, args.inputs or ["sim"])
+    pomdp = compile_pomdp(model, sensors)
     options = solver_options(model, args.solver, args.option)
     start = time.perf_counter()
     policy = solver_policy(pomdp, args.solver, options, args.seed)
@@ -60,7 +70,7 @@ def run(args) -> int:
     if not hasattr(policy, "to_payload"):
         raise UserError(f"solver {args.solver!r} decides online and has nothing to write; use --policy {args.solver}")
     config = model.registry.get("solver", args.solver).Config.model_validate(options)
-    write_policy_file(args.output, model, args.solver, config.model_dump(), policy)
+    write_policy_file(args.output, model, args.solver, config.model_dump(), policy, sensors)
     decision = policy.decide(Belief.uniform(model.item_ids), StepContext())
     feedback = ", ".join(model.feedback_kinds) or "none"
     stats = ", ".join(

@@ -45,6 +45,10 @@ class HeadlessPrinter:
             self._show_belief = False
         elif kind == "action" and record["action"]["kind"] != "wait":
             self.console.print(f"[dim]{t:7.2f}s[/dim] [cyan]robot {record['text']}[/cyan]")
+        elif kind == "no_evidence":
+            self.console.print(
+                f"[dim]{t:7.2f}s[/dim] [yellow]moved nothing[/yellow] {_describe(record['observation'])}: {record['reason']}"
+            )
         elif kind == "trial" and record["status"] != "started":
             outcome = f"picked {record['item']}" if record["status"] == "picked" else "timed out"
             self.console.print(

@@ -1,36 +1,45 @@
 """The session loop: at the domain's rate, gather what every source produced, make one
-time update and one measurement update, ask the policy, and carry out its action.
+time update and one measurement update, and let the robot decide when the rules of a
+turn (``dialog.turns``) say it may.
 
 Sources run in threads of their own and hand observations over through a queue, so a
-slow source never stalls a step. A trial's interaction begins with its first
-observation (the thesis timed trials from the first word, 7.4); from then on the robot
-decides at its decision epochs, as the POMDP's actions last: a ``wait`` holds for the
-domain's ``actions.wait.duration_s``, a question for its ``duration_s`` and then its
-``answer_wait_s`` of listening, cut short by a spoken yes or no; a pick ends the trial and the
-next one starts; a trial with no pick after ``timeout_s`` (30 s, thesis 7.4.3) times
-out. The session ends after ``trials`` trials, or once every source has reached the
-end of its input and the trial under way is decided or timed out.
+slow source never stalls a step; a source that can be polled (the simulated person) is
+asked in the step instead, so that its observations land in the step they belong to. The
+robot plans with the sensors its sources have (``dialog.sensors``): in a chat it waits for
+the person's turns, with a streaming source it decides at its decision epochs.
+
+A trial's interaction begins with its first observation; a pick ends the trial once it is
+carried out and the next one starts; a trial times out only if the session has a
+``timeout_s`` (the studies' 30 s; an interactive session has none). The session ends
+after ``trials`` trials, or once every source has reached the end of its input and the
+robot has acted on everything it heard.
 
 Every event goes to the listeners (the log, ``--json``, the headless printer, the TUI);
-a listener or plugin that raises is reported and dropped, and the session goes on.
+a listener or plugin that raises is reported and dropped, and the session goes on. A
+listener marked ``essential`` (the log) that fails stops the session instead
+(``end_reason`` says why), and a dropped listener is also reported on standard error, so
+that no printer is ever lost silently.
 """
 
 from __future__ import annotations
 
 import queue
+import sys
 import threading
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from dialog.acting import carry_out, check_action
-from dialog.actions import PICK, WAIT, Action
+from dialog.actions import PICK
+from dialog.evidence import no_evidence_reason
 from dialog.filter import BeliefFilter
 from dialog.inputs import RunningSource
 from dialog.model import DialogModel
-from dialog.observation import Observation, answered
+from dialog.observation import Observation
+from dialog.sensors import Sensors
 from dialog.session.events import event
+from dialog.turns import Floor, TurnRules, decide_and_act
 
 Listener = Callable[[dict[str, Any]], None]
 
@@ -61,30 +70,35 @@ class Session:
         *,
         rate_hz: float | None = None,
         trials: int | None = None,
-        timeout_s: float = 30.0,
+        timeout_s: float | None = None,
         clock: Callable[[], float] | None = None,
         settings: dict[str, Any] | None = None,
+        sensors: Sensors | None = None,
     ):
         self.model, self.policy, self.sources = model, policy, list(sources)
         self.listeners = list(listeners)
         self.rate_hz = rate_hz or model.domain.rate_hz
-        self.trials, self.timeout_s = trials, timeout_s
+        self.trials = trials
+        self.sensors = sensors or Sensors.of(model, [s.delivers for s in self.sources])
+        self.rules = TurnRules.of(model, self.sensors, timeout_s)
         self._t0 = time.monotonic()
         self.clock = clock or (lambda: time.monotonic() - self._t0)
         self.settings = settings or {}
-        self.filter = BeliefFilter(model)
+        self.filter = BeliefFilter(model, sensors=self.sensors)
         self.inbox: queue.SimpleQueue[Observation] = queue.SimpleQueue()
         self.stop_event = threading.Event()
         self.stats = LoopStats()
         self.trial = 0
-        self.trial_start = 0.0
-        self.trial_observed = False
-        self.busy_until = 0.0
+        self.floor = Floor(self.rules, 0.0)
         self.trials_done = 0
         self._threads: list[threading.Thread] = []
         self._new_trial = threading.Event()
-        self.listening_after: float | None = None  # when the question ended, while its answer is awaited
+        self._turn_offered = True
         self.end_reason = "stopped"
+
+    @property
+    def timeout_s(self) -> float | None:
+        return self.rules.timeout_s
 
     def request_new_trial(self) -> None:
         """Abandon the trial under way at the next step and start a new one (thread-safe)."""
@@ -99,16 +113,17 @@ class Session:
         for listener in list(self.listeners):
             try:
                 listener(record)
-            except Exception as exc:  # a broken listener must not end the session
+            except Exception as exc:  # a broken listener must not end the session, unless it is the log
                 self.listeners.remove(listener)
-                self.emit(
-                    event(
-                        "error",
-                        source=getattr(listener, "__name__", repr(listener)),
-                        message=f"listener raised {exc!r}; removed",
-                        t=self.clock(),
-                    )
-                )
+                name = getattr(listener, "__name__", repr(listener))
+                if getattr(listener, "essential", False):
+                    self.end_reason = f"{name} failed: {exc}"
+                    self.stop_event.set()
+                    message = f"{exc}; the session stops"
+                else:
+                    message = f"listener raised {exc!r}; removed"
+                print(f"deixis: {name}: {message}", file=sys.stderr)
+                self.emit(event("error", source=name, message=message, t=round(self.clock(), 6)))
 
     def error(self, source: str, message: str) -> None:
         self.emit(event("error", source=source, message=message, t=round(self.clock(), 6)))
@@ -122,6 +137,8 @@ class Session:
 
     def _start_sources(self) -> None:
         for source in self.sources:
+            if source.polled:
+                continue
             thread = threading.Thread(
                 target=self._run_source, args=(source,), name=f"source-{source.name}", daemon=True
             )
@@ -129,7 +146,7 @@ class Session:
             self._threads.append(thread)
 
     def _sources_done(self) -> bool:
-        return all(not t.is_alive() for t in self._threads)
+        return not any(s.polled for s in self.sources) and all(not t.is_alive() for t in self._threads)
 
     def _tell_sources(self, method: str, *args: Any) -> None:
         for source in self.sources:
@@ -141,14 +158,15 @@ class Session:
     # trials ---------------------------------------------------------------------
     def _start_trial(self, now: float) -> None:
         self.trial += 1
-        self.trial_start, self.trial_observed, self.busy_until = now, False, now
-        self.listening_after = None
+        self.floor = Floor(self.rules, now)
         self.filter.reset()
         self.emit(event("trial", trial=self.trial, status="started", t=round(now, 6)))
         self._tell_sources("trial_started", self.trial, now)
+        self._turn_offered = False
 
     def _end_trial(self, now: float, status: str, item: int | None) -> None:
         ids = self.model.item_ids
+        began = self.floor.addressed_at if self.floor.addressed_at is not None else self.floor.started
         self.emit(
             event(
                 "trial",
@@ -156,14 +174,20 @@ class Session:
                 status=status,
                 item=None if item is None else ids[item],
                 t=round(now, 6),
-                duration_s=round(now - self.trial_start, 6),
+                duration_s=round(now - began, 6),
             )
         )
         self.trials_done += 1
 
     # one step -------------------------------------------------------------------
-    def _drain(self) -> list[Observation]:
+    def _gather(self, now: float) -> list[Observation]:
         observations = []
+        for source in self.sources:
+            if source.polled:
+                try:
+                    observations.extend(source.poll(now))
+                except Exception as exc:
+                    self.error(source.name or type(source).__name__, f"poll raised {exc!r}")
         while True:
             try:
                 observations.append(self.inbox.get_nowait())
@@ -176,79 +200,59 @@ class Session:
             self._new_trial.clear()
             self._end_trial(now, "abandoned", None)
             self._start_trial(now)
-        observations = self._drain()
+        observations = self._gather(now)
         self.stats.steps += 1
         step = self.stats.steps
         for obs in observations:
             self.emit(event("observation", step=step, t=round(now, 6), observation=obs.to_json()))
-        if observations and not self.trial_observed:
-            self.trial_observed, self.trial_start = True, now
+        context = self.filter.context(now)
         result = self.filter.step(observations, now)
         for err in result.errors:
             self.error(err.source, err.message)
         for obs in result.ignored:
             self.error(obs.source or "input", f"no modality reads observations of kind {obs.kind!r}; ignored")
+        for obs in result.uninformative:
+            reason = no_evidence_reason(obs, self.model.world, context)
+            self.emit(event("no_evidence", step=step, t=round(now, 6), observation=obs.to_json(), reason=reason))
         self.emit(event("belief", step=step, trial=self.trial, t=round(now, 6), belief=result.belief.as_dict()))
         record = {"step": step, "time": now, "belief": result.belief, "observations": observations, "action": None}
-        trial = self.trial
-        if self.listening_after is not None and answered(observations, self.model.world):
-            # the answer came (even while the question was still being asked): decide once it is over
-            self.busy_until, self.listening_after = max(now, self.listening_after), None
-        if self.trial_observed and now >= self.busy_until:  # the robot acts once addressed
+        self.floor.heard(result.evidence, now, self.model.world)
+        if self.floor.may_decide(now):
             record["action"] = self._decide(now, step)
-        if self.trial == trial and self.trial_observed and now - self.trial_start >= self.timeout_s:
-            self._end_trial(now, "timeout", None)
+        elif observations and not result.evidence:  # nothing understood: the person goes on
+            self._turn_offered = False
+        if not self._turn_offered and self.floor.picked is None and now >= self.floor.action_end:
+            self._turn_offered = True
+            self._tell_sources("person_turn", now)
+        ended = self.floor.ended(now)
+        if ended:
+            self._end_trial(now, ended, self.floor.picked)
             self._next_trial_or_stop(now)
         for failure in self.model.registry.notify("step_completed", session=self, step=record):
             self.error(failure.plugin, failure.message)
 
-    def _decide(self, now: float, step: int) -> Action:
-        started = time.perf_counter()
-        try:
-            decision = self.policy.decide(self.filter.belief, self.filter.context(now))
-            check_action(self.model, decision.action)
-        except Exception as exc:  # a policy's bug: report it and wait (one wait, not every tick)
-            self.error("policy", f"{exc!r}; waiting")
-            self._perform(Action(WAIT), now)
-            return Action(WAIT)
-        elapsed = time.perf_counter() - started
-        self.stats.decision_s.append(elapsed)
-        action = decision.action
-        text = self._perform(action, now)
-        values = None if decision.values is None else {k: round(v, 6) for k, v in decision.values.items()}
+    def _decide(self, now: float, step: int):
+        act = decide_and_act(self.model, self.filter, self.policy, self.floor, now, perform=True)
+        for source, message in act.errors:
+            self.error(source, message)
+        self.stats.decision_s.append(act.decision_s)
+        values = None if act.values is None else {k: round(v, 6) for k, v in act.values.items()}
         self.emit(
             event(
                 "action",
                 step=step,
                 trial=self.trial,
                 t=round(now, 6),
-                action=action.to_json(self.model.item_ids),
-                text=text,
+                action=act.action.to_json(self.model.item_ids),
+                text=act.text,
                 values=values,
-                decision_ms=round(elapsed * 1000, 4),
+                decision_ms=round(act.decision_s * 1000, 4),
+                waiting_for=self.floor.waiting_for(),
             )
         )
-        if action.kind == PICK:
-            self._end_trial(now, "picked", action.item)
-            self._next_trial_or_stop(now)
-        return action
-
-    def _perform(self, action: Action, now: float) -> str:
-        """Carry out an action (``dialog.acting``) and time it; return its line of text."""
-        if action.kind == WAIT:
-            self.busy_until = now + self.model.domain.actions.wait.duration_s
-            return carry_out(self.model, self.filter, action, now)
-        try:
-            text = carry_out(self.model, self.filter, action, now, perform=True)
-        except Exception as exc:  # the feedback plugin failed: the question stays a line of text
-            self.error(action.kind, f"perform raised {exc!r}")
-            text = carry_out(self.model, self.filter, action, now)
-        if action.is_question:
-            feedback = self.model.feedback[action.kind]
-            self.listening_after = now + feedback.duration_s
-            self.busy_until = self.listening_after + feedback.answer_wait_s
-        self._tell_sources("robot_acted", action, text, now)
-        return text
+        self._turn_offered = act.action.kind == PICK  # a pick's trial ends; the next trial offers the turn
+        self._tell_sources("robot_acted", act.action, act.text, now)
+        return act.action
 
     def _next_trial_or_stop(self, now: float) -> None:
         if self.trials is not None and self.trials_done >= self.trials:
@@ -256,6 +260,12 @@ class Session:
             self.stop_event.set()
             return
         self._start_trial(now)
+
+    def _input_over(self, now: float) -> bool:
+        """Every source has ended and the robot has acted on all it heard."""
+        if not self._sources_done() or not self.inbox.empty():
+            return False
+        return not self.floor.addressed or (self.floor.picked is None and self.floor.responded(now))
 
     # the loop -------------------------------------------------------------------
     def run(self) -> LoopStats:
@@ -275,10 +285,9 @@ class Session:
                 self.stats.busy_s += time.perf_counter() - began
                 self.stats.elapsed_s = self.clock()
                 if self.stop_event.is_set():
-                    reason = self.end_reason
                     break
-                if self._sources_done() and self.inbox.empty() and not self.trial_observed:
-                    reason = "end of input"
+                if self._input_over(now):
+                    reason = self.end_reason = "end of input"
                     break
                 next_tick += period
                 delay = next_tick - self.clock()
@@ -287,8 +296,10 @@ class Session:
                 else:
                     next_tick = self.clock()  # fell behind: do not try to catch up in a burst
         except KeyboardInterrupt:
-            reason = "interrupted"
+            reason = self.end_reason = "interrupted"
         finally:
+            if self.stop_event.is_set() and reason == "stopped":
+                reason = self.end_reason
             self.stop_event.set()
             self.stats.elapsed_s = self.clock()
             self.emit(

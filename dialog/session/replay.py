@@ -15,13 +15,13 @@ from typing import Any
 
 import numpy as np
 
-from dialog.acting import carry_out
 from dialog.actions import Action
 from dialog.errors import UserError
 from dialog.filter import BeliefFilter
 from dialog.observation import Observation
 from dialog.session.log import LogProblem, read_log
-from dialog.session.setup import model_from_record
+from dialog.session.setup import model_from_record, record_sensors
+from dialog.turns import decide_and_act
 
 TOLERANCE = 1e-9
 
@@ -44,7 +44,7 @@ def replay(path: str) -> ReplayResult:
     if not events or events[0]["event"] != "session":
         raise UserError(f"{path}: not a session log (the first event must be 'session')")
     model, policy = model_from_record(events[0])
-    filt = BeliefFilter(model)
+    filt = BeliefFilter(model, sensors=record_sensors(events[0], model))
     pending: dict[int, list[Observation]] = {}
     for number, record in enumerate(events[1:], start=2):
         try:
@@ -90,15 +90,16 @@ def _replay_event(
             result.mismatch = f"step {record['step']} (t={record['t']:.3f}s): belief differs: {difference}"
             return True
     elif kind == "action":
-        decision = policy.decide(filt.belief, filt.context(record["t"]))
         logged = Action.from_json(record["action"], model.item_ids)
+        recomputed = decide_and_act(
+            model, filt, policy, None, record["t"]
+        ).action  # a pick's trial events reset the filter
         result.decisions += 1
-        if decision.action != logged:
+        if recomputed != logged:
             ids = model.item_ids
             result.mismatch = (
                 f"step {record['step']} (t={record['t']:.3f}s): action differs: "
-                f"logged {logged.label(ids)}, recomputed {decision.action.label(ids)}"
+                f"logged {logged.label(ids)}, recomputed {recomputed.label(ids)}"
             )
             return True
-        carry_out(model, filt, logged, record["t"])  # a pick's trial events reset the filter
     return False

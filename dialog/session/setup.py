@@ -1,25 +1,34 @@
 """Build a live session from command-line settings, and rebuild its model for replay.
 
-The ``session`` event records everything needed to rebuild the same model and policy:
-the domain's full text (so a replay does not depend on the file still being there),
-the layout, the feedback and modality choices, the policy spec and the seed.
+The model is compiled, the input sources are opened, and the policy is made for the
+sensors those sources have (``dialog.sensors``): a chat plans for turns, a simulated
+person for the thesis's streams. The ``session`` event records everything needed to
+rebuild the same model and policy: the domain's full text (so a replay does not depend
+on the file still being there), the layout, the feedback and modality choices, the
+sensors, the policy spec and the seed.
 """
 
 from __future__ import annotations
 
+import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from dialog.domain import load_domain, parse_domain
 from dialog.domain.load import resolve_shipped
-from dialog.errors import UserError
-from dialog.inputs import RunningSource, SourceContext, split_spec
+from dialog.errors import UserError, user_errors
+from dialog.inputs import InputError, RunningSource, SourceContext, split_spec
 from dialog.model import DialogModel, compile_model
 from dialog.policy import resolve_policy
+from dialog.sensors import Sensors
 from dialog.session.events import FORMAT, VERSION
 from dialog.session.log import LogWriter
 from dialog.session.loop import Session
+from dialog.sim.config import SimulationConfig
+
+DEFAULT: Literal["default"] = "default"
 
 
 @dataclass
@@ -33,8 +42,19 @@ class SessionSettings:
     inputs: list[str] = field(default_factory=lambda: ["text"])
     rate_hz: float | None = None
     trials: int | None = None
-    timeout_s: float = 30.0
+    # a trial with no pick after this long times out; None: never (an interactive session);
+    # DEFAULT: the simulation section's timeout_s (30 s, the studies') with a ``sim`` input, else never
+    timeout_s: float | None | Literal["default"] = DEFAULT
     options: dict[str, Any] = field(default_factory=dict)  # asr, vosk_model, ...
+
+
+def trial_timeout(settings: SessionSettings, model: DialogModel) -> float | None:
+    """The session's trial timeout in seconds, or None for none (see ``SessionSettings``)."""
+    if settings.timeout_s != DEFAULT:
+        return settings.timeout_s  # type: ignore[return-value]
+    if any(split_spec(spec)[0] == "sim" for spec in settings.inputs):
+        return SimulationConfig.model_validate(model.domain.simulation).timeout_s
+    return None
 
 
 def domain_path(spec: str) -> Path:
@@ -48,7 +68,9 @@ def build_model(settings: SessionSettings) -> tuple[DialogModel, str]:
     return compile_model(domain, settings.layout, settings.feedback, modalities=settings.modalities), text
 
 
-def session_record(settings: SessionSettings, model: DialogModel, domain_text: str) -> dict[str, Any]:
+def session_record(
+    settings: SessionSettings, model: DialogModel, domain_text: str, sensors: Sensors, inputs: list[str]
+) -> dict[str, Any]:
     return {
         "format": FORMAT,
         "version": VERSION,
@@ -61,8 +83,9 @@ def session_record(settings: SessionSettings, model: DialogModel, domain_text: s
         "policy": settings.policy or model.domain.policy.name,
         "seed": settings.seed,
         "rate_hz": settings.rate_hz or model.domain.rate_hz,
-        "timeout_s": settings.timeout_s,
-        "inputs": settings.inputs,
+        "timeout_s": trial_timeout(settings, model),
+        "inputs": inputs,
+        "sensors": sensors.to_json(),
     }
 
 
@@ -72,47 +95,93 @@ def open_source(spec: str, context: SourceContext) -> RunningSource:
     name, argument = split_spec(spec)
     if not registry.has("input", name):
         raise UserError(f"unknown input {name!r} (known: {', '.join(registry.names('input'))})")
-    source = registry.get("input", name).open(argument, context)
+    plugin = registry.get("input", name)
+    try:
+        source = plugin.open(argument, context)
+    except (UserError,) + user_errors():  # concatenated, not unpacked: mypy rejects a starred tuple here
+        raise
+    except Exception as exc:  # a plugin's bug: named, as every plugin failure is
+        raise InputError(f"input {spec!r} failed to open: {exc!r}") from None
     source.name = source.name or spec
+    if not source.delivers:
+        source.delivers = plugin.delivers
     return source
 
 
-def open_sources(settings: SessionSettings, context: SourceContext) -> list[RunningSource]:
-    return [open_source(spec, context) for spec in settings.inputs]
+def declared_sensors(model: DialogModel, inputs: list[str]) -> Sensors:
+    """The sensors a session with these input specs would have, from the sources' declarations."""
+    registry = model.registry
+    for spec in inputs:
+        if not registry.has("input", split_spec(spec)[0]):
+            raise UserError(f"unknown input {split_spec(spec)[0]!r} (known: {', '.join(registry.names('input'))})")
+    return Sensors.of(model, [registry.get("input", split_spec(spec)[0]).delivers for spec in inputs])
+
+
+@dataclass
+class Assembled:
+    """A session ready to run, its log writer (close it when the session ends) and the
+    inputs that could not start (``keep_going``), by spec, with the reason."""
+
+    session: Session
+    writer: LogWriter | None
+    failed: dict[str, str]
 
 
 def assemble_session(
-    settings: SessionSettings, listeners: list, log: str | None = None
-) -> tuple[Session, LogWriter | None]:
-    """The model, the policy and the session for ``settings``, with its sources still to open.
+    settings: SessionSettings,
+    listeners: list,
+    log: str | None = None,
+    *,
+    text_lines=None,
+    report: Callable[[str], None] | None = None,
+    keep_going: bool = False,
+) -> Assembled:
+    """The model, the sources, the policy for their sensors, and the session for ``settings``.
 
-    With ``log``, a ``LogWriter`` is the first listener (close it when the session ends).
+    With ``log``, a ``LogWriter`` is the first listener. ``text_lines`` feeds the ``text``
+    source (the TUI's chat box); ``report`` is told about bad input a source meets (by
+    default it becomes an ``error`` event). With ``keep_going`` an input that cannot start
+    is left out with its reason; otherwise its ``UserError`` propagates.
     """
     model, text = build_model(settings)
-    policy = resolve_policy(model, settings.policy, seed=settings.seed)
+    started = time.monotonic()
+    holder: list[Session] = []
+
+    def clock() -> float:
+        return time.monotonic() - started
+
+    def reported(message: str) -> None:
+        if holder:
+            holder[0].error("text", message)
+
+    context = SourceContext(model, clock, settings.options, text_lines=text_lines, report=report or reported)
+    sources, opened, failed = [], [], {}
+    for spec in settings.inputs:
+        try:
+            sources.append(open_source(spec, context))
+        except (UserError,) + user_errors() as exc:
+            if not keep_going:
+                raise
+            failed[spec] = str(exc)
+        else:
+            opened.append(spec)
+    sensors = Sensors.of(model, [source.delivers for source in sources])
+    policy = resolve_policy(model, settings.policy, seed=settings.seed, sensors=sensors)
     writer = LogWriter(log) if log else None
     session = Session(
         model,
         policy,
-        [],
+        sources,
         [writer, *listeners] if writer else list(listeners),
         rate_hz=settings.rate_hz,
         trials=settings.trials,
-        timeout_s=settings.timeout_s,
-        settings=session_record(settings, model, text),
+        timeout_s=trial_timeout(settings, model),
+        clock=clock,
+        settings=session_record(settings, model, text, sensors, opened),
+        sensors=sensors,
     )
-    return session, writer
-
-
-def source_context(session: Session, settings: SessionSettings, text_lines=None, report=None) -> SourceContext:
-    """What the session's sources may use; bad input they meet becomes an ``error`` event."""
-    return SourceContext(
-        session.model,
-        session.clock,
-        settings.options,
-        text_lines=text_lines,
-        report=report or (lambda message: session.error("text", message)),
-    )
+    holder.append(session)
+    return Assembled(session, writer, failed)
 
 
 def model_from_record(record: dict[str, Any]) -> tuple[DialogModel, Any]:
@@ -123,5 +192,15 @@ def model_from_record(record: dict[str, Any]) -> tuple[DialogModel, Any]:
         )
     domain = parse_domain(record["domain_text"], record.get("domain_file", "<logged domain>"))
     model = compile_model(domain, record["layout"], record["feedback"], modalities=record["modalities"])
-    policy = resolve_policy(model, record["policy"], seed=record["seed"])
+    policy = resolve_policy(model, record["policy"], seed=record["seed"], sensors=record_sensors(record, model))
     return model, policy
+
+
+def record_sensors(record: dict[str, Any], model: DialogModel) -> Sensors:
+    """The sensors a logged session planned for (logs made before sensors: all streamed)."""
+    if "sensors" not in record:
+        return Sensors.streaming(model)
+    try:
+        return Sensors.with_modes(model, record["sensors"])
+    except (TypeError, ValueError, AttributeError) as exc:
+        raise UserError(f"the session's sensors are malformed: {exc}") from None

@@ -57,7 +57,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from dialog import hookimpl
 from dialog.context import BatchContext, StepContext
-from dialog.modality import ChatCommand, CompileContext, CompiledModality, Modality
+from dialog.modality import ChatCommand, CompileContext, CompiledModality, Modality, Outcomes
 from dialog.observation import Observation
 from dialog.world import World
 
@@ -102,7 +102,15 @@ def nod(direction: str, time: float = 0.0, source: str = "") -> Observation:
 
 
 class CompiledNod(CompiledModality):
-    """The model above, bound to one world and its feedback kinds."""
+    """The model above, bound to one world and its feedback kinds.
+
+    A nod is an answer: in a chat, where nods come only inside the person's turns, the
+    robot expects one in the reply to its question and at no other step
+    (``answers_questions``), and plans with the exact chances of a nod, a shake or none
+    (``discrete_outcomes``).
+    """
+
+    answers_questions = True
 
     def __init__(self, config: NodConfig, context: CompileContext):
         self.config, self.world = config, context.world
@@ -150,8 +158,8 @@ class CompiledNod(CompiledModality):
             return [nod("no")]
         return []
 
-    def sample_likelihoods(self, items: np.ndarray, batch: BatchContext, rng: np.random.Generator) -> np.ndarray:
-        """The planners' batch sampler: ``sample`` then ``likelihood`` for every row at once."""
+    def _batch_outcomes(self, batch: BatchContext) -> np.ndarray:
+        """(m, 3, n): the rows of no gesture, a nod and a shake, per context row of ``batch``."""
         c = self.config
         # batch.kind == -1 (no question) picks the appended last entry, the unprompted slot
         slots = np.array([self.slot.get(k, self.unprompted) for k in batch.kinds] + [self.unprompted])
@@ -161,11 +169,20 @@ class CompiledNod(CompiledModality):
         pending = s != self.unprompted
         p_nod = self.table[s, np.where(pending, batch.item, 0)]  # (m, n)
         total = np.where(pending, c.p_nod, c.p_unprompted)[:, None]
-        p_shake, p_none = total - p_nod, np.broadcast_to(1.0 - total, p_nod.shape)
+        return np.stack([np.broadcast_to(1.0 - total, p_nod.shape), p_nod, total - p_nod], axis=1)
+
+    def sample_likelihoods(self, items: np.ndarray, batch: BatchContext, rng: np.random.Generator) -> np.ndarray:
+        """The planners' batch sampler: ``sample`` then ``likelihood`` for every row at once."""
+        p_none, p_nod, p_shake = np.moveaxis(self._batch_outcomes(batch), 1, 0)
         rows = np.arange(len(items))
         u = rng.random(len(items))[:, None]
         own_nod, own_shake = p_nod[rows, items][:, None], p_shake[rows, items][:, None]
         return np.where(u < own_nod, p_nod, np.where(u < own_nod + own_shake, p_shake, p_none))
+
+    def discrete_outcomes(self, batch: BatchContext) -> Outcomes:
+        """No gesture, a nod or a shake in every context row, with the probabilities above."""
+        rows = self._batch_outcomes(batch)
+        return Outcomes(rows, rows)
 
 
 def _command(name: str, direction: str, help: str) -> ChatCommand:

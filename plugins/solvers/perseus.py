@@ -33,7 +33,7 @@ from dialog.belief import Belief
 from dialog.context import BatchContext, Question, StepContext
 from dialog.errors import first_validation_error
 from dialog.pomdp import Pomdp
-from dialog.solver import Decision, Policy, Solver, values_dict
+from dialog.solver import Decision, Policy, Solver, best_index, values_dict
 
 SETTLED = -1  # the age of a context whose observation model no longer depends on the age
 MAX_AGE = 16  # wait steps after a question tried by ``settling_age``
@@ -302,7 +302,7 @@ class PerseusPolicy(Policy):
     def decide(self, belief: Belief, ctx: StepContext) -> Decision:
         q = self.q_values(belief, ctx)
         pomdp = self.model.pomdp
-        return Decision(pomdp.actions[int(np.argmax(q))], values_dict(pomdp, q))
+        return Decision(pomdp.actions[best_index(q)], values_dict(pomdp, q))
 
     def to_payload(self) -> dict[str, Any]:
         """The policy as JSON-ready data: its α-vector sets, per context, with their actions."""

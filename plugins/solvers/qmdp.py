@@ -14,7 +14,7 @@ import numpy as np
 from dialog.belief import Belief
 from dialog.context import StepContext
 from dialog.pomdp import Pomdp
-from dialog.solver import Decision, Policy, Solver, values_dict
+from dialog.solver import Decision, Policy, Solver, best_index, values_dict
 
 
 class QmdpPolicy(Policy):
@@ -26,7 +26,7 @@ class QmdpPolicy(Policy):
 
     def decide(self, belief: Belief, ctx: StepContext) -> Decision:
         q = self.q_matrix @ belief.probs
-        return Decision(self.pomdp.actions[int(np.argmax(q))], values_dict(self.pomdp, q))
+        return Decision(self.pomdp.actions[best_index(q)], values_dict(self.pomdp, q))
 
 
 class Qmdp(Solver):

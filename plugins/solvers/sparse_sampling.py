@@ -8,6 +8,13 @@ n = 10. Every level of the tree is expanded as one array operation: all beliefs 
 level, all their non-terminal actions and all their samples at once. The actions of a
 node share their samples of i and of the question-independent modalities (common
 random numbers), which makes their comparison less noisy at no cost.
+
+When every modality the session's planning model expects lists its outcomes (a chat,
+where only the answer to a question is expected, or speech from a microphone), the sum
+over samples is replaced by the exact expectation ``Σ_k Pr(o_k | b) V_{d-1}(b'_k)`` over
+every outcome (``Pomdp.exact``): the same tree, with no sampling noise, so the robot
+does not flip between asking and picking with the seed (docs/decisions.md). Waiting is
+left out of the tree when it brings nothing (``Pomdp.waiting_pays``).
 """
 
 from __future__ import annotations
@@ -19,7 +26,7 @@ from dialog.belief import Belief
 from dialog.context import BatchContext, StepContext
 from dialog.pomdp import Pomdp
 from dialog.sampling import sample_items as sample_items  # re-exported: it was defined here
-from dialog.solver import Decision, Policy, Solver, values_dict
+from dialog.solver import Decision, Policy, Solver, best_index, values_dict
 
 
 class SparseSamplingConfig(BaseModel):
@@ -36,11 +43,14 @@ class SparseSamplingPolicy(Policy):
         self.rng = rng
 
     def q_values(self, probs: np.ndarray, batch: BatchContext, depth: int) -> np.ndarray:
-        """Q_depth(b, a) for each belief row (m, n): (m, A). Used at the root only."""
+        """Q_depth(b, a) for each belief row (m, n): (m, A), -inf for a wait that does not
+        pay (``Pomdp.waiting_pays``). Used at the root only."""
         p = self.pomdp
         q = p.rewards(probs)
-        if depth > 1:
-            q[:, p.nonterminal] += p.discount * self._expected_child_values(probs, batch, depth)
+        if depth > 1 and len(p.expanded):
+            q[:, p.expanded] += p.discount * self._expected_child_values(probs, batch, depth)
+        if not p.waiting_pays:
+            q[:, 0] = -np.inf
         return q
 
     def values(self, probs: np.ndarray, batch: BatchContext, depth: int) -> np.ndarray:
@@ -51,23 +61,31 @@ class SparseSamplingPolicy(Policy):
         """
         p = self.pomdp
         best_pick = probs.max(axis=1) * (p.reward_correct - p.reward_wrong) + p.reward_wrong
-        rest = p.constant_rewards[p.nonterminal]
+        rest = p.constant_rewards[p.expanded]
+        if not len(rest):  # nothing but picks: no question kind, and waiting does not pay
+            return best_pick
         if depth <= 1:
             return np.maximum(best_pick, rest.max())
         future = rest[None, :] + p.discount * self._expected_child_values(probs, batch, depth)
         return np.maximum(best_pick, future.max(axis=1))
 
     def _expected_child_values(self, probs: np.ndarray, batch: BatchContext, depth: int) -> np.ndarray:
-        """For each belief row and non-terminal action, the mean V_{depth-1} of its sampled
-        posteriors: (m, A_nt). The whole level is one batch of m * A_nt * width rows."""
-        m, a_nt = len(probs), len(self.pomdp.nonterminal)
-        posterior, children = self.pomdp.sample_children(probs, batch, self.width, self.rng)
-        return self.values(posterior, children, depth - 1).reshape(m, a_nt, self.width).mean(axis=2)
+        """For each belief row and expanded action, the expected V_{depth-1} of its posteriors:
+        (m, A_x), over ``width`` samples, or exactly over every outcome (``Pomdp.exact``). The
+        whole level is one batch of m * A_x * width (or * K outcomes) rows."""
+        p = self.pomdp
+        m, a_x = len(probs), len(p.expanded)
+        if p.exact:
+            posterior, weights, children = p.enumerate_children(probs, batch)
+            values = self.values(posterior, children, depth - 1).reshape(weights.shape)
+            return (values * weights).sum(axis=1).reshape(m, a_x)
+        posterior, children = p.sample_children(probs, batch, self.width, self.rng)
+        return self.values(posterior, children, depth - 1).reshape(m, a_x, self.width).mean(axis=2)
 
     def decide(self, belief: Belief, ctx: StepContext) -> Decision:
         batch = BatchContext.repeat(ctx, 1, self.pomdp.kinds)
         q = self.q_values(belief.probs[None, :], batch, self.depth)[0]
-        best = int(np.argmax(q))
+        best = best_index(q)
         return Decision(self.pomdp.actions[best], values_dict(self.pomdp, q))
 
 

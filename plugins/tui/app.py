@@ -30,7 +30,7 @@ from plugins.tui.decision import DecisionPanel
 from plugins.tui.feedback import FeedbackScreen
 from plugins.tui.help import HelpScreen
 from plugins.tui.live import CHAT, LiveSession, numbered_log, open_live
-from plugins.tui.messages import Decided, Observed, Problem, SessionEnded, TrialChanged
+from plugins.tui.messages import Decided, NoEvidence, Observed, Problem, SessionEnded, TrialChanged
 from plugins.tui.status import StatusLine
 from plugins.tui.switches import next_layout, next_policy, toggle_microphone, with_feedback
 from plugins.tui.tablemap import TableMap
@@ -188,6 +188,7 @@ class DeixisApp(App[int]):
         if message.status == "started":
             self.transcript.say("trial", str(message.trial))
             self.map.clear()
+            self.decision.new_trial(message.trial)
             return
         outcome = {"picked": "done", "timeout": "timed out"}.get(message.status, message.status)
         took = "" if self.steady or message.duration_s is None else f" in {message.duration_s:.1f} s"
@@ -211,6 +212,9 @@ class DeixisApp(App[int]):
         if message.kind != PICK and self.live is not None:
             assert message.item is not None  # a question names an item
             self.map.robot_asked(message.kind, self.live.model.world.index(message.item))
+
+    def on_no_evidence(self, message: NoEvidence) -> None:
+        self.transcript.say("note", f"“{message.said}” moved nothing: {message.reason}")
 
     def on_problem(self, message: Problem) -> None:
         self.transcript.say("error", f"{message.source}: {message.message}")

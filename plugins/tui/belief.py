@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
+from rich.cells import cell_len
 from rich.text import Text
 from textual.widget import Widget
 
@@ -44,14 +45,16 @@ class BeliefBars(Widget):
 
     def render(self) -> Text:
         width = self.size.width
-        name_width = min(max((len(name) for _, name in self.items), default=0), max(8, width // 3))
+        name_width = min(max((cell_len(name) for _, name in self.items), default=0), max(8, width // 3))
         bar_width = max(1, width - name_width - PERCENT - 4)
         top = max(self.belief, key=self.belief.__getitem__) if self.belief else None
         text = Text(no_wrap=True, overflow="ellipsis")
         for index, (item_id, name) in enumerate(self.items):
             style = "bold" if item_id == top else ""
             text.append(f"{item_mark(index)} ", style="bold cyan")
-            text.append(name[:name_width].ljust(name_width), style=style)
+            label = Text(name, style=style)
+            label.truncate(name_width, overflow="ellipsis", pad=True)  # by cells: wide characters too
+            text.append_text(label)
             if item_id in self.belief:
                 p = self.belief[item_id]
                 text.append(f" {bar(p, bar_width)} ", style="green")

@@ -17,6 +17,7 @@ from textual.message_pump import MessagePump
 from plugins.tui.messages import (
     BeliefUpdated,
     Decided,
+    NoEvidence,
     Observed,
     Problem,
     SessionEnded,
@@ -31,12 +32,24 @@ def event_message(record: dict[str, Any]) -> Message | None:
         return BeliefUpdated(record["step"], record["belief"])
     if kind == "action":
         action = record["action"]
-        return Decided(action["kind"], action["item"], record["text"], record["values"], record["decision_ms"])
+        return Decided(
+            action["kind"],
+            action["item"],
+            record["text"],
+            record["values"],
+            record["decision_ms"],
+            record.get("waiting_for"),
+        )
     if kind == "trial":
         return TrialChanged(record["trial"], record["status"], record.get("item"), record.get("duration_s"))
     if kind == "observation":
         observation = record["observation"]
         return Observed(observation["kind"], observation["data"], observation["source"])
+    if kind == "no_evidence":
+        observation = record["observation"]
+        words = observation["data"].get("words") if observation["kind"] == "speech" else None
+        said = " ".join(map(str, words)) if words else f"/{observation['kind']}"
+        return NoEvidence(said, record["reason"])
     if kind == "error":
         return Problem(record["source"], record["message"])
     if kind == "end" and record["reason"] != "stopped":  # "stopped" is the screen's own doing

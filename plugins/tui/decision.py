@@ -1,7 +1,9 @@
 """The decision panel: every candidate action's value at the last decision, best first.
 
-So a user sees why the robot waits, asks or picks: the chosen action is marked, and a
-bar shows where each value lies between the worst and the best.
+So a user sees why the robot waits, asks or picks: the chosen action is marked, a bar
+shows where each value lies between the worst and the best, and a first line says what
+the robot waits for now (your answer, your next turn, more evidence). A new trial clears
+it: the values shown are always the trial's own.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ from plugins.tui.messages import Decided
 
 MAX_ROWS = 12
 TITLE = "decision"
+IDLE = "no decision yet: the robot decides once you say or show something it understands"
 
 
 class DecisionPanel(Widget):
@@ -22,6 +25,7 @@ class DecisionPanel(Widget):
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
         self.decided: Decided | None = None
+        self.note = IDLE
 
     def on_mount(self) -> None:
         self.border_title = TITLE
@@ -31,22 +35,32 @@ class DecisionPanel(Widget):
         self.border_title = f"{TITLE}: {decided.label}"
         self.refresh(layout=True)
 
-    def clear(self) -> None:
-        self.decided = None
+    def clear(self, note: str = IDLE) -> None:
+        self.decided, self.note = None, note
         self.border_title = TITLE
         self.refresh(layout=True)
+
+    def new_trial(self, trial: int) -> None:
+        """A trial began: the last trial's values no longer apply."""
+        last = "" if self.decided is None else f" (trial {trial - 1} ended with {self.decided.label})"
+        self.clear(f"trial {trial}: {IDLE}{last}")
 
     def render(self) -> Text:
         decided = self.decided
         if decided is None:
-            return Text("no decision yet: the robot decides once it is spoken to", style="dim")
+            return Text(self.note, style="dim")
+        text = Text(no_wrap=True, overflow="ellipsis")
+        if decided.waiting_for:
+            text.append("waiting for ", style="dim")
+            text.append(decided.waiting_for, style="bold")
+            text.append("\n")
         if not decided.values:
-            return Text(f"{decided.label} (this policy gives no action values)")
+            text.append(f"{decided.label} (this policy gives no action values)")
+            return text
         ranked = sorted(decided.values.items(), key=lambda kv: -kv[1])[:MAX_ROWS]
         best, worst = ranked[0][1], min(decided.values.values())
         label_width = max(len(label) for label, _ in ranked)
         bar_width = max(1, self.size.width - label_width - 12)
-        text = Text(no_wrap=True, overflow="ellipsis")
         for row, (label, value) in enumerate(ranked):
             chosen = label == decided.label
             text.append("▶ " if chosen else "  ", style="bold yellow")

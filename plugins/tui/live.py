@@ -12,12 +12,11 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from dialog.errors import UserError, user_errors
 from dialog.inputs import TextChannel, split_spec
 from dialog.model import DialogModel
 from dialog.session.log import LogWriter
 from dialog.session.loop import Listener, Session
-from dialog.session.setup import SessionSettings, assemble_session, open_source, source_context
+from dialog.session.setup import SessionSettings, assemble_session
 
 CHAT = "text"
 SPEECH = ("wav", "mic")
@@ -82,16 +81,8 @@ def open_live(
     ``report`` is told about bad input a source meets while it runs.
     """
     settings = replace(settings, inputs=with_chat(list(settings.inputs)))
-    session, writer = assemble_session(settings, [listener], log)
     channel = TextChannel()
-    context = source_context(session, settings, text_lines=channel, report=report)
-    opened, failed = [], {}
-    for spec in settings.inputs:
-        try:
-            session.sources.append(open_source(spec, context))
-        except (UserError,) + user_errors() as exc:  # concatenated, not unpacked: mypy rejects a starred tuple here
-            failed[spec] = str(exc)
-        else:
-            opened.append(spec)
-    session.settings["inputs"] = opened
-    return LiveSession(settings, session, channel, tuple(opened), failed, writer)
+    assembled = assemble_session(settings, [listener], log, text_lines=channel, report=report, keep_going=True)
+    session = assembled.session
+    opened = tuple(spec for spec in settings.inputs if spec not in assembled.failed)
+    return LiveSession(settings, session, channel, opened, assembled.failed, assembled.writer)

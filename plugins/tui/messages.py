@@ -36,6 +36,7 @@ class Decided(Message):
     text: str
     values: dict[str, float] | None
     decision_ms: float
+    waiting_for: str | None = None  # what the robot waits for now (``Floor.waiting_for``)
 
     @property
     def label(self) -> str:
@@ -62,6 +63,14 @@ class Observed(Message):
     kind: str
     data: dict[str, Any]
     source: str
+
+
+@dataclass
+class NoEvidence(Message):
+    """An observation that favoured no item over another (an unknown word): ``said`` and ``reason``."""
+
+    said: str
+    reason: str
 
 
 @dataclass

@@ -17,6 +17,7 @@ SPEAKERS = {
     "robot": "bold cyan",
     "trial": "bold",
     "error": "bold red",
+    "note": "bold yellow",
     "·": "dim",
 }
 

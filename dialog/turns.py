@@ -1,0 +1,227 @@
+"""The rules of a turn, written once: every loop that decides and acts uses this module.
+
+The live session (``dialog.session.loop``), the simulator (``dialog.sim.trial``), scripted
+turns (``dialog.script``), replay and ``dialog.evaluate`` differ only in their clock and
+their inputs. The rules (docs/session.md):
+
+- **When the robot may decide.** Once the trial has its first evidence (the robot does
+  not ask about a uniform belief before anyone has said or shown anything it understands;
+  7.4: a trial "began when the robot heard the user speak"), and whenever its last action
+  is over. Observations that favour no item (an unknown word, a "no" with no question
+  pending) are shown as such and neither open a trial nor count as the person's turn.
+- **How long an action keeps it busy.** A ``wait`` lasts ``actions.wait.duration_s``; a
+  question its kind's ``duration_s`` and then, while the person's evidence streams, up to
+  its ``answer_wait_s`` of listening; a pick ``actions.pick.duration_s``, and then the
+  trial is over.
+- **When an answer counts.** Always: an answer given while the question is still being
+  asked counts, and the robot decides once the question is over. While it listens, the
+  first spoken yes or no ends the listening.
+- **Turns.** When nothing streams (a chat), the person has said all they will until the
+  robot acts: after each action the robot waits, with no time limit, for the person's
+  next turn, and decides once that turn has come and its action is over.
+- **When a trial ends.** With a pick, once the pick is carried out; with no pick after
+  ``timeout_s``, if the session has a timeout (the studies' 30 s, thesis 7.4.3; an
+  interactive session has none).
+
+``decide_and_act`` is the one decide-and-act step: it asks the policy (a policy that
+raises or returns an action the model does not have is reported, and the robot waits),
+updates the known part of the state through ``dialog.acting.carry_out`` (a feedback
+plugin that fails to carry a question out is reported; the question stays a line of
+text) and tells the ``Floor`` what the robot is now busy with.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from types import MappingProxyType
+from typing import TYPE_CHECKING, Any
+
+from dialog.acting import carry_out, check_action
+from dialog.actions import PICK, WAIT, Action
+from dialog.observation import Observation, answered
+
+if TYPE_CHECKING:
+    from dialog.filter import BeliefFilter
+    from dialog.model import DialogModel
+    from dialog.sensors import Sensors
+
+EPSILON = 1e-9  # seconds: times closer than this are the same time (a tick of a fake clock)
+
+
+@dataclass(frozen=True)
+class TurnRules:
+    """The durations and the session's kind of turn-taking, from a model and its sensors."""
+
+    wait_s: float
+    pick_s: float
+    question_s: Mapping[str, float]
+    listen_s: Mapping[str, float]
+    turn_based: bool
+    timeout_s: float | None = None
+    streamed: tuple[str, ...] = ()  # the modalities that stream, for ``Floor.waiting_for``
+
+    @classmethod
+    def of(cls, model: DialogModel, sensors: Sensors, timeout_s: float | None = None) -> TurnRules:
+        actions = model.domain.actions
+        return cls(
+            actions.wait.duration_s,
+            actions.pick.duration_s,
+            MappingProxyType({k: f.duration_s for k, f in model.feedback.items()}),
+            MappingProxyType({k: f.answer_wait_s for k, f in model.feedback.items()}),
+            sensors.turn_based,
+            timeout_s,
+            tuple(name for name in model.modalities if sensors.planned_always(name)),
+        )
+
+
+class Floor:
+    """One trial's turn-taking: who has the floor, and until when the robot is busy.
+
+    ``started`` is when the trial began; the timeout counts from it when ``timed_from_start``
+    (the simulator, whose person starts speaking then), else from the first observation (a
+    live person, who may start speaking long after the trial began).
+    """
+
+    def __init__(self, rules: TurnRules, started: float, timed_from_start: bool = False):
+        self.rules, self.started, self.timed_from_start = rules, started, timed_from_start
+        self.addressed_at: float | None = None  # the trial's first observation
+        self.heard_at = -math.inf  # the last observation
+        self.decided_at = -math.inf  # the last decision
+        self.action_end = started  # when the robot's last action is carried out
+        self.busy_until = started  # when it may decide again (inf: when the person's turn comes)
+        self.listening = False  # a question's answer is awaited in a listening window
+        self.awaiting_turn = False  # the robot acted and waits for the person's next turn
+        self.picked: int | None = None
+        self.last: Action | None = None
+
+    # what happens -------------------------------------------------------------------
+    def heard(self, observations: Sequence[Observation], now: float, world: Any) -> None:
+        """Observations that moved the belief (``StepResult.evidence``) were taken in at ``now``."""
+        if not observations:
+            return
+        if self.addressed_at is None:
+            self.addressed_at = now
+        self.heard_at = now
+        if self.awaiting_turn:  # the person's turn has come: decide once the action is over
+            self.awaiting_turn = False
+            self.busy_until = self.action_end
+        if self.listening and answered(observations, world):  # the answer ends the listening
+            self.listening = False
+            self.busy_until = max(now, self.action_end)
+
+    def acted(self, action: Action, now: float) -> None:
+        """The robot began ``action`` at ``now``."""
+        rules = self.rules
+        self.decided_at, self.last, self.listening = now, action, False
+        if action.kind == WAIT:
+            self.action_end = self.busy_until = now + rules.wait_s
+        elif action.kind == PICK:
+            self.picked = action.item
+            self.action_end = now + rules.pick_s
+            self.busy_until = math.inf
+            return
+        else:
+            self.action_end = now + rules.question_s[action.kind]
+            self.listening = not rules.turn_based
+            self.busy_until = self.action_end + rules.listen_s[action.kind]
+        if rules.turn_based:
+            self.awaiting_turn, self.busy_until = True, math.inf
+
+    # what the loops ask ---------------------------------------------------------------
+    @property
+    def addressed(self) -> bool:
+        return self.addressed_at is not None
+
+    def may_decide(self, now: float) -> bool:
+        return self.addressed and self.picked is None and now >= self.busy_until - EPSILON
+
+    def next_decision(self) -> float | None:
+        """When the robot will decide if nothing more is heard (None: only once something is)."""
+        if not self.addressed or self.picked is not None or math.isinf(self.busy_until):
+            return None
+        return self.busy_until
+
+    def ended(self, now: float) -> str | None:
+        """``picked`` once a pick is carried out, ``timeout`` past the timeout, else None."""
+        if self.picked is not None:
+            return "picked" if now >= self.action_end - EPSILON else None
+        if self.timeout_at is not None and now >= self.timeout_at - EPSILON:
+            return "timeout"
+        return None
+
+    @property
+    def timeout_at(self) -> float | None:
+        if self.rules.timeout_s is None:
+            return None
+        if self.timed_from_start:
+            return self.started + self.rules.timeout_s
+        return None if self.addressed_at is None else self.addressed_at + self.rules.timeout_s
+
+    def responded(self, now: float) -> bool:
+        """Whether the robot has acted on everything it heard and that action is over."""
+        return self.decided_at >= self.heard_at and now >= self.action_end - EPSILON
+
+    def waiting_for(self) -> str:
+        """What the robot waits for, in words (the decision panel, the headless printer)."""
+        if not self.addressed:
+            return "a request"
+        if self.picked is not None:
+            return "the pick to be done"
+        asked = self.last is not None and self.last.is_question
+        if self.awaiting_turn:
+            return "your answer" if asked else "your next turn: say more, point or look"
+        if self.listening:
+            return "your answer (listening)"
+        if self.rules.streamed:
+            return f"more evidence ({', '.join(self.rules.streamed)})"
+        return "its action to be done"
+
+
+@dataclass(frozen=True)
+class Act:
+    """What ``decide_and_act`` did: the action, its line of text, every action's value,
+    the policy's time, and what went wrong as (source, message) pairs."""
+
+    action: Action
+    text: str
+    values: dict[str, float] | None = None
+    decision_s: float = 0.0
+    errors: tuple[tuple[str, str], ...] = ()
+
+
+def decide_and_act(
+    model: DialogModel,
+    filt: BeliefFilter,
+    policy: Any,
+    floor: Floor | None,
+    now: float,
+    perform: bool = False,
+    action: Action | None = None,
+) -> Act:
+    """Decide (or take ``action``, a decision made elsewhere: a replayed log) and act at ``now``.
+
+    With ``perform`` the feedback plugin carries a question out (the live session).
+    """
+    errors: list[tuple[str, str]] = []
+    values = None
+    started = time.perf_counter()
+    if action is None:
+        try:
+            decision = policy.decide(filt.belief, filt.context(now))
+            check_action(model, decision.action)
+            action, values = decision.action, decision.values
+        except Exception as exc:  # a policy's bug: report it and wait (once, not every tick)
+            errors.append(("policy", f"{exc!r}; waiting"))
+            action = Action(WAIT)
+    elapsed = time.perf_counter() - started
+    try:
+        text = carry_out(model, filt, action, now, perform=perform)
+    except Exception as exc:  # the feedback plugin failed: the question stays a line of text
+        errors.append((action.kind, f"perform raised {exc!r}"))
+        text = carry_out(model, filt, action, now)
+    if floor is not None:
+        floor.acted(action, now)
+    return Act(action, text, values, elapsed, tuple(errors))
