@@ -4,10 +4,14 @@
 
 Values are sparse sampling's Q(b, a) at depth 2 with a wide tree (width 2,000) so that
 sampling noise is small, and the mean and SD of width-10 values over 50 seeds (what
-the robot actually computes each step).
+the robot actually computes each step), planning for the thesis's sensors (every
+modality streamed). The first table compares, for a chat's sensors, the exact
+expectation the planner takes with sampling at several widths.
 """
 
 from __future__ import annotations
+
+import time
 
 import numpy as np
 
@@ -17,6 +21,7 @@ from dialog.domain import load_domain
 from dialog.filter import BeliefFilter
 from dialog.model import compile_model
 from dialog.pomdp import compile_pomdp
+from dialog.sensors import Sensors
 from dialog.solver import solver_policy
 from dialog.textlang import parse_turn
 
@@ -26,6 +31,49 @@ def values_after(model, turn, width, seed):
     filt.step(parse_turn(turn, model.commands, model.world))
     policy = solver_policy(compile_pomdp(model), "sparse-sampling", {"width": width}, seed)
     return filt.belief, policy.decide(filt.belief, filt.context(0.0)).values
+
+
+def chat_exact_or_sampled() -> None:
+    print("## In a chat: the exact expectation against sampling\n")
+    print("A sampled decision counts as right when its action is one of those the exact expectation values best")
+    print("(a question about either of two identical glasses is as good as the other).\n")
+    print("| domain | turn | exact: action | exact: ms | width | sampled: a best action (50 seeds) | ms |")
+    print("|---|---|---|---|---|---|---|")
+    cases = [("pvd", None, "the marker"), ("pvd", None, "the glass"), ("fetch", "ambiguous", "the marker")]
+    for domain, layout, turn in cases:
+        model = compile_model(load_domain(domain), layout=layout)
+        sensors = Sensors.chat(model)
+        filt = BeliefFilter(model, sensors=sensors)
+        filt.step(parse_turn(turn, model.commands, model.world))
+        exact = solver_policy(compile_pomdp(model, sensors), "sparse-sampling", {}, 0)
+        action, exact_ms = timed(exact, filt)
+        label = action.label(model.item_ids)
+        values = exact.decide(filt.belief, filt.context(0.0)).values
+        top = max(values.values())
+        best = {a for a in exact.pomdp.actions if values.get(a.label(model.item_ids), -np.inf) >= top - 1e-9}
+        for width in (10, 100, 1000):
+            same, spent = 0, []
+            for seed in range(50):
+                pomdp = compile_pomdp(model, sensors)
+                pomdp.__dict__["exact"] = False  # force the sampled tree, for comparison only
+                sampled = solver_policy(pomdp, "sparse-sampling", {"width": width}, seed)
+                chosen, ms = timed(sampled, filt)
+                same += chosen in best
+                spent.append(ms)
+            print(
+                f"| {domain} | {turn} | {label} | {exact_ms:.3f} | {width} | {same / 50:.0%} | {np.median(spent):.3f} |"
+            )
+    print()
+
+
+def timed(policy, filt, repeats: int = 20):
+    """The policy's decision and its median time in ms."""
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        decision = policy.decide(filt.belief, filt.context(0.0))
+        times.append((time.perf_counter() - start) * 1000)
+    return decision.action, float(np.median(times))
 
 
 def fetch_marker() -> None:
@@ -108,6 +156,7 @@ def pvd_gaze() -> None:
 
 
 def main() -> None:
+    chat_exact_or_sampled()
     fetch_marker()
     pvd_point_or_look()
     pvd_gap_sweep()
