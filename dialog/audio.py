@@ -18,6 +18,7 @@ from dialog.errors import UserError
 
 CHANNELS = 1
 CHUNK_S = 0.1
+PORTAUDIO_HINT = "install PortAudio (Debian/Ubuntu: apt install libportaudio2; macOS: brew install portaudio)"
 
 
 class WavError(UserError):
@@ -129,10 +130,8 @@ def open_microphone(
         import sounddevice
     except ImportError:
         raise EngineUnavailable(f"sounddevice is not installed (the microphone needs it): {INSTALL_HINT}") from None
-    except OSError:
-        raise EngineUnavailable(
-            "the PortAudio library that sounddevice needs is missing: install it (Debian/Ubuntu: apt-get install libportaudio2; macOS: brew install portaudio)"
-        ) from None
+    except OSError as exc:  # sounddevice is installed, but PortAudio (a system library) is not
+        raise EngineUnavailable(f"the microphone needs the PortAudio library ({exc}): {PORTAUDIO_HINT}") from None
     try:
         found = sounddevice.query_devices(device, kind="input")
     except (sounddevice.PortAudioError, ValueError):

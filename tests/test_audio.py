@@ -1,7 +1,13 @@
-"""WAV reading and checking, the microphone's errors, and the CLI's one-line refusals of bad WAV files."""
+"""WAV reading and checking, the microphone's errors, and the CLI's one-line refusals of bad WAV files.
+
+The microphone needs sounddevice and the PortAudio system library, which pip cannot install:
+tests that open a real device skip, saying which is missing, and the refusal without PortAudio
+is checked everywhere by making sounddevice's import fail as it does on such a machine.
+"""
 
 from __future__ import annotations
 
+import importlib.abc
 import subprocess
 import sys
 import wave
@@ -12,6 +18,7 @@ import pytest
 from dialog.asr import EngineUnavailable
 from dialog.audio import (
     CHANNELS,
+    PORTAUDIO_HINT,
     SAMPLE_WIDTH,
     WavError,
     check_wav,
@@ -133,8 +140,56 @@ def test_the_real_command_line_prints_no_traceback():
     assert done.stderr.count("\n") == 1 and "is stereo 16-bit PCM at 16000 Hz" in done.stderr
 
 
+def sounddevice_or_skip():
+    """sounddevice, or a skip saying what is missing: the package, or the PortAudio library it loads.
+
+    ``pytest.importorskip`` is not enough: without PortAudio the import raises OSError, not ImportError.
+    """
+    try:
+        import sounddevice
+    except ImportError:
+        pytest.skip("sounddevice is not installed (pip install 'deixis[speech]')")
+    except OSError as exc:
+        pytest.skip(f"sounddevice cannot load PortAudio ({exc}): {PORTAUDIO_HINT}")
+    return sounddevice
+
+
+class NoPortAudio(importlib.abc.MetaPathFinder):
+    """Importing sounddevice fails as it does where PortAudio is not installed (sounddevice.py raises this)."""
+
+    def find_spec(self, name, path=None, target=None):
+        if name == "sounddevice":
+            raise OSError("PortAudio library not found")
+        return None
+
+
+@pytest.fixture
+def no_portaudio(monkeypatch):
+    monkeypatch.delitem(sys.modules, "sounddevice", raising=False)
+    monkeypatch.setattr(sys, "meta_path", [NoPortAudio(), *sys.meta_path])
+
+
+NO_PORTAUDIO = (
+    "the microphone needs the PortAudio library (PortAudio library not found): "
+    "install PortAudio (Debian/Ubuntu: apt install libportaudio2; macOS: brew install portaudio)"
+)
+
+
+def test_without_portaudio_the_microphone_is_one_sentence(no_portaudio):
+    with pytest.raises(EngineUnavailable) as caught:
+        open_microphone()
+    assert str(caught.value) == NO_PORTAUDIO
+
+
+def test_without_portaudio_run_input_mic_is_one_line(no_portaudio, capsys):
+    pytest.importorskip("pocketsphinx")  # the recogniser is opened before the microphone
+    assert main(["run", "fetch", "--headless", "--input", "mic", "--asr", "pocketsphinx"]) == 1
+    captured = capsys.readouterr()
+    assert captured.err == f"deixis: error: {NO_PORTAUDIO}\n"
+
+
 def test_a_device_that_does_not_exist_is_one_sentence():
-    pytest.importorskip("sounddevice")
+    sounddevice_or_skip()
     with pytest.raises(EngineUnavailable) as caught:
         open_microphone("no such microphone 7f3a")
     assert str(caught.value) == (
@@ -143,7 +198,7 @@ def test_a_device_that_does_not_exist_is_one_sentence():
 
 
 def test_the_default_microphone_opens_or_says_why_not():
-    sounddevice = pytest.importorskip("sounddevice")
+    sounddevice = sounddevice_or_skip()
     try:
         sounddevice.query_devices(kind="input")
     except sounddevice.PortAudioError:
