@@ -2,7 +2,8 @@
 
 User errors (a broken domain, an unknown item or plugin, bad options) are printed
 as one line on standard error with exit status 1 (2 for usage errors); tracebacks
-are kept for the project's own bugs.
+are kept for the project's own bugs. An error may quote what the user typed, so it is
+printed as data (``dialog.display.safe``).
 """
 
 from __future__ import annotations
@@ -13,8 +14,10 @@ import os
 import pkgutil
 import sys
 from collections.abc import Sequence
+from typing import NoReturn
 
 from dialog import __version__
+from dialog.display import safe
 from dialog.domain.errors import DomainError
 from dialog.errors import UserError, user_errors
 
@@ -26,23 +29,30 @@ def _command_modules():
             yield module
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse quotes unrecognised arguments as typed: make them visible before they reach the terminal."""
+
+    def error(self, message: str) -> NoReturn:
+        super().error(safe(message))
+
+
 def build_parser() -> tuple[argparse.ArgumentParser, dict[str, argparse.ArgumentParser]]:
     """The top-level parser (for help) and one standalone parser per command.
 
     Each command is parsed on its own with ``parse_intermixed_args``, so options may
     come after the positional turns (``deixis script pvd "glass" --json``).
     """
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="deixis",
         description="Multimodal dialog managers that decide what a person asks for and when to ask back.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--version", action="version", version=f"deixis {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    commands = {}
+    commands: dict[str, argparse.ArgumentParser] = {}
     for module in _command_modules():
         sub.add_parser(module.NAME, help=module.HELP, add_help=False)
-        command = argparse.ArgumentParser(prog=f"deixis {module.NAME}", description=module.__doc__)
+        command = _Parser(prog=f"deixis {module.NAME}", description=module.__doc__)
         module.add_arguments(command)
         command.set_defaults(run=module.run)
         commands[module.NAME] = command
@@ -65,10 +75,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(args.run(args) or 0)
     except DomainError as exc:
         for problem in exc.problems:
-            print(problem, file=sys.stderr)
+            print(safe(problem), file=sys.stderr)
         return 1
     except (UserError,) + user_errors() as exc:  # concatenated, not unpacked: mypy rejects a starred tuple here
-        print(f"deixis: error: {exc}", file=sys.stderr)
+        print(f"deixis: error: {safe(exc)}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         return 130

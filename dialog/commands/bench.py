@@ -7,6 +7,7 @@ from __future__ import annotations
 import importlib.util
 from pathlib import Path
 
+from dialog.display import safe
 from dialog.errors import UserError
 
 NAME = "bench"
@@ -30,13 +31,13 @@ def run(args) -> int:
         raise UserError(f"no benchmarks found in {DIRECTORY}: run deixis bench from a checkout of the repository")
     if args.list:
         for name, path in benches.items():
-            print(f"{name:<12} {path}")
+            print(safe(f"{name:<12} {path}"))
         return 0
     unknown = [n for n in args.names if n not in benches]
     if unknown:
         raise UserError(f"unknown benchmark {unknown[0]!r} (known: {', '.join(benches)})")
     for name in args.names or list(benches):
-        print(f"\n## {name}\n", flush=True)
+        print(f"\n## {safe(name)}\n", flush=True)
         spec = importlib.util.spec_from_file_location(f"deixis_bench_{name}", benches[name])
         # a path ending in .py always gets a spec with a source loader
         assert spec is not None and spec.loader is not None

@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import shutil
 
+from dialog.display import safe
 from dialog.registry import Registry, default_registry
 
 NAME = "plugins"
@@ -52,7 +53,11 @@ COLUMNS = ("kind", "name", "plugin", "version", "description")
 
 
 def print_table(listed: list[dict[str, str]], width: int) -> None:
-    """One line per component; the description is cut to the terminal (``--json`` has it whole)."""
+    """One line per component; the description is cut to the terminal (``--json`` has it whole).
+
+    Every cell comes from a plugin, so it is printed as data (``dialog.display.safe``).
+    """
+    listed = [{column: safe(value) for column, value in row.items()} for row in listed]
     widths = [max(len(column), *(len(r[column]) for r in listed)) for column in COLUMNS[:-1]]
     room = max(width - sum(widths) - 2 * len(widths) - 1, 12)
     for row in [dict(zip(COLUMNS, COLUMNS, strict=True)), *listed]:

@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import sys
 
+from dialog.display import safe
 from dialog.session.replay import replay
 
 NAME = "replay"
@@ -23,7 +24,7 @@ def add_arguments(parser) -> None:
 def run(args) -> int:
     result = replay(args.log)
     for problem in result.problems:
-        print(f"{args.log}:{problem.line}: {problem.message}", file=sys.stderr)
+        print(safe(f"{args.log}:{problem.line}: {problem.message}"), file=sys.stderr)
     if args.json:
         print(
             json.dumps(
@@ -37,7 +38,7 @@ def run(args) -> int:
             )
         )
     elif result.ok:
-        print(f"{args.log}: {result.steps} steps and {result.decisions} decisions replayed; every step matches")
+        print(safe(f"{args.log}: {result.steps} steps and {result.decisions} decisions replayed; every step matches"))
     else:
-        print(f"{args.log}: {result.mismatch}")
+        print(safe(f"{args.log}: {result.mismatch}"))
     return 0 if result.ok else 1

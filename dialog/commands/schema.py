@@ -9,10 +9,10 @@ plugin's ``Config``:
 
 from __future__ import annotations
 
-import json
 import sys
 from pathlib import Path
 
+from dialog.display import json_text, safe
 from dialog.domain.jsonschema import domain_schema
 from dialog.errors import UserError
 from dialog.registry import build_registry
@@ -29,8 +29,8 @@ def render() -> str:
     """The schema as the shipped file holds it: indented JSON and a final newline."""
     registry = build_registry(entry_points=False)
     for failure in registry.failures:
-        print(f"deixis: warning: {failure}", file=sys.stderr)
-    return json.dumps(domain_schema(registry), indent=2, ensure_ascii=False) + "\n"
+        print(f"deixis: warning: {safe(failure)}", file=sys.stderr)
+    return json_text(domain_schema(registry), indent=2) + "\n"  # plugins' descriptions are data
 
 
 def run(args) -> int:
@@ -42,5 +42,5 @@ def run(args) -> int:
         Path(args.output).write_text(text, encoding="utf-8")
     except OSError as exc:
         raise UserError(f"cannot write {args.output}: {exc.strerror or exc}") from None
-    print(f"wrote {args.output}")
+    print(f"wrote {safe(args.output)}")
     return 0

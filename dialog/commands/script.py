@@ -13,6 +13,7 @@ from typing import Any
 from rich.console import Console
 
 from dialog.commands.common import add_model_arguments, add_policy_arguments, load_model, load_policy
+from dialog.display import styled
 from dialog.errors import UserError
 from dialog.script import run_script
 
@@ -51,15 +52,17 @@ def run(args) -> int:
                 obj["plugin_errors"] = [str(e) for e in result.plugin_errors]
             print(json.dumps(obj), flush=True)
             continue
-        console.print(f"[bold]> {result.turn}[/bold]")
+        console.print(styled(("> ", "bold"), (result.turn, "bold")))
         for err in result.plugin_errors:
-            console.print(f"  [red]plugin error:[/red] {err}")
+            console.print(styled("  ", ("plugin error:", "red"), f" {err}"))
         if result.error:
-            console.print(f"  [red]error:[/red] {result.error}")
+            console.print(styled("  ", ("error:", "red"), f" {result.error}"))
             continue
         for item_id, p in result.belief.top(len(model.item_ids)):
             bar = "█" * round(p * 30)
-            console.print(f"  {item_id:<16} {p:6.1%} {bar}")
+            console.print(styled(f"  {item_id:<16} {p:6.1%} {bar}"))
         if result.action is not None:
-            console.print(f"  [cyan]robot:[/cyan] {result.action.label(model.item_ids)} — {result.carried_out}")
+            console.print(
+                styled("  ", ("robot:", "cyan"), f" {result.action.label(model.item_ids)} — {result.carried_out}")
+            )
     return status

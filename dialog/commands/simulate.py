@@ -13,6 +13,7 @@ import json
 from rich.console import Console
 
 from dialog.commands.common import add_model_arguments, add_policy_arguments
+from dialog.display import markup, safe, styled, text
 from dialog.domain import load_domain
 from dialog.model import parse_list_option
 from dialog.sim.cli import add_run_arguments, progress_bar
@@ -41,14 +42,14 @@ def run(args) -> int:
     domain = load_domain(args.domain)
     spec = RunSpec(domain, args.layout, _tuple(args.feedback), _tuple(args.modalities), args.policy, args.seed)
     model = worker_for(spec).model
-    with progress_bar(args.trials, f"simulate {domain.name}") as advance:
+    with progress_bar(args.trials, markup(f"simulate {domain.name}")) as advance:
         trials = run_trials(spec, args.trials, args.workers, args.executor, args.address, advance)
     summary = summarise(trials, model.world.n)
     policy = args.policy or domain.policy.name
     if args.plot:
         label = f"{policy}, {model.world.layout_name}" if model.world.layout_name else policy
         groups = {label: participants(trials, participant_size(model.world.n))}
-        plot_participants(groups, args.plot, f"{domain.name}: accuracy and time per simulated participant")
+        plot_participants(groups, args.plot, safe(f"{domain.name}: accuracy and time per simulated participant"))
     if args.json:
         described = model.describe()
         print(json.dumps({**summary.to_json(), **described, "policy": policy, "seed": args.seed}))
@@ -56,9 +57,12 @@ def run(args) -> int:
     console = Console(highlight=False)
     kinds = ", ".join(model.feedback_kinds) or "none"
     console.print(
-        f"[bold]{domain.name}[/bold] · layout {model.world.layout_name or '—'} · policy {policy} · feedback {kinds} · seed {args.seed}"
+        styled(
+            (domain.name, "bold"),
+            f" · layout {model.world.layout_name or '—'} · policy {policy} · feedback {kinds} · seed {args.seed}",
+        )
     )
     console.print(rich_table(SUMMARY_HEADER, [summary_cells(summary)]))
     if args.plot:
-        console.print(f"wrote {args.plot}")
+        console.print(text(f"wrote {args.plot}"))
     return 0

@@ -15,6 +15,7 @@ import yaml
 from dialog.belief import Belief
 from dialog.commands.common import add_model_arguments, load_model
 from dialog.context import StepContext
+from dialog.display import safe
 from dialog.errors import UserError
 from dialog.model import DialogModel
 from dialog.policy_file import write_policy_file
@@ -68,12 +69,14 @@ def run(args) -> int:
         for k, v in getattr(policy, "stats", {}).items()
     )
     print(
-        f"solved {model.domain.name} (layout {model.world.layout_name}, feedback {feedback}) with {args.solver} in {seconds:.2f} s"
+        safe(
+            f"solved {model.domain.name} (layout {model.world.layout_name}, feedback {feedback}) with {args.solver} in {seconds:.2f} s"
+        )
     )
     if stats:
-        print(f"  {stats}")
+        print(f"  {safe(stats)}")
     if decision.values:
         label = decision.action.label(model.item_ids)
-        print(f"  value at the uniform belief: {max(decision.values.values()):.3f} (first action: {label})")
-    print(f"wrote {args.output}")
+        print(f"  value at the uniform belief: {max(decision.values.values()):.3f} (first action: {safe(label)})")
+    print(f"wrote {safe(args.output)}")
     return 0

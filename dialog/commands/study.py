@@ -14,6 +14,7 @@ import json
 
 from rich.console import Console
 
+from dialog.display import text
 from dialog.model import parse_list_option
 from dialog.sim.cli import add_run_arguments, progress_bar
 from dialog.sim.report import plot_participants
@@ -84,7 +85,7 @@ def run(args) -> int:
         console.print()
         console.print(rich_table(CLAIM_HEADER, claim_rows(checks), title="differences the thesis reports"))
     if args.plot:
-        console.print(f"wrote {args.plot}")
+        console.print(text(f"wrote {args.plot}"))
     return 0
 
 

@@ -9,11 +9,11 @@ each timing with the word's start and end in seconds and the engine's confidence
 
 from __future__ import annotations
 
-import json
 import sys
 
 from dialog.asr import get_engine, recognize
 from dialog.audio import wav_chunks
+from dialog.display import json_text, safe
 from dialog.domain import load_domain
 from dialog.errors import UserError
 from dialog.grammar import domain_words
@@ -57,15 +57,15 @@ def run(args) -> int:
     recognizer = engine.open(vocabulary, responses, options=options, partials=False)
     if recognizer.missing:
         missing = ", ".join(recognizer.missing)
-        print(f"deixis: warning: {args.asr}'s model cannot recognise: {missing}", file=sys.stderr)
+        print(safe(f"deixis: warning: {args.asr}'s model cannot recognise: {missing}"), file=sys.stderr)
     words = recognize(recognizer, chunks)
     text = " ".join(w.word for w in words)
     if args.json:
         timings = [{k: v for k, v in w.to_json().items() if k != "final"} for w in words]
         result = {"words": [w.word for w in words], "text": text, "timings": timings}
-        print(json.dumps(result, ensure_ascii=False))
+        print(json_text(result))
     elif words:
-        print(text)
+        print(safe(text))
     else:
-        print(f"deixis: no words recognised in {args.file}", file=sys.stderr)
+        print(safe(f"deixis: no words recognised in {args.file}"), file=sys.stderr)
     return 0

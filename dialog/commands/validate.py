@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import sys
 
+from dialog.display import safe
 from dialog.domain import DomainError, load_domain
 
 NAME = "validate"
@@ -28,9 +29,9 @@ def run(args) -> int:
         except DomainError as exc:
             status = 1
             for problem in exc.problems:
-                print(problem)
+                print(safe(problem))
             continue
         layouts = ", ".join(domain.layouts) or "no layouts (voice-only)"
-        print(f"{file}: ok: domain {domain.name!r}, {len(domain.items)} items, layouts: {layouts}")
+        print(safe(f"{file}: ok: domain {domain.name!r}, {len(domain.items)} items, layouts: {layouts}"))
     sys.stdout.flush()
     return status

@@ -1,4 +1,10 @@
-"""Listeners that show a session: JSON lines, or a readable headless transcript with rich."""
+"""Listeners that show a session: JSON lines, or a readable headless transcript with rich.
+
+Both print every value as data (``dialog.display``): JSON escapes what it holds, and the
+transcript is built of rich ``Text``, never markup, so no chat turn, item id or plugin
+message can raise in a printer (the loop drops a listener that raises) or reach the
+terminal as markup or an escape sequence.
+"""
 
 from __future__ import annotations
 
@@ -7,6 +13,8 @@ import sys
 from typing import Any
 
 from rich.console import Console
+
+from dialog.display import styled
 
 
 class JsonPrinter:
@@ -31,35 +39,46 @@ class HeadlessPrinter:
 
     def __call__(self, record: dict[str, Any]) -> None:
         kind, t = record["event"], record.get("t", 0.0)
+        at = (f"{t:7.2f}s ", "dim")
         if kind == "session":
+            feedback = ",".join(record["feedback"]) or "none"
             self.console.print(
-                f"[bold]{record['domain']}[/bold] layout={record['layout']} policy={record['policy']} "
-                f"feedback={','.join(record['feedback']) or 'none'} at {record['rate_hz']:g} Hz"
+                styled(
+                    (record["domain"], "bold"),
+                    f" layout={record['layout']} policy={record['policy']} feedback={feedback}",
+                    f" at {record['rate_hz']:g} Hz",
+                )
             )
         elif kind == "observation":
-            self.console.print(f"[dim]{t:7.2f}s[/dim] {_describe(record['observation'])}")
+            self.console.print(styled(at, *_describe(record["observation"])))
             self._show_belief = True
         elif kind == "belief" and self._show_belief:
             top = sorted(record["belief"].items(), key=lambda kv: -kv[1])[: self.top]
-            self.console.print("         " + "  ".join(f"{item} {p:.0%}" for item, p in top))
+            self.console.print(styled("         " + "  ".join(f"{item} {p:.0%}" for item, p in top)))
             self._show_belief = False
         elif kind == "action" and record["action"]["kind"] != "wait":
-            self.console.print(f"[dim]{t:7.2f}s[/dim] [cyan]robot {record['text']}[/cyan]")
+            self.console.print(styled(at, (f"robot {record['text']}", "cyan")))
         elif kind == "trial" and record["status"] != "started":
             outcome = f"picked {record['item']}" if record["status"] == "picked" else "timed out"
             self.console.print(
-                f"[dim]{t:7.2f}s[/dim] [bold]trial {record['trial']} {outcome}[/bold] after {record['duration_s']:.1f} s"
+                styled(at, (f"trial {record['trial']} {outcome}", "bold"), f" after {record['duration_s']:.1f} s")
             )
         elif kind == "error":
-            self.console.print(f"[red]error[/red] {record['source']}: {record['message']}")
+            self.console.print(styled(("error", "red"), f" {record['source']}: {record['message']}"))
         elif kind == "end":
             self.console.print(
-                f"[dim]session ended ({record['reason']}): {record['steps']} steps, {record['idle_fraction']:.0%} idle[/dim]"
+                styled(
+                    (
+                        f"session ended ({record['reason']}): {record['steps']} steps, {record['idle_fraction']:.0%} idle",
+                        "dim",
+                    )
+                )
             )
 
 
-def _describe(observation: dict[str, Any]) -> str:
+def _describe(observation: dict[str, Any]) -> tuple[tuple[str, str], str]:
+    """What was heard or seen, as parts for ``styled``: the kind in green, then the data and its source."""
     data = observation["data"]
     if observation["kind"] == "speech":
-        return f"[green]heard[/green] {' '.join(data.get('words', []))!r} ({observation['source']})"
-    return f"[green]{observation['kind']}[/green] {json.dumps(data)} ({observation['source']})"
+        return ("heard", "green"), f" {' '.join(data.get('words', []))!r} ({observation['source']})"
+    return (observation["kind"], "green"), f" {json.dumps(data)} ({observation['source']})"
