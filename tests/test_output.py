@@ -172,7 +172,7 @@ def test_a_bad_turn_piped_into_a_headless_session_is_shown_and_the_printer_goes_
     assert "error text: '/[/x]': unknown command /[/x] (commands: /gaze, /point)" in lines
     after = lines[lines.index("error text: '/[/x]': unknown command /[/x] (commands: /gaze, /point)") + 1 :]
     assert any(line.endswith("heard 'the glass' (text)") for line in after)
-    assert any(line.endswith("trial 1 picked glass_2 after " + line.rsplit(" after ", 1)[-1]) for line in after)
+    assert any("trial 1 picked glass_2 after " in line for line in after)  # "no" to glass 1: the other glass
     assert after[-1].startswith("session ended (trials): ")
 
 
