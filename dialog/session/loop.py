@@ -95,6 +95,7 @@ class Session:
         self._new_trial = threading.Event()
         self._turn_offered = True
         self.end_reason = "stopped"
+        self.lost_listeners: list[str] = []  # listeners that raised and were dropped (a front end exits non-zero)
 
     @property
     def timeout_s(self) -> float | None:
@@ -116,6 +117,7 @@ class Session:
             except Exception as exc:  # a broken listener must not end the session, unless it is the log
                 self.listeners.remove(listener)
                 name = getattr(listener, "__name__", repr(listener))
+                self.lost_listeners.append(name)
                 if getattr(listener, "essential", False):
                     self.end_reason = f"{name} failed: {exc}"
                     self.stop_event.set()
