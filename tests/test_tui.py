@@ -592,3 +592,25 @@ def test_what_the_robot_did_not_understand_is_in_the_transcript():
         assert app.decision.decided is None  # it opened no trial: the robot has nothing to act on
 
     drive(scenario)
+
+
+def test_markup_and_control_characters_from_a_person_or_a_file_are_shown_as_text(tmp_path):
+    domain = tmp_path / "hostile.yaml"
+    domain.write_text(
+        "name: hostile\nitems:\n"
+        '  - {id: a, name: "[/x] glass \\e[2J", words: [glass, tumbler]}\n'
+        '  - {id: b, name: "[link=https://x]cup[/link]", words: [glass, cup]}\n'
+        "modalities:\n  language: {}\n  response: {model: pvd}\nfeedback:\n  speak: {}\n"
+    )
+
+    async def scenario(pilot):
+        app = pilot.app
+        await say(pilot, "tumbler [/bold] \x1b]0;pwned\x07")
+        await until(pilot, lambda: "robot" in transcript(app), "the robot's question")
+        text = transcript(app)
+        assert "[/bold]" in text and "\\x1b]0;pwned\\x07" in text and "\x1b" not in text
+        bars = app.beliefs.render().plain
+        assert "[/x] glass" in bars and "[link=https" in bars and "\x1b" not in bars  # names cut with "…"
+        assert "\x1b" not in app.decision.render().plain
+
+    drive(scenario, SessionSettings(str(domain)))

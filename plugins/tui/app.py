@@ -19,6 +19,7 @@ from textual.widgets import Footer, Input
 from textual.worker import Worker, WorkerState
 
 from dialog.actions import PICK, WAIT
+from dialog.display import safe
 from dialog.domain import load_domain
 from dialog.errors import UserError, user_errors
 from dialog.model import DialogModel
@@ -42,7 +43,7 @@ SESSION_KEYS = {"new_trial", "next_layout", "next_policy", "feedback", "micropho
 def chat_hint(model: DialogModel) -> str:
     """What the chat box says while it is empty: the turns this domain understands."""
     turns = ["type words", *(f"/{name} ITEM" for name in sorted(model.commands)), "yes or no"]
-    return f"{', '.join(turns)} · f1 help"
+    return safe(f"{', '.join(turns)} · f1 help")  # command names come from plugins
 
 
 class DeixisApp(App[int]):

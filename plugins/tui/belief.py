@@ -8,6 +8,7 @@ from rich.cells import cell_len
 from rich.text import Text
 from textual.widget import Widget
 
+from dialog.display import safe
 from dialog.domain.schema import Item
 from plugins.tui.marks import item_mark
 from plugins.tui.messages import BeliefUpdated
@@ -35,7 +36,7 @@ class BeliefBars(Widget):
         self.border_title = "belief"
 
     def show_items(self, items: Sequence[Item]) -> None:
-        self.items = [(item.id, item.display_name) for item in items]
+        self.items = [(item.id, safe(item.display_name)) for item in items]
         self.belief = {}
         self.refresh(layout=True)
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 from rich.text import Text
 from textual.widget import Widget
 
+from dialog.display import markup, safe
 from plugins.tui.belief import bar
 from plugins.tui.messages import Decided
 
@@ -32,7 +33,7 @@ class DecisionPanel(Widget):
 
     def show(self, decided: Decided) -> None:
         self.decided = decided
-        self.border_title = f"{TITLE}: {decided.label}"
+        self.border_title = f"{TITLE}: {markup(decided.label)}"  # a border title is markup
         self.refresh(layout=True)
 
     def clear(self, note: str = IDLE) -> None:
@@ -48,21 +49,22 @@ class DecisionPanel(Widget):
     def render(self) -> Text:
         decided = self.decided
         if decided is None:
-            return Text(self.note, style="dim")
+            return Text(safe(self.note), style="dim")
         text = Text(no_wrap=True, overflow="ellipsis")
         if decided.waiting_for:
             text.append("waiting for ", style="dim")
-            text.append(decided.waiting_for, style="bold")
+            text.append(safe(decided.waiting_for), style="bold")
             text.append("\n")
         if not decided.values:
-            text.append(f"{decided.label} (this policy gives no action values)")
+            text.append(f"{safe(decided.label)} (this policy gives no action values)")
             return text
-        ranked = sorted(decided.values.items(), key=lambda kv: -kv[1])[:MAX_ROWS]
+        ranked = [(safe(label), value) for label, value in sorted(decided.values.items(), key=lambda kv: -kv[1])]
+        ranked = ranked[:MAX_ROWS]
         best, worst = ranked[0][1], min(decided.values.values())
         label_width = max(len(label) for label, _ in ranked)
         bar_width = max(1, self.size.width - label_width - 12)
         for row, (label, value) in enumerate(ranked):
-            chosen = label == decided.label
+            chosen = label == safe(decided.label)
             text.append("▶ " if chosen else "  ", style="bold yellow")
             text.append(f"{label:<{label_width}} {value:8.2f} ", style="bold" if chosen else "")
             text.append(

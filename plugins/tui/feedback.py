@@ -11,6 +11,7 @@ from textual.binding import Binding
 from textual.screen import ModalScreen
 from textual.widgets import Static
 
+from dialog.display import text
 from dialog.model import DialogModel
 
 
@@ -53,8 +54,8 @@ class FeedbackScreen(ModalScreen[list[str] | None]):
             table.add_row(
                 str(n),
                 Text("[x]" if on else "[ ]", style="bold green" if on else "dim"),
-                Text(kind, style="bold" if on else ""),
-                Text(self.descriptions[kind], style="" if on else "dim"),
+                text(kind, "bold" if on else ""),
+                text(self.descriptions[kind], "" if on else "dim"),
             )
         return table
 

@@ -10,6 +10,7 @@ from textual.containers import VerticalScroll
 from textual.screen import ModalScreen
 from textual.widgets import Static
 
+from dialog.display import text
 from dialog.model import DialogModel
 
 PANELS = (
@@ -36,19 +37,19 @@ def help_text(keys: list[tuple[str, str]], model: DialogModel | None) -> Table:
     table.add_column()
     table.add_row(Text("Keys", style="bold underline"), "")
     for key, description in keys:
-        table.add_row(key, description)
+        table.add_row(text(key), text(description))
     table.add_row("", "")
     table.add_row(Text("Chat", style="bold underline"), "type a turn and press enter")
     table.add_row("words", "speech: “the red marker”, “glass”")
     if model is not None:
         for command in sorted(model.commands.values(), key=lambda c: c.name):
-            table.add_row(command.usage, command.help)
+            table.add_row(text(command.usage), text(command.help))  # from plugins: data, not markup
         words = model.domain.response_words
         table.add_row(
-            f"{words.positive[0]} / {words.negative[0]}",
-            f"answer the robot's question ({', '.join(words.positive + words.negative)})",
+            text(f"{words.positive[0]} / {words.negative[0]}"),
+            text(f"answer the robot's question ({', '.join(words.positive + words.negative)})"),
         )
-        table.add_row("items", ", ".join(model.item_ids))
+        table.add_row("items", text(", ".join(model.item_ids)))
     table.add_row(
         "speech",
         "ctrl+r turns the microphone on and off; or start with --input mic "

@@ -7,6 +7,8 @@ from dataclasses import dataclass, replace
 from rich.text import Text
 from textual.widget import Widget
 
+from dialog.display import safe
+
 
 @dataclass(frozen=True)
 class Status:
@@ -62,5 +64,5 @@ class StatusLine(Widget):
         for index, (value, style) in enumerate(self.status.fields()):
             if index:
                 text.append(" │ ", style="dim")
-            text.append(value, style=style)
+            text.append(safe(value), style=style)  # names from files and plugins: data
         return text

@@ -10,6 +10,8 @@ from rich.text import Text
 from textual.timer import Timer
 from textual.widgets import RichLog
 
+from dialog.display import safe
+
 PAUSE_S = 0.6
 SPEAKERS = {
     "you": "bold green",
@@ -36,7 +38,7 @@ class Transcript(RichLog):
         self.flush_heard()
         style = SPEAKERS[speaker]
         body = "red" if speaker == "error" else ("dim" if speaker == "·" else "")
-        self.write(Text.assemble((f"{speaker:>5} ", style), (text, body)))
+        self.write(Text.assemble((f"{speaker:>5} ", style), (safe(text), body)))  # data, never markup
 
     def hear(self, words: str, source: str) -> None:
         """Words a speech input heard, gathered into one line until a pause."""
