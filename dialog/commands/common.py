@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dialog.commands import options
 from dialog.domain import load_domain
 from dialog.model import DialogModel, compile_model, parse_list_option
 
@@ -32,7 +33,9 @@ def add_policy_arguments(parser) -> None:
         metavar="NAME|FILE",
         help="a solver name (default: the domain's, sparse-sampling) or a solved policy file",
     )
-    parser.add_argument("--seed", type=int, default=0, help="random seed for sampling planners (default 0)")
+    parser.add_argument(
+        "--seed", type=options.seed, default=0, help="random seed for sampling planners, 0 to 2**63-1 (default 0)"
+    )
 
 
 def load_model(args) -> DialogModel:

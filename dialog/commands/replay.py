@@ -1,7 +1,11 @@
 """Recompute a session log's beliefs and decisions from its observations; exit 0 when all match.
 
-Otherwise name the first step that differs and exit 1. A torn last line (a session
-killed mid-write) is reported and skipped.
+Each session in the log (``--log`` appends) is replayed on its own and gets one line:
+its steps and decisions when every step matches, else the first step that differs.
+A damaged line (unreadable, malformed or out of place) fails its session with one line
+on standard error naming the log and the line; only a torn last line (a session
+killed mid-write) is skipped, with a note. The exit status is 0 only when every
+session matched and nothing but a torn last line was damaged.
 """
 
 from __future__ import annotations
@@ -9,7 +13,7 @@ from __future__ import annotations
 import json
 import sys
 
-from dialog.session.replay import replay
+from dialog.session.replay import LogReplay, ReplayResult, replay
 
 NAME = "replay"
 HELP = "recompute a session log and check every step matches"
@@ -22,22 +26,48 @@ def add_arguments(parser) -> None:
 
 def run(args) -> int:
     result = replay(args.log)
-    for problem in result.problems:
-        print(f"{args.log}:{problem.line}: {problem.message}", file=sys.stderr)
+    for note in result.notes:
+        print(note, file=sys.stderr)
     if args.json:
-        print(
-            json.dumps(
-                {
-                    "ok": result.ok,
-                    "steps": result.steps,
-                    "decisions": result.decisions,
-                    "mismatch": result.mismatch,
-                    "skipped_lines": [p.line for p in result.problems],
-                }
-            )
-        )
-    elif result.ok:
-        print(f"{args.log}: {result.steps} steps and {result.decisions} decisions replayed; every step matches")
+        print(json.dumps(_json(result)))
     else:
-        print(f"{args.log}: {result.mismatch}")
+        _print(result)
     return 0 if result.ok else 1
+
+
+def _print(result: LogReplay) -> None:
+    if result.error:
+        print(result.error, file=sys.stderr)
+    several = len(result.sessions) > 1
+    for number, session in enumerate(result.sessions, start=1):
+        if session.error:
+            print(session.error, file=sys.stderr)
+            continue
+        where = f"{result.path}:{session.line}: session {number}" if several else result.path
+        if session.mismatch:
+            print(f"{where}: {session.mismatch}")
+        else:
+            print(f"{where}: {session.steps} steps and {session.decisions} decisions replayed; every step matches")
+
+
+def _json(result: LogReplay) -> dict:
+    return {
+        "ok": result.ok,
+        "steps": result.steps,
+        "decisions": result.decisions,
+        "mismatch": result.mismatch,
+        "error": result.error,
+        "sessions": [_session_json(s) for s in result.sessions],
+        "notes": result.notes,
+    }
+
+
+def _session_json(session: ReplayResult) -> dict:
+    return {
+        "line": session.line,
+        "ok": session.ok,
+        "steps": session.steps,
+        "decisions": session.decisions,
+        "mismatch": session.mismatch,
+        "error": session.error,
+    }

@@ -12,12 +12,13 @@ import json
 
 from rich.console import Console
 
+from dialog.commands import options
 from dialog.commands.common import add_model_arguments, add_policy_arguments
 from dialog.domain import load_domain
 from dialog.model import parse_list_option
-from dialog.sim.cli import add_run_arguments, progress_bar
+from dialog.sim.cli import add_run_arguments, progress_bar, workers_from
 from dialog.sim.report import participant_size, participants, plot_participants, summarise
-from dialog.sim.runner import RunSpec, check_trials, run_trials, worker_for
+from dialog.sim.runner import MAX_TRIALS, RunSpec, run_trials, worker_for
 from dialog.sim.tables import SUMMARY_HEADER, rich_table, summary_cells
 
 NAME = "simulate"
@@ -27,7 +28,9 @@ HELP = "run trials against a simulated person; print accuracy, time and question
 def add_arguments(parser) -> None:
     add_model_arguments(parser)
     add_policy_arguments(parser)
-    parser.add_argument("--trials", type=int, required=True, metavar="N", help="how many trials")
+    parser.add_argument(
+        "--trials", type=options.trials, required=True, metavar="N", help=f"how many trials (at most {MAX_TRIALS:,})"
+    )
     add_run_arguments(parser)
 
 
@@ -37,12 +40,11 @@ def _tuple(text: str | None) -> tuple[str, ...] | None:
 
 
 def run(args) -> int:
-    check_trials(args.trials)
     domain = load_domain(args.domain)
     spec = RunSpec(domain, args.layout, _tuple(args.feedback), _tuple(args.modalities), args.policy, args.seed)
     model = worker_for(spec).model
     with progress_bar(args.trials, f"simulate {domain.name}") as advance:
-        trials = run_trials(spec, args.trials, args.workers, args.executor, args.address, advance)
+        trials = run_trials(spec, args.trials, workers_from(args), args.executor, args.address, advance)
     summary = summarise(trials, model.world.n)
     policy = args.policy or domain.policy.name
     if args.plot:

@@ -13,6 +13,7 @@ import time
 import yaml
 
 from dialog.belief import Belief
+from dialog.commands import options
 from dialog.commands.common import add_model_arguments, load_model
 from dialog.context import StepContext
 from dialog.errors import UserError
@@ -29,7 +30,9 @@ def add_arguments(parser) -> None:
     add_model_arguments(parser)
     parser.add_argument("--solver", default="perseus", metavar="NAME", help="an offline solver (default perseus)")
     parser.add_argument("-o", "--output", required=True, metavar="FILE", help="the policy file to write (.json)")
-    parser.add_argument("--seed", type=int, default=0, help="random seed of the solver (default 0)")
+    parser.add_argument(
+        "--seed", type=options.seed, default=0, help="random seed of the solver, 0 to 2**63-1 (default 0)"
+    )
     parser.add_argument(
         "--option",
         action="append",

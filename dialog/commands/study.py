@@ -14,10 +14,11 @@ import json
 
 from rich.console import Console
 
+from dialog.commands import options
 from dialog.model import parse_list_option
-from dialog.sim.cli import add_run_arguments, progress_bar
+from dialog.sim.cli import add_run_arguments, progress_bar, workers_from
 from dialog.sim.report import plot_participants
-from dialog.sim.runner import check_trials
+from dialog.sim.runner import MAX_TRIALS
 from dialog.sim.study import (
     check_claims,
     condition_trials,
@@ -41,8 +42,13 @@ HELP = "run a user study's conditions (fetch, pvd) in simulation beside the thes
 
 def add_arguments(parser) -> None:
     parser.add_argument("study", metavar="STUDY", help="fetch or pvd")
-    parser.add_argument("--trials", type=int, metavar="N", help="trials per condition (default: the study's own)")
-    parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    parser.add_argument(
+        "--trials",
+        type=options.trials,
+        metavar="N",
+        help=f"trials per condition, at most {MAX_TRIALS:,} (default: the study's own)",
+    )
+    parser.add_argument("--seed", type=options.seed, default=0, help="random seed, 0 to 2**63-1 (default 0)")
     parser.add_argument("--conditions", metavar="NAMES", help="run only these conditions, a comma list")
     parser.add_argument("--markdown", action="store_true", help="print the tables as Markdown (docs/studies.md)")
     add_run_arguments(parser)
@@ -50,8 +56,6 @@ def add_arguments(parser) -> None:
 
 def run(args) -> int:
     study = get_study(args.study)
-    if args.trials is not None:
-        check_trials(args.trials)
     conditions = select(study, parse_list_option(args.conditions))
     total = sum(condition_trials(study, c, args.trials) for c in conditions)
     with progress_bar(total, f"study {study.name}") as advance:
@@ -60,7 +64,7 @@ def run(args) -> int:
             conditions,
             args.trials,
             args.seed,
-            args.workers,
+            workers_from(args),
             args.executor,
             args.address,
             advance,

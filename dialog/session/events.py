@@ -9,15 +9,120 @@
   decision time; the robot decides whenever it is not busy carrying out a question
 - ``error``: a plugin or source that failed, by name; the session goes on
 - ``end``: why the session ended
+
+The models below are what a replay accepts of each event read back from a log: the
+fields it reads, with their types (strict: a seed is an integer, not ``"7"`` or
+``7.0``) and ranges (every number finite; a probability within [0, 1]). Fields
+they do not name are left alone.
 """
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field
 
 FORMAT = "deixis-session"
 VERSION = 1
+SEED_LIMIT = 2**63  # seeds are non-negative integers below this (numpy's SeedSequence takes any, we keep to 63 bits)
 
 
 def event(kind: str, **fields: Any) -> dict[str, Any]:
     return {"event": kind, **fields}
+
+
+Finite = Annotated[float, Field(allow_inf_nan=False)]
+Seconds = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+Count = Annotated[int, Field(ge=0)]
+Index = Annotated[int, Field(ge=1)]  # steps and trials count from 1
+Probability = Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)]
+
+
+class LoggedEvent(BaseModel):
+    model_config = ConfigDict(strict=True, extra="ignore")
+
+
+class SessionHeader(LoggedEvent):
+    event: Literal["session"]
+    t: Seconds
+    format: Literal["deixis-session"]
+    version: int
+    domain: str
+    domain_file: str | None = None
+    domain_text: str
+    layout: str | None
+    feedback: list[str]
+    modalities: list[str]
+    policy: str
+    seed: Annotated[int, Field(ge=0, lt=SEED_LIMIT)]
+    rate_hz: Annotated[float, Field(gt=0, allow_inf_nan=False)]
+    timeout_s: Annotated[float, Field(gt=0, allow_inf_nan=False)]
+    inputs: list[str]
+
+
+class TrialEvent(LoggedEvent):
+    event: Literal["trial"]
+    trial: Index
+    status: Literal["started", "picked", "timeout", "abandoned"]
+    t: Seconds
+    item: str | None = None
+
+
+class LoggedObservation(LoggedEvent):
+    kind: str
+    data: dict[str, Any]
+    time: Finite
+    source: str = ""
+
+
+class ObservationEvent(LoggedEvent):
+    event: Literal["observation"]
+    step: Index
+    t: Seconds
+    observation: LoggedObservation
+
+
+class BeliefEvent(LoggedEvent):
+    event: Literal["belief"]
+    step: Index
+    trial: Index
+    t: Seconds
+    belief: dict[str, Probability]
+
+
+class LoggedAction(LoggedEvent):
+    kind: str
+    item: str | None = None
+
+
+class ActionEvent(LoggedEvent):
+    event: Literal["action"]
+    step: Index
+    trial: Index
+    t: Seconds
+    action: LoggedAction
+
+
+class ErrorEvent(LoggedEvent):
+    event: Literal["error"]
+    source: str
+    message: str
+    t: Seconds
+
+
+class EndEvent(LoggedEvent):
+    event: Literal["end"]
+    reason: str
+    t: Seconds
+    steps: Count
+
+
+EVENT_MODELS: dict[str, type[LoggedEvent]] = {
+    "session": SessionHeader,
+    "trial": TrialEvent,
+    "observation": ObservationEvent,
+    "belief": BeliefEvent,
+    "action": ActionEvent,
+    "error": ErrorEvent,
+    "end": EndEvent,
+}

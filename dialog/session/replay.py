@@ -1,11 +1,19 @@
 """Replay a session log: recompute every step from the logged observations and compare.
 
-The logged domain text and settings rebuild the model and the policy (same seed). Each
-``belief`` event is recomputed from the observations logged for its step, and each
-``action`` event is decided again from the recomputed belief: a seeded policy makes
-the same calls in the same order, so it must choose the same actions. The first step
-that differs is named. A torn last line (a session killed mid-write) is reported and
-skipped.
+Each ``session`` event starts a replay of its own (``--log`` appends, so one file may
+hold several sessions): its domain text and settings rebuild the model and the policy
+(same seed). Each ``belief`` event is recomputed from the observations logged for its
+step, and each ``action`` event is decided again from the recomputed belief: a seeded
+policy makes the same calls in the same order, so it must choose the same actions. The
+first step that differs is named.
+
+Before an event is replayed it must be readable (``dialog.session.log``) and in its
+place: steps numbered 1, 2, ... with one belief each, an observation logged for the
+step about to be taken, at most one action per step, trials started and ended in
+turn, step times that never go back, and nothing after ``end`` (whose step count must
+match). A line that is not is a damaged log, named by its line: the session fails, and
+the sessions after it are still replayed. Only a torn last line (a session killed
+mid-write) is skipped, with a note.
 """
 
 from __future__ import annotations
@@ -15,12 +23,12 @@ from typing import Any
 
 import numpy as np
 
-from dialog.acting import carry_out
+from dialog.acting import InvalidAction, carry_out, check_action
 from dialog.actions import Action
-from dialog.errors import UserError
+from dialog.errors import UserError, user_errors
 from dialog.filter import BeliefFilter
 from dialog.observation import Observation
-from dialog.session.log import LogProblem, read_log
+from dialog.session.log import LogLine, read_lines
 from dialog.session.setup import model_from_record
 
 TOLERANCE = 1e-9
@@ -28,32 +36,199 @@ TOLERANCE = 1e-9
 
 @dataclass
 class ReplayResult:
+    """One session of a log, replayed: what matched, the first step that differs, or the damage."""
+
+    line: int = 0  # the line of the session's header
     steps: int = 0
     decisions: int = 0
     mismatch: str | None = None
-    problems: list[LogProblem] = field(default_factory=list)
+    error: str | None = None  # "LOG:LINE: why", when a line of the session cannot be replayed
 
     @property
     def ok(self) -> bool:
-        return self.mismatch is None
+        return self.mismatch is None and self.error is None
 
 
-def replay(path: str) -> ReplayResult:
-    events, problems = read_log(path)
-    result = ReplayResult(problems=problems)
-    if not events or events[0]["event"] != "session":
-        raise UserError(f"{path}: not a session log (the first event must be 'session')")
-    model, policy = model_from_record(events[0])
-    filt = BeliefFilter(model)
-    pending: dict[int, list[Observation]] = {}
-    for number, record in enumerate(events[1:], start=2):
+@dataclass
+class LogReplay:
+    """Every session of a log, in order; ``error`` for damage that belongs to no session."""
+
+    path: str
+    sessions: list[ReplayResult] = field(default_factory=list)
+    error: str | None = None
+    notes: list[str] = field(default_factory=list)  # torn last lines, skipped
+
+    @property
+    def ok(self) -> bool:
+        return self.error is None and bool(self.sessions) and all(s.ok for s in self.sessions)
+
+    @property
+    def steps(self) -> int:
+        return sum(s.steps for s in self.sessions)
+
+    @property
+    def decisions(self) -> int:
+        return sum(s.decisions for s in self.sessions)
+
+    @property
+    def mismatch(self) -> str | None:
+        """The first step that differs, in any session."""
+        return next((s.mismatch for s in self.sessions if s.mismatch), None)
+
+
+def replay(path: str) -> LogReplay:
+    """Replay every session of the log at ``path``; ``UserError`` when it cannot be read at all."""
+    log = LogReplay(path)
+    session: _SessionReplay | None = None
+    for line in read_lines(path):
+        if line.kind == "session":
+            if session is not None:
+                log.sessions.append(session.finish())
+            session = _SessionReplay(path, line, log.notes)
+        elif session is not None:
+            session.feed(line)
+        elif line.torn:
+            log.notes.append(f"{path}:{line.number}: {line.problem}; skipped")
+        elif log.error is None:
+            why = line.problem or f"the log must begin with a 'session' event, not {line.kind!r}"
+            log.error = f"{path}:{line.number}: {why}"
+    if session is not None:
+        log.sessions.append(session.finish())
+    elif log.error is None:
+        log.error = f"{path}: not a session log (no 'session' event)"
+    return log
+
+
+class _SessionReplay:
+    """The replay of one session, fed its lines in order."""
+
+    def __init__(self, path: str, header: LogLine, notes: list[str]):
+        assert header.record is not None
+        self.path, self.notes = path, notes
+        self.result = ReplayResult(line=header.number)
+        self.order = EventOrder()
         try:
-            done = _replay_event(record, model, policy, filt, pending, result)
-        except (KeyError, ValueError, TypeError) as exc:
-            raise UserError(f"{path}: event {number} ({record.get('event')!r}) is malformed: {exc!r}") from None
-        if done:
-            return result
-    return result
+            self.model, self.policy = model_from_record(header.record, f"{path}:{header.number}")
+        except UserError as exc:
+            self.result.error = str(exc)
+            return
+        self.filter = BeliefFilter(self.model)
+        self.pending: dict[int, list[Observation]] = {}
+
+    @property
+    def done(self) -> bool:
+        return not self.result.ok
+
+    def feed(self, line: LogLine) -> None:
+        if self.done:
+            return
+        if line.torn:
+            self.notes.append(f"{self.path}:{line.number}: {line.problem}; skipped")
+            return
+        record = line.record
+        if record is None:
+            self._fail(line, line.problem or "unreadable")
+            return
+        problem = self.order.check(record) or _action_problem(record, self.model)
+        if problem:
+            self._fail(line, problem)
+            return
+        try:
+            _replay_event(record, self.model, self.policy, self.filter, self.pending, self.result)
+        except (KeyError, ValueError, TypeError) + user_errors() as exc:
+            self._fail(line, f"the {record['event']!r} event is malformed: {exc}")
+
+    def finish(self) -> ReplayResult:
+        if not self.done:
+            problem = self.order.at_end()
+            if problem:
+                self.result.error = f"{self.path}:{self.result.line}: {problem}"
+        return self.result
+
+    def _fail(self, line: LogLine, problem: str) -> None:
+        self.result.error = f"{self.path}:{line.number}: {problem}"
+
+
+class EventOrder:
+    """Where each event of a session may come, whatever the loop decided (see the module's docstring)."""
+
+    def __init__(self) -> None:
+        self.step = 0  # the last step taken
+        self.t = 0.0  # its time
+        self.acted = False  # whether the last step has its action
+        self.trial = 0  # the last trial started
+        self.under_way = False
+        self.ended = False
+        self.events = 0
+
+    def check(self, record: dict[str, Any]) -> str | None:
+        """Why ``record`` cannot come here, or None; the order is updated for what comes next."""
+        kind = record["event"]
+        self.events += 1
+        if self.ended:
+            return f"a {kind!r} event after the session's 'end'"
+        if kind == "trial":
+            return self._trial(record["trial"], record["status"])
+        if kind in ("observation", "belief", "action") and not self.under_way:
+            return f"a {kind!r} event while no trial is under way"
+        if kind in ("belief", "action") and record["trial"] != self.trial:
+            return f"a {kind!r} event of trial {record['trial']} during trial {self.trial}"
+        if kind == "observation" and record["step"] != self.step + 1:
+            return f"an observation for step {record['step']} after step {self.step}"
+        if kind == "belief":
+            return self._belief(record["step"], record["t"])
+        if kind == "action":
+            if record["step"] != self.step or self.acted:
+                return f"an action for step {record['step']} after step {self.step}" + (
+                    " had its action" if self.acted else ""
+                )
+            self.acted = True
+        if kind == "end":
+            self.ended = True
+            if record["steps"] != self.step:
+                return f"the 'end' event counts {record['steps']} steps, the log has {self.step}"
+            if record["t"] < self.t:
+                return f"the session ends at {record['t']:g} s, before its last step at {self.t:g} s"
+        return None
+
+    def _trial(self, number: int, status: str) -> str | None:
+        if status == "started":
+            if self.under_way:
+                return f"trial {number} started while trial {self.trial} is under way"
+            if number != self.trial + 1:
+                return f"trial {number} started after trial {self.trial}"
+            self.trial, self.under_way = number, True
+        elif not self.under_way or number != self.trial:
+            state = "under way" if self.under_way else "over"
+            return f"trial {number} {status}, but the trial {state} is trial {self.trial}"
+        else:
+            self.under_way = False
+        return None
+
+    def _belief(self, step: int, t: float) -> str | None:
+        if step != self.step + 1:
+            return f"step {step} after step {self.step}"
+        if t < self.t:
+            return f"step {step} at {t:g} s, before step {self.step} at {self.t:g} s"
+        self.step, self.t, self.acted = step, t, False
+        return None
+
+    def at_end(self) -> str | None:
+        """Why the session cannot end here, or None."""
+        return None if self.events else "a session header with no events after it (a duplicated line?)"
+
+
+def _action_problem(record: dict[str, Any], model) -> str | None:
+    """Why a logged action is none of the model's actions, or None."""
+    if record["event"] != "action":
+        return None
+    try:
+        check_action(model, Action.from_json(record["action"], model.item_ids))
+    except InvalidAction as exc:
+        return f"the 'action' event is malformed: {exc}"
+    except ValueError:  # not among the model's item ids
+        return f"the 'action' event is malformed: unknown item {record['action'].get('item')!r}"
+    return None
 
 
 def _belief_difference(logged: dict[str, Any], recomputed: dict[str, float]) -> str | None:
@@ -62,8 +237,9 @@ def _belief_difference(logged: dict[str, Any], recomputed: dict[str, float]) -> 
     ids = sorted(logged)
     a = np.array([logged[i] for i in ids])
     b = np.array([recomputed[i] for i in ids])
-    worst = int(np.argmax(np.abs(a - b)))
-    if abs(a[worst] - b[worst]) > TOLERANCE:
+    gaps = np.abs(a - b)
+    worst = int(np.argmax(np.where(np.isnan(gaps), np.inf, gaps)))
+    if not gaps[worst] <= TOLERANCE:  # NaN recomputed is a difference too
         return f"{ids[worst]}: logged {a[worst]:.12g}, recomputed {b[worst]:.12g}"
     return None
 

@@ -11,13 +11,16 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from pydantic import ValidationError
+
 from dialog.domain import load_domain, parse_domain
+from dialog.domain.errors import DomainError
 from dialog.domain.load import resolve_shipped
-from dialog.errors import UserError
+from dialog.errors import UserError, first_validation_error, user_errors
 from dialog.inputs import RunningSource, SourceContext, split_spec
 from dialog.model import DialogModel, compile_model
 from dialog.policy import resolve_policy
-from dialog.session.events import FORMAT, VERSION
+from dialog.session.events import FORMAT, VERSION, SessionHeader
 from dialog.session.log import LogWriter
 from dialog.session.loop import Session
 
@@ -115,13 +118,31 @@ def source_context(session: Session, settings: SessionSettings, text_lines=None,
     )
 
 
-def model_from_record(record: dict[str, Any]) -> tuple[DialogModel, Any]:
-    """The model and policy a logged session ran with."""
-    if record.get("format") != FORMAT or record.get("version") != VERSION:
+def model_from_record(record: dict[str, Any], where: str = "<log>") -> tuple[DialogModel, Any]:
+    """The model and policy a logged session ran with; ``where`` (``LOG:LINE``) names the header.
+
+    Every mistake is one ``UserError`` line naming ``where``; the logged domain's text is
+    parsed as ``LOG:LINE (logged domain)``, not as the file it was read from, which
+    may have changed since or never have been on this machine.
+    """
+    if record.get("format") != FORMAT or record.get("version") != VERSION or type(record.get("version")) is not int:
         raise UserError(
-            f"not a {FORMAT} log of version {VERSION} (found {record.get('format')!r} version {record.get('version')!r})"
+            f"{where}: not a {FORMAT} log of version {VERSION} "
+            f"(found {record.get('format')!r} version {record.get('version')!r})"
         )
-    domain = parse_domain(record["domain_text"], record.get("domain_file", "<logged domain>"))
-    model = compile_model(domain, record["layout"], record["feedback"], modalities=record["modalities"])
-    policy = resolve_policy(model, record["policy"], seed=record["seed"])
+    try:
+        header = SessionHeader.model_validate(record)
+    except ValidationError as exc:
+        raise UserError(f"{where}: the 'session' event is malformed: {first_validation_error(exc)}") from None
+    try:
+        domain = parse_domain(header.domain_text, f"{where} (logged domain)")
+        model = compile_model(domain, header.layout, header.feedback, modalities=header.modalities)
+        policy = resolve_policy(model, header.policy, seed=header.seed)
+    except DomainError as exc:
+        more = f" (and {len(exc.problems) - 1} more)" if len(exc.problems) > 1 else ""
+        raise UserError(f"{exc.problems[0]}{more}") from None
+    except RecursionError:  # an alias that contains itself
+        raise UserError(f"{where} (logged domain): nested too deeply (an alias that contains itself?)") from None
+    except (UserError,) + user_errors() as exc:
+        raise UserError(f"{where}: {exc}") from None
     return model, policy

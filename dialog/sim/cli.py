@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
 
@@ -15,11 +16,17 @@ from rich.progress import (
     TimeRemainingColumn,
 )
 
-from dialog.sim.runner import EXECUTORS
+from dialog.commands import options
+from dialog.sim.runner import EXECUTORS, default_workers, local_workers
 
 
 def add_run_arguments(parser) -> None:
-    parser.add_argument("--workers", type=int, metavar="K", help="worker processes (default: every core)")
+    parser.add_argument(
+        "--workers",
+        type=options.workers,
+        metavar="K",
+        help=f"worker processes, at most the cores for a local pool, {options.MAX_WORKERS:,} for Ray (default: every core)",
+    )
     parser.add_argument(
         "--executor",
         choices=EXECUTORS,
@@ -29,6 +36,17 @@ def add_run_arguments(parser) -> None:
     parser.add_argument("--address", metavar="ADDR", help="the Ray cluster to join (default: start a local one)")
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
     parser.add_argument("--plot", metavar="FILE.png", help="draw accuracy against time per simulated participant")
+
+
+def workers_from(args) -> int | None:
+    """``--workers``; above the cores a local pool starts one per core, and says so in one line."""
+    if args.workers is None or args.executor != "local":
+        return args.workers
+    workers = local_workers(args.workers)
+    if workers < args.workers:
+        cores = default_workers()
+        print(f"deixis: warning: --workers {args.workers} capped at the {cores} cores of this machine", file=sys.stderr)
+    return workers
 
 
 @contextmanager

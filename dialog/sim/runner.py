@@ -9,11 +9,16 @@ compiles the model and resolves the policy once per run and reuses them across t
 
 from __future__ import annotations
 
+import itertools
 import math
+import multiprocessing
 import os
-from collections.abc import Callable, Iterator
-from concurrent.futures import ProcessPoolExecutor, as_completed
+import queue
+import signal
+from collections.abc import Callable, Generator, Iterator
+from contextlib import closing
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -27,6 +32,9 @@ from dialog.sim.trial import TrialRunner
 
 EXECUTORS = ("local", "ray")
 FIELDS = ("desired", "picked", "time_s", "questions")
+BYTES_PER_TRIAL = 4 + 4 + 8 + 4  # a trial's row in ``TrialTable``: int32, int32, float64, int32
+MAX_TRIALS = 10_000_000  # 200 MB of rows; some 3 hours on one core at the ambiguous FETCH rate (983 trials/s)
+IN_FLIGHT = 2  # chunks handed to each worker at a time: one running, one waiting
 
 
 @dataclass(frozen=True)
@@ -65,7 +73,7 @@ class Trials:
     def __len__(self) -> int:
         return len(self.desired)
 
-    @property
+    @cached_property  # the report slices it per participant: computed once, not per slice
     def correct(self) -> np.ndarray:
         return self.picked == self.desired
 
@@ -79,8 +87,8 @@ def simulation_config(domain: Domain) -> SimulationConfig:
 
 
 def check_trials(trials: int) -> None:
-    if trials < 1:
-        raise UserError(f"--trials must be at least 1 (got {trials})")
+    if not 1 <= trials <= MAX_TRIALS:
+        raise UserError(f"--trials must be from 1 to {MAX_TRIALS:,} (got {trials:,})")
 
 
 def default_workers() -> int:
@@ -110,15 +118,15 @@ class Worker:
         self.person = SimulatedPerson(self.model, self.config, np.random.default_rng(spec.seed))
         self.seed = spec.seed
 
-    def run(self, indices: np.ndarray) -> np.ndarray:
-        rows = np.empty((len(indices), len(FIELDS) + 1))
+    def run(self, indices: range) -> np.ndarray:
+        rows = np.empty((len(indices), len(FIELDS)))
         n = self.model.world.n
         for r, k in enumerate(indices):
             person_rng, planner_rng = trial_rngs(self.seed, int(k))
             self.policy.reseed(planner_rng)
             self.person.rng = person_rng  # the person draws everything from its ``rng``
             result = self.runner.run(self.person, int(k) % n)
-            rows[r] = (k, result.desired, result.picked, result.time_s, result.questions)
+            rows[r] = (result.desired, result.picked, result.time_s, result.questions)
         return rows
 
 
@@ -133,15 +141,37 @@ def worker_for(spec: RunSpec) -> Worker:
     return _workers[key]
 
 
-def run_chunk(spec: RunSpec, indices: np.ndarray) -> np.ndarray:
-    """Trials ``indices`` of ``spec``: rows of (index, desired, picked, time_s, questions)."""
-    return worker_for(spec).run(indices)
+def run_chunk(spec: RunSpec, start: int, stop: int) -> tuple[int, np.ndarray]:
+    """Trials ``start`` to ``stop`` of ``spec``: ``start``, and rows of (desired, picked, time_s, questions)."""
+    return start, worker_for(spec).run(range(start, stop))
 
 
-def chunks(trials: int, workers: int) -> list[np.ndarray]:
-    """Trial indices in chunks small enough for a live progress bar and an even spread."""
+Chunk = tuple[int, int]  # trials start to stop
+
+
+def chunks(trials: int, workers: int) -> Iterator[Chunk]:
+    """Trials in chunks small enough for a live progress bar and an even spread, made as they are needed."""
     size = max(1, min(250, math.ceil(trials / (workers * 8))))
-    return [np.arange(start, min(start + size, trials)) for start in range(0, trials, size)]
+    for start in range(0, trials, size):
+        yield start, min(start + size, trials)
+
+
+class TrialTable:
+    """Every trial's row in compact arrays, filled as chunks come back in any order (``BYTES_PER_TRIAL``)."""
+
+    def __init__(self, trials: int):
+        self.desired = np.empty(trials, dtype=np.int32)
+        self.picked = np.empty(trials, dtype=np.int32)
+        self.time_s = np.empty(trials, dtype=np.float64)
+        self.questions = np.empty(trials, dtype=np.int32)
+
+    def fill(self, start: int, rows: np.ndarray) -> None:
+        stop = start + len(rows)
+        self.desired[start:stop], self.picked[start:stop] = rows[:, 0], rows[:, 1]
+        self.time_s[start:stop], self.questions[start:stop] = rows[:, 2], rows[:, 3]
+
+    def trials(self) -> Trials:
+        return Trials(self.desired, self.picked, self.time_s, self.questions)
 
 
 Progress = Callable[[int], None]
@@ -155,41 +185,68 @@ def run_trials(
     address: str | None = None,
     progress: Progress | None = None,
 ) -> Trials:
-    """Run ``trials`` trials of ``spec``; ``progress(k)`` is told as each ``k`` trials finish."""
+    """Run ``trials`` trials of ``spec``; ``progress(k)`` is told as each ``k`` trials finish.
+
+    Chunks are made as workers take them, at most ``IN_FLIGHT`` per worker at a time, and
+    each chunk's rows go straight into the table: memory is the table's (``BYTES_PER_TRIAL``
+    a trial) and a few chunks, whatever ``trials``. A local pool has at most one worker per
+    core (``local_workers``); an interrupted run (ctrl-C) stops every worker before it returns.
+    """
     check_trials(trials)
     workers = default_workers() if workers is None else workers
     if workers < 1:
         raise UserError(f"--workers must be at least 1 (got {workers})")
     worker_for(spec)  # compile here first: mistakes show at once, and forked workers inherit it
-    parts = chunks(trials, workers)
     if executor == "ray":
-        done = _ray(spec, parts, workers, address)
+        done = _ray(spec, chunks(trials, workers), workers, address)
     elif executor == "local":
-        done = _local(spec, parts, workers)
+        workers = min(local_workers(workers), trials)
+        done = _local(spec, chunks(trials, workers), workers)
     else:
         raise UserError(f"unknown executor {executor!r} (known: {', '.join(EXECUTORS)})")
-    rows = []
-    for part in done:
-        rows.append(part)
-        if progress is not None:
-            progress(len(part))
-    table = np.concatenate(rows)
-    table = table[np.argsort(table[:, 0], kind="stable")]
-    return Trials(table[:, 1].astype(int), table[:, 2].astype(int), table[:, 3], table[:, 4].astype(int))
+    table = TrialTable(trials)
+    with closing(done):  # stops the workers at once if this loop ends early
+        for start, rows in done:
+            table.fill(start, rows)
+            if progress is not None:
+                progress(len(rows))
+    return table.trials()
 
 
-def _local(spec: RunSpec, parts: list[np.ndarray], workers: int) -> Iterator[np.ndarray]:
-    if workers == 1 or len(parts) == 1:
-        for part in parts:
-            yield run_chunk(spec, part)
+def local_workers(requested: int) -> int:
+    """The worker processes a local pool starts: no more than the cores (more would only compete)."""
+    return max(1, min(requested, default_workers()))
+
+
+def _quiet_worker() -> None:
+    """A pool worker leaves ctrl-C to the parent, which terminates the pool (no traceback per worker)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _local(spec: RunSpec, parts: Iterator[Chunk], workers: int) -> Generator[tuple[int, np.ndarray]]:
+    if workers == 1:
+        for start, stop in parts:
+            yield run_chunk(spec, start, stop)
         return
-    with ProcessPoolExecutor(max_workers=min(workers, len(parts))) as pool:
-        futures = [pool.submit(run_chunk, spec, part) for part in parts]
-        for future in as_completed(futures):
-            yield future.result()
+    finished: queue.SimpleQueue = queue.SimpleQueue()  # results and errors, as the pool's thread hands them over
+    with multiprocessing.Pool(workers, initializer=_quiet_worker) as pool:  # leaving it terminates every worker
+
+        def submit(part: Chunk | None) -> int:
+            if part is None:
+                return 0
+            pool.apply_async(run_chunk, (spec, *part), callback=finished.put, error_callback=finished.put)
+            return 1
+
+        in_flight = sum(submit(part) for part in itertools.islice(parts, IN_FLIGHT * workers))
+        while in_flight:
+            result = finished.get()
+            if isinstance(result, BaseException):
+                raise result
+            yield result
+            in_flight += submit(next(parts, None)) - 1
 
 
-def _ray(spec: RunSpec, parts: list[np.ndarray], workers: int, address: str | None) -> Iterator[np.ndarray]:
+def _ray(spec: RunSpec, parts: Iterator[Chunk], workers: int, address: str | None) -> Generator[tuple[int, np.ndarray]]:
     try:
         import ray
     except ImportError:
@@ -199,7 +256,14 @@ def _ray(spec: RunSpec, parts: list[np.ndarray], workers: int, address: str | No
         ray.init(ignore_reinit_error=True, include_dashboard=False, log_to_driver=False, **options)
     remote = ray.remote(run_chunk)
     shared = ray.put(spec)
-    pending = [remote.remote(shared, part) for part in parts]
-    while pending:
-        ready, pending = ray.wait(pending, num_returns=1)
-        yield ray.get(ready[0])
+    pending = [remote.remote(shared, *part) for part in itertools.islice(parts, IN_FLIGHT * workers)]
+    try:
+        while pending:
+            ready, pending = ray.wait(pending, num_returns=1)
+            yield ray.get(ready[0])
+            part = next(parts, None)
+            if part is not None:
+                pending.append(remote.remote(shared, *part))
+    finally:
+        for ref in pending:  # interrupted, or a chunk failed: the rest is not wanted
+            ray.cancel(ref, force=True)
