@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import argparse
 import math
-from collections.abc import Callable
+from dataclasses import dataclass
 
 from dialog.session.events import SEED_LIMIT
 from dialog.sim.runner import MAX_TRIALS
@@ -18,37 +18,41 @@ RATE_HZ = (0.1, 1000.0)  # the range a domain's rate_hz may take
 MAX_WORKERS = 4096  # beyond the cores only a Ray cluster uses them; a local pool is capped at the cores
 
 
-def integer(low: int, high: int) -> Callable[[str], int]:
+@dataclass(frozen=True)
+class Integer:
     """An integer from ``low`` to ``high``, both included."""
 
-    def parse(text: str) -> int:
+    low: int
+    high: int
+
+    def __call__(self, text: str) -> int:
         try:
             value = int(text, 10)
-        except ValueError:
+        except ValueError:  # not an integer, or thousands of digits
             value = None
-        if value is None or not low <= value <= high:
-            raise argparse.ArgumentTypeError(f"expected an integer from {low:,} to {high:,}, got {text!r}")
+        if value is None or not self.low <= value <= self.high:
+            raise argparse.ArgumentTypeError(f"expected an integer from {self.low:,} to {self.high:,}, got {text!r}")
         return value
 
-    return parse
 
-
-def number(low: float, high: float) -> Callable[[str], float]:
+@dataclass(frozen=True)
+class Number:
     """A finite number from ``low`` to ``high``, both included."""
 
-    def parse(text: str) -> float:
+    low: float
+    high: float
+
+    def __call__(self, text: str) -> float:
         try:
             value = float(text)
         except ValueError:
             value = math.nan
-        if not low <= value <= high:  # NaN fails too
-            raise argparse.ArgumentTypeError(f"expected a number from {low:g} to {high:g}, got {text!r}")
+        if not self.low <= value <= self.high:  # NaN fails too
+            raise argparse.ArgumentTypeError(f"expected a number from {self.low:g} to {self.high:g}, got {text!r}")
         return value
 
-    return parse
 
-
-seed = integer(0, SEED_LIMIT - 1)
-trials = integer(1, MAX_TRIALS)
-workers = integer(1, MAX_WORKERS)
-rate_hz = number(*RATE_HZ)
+seed = Integer(0, SEED_LIMIT - 1)
+trials = Integer(1, MAX_TRIALS)
+workers = Integer(1, MAX_WORKERS)
+rate_hz = Number(*RATE_HZ)

@@ -45,7 +45,7 @@ class LoggedEvent(BaseModel):
 class SessionHeader(LoggedEvent):
     event: Literal["session"]
     t: Seconds
-    format: Literal["deixis-session"]
+    format: str  # ``model_from_record`` says which format and version it reads
     version: int
     domain: str
     domain_file: str | None = None

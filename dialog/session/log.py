@@ -77,7 +77,7 @@ class LogWriter:
         info = os.fstat(self._fd)
         if not stat.S_ISREG(info.st_mode):
             self._write(b"")  # a device or a pipe: /dev/full refuses even an empty write
-        elif info.st_size and os.pread(self._fd, 1, info.st_size - 1) != b"\n":
+        elif info.st_size and _last_byte(self.path, info.st_size) not in (b"\n", None):
             self._write(b"\n")  # a killed session's torn last line: end it
         else:
             self._write(b"\n")  # a byte must reach the disk; take it back
@@ -106,6 +106,16 @@ class LogWriter:
         except OSError as exc:  # NFS and some others report a write error only at close
             if self.failure is None:
                 self.failure = f"cannot write the log {self.path}: {exc.strerror or exc}"
+
+
+def _last_byte(path: str, size: int) -> bytes | None:
+    """The last byte of a file of ``size`` bytes (the descriptor we write to cannot read); None if unreadable."""
+    try:
+        with open(path, "rb") as handle:
+            handle.seek(size - 1)
+            return handle.read(1)
+    except OSError:  # a file we may append to but not read
+        return None
 
 
 def _open_for_append(path: str) -> int:

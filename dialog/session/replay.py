@@ -154,8 +154,10 @@ class EventOrder:
 
     def __init__(self) -> None:
         self.step = 0  # the last step taken
-        self.t = 0.0  # its time
-        self.acted = False  # whether the last step has its action
+        self.step_t = 0.0  # its time: its observations and its action carry it too
+        self.t = 0.0  # the latest time of a step or a trial event: no step comes before it
+        self.observed_t: float | None = None  # the time of observations logged for the next step
+        self.action: dict[str, Any] | None = None  # the last step's action
         self.trial = 0  # the last trial started
         self.under_way = False
         self.ended = False
@@ -168,30 +170,33 @@ class EventOrder:
         if self.ended:
             return f"a {kind!r} event after the session's 'end'"
         if kind == "trial":
-            return self._trial(record["trial"], record["status"])
-        if kind in ("observation", "belief", "action") and not self.under_way:
-            return f"a {kind!r} event while no trial is under way"
-        if kind in ("belief", "action") and record["trial"] != self.trial:
-            return f"a {kind!r} event of trial {record['trial']} during trial {self.trial}"
-        if kind == "observation" and record["step"] != self.step + 1:
-            return f"an observation for step {record['step']} after step {self.step}"
-        if kind == "belief":
-            return self._belief(record["step"], record["t"])
-        if kind == "action":
-            if record["step"] != self.step or self.acted:
-                return f"an action for step {record['step']} after step {self.step}" + (
-                    " had its action" if self.acted else ""
-                )
-            self.acted = True
+            return self._trial(record)
         if kind == "end":
             self.ended = True
-            if record["steps"] != self.step:
+            cut = record["reason"] == "interrupted"  # ctrl-C may come between a step's start and its belief
+            if not self.step <= record["steps"] <= self.step + cut:
                 return f"the 'end' event counts {record['steps']} steps, the log has {self.step}"
-            if record["t"] < self.t:
-                return f"the session ends at {record['t']:g} s, before its last step at {self.t:g} s"
+            return self._not_before(record["t"], "the session's end")
+        if kind not in ("observation", "belief", "action"):
+            return None
+        if not self.under_way:
+            return f"a {kind!r} event while no trial is under way"
+        if kind != "observation" and record["trial"] != self.trial:
+            return f"a {kind!r} event of trial {record['trial']} during trial {self.trial}"
+        if kind == "observation":
+            return self._observation(record["step"], record["t"])
+        if kind == "belief":
+            return self._belief(record["step"], record["t"])
+        return self._action(record)
+
+    def _not_before(self, t: float, what: str) -> str | None:
+        if t < self.t:
+            return f"{what} at {t:g} s, before {self.t:g} s, when the event before it happened"
+        self.t = t
         return None
 
-    def _trial(self, number: int, status: str) -> str | None:
+    def _trial(self, record: dict[str, Any]) -> str | None:
+        number, status = record["trial"], record["status"]
         if status == "started":
             if self.under_way:
                 return f"trial {number} started while trial {self.trial} is under way"
@@ -201,16 +206,36 @@ class EventOrder:
         elif not self.under_way or number != self.trial:
             state = "under way" if self.under_way else "over"
             return f"trial {number} {status}, but the trial {state} is trial {self.trial}"
+        elif status == "picked" and (self.action is None or self.action != {"kind": "pick", "item": record["item"]}):
+            return f"trial {number} picked {record['item']!r}, but step {self.step} did not pick it"
         else:
             self.under_way = False
+        return self._not_before(record["t"], f"trial {number} {status}")
+
+    def _observation(self, step: int, t: float) -> str | None:
+        if step != self.step + 1:
+            return f"an observation for step {step} after step {self.step}"
+        if self.observed_t is not None and t != self.observed_t:
+            return f"observations for step {step} at {self.observed_t:g} s and at {t:g} s"
+        self.observed_t = t
         return None
 
     def _belief(self, step: int, t: float) -> str | None:
         if step != self.step + 1:
             return f"step {step} after step {self.step}"
-        if t < self.t:
-            return f"step {step} at {t:g} s, before step {self.step} at {self.t:g} s"
-        self.step, self.t, self.acted = step, t, False
+        if self.observed_t is not None and t != self.observed_t:
+            return f"step {step} at {t:g} s, its observations at {self.observed_t:g} s"
+        self.step, self.step_t, self.observed_t, self.action = step, t, None, None
+        return self._not_before(t, f"step {step}")
+
+    def _action(self, record: dict[str, Any]) -> str | None:
+        step = record["step"]
+        if step != self.step or self.action is not None:
+            had = " had its action" if self.action is not None else ""
+            return f"an action for step {step} after step {self.step}{had}"
+        if record["t"] != self.step_t:
+            return f"the action of step {step} at {record['t']:g} s, the step at {self.step_t:g} s"
+        self.action = {"kind": record["action"]["kind"], "item": record["action"].get("item")}
         return None
 
     def at_end(self) -> str | None:
