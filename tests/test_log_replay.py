@@ -468,12 +468,10 @@ def damaged_logs(draw, lines: list[str]):
     return [*lines[:i], changed, *lines[i + 1 :]], None, middle and must, what
 
 
-TRIED = {"inputs": 0, "failed as required": 0}
-
-
 def test_replay_of_damaged_logs_never_tracebacks_and_never_passes_a_damaged_middle(recorded, tmp_path_factory):
     """Truncated, flipped, deleted, duplicated, swapped, nulled, NaN'd and junk lines of a real log."""
     folder = tmp_path_factory.mktemp("fuzz")
+    tried = {"inputs": 0, "failed as required": 0}
 
     @settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
     @given(damaged_logs(recorded))
@@ -485,17 +483,24 @@ def test_replay_of_damaged_logs_never_tracebacks_and_never_passes_a_damaged_midd
         with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
             status = main(["replay", str(path)])  # an exception here is the traceback a person would see
         errors = [line for line in err.getvalue().splitlines() if "torn last line" not in line]
-        TRIED["inputs"] += 1
+        tried["inputs"] += 1
         assert status in (0, 1) and "Traceback" not in err.getvalue()
         assert len(errors) <= 1 + sum(line.startswith('{"event":"session"') for line in lines), errors
         assert all(line.startswith(str(path)) for line in errors), errors
         if must_fail:
             assert status == 1, (what, out.getvalue(), err.getvalue())
-            TRIED["failed as required"] += 1
+            tried["failed as required"] += 1
         if unreadable is not None and unreadable < len(lines):
             assert any(line.startswith(f"{path}:{unreadable}: ") for line in errors), errors
 
     started = time.perf_counter()
     check()
     assert time.perf_counter() - started < 60
-    assert TRIED["failed as required"] > 0
+    assert tried["inputs"] >= 150 and tried["failed as required"] > 100
+
+
+def test_control_characters_from_a_log_are_shown_not_sent_to_the_terminal(tmp_path, capsys, recorded):
+    index = index_of(recorded, "belief", 2)
+    path = write(tmp_path / "log.jsonl", replaced(recorded, index, lambda r: r["belief"].update({"\x1b[2J": "x"})))
+    status, _, err = replay_cli(capsys, path)
+    assert status == 1 and len(err) == 1 and "\x1b" not in err[0] and "\\x1b[2J" in err[0]

@@ -27,7 +27,7 @@ def add_arguments(parser) -> None:
 def run(args) -> int:
     result = replay(args.log)
     for note in result.notes:
-        print(note, file=sys.stderr)
+        print(_visible(note), file=sys.stderr)
     if args.json:
         print(json.dumps(_json(result)))
     else:
@@ -37,17 +37,22 @@ def run(args) -> int:
 
 def _print(result: LogReplay) -> None:
     if result.error:
-        print(result.error, file=sys.stderr)
+        print(_visible(result.error), file=sys.stderr)
     several = len(result.sessions) > 1
     for number, session in enumerate(result.sessions, start=1):
         if session.error:
-            print(session.error, file=sys.stderr)
+            print(_visible(session.error), file=sys.stderr)
             continue
         where = f"{result.path}:{session.line}: session {number}" if several else result.path
         if session.mismatch:
-            print(f"{where}: {session.mismatch}")
+            print(_visible(f"{where}: {session.mismatch}"))
         else:
             print(f"{where}: {session.steps} steps and {session.decisions} decisions replayed; every step matches")
+
+
+def _visible(line: str) -> str:
+    """A line that quotes a log's text, with its control characters shown as escapes (a log is data)."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in line)
 
 
 def _json(result: LogReplay) -> dict:

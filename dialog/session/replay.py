@@ -11,7 +11,8 @@ Before an event is replayed it must be readable (``dialog.session.log``) and in 
 place: steps numbered 1, 2, ... with one belief each, an observation logged for the
 step about to be taken, at most one action per step, trials started and ended in
 turn, step times that never go back, and nothing after ``end`` (whose step count must
-match). A line that is not is a damaged log, named by its line: the session fails, and
+match, as must the trial under way: none when the last trial ended the session, one when
+the input ran out). A line that is not is a damaged log, named by its line: the session fails, and
 the sessions after it are still replayed. Only a torn last line (a session killed
 mid-write) is skipped, with a note.
 """
@@ -176,6 +177,11 @@ class EventOrder:
             cut = record["reason"] == "interrupted"  # ctrl-C may come between a step's start and its belief
             if not self.step <= record["steps"] <= self.step + cut:
                 return f"the 'end' event counts {record['steps']} steps, the log has {self.step}"
+            # the last trial ended the session, or the input ended while the next one waited for it
+            expected = {"trials": False, "end of input": True}.get(record["reason"], self.under_way)
+            if self.under_way != expected:
+                state = f"trial {self.trial} under way" if self.under_way else "no trial under way"
+                return f"the session ends for {record['reason']!r} with {state}"
             return self._not_before(record["t"], "the session's end")
         if kind not in ("observation", "belief", "action"):
             return None
