@@ -225,3 +225,25 @@ def test_a_policy_returning_an_unknown_action_is_reported_and_the_robot_waits(tm
     # one wait (0.5 s) between calls, not a call every 25 ms tick
     assert BadPolicy.calls <= 4
     assert records[-1]["event"] == "end"
+
+
+def test_a_log_that_fails_mid_session_stops_it_and_the_command_fails(tmp_path, capsys):
+    """No session runs on unlogged: the loop stops at the failed write and ``deixis run`` exits 1."""
+    import os
+
+    from dialog.session.setup import assemble_session
+
+    settings = SessionSettings("pvd", inputs=[timed_turns(tmp_path, "@0.05 the glass", "@0.6 no")], rate_hz=40)
+    assembled = assemble_session(settings, [], str(tmp_path / "session.jsonl"))
+    session, writer = assembled.session, assembled.writer
+
+    def break_the_disk(record):
+        if record["event"] == "observation":  # from now on every write hits a full disk
+            writer._fd = os.open("/dev/full", os.O_WRONLY)
+
+    session.listeners.append(break_the_disk)
+    session.run()
+    writer.close()
+    assert session.end_reason.startswith("log failed") and writer.failure
+    assert "log" in session.lost_listeners
+    assert "deixis: log:" in capsys.readouterr().err  # said on the terminal, not only to the other listeners

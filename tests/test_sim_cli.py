@@ -77,8 +77,6 @@ BROKEN = (DOMAINS / "fetch.yaml").read_text().split("\nsimulation:")[0] + "\nsim
     [
         (["study", "kitchen"], "unknown study 'kitchen'"),
         (["study", "fetch", "--conditions", "pomdp,sometimes"], "unknown condition 'sometimes'"),
-        (["study", "fetch", "--trials", "0"], "--trials must be at least 1"),
-        (["simulate", "fetch", "--trials", "0"], "--trials must be at least 1"),
         (["simulate", "no-such-domain", "--trials", "5"], "no-such-domain"),
         (["simulate", "fetch", "--trials", "5", "--layout", "round"], "unknown layout 'round'"),
         (["simulate", "BROKEN", "--trials", "5"], "simulation.speech.words_per_s"),
@@ -93,6 +91,17 @@ def test_bad_input_is_one_line_without_a_traceback(capsys, tmp_path, argv, messa
     assert status == 1 and out == ""
     lines = err.strip().splitlines()
     assert len(lines) == 1 and message in lines[0] and "Traceback" not in err
+
+
+@pytest.mark.parametrize("command", ["study", "simulate"])
+def test_a_trial_count_out_of_bounds_is_a_one_line_usage_error(capsys, command):
+    with pytest.raises(SystemExit) as exit:
+        main([command, "fetch", "--trials", "0"])
+    assert exit.value.code == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(
+        f"deixis {command}: error: argument --trials: expected an integer from 1 to"
+    )
 
 
 def test_the_live_sim_source_asks_and_answers_on_the_session_clock():

@@ -30,10 +30,11 @@ def _command_modules():
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse quotes unrecognised arguments as typed: make them visible before they reach the terminal."""
+    """A usage error is one line, ``deixis COMMAND: error: ...`` (``--help`` has the usage), and
+    what argparse quotes as typed is made visible before it reaches the terminal."""
 
     def error(self, message: str) -> NoReturn:
-        super().error(safe(message))
+        self.exit(2, f"{self.prog}: error: {safe(message)}\n")
 
 
 def build_parser() -> tuple[argparse.ArgumentParser, dict[str, argparse.ArgumentParser]]:

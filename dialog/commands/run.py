@@ -10,6 +10,7 @@ out; piped or file input ends once its last turn has been answered.
 
 from __future__ import annotations
 
+from dialog.commands import options
 from dialog.commands.common import add_model_arguments, add_policy_arguments
 from dialog.errors import UserError
 from dialog.model import parse_list_option
@@ -55,8 +56,10 @@ def add_arguments(parser, default_domain: str | None = None, headless: bool = Tr
         "--vosk-model", metavar="DIR", help="vosk model directory (or DEIXIS_VOSK_MODEL, or the config file)"
     )
     parser.add_argument("--log", metavar="FILE", help="append every event to this JSONL file")
-    parser.add_argument("--trials", type=int, metavar="N", help="end the session after N trials")
-    parser.add_argument("--rate", type=float, metavar="HZ", help="steps per second (default: the domain's rate_hz)")
+    parser.add_argument("--trials", type=options.trials, metavar="N", help="end the session after N trials")
+    parser.add_argument(
+        "--rate", type=options.rate_hz, metavar="HZ", help="steps per second (default: the domain's rate_hz)"
+    )
     parser.add_argument(
         "--trial-timeout",
         type=timeout_option,
@@ -75,10 +78,6 @@ def add_arguments(parser, default_domain: str | None = None, headless: bool = Tr
 
 
 def settings_from(args) -> SessionSettings:
-    if args.rate is not None and not args.rate > 0:
-        raise UserError(f"--rate must be a positive number of steps per second (got {args.rate:g})")
-    if args.trials is not None and args.trials < 1:
-        raise UserError(f"--trials must be at least 1 (got {args.trials})")
     return SessionSettings(
         domain=args.domain,
         layout=args.layout,
@@ -116,6 +115,8 @@ def run_headless(settings: SessionSettings, log: str | None = None, json_lines: 
     finally:
         if writer:
             writer.close()
+    if writer and writer.failure:
+        raise UserError(writer.failure)  # the session stopped there; never report success on a lost log
     if session.stats.steps and not json_lines:
         stats = session.stats
         print(f"deixis: {stats.steps_per_s:.1f} steps/s, {stats.idle_fraction:.1%} idle", file=sys.stderr)

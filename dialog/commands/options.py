@@ -1,0 +1,58 @@
+"""The kinds of numeric option the commands take, as argparse ``type=`` functions with their bounds.
+
+Each checks its value at parse time: a mistake is argparse's usage error naming the
+option (``argument --seed: ...``, exit status 2), before any file is read or worker
+started, and never a traceback later.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from dataclasses import dataclass
+
+from dialog.session.events import SEED_LIMIT
+from dialog.sim.runner import MAX_TRIALS
+
+RATE_HZ = (0.1, 1000.0)  # the range a domain's rate_hz may take
+MAX_WORKERS = 4096  # beyond the cores only a Ray cluster uses them; a local pool is capped at the cores
+
+
+@dataclass(frozen=True)
+class Integer:
+    """An integer from ``low`` to ``high``, both included."""
+
+    low: int
+    high: int
+
+    def __call__(self, text: str) -> int:
+        try:
+            value = int(text, 10)
+        except ValueError:  # not an integer, or thousands of digits
+            value = None
+        if value is None or not self.low <= value <= self.high:
+            raise argparse.ArgumentTypeError(f"expected an integer from {self.low:,} to {self.high:,}, got {text!r}")
+        return value
+
+
+@dataclass(frozen=True)
+class Number:
+    """A finite number from ``low`` to ``high``, both included."""
+
+    low: float
+    high: float
+
+    def __call__(self, text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            value = math.nan
+        if not self.low <= value <= self.high:  # NaN fails too
+            raise argparse.ArgumentTypeError(f"expected a number from {self.low:g} to {self.high:g}, got {text!r}")
+        return value
+
+
+seed = Integer(0, SEED_LIMIT - 1)
+trials = Integer(1, MAX_TRIALS)
+workers = Integer(1, MAX_WORKERS)
+rate_hz = Number(*RATE_HZ)
