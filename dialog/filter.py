@@ -2,8 +2,9 @@
 
 Script runs, the live loop, the simulator and replay all step a ``BeliefFilter``.
 It also keeps the known part of the state, the last question q, and hands every
-modality a ``StepContext``. A modality that raises or returns garbage (NaN, negative,
-the wrong shape) is reported by name and taken out of the filter; the session goes on.
+modality a ``StepContext``. A modality that raises, returns garbage (NaN, negative, the
+wrong shape) or overruns its time budget is reported by name and taken out of the filter
+and the planner alike (``dialog.guard``, the model's ``faults``); the session goes on.
 
 Given the session's ``Sensors``, a modality that does not stream is not asked on a step
 without its observations: its absence is not evidence (docs/model.md §5c). Observations
@@ -20,6 +21,7 @@ import numpy as np
 
 from dialog.belief import Belief, ImpossibleEvidence, InvalidEvidence
 from dialog.context import Question, StepContext
+from dialog.guard import PluginFault
 from dialog.modality import CompiledModality
 from dialog.model import DialogModel
 from dialog.observation import Observation
@@ -65,7 +67,6 @@ class BeliefFilter:
     belief: Belief = None  # type: ignore[assignment]
     question: Question | None = None
     question_time: float = float("-inf")
-    disabled: set[str] = field(default_factory=set)
     sensors: Sensors | None = None  # None: every modality streams (asked on every step)
     # compiled once from the model: per modality (name, modality, the kinds it reads, whether it
     # has its own log_likelihood), and every kind some modality reads
@@ -85,6 +86,11 @@ class BeliefFilter:
         self._silent_ok = frozenset(
             () if sensors is None else (name for name in self.model.modalities if not sensors.planned_always(name))
         )
+
+    @property
+    def disabled(self) -> set[str]:
+        """The plugins taken out of this model's session (``DialogModel.faults``)."""
+        return set(self.model.faults.disabled)
 
     def reset(self) -> None:
         """A new trial: uniform belief, no question asked."""
@@ -108,25 +114,26 @@ class BeliefFilter:
         and disable the culprit. Linear (third-party) likelihoods are checked one by one.
         """
         errors: list[FilterError] = []
-        belief = self._predicted(self.belief, errors)
+        faults = self.model.faults
+        belief = self._predicted(self.belief)
         ctx = self.context(now)
         n = self.model.world.n
         parts: list[tuple[str, np.ndarray]] = []
         total = None
         informative: set[str] = set()  # kinds some modality read with evidence this step
         for name, modality, kinds, uses_log in self._modalities:
-            if name in self.disabled:
+            if name in faults.disabled:
                 continue
             mine = [o for o in observations if o.kind in kinds]
             if not mine and name in self._silent_ok:
                 continue
             try:
-                values = self._log_likelihood(modality, uses_log, mine, ctx, n)
-            except Exception as exc:  # a plugin's bug: report it and go on without it
-                self._disable(name, f"raised {exc!r}", errors)
+                values = faults.call(name, self._log_likelihood, modality, uses_log, mine, ctx, n)
+            except PluginFault as fault:  # a plugin's bug: report it and go on without it
+                faults.disable(name, str(fault))
                 continue
             if isinstance(values, str):
-                self._disable(name, values, errors)
+                faults.disable(name, values)
                 continue
             parts.append((name, values))
             total = values if total is None else total + values
@@ -135,6 +142,7 @@ class BeliefFilter:
         if total is not None:
             belief = self._updated(belief, total, parts, errors)
         self.belief = belief
+        errors += [FilterError(source, message) for source, message in faults.drain()]
         if not observations:
             return StepResult(belief, tuple(errors))
         ignored = tuple(o for o in observations if o.kind not in self._read)
@@ -142,21 +150,17 @@ class BeliefFilter:
         evidence = tuple(o for o in observations if o.kind in informative)
         return StepResult(belief, tuple(errors), ignored, uninformative, evidence)
 
-    def _disable(self, name: str, problem: str, errors: list[FilterError]) -> None:
-        errors.append(FilterError(name, f"{problem}; modality disabled"))
-        self.disabled.add(name)
-
-    def _predicted(self, belief: Belief, errors: list[FilterError]) -> Belief:
+    def _predicted(self, belief: Belief) -> Belief:
         """The time update; a transition plugin that fails is reported and skipped from then on."""
         transition = self.model.transition
         name = self.model.domain.transition.name
-        if transition.identity or name in self.disabled:
+        faults = self.model.faults
+        if transition.identity or name in faults.disabled:
             return belief
         try:
-            return belief.predicted(transition.predict)
-        except Exception as exc:
-            errors.append(FilterError(name, f"time update failed ({exc!r}); transition disabled"))
-            self.disabled.add(name)
+            return faults.call(name, belief.predicted, transition.predict)
+        except PluginFault as fault:
+            faults.disable(name, f"time update failed ({fault})", what="transition")
             return belief
 
     def _updated(self, belief: Belief, total: np.ndarray, parts, errors: list[FilterError]) -> Belief:
@@ -172,7 +176,7 @@ class BeliefFilter:
         for name, values in parts:
             problem = check_likelihood(values, len(total), log=True)
             if problem:
-                self._disable(name, problem, errors)
+                self.model.faults.disable(name, problem)
             else:
                 good.append(values)
         if not good:

@@ -16,6 +16,7 @@ from pydantic import ValidationError
 from dialog.domain.schema import Domain
 from dialog.errors import first_validation_error
 from dialog.feedback import CompiledFeedback
+from dialog.guard import PluginFaults
 from dialog.modality import ChatCommand, CompileContext, CompiledModality
 from dialog.registry import Registry, UnknownComponent, default_registry
 from dialog.transition import CompiledTransition
@@ -36,6 +37,7 @@ class DialogModel:
     transition: CompiledTransition
     commands: dict[str, ChatCommand]
     registry: Registry = field(repr=False)
+    faults: PluginFaults = field(default_factory=PluginFaults, repr=False)  # shared by filter and planner
 
     @property
     def item_ids(self) -> tuple[str, ...]:

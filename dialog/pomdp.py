@@ -18,10 +18,15 @@ import numpy as np
 
 from dialog.actions import PICK, WAIT, Action
 from dialog.context import BatchContext, StepContext
-from dialog.modality import CompiledModality
+from dialog.guard import PluginFault
+from dialog.modality import CompiledModality, Outcomes
 from dialog.model import DialogModel
 from dialog.sampling import sample_items
 from dialog.sensors import Sensors
+
+# the most joint outcomes of one step a planner enumerates: a chat's answer has 3, speech from a
+# microphone with the shipped domains 12-15; a large vocabulary's hundreds are cheaper sampled
+MAX_EXACT_OUTCOMES = 64
 
 
 @dataclass(eq=False)
@@ -185,35 +190,97 @@ class Pomdp:
             if sensors.planned_in_reply(name)
         )
 
+    @property
+    def planned(self) -> tuple[tuple[str, CompiledModality, bool], ...]:
+        """``_planned`` without the modalities this session took out (``DialogModel.faults``)."""
+        disabled = self.model.faults.disabled
+        return tuple(p for p in self._planned if p[0] not in disabled) if disabled else self._planned
+
     def expected(self, ctx: StepContext) -> list[CompiledModality]:
         """The compiled modalities the planning model expects a step in ``ctx`` to bring."""
         reply = ctx.question is not None and ctx.since_question == 0.0
-        return [modality for _, modality, always in self._planned if always or reply]
+        return [modality for _, modality, always in self.planned if always or reply]
 
     @staticmethod
     def replies(batch: BatchContext) -> np.ndarray:
         """The rows of ``batch`` that are the step right after a question (its reply)."""
         return (batch.kind >= 0) & (batch.since == 0.0)
 
+    def _sampled(self, name: str, modality: CompiledModality, items, batch: BatchContext, rng) -> np.ndarray | None:
+        """A modality's ``sample_likelihoods`` rows, guarded as the filter guards its likelihoods:
+        None (and the modality disabled for the session) when it raises, overruns or returns
+        rows of the wrong shape, NaN, infinite or negative."""
+        faults = self.model.faults
+        try:
+            rows = faults.call(name, modality.sample_likelihoods, items, batch, rng)
+        except PluginFault as fault:
+            faults.disable(name, f"sampling for the planner {fault}")
+            return None
+        problem = _bad_rows(rows, (len(items), self.n))
+        if problem:
+            faults.disable(name, f"sampled likelihoods {problem}")
+            return None
+        return rows
+
     def sample_likelihoods(self, items: np.ndarray, batch: BatchContext, rng: np.random.Generator) -> np.ndarray:
         """The joint observation likelihood rows (m, n) for sampled observations (eq. 4.3, 7.1)."""
         total = np.ones((len(items), self.n))
         replies = None
-        for _, modality, always in self._planned:
+        for name, modality, always in self.planned:
             if always:
-                total *= modality.sample_likelihoods(items, batch, rng)
+                rows = self._sampled(name, modality, items, batch, rng)
+                if rows is not None:
+                    total *= rows
                 continue
             replies = self.replies(batch) if replies is None else replies
             if replies.any():
-                total[replies] *= modality.sample_likelihoods(items[replies], batch.take(replies), rng)
+                rows = self._sampled(name, modality, items[replies], batch.take(replies), rng)
+                if rows is not None:
+                    total[replies] *= rows
         return total
 
-    @cached_property
+    @property
     def exact(self) -> bool:
-        """Whether every planned modality lists its outcomes, so that a planner can take the
-        exact expectation over observations instead of sampling them (docs/decisions.md)."""
-        probe = BatchContext.repeat(StepContext(), 1, self.kinds)
-        return all(modality.discrete_outcomes(probe) is not None for _, modality, _ in self._planned)
+        """Whether every planned modality lists its outcomes, and there are at most
+        ``MAX_EXACT_OUTCOMES`` of them together, so that a planner can take the exact
+        expectation over observations instead of sampling them (docs/decisions.md)."""
+        return 0 < self.listed_outcomes <= MAX_EXACT_OUTCOMES
+
+    @property
+    def listed_outcomes(self) -> int:
+        """How many joint outcomes a step's planned modalities list (0: some modality lists none)."""
+        key = frozenset(self.model.faults.disabled)
+        count = self._listed.get(key)
+        if count is None:
+            probe = BatchContext.repeat(StepContext(), 1, self.kinds)
+            count = 1
+            for name, modality, _ in self.planned:
+                outcomes = self._outcomes(name, modality, probe)
+                count = 0 if outcomes is None else count * np.shape(outcomes.probability)[1]
+            if key == frozenset(self.model.faults.disabled):  # nothing failed while listing
+                self._listed[key] = count
+        return count
+
+    @cached_property
+    def _listed(self) -> dict[frozenset[str], int]:
+        return {}
+
+    def _outcomes(self, name: str, modality: CompiledModality, batch: BatchContext) -> Outcomes | None:
+        """A modality's ``discrete_outcomes``, guarded: None when it has none, and None (with the
+        modality disabled) when it raises or lists something that is not a distribution."""
+        faults = self.model.faults
+        try:
+            outcomes = faults.call(name, modality.discrete_outcomes, batch)
+        except PluginFault as fault:
+            faults.disable(name, f"listing its outcomes {fault}")
+            return None
+        if outcomes is None:
+            return None
+        problem = _bad_outcomes(outcomes, len(batch), self.n)
+        if problem:
+            faults.disable(name, f"listed outcomes {problem}")
+            return None
+        return outcomes
 
     def sample_children(
         self, probs: np.ndarray, batch: BatchContext, width: int, rng: np.random.Generator
@@ -234,16 +301,21 @@ class Pomdp:
             shared_ctx = self._shared_contexts[m * width] = BatchContext.repeat(StepContext(), m * width, self.kinds)
         likelihood = np.ones((m, a_x, width, n))
         replies = None
-        for _, modality, always in self._planned:
+        for name, modality, always in self.planned:
             if not always:  # an answer in turns: only in the reply to a question
                 replies = self.replies(children) if replies is None else replies
                 if replies.any():
-                    flat = likelihood.reshape(-1, n)
-                    flat[replies] *= modality.sample_likelihoods(per_action_items[replies], children.take(replies), rng)
+                    rows = self._sampled(name, modality, per_action_items[replies], children.take(replies), rng)
+                    if rows is not None:
+                        likelihood.reshape(-1, n)[replies] *= rows
             elif modality.depends_on_context:
-                likelihood *= modality.sample_likelihoods(per_action_items, children, rng).reshape(m, a_x, width, n)
+                rows = self._sampled(name, modality, per_action_items, children, rng)
+                if rows is not None:
+                    likelihood *= rows.reshape(m, a_x, width, n)
             else:
-                likelihood *= modality.sample_likelihoods(items, shared_ctx, rng).reshape(m, 1, width, n)
+                rows = self._sampled(name, modality, items, shared_ctx, rng)
+                if rows is not None:
+                    likelihood *= rows.reshape(m, 1, width, n)
         posterior = (probs[:, None, None, :] * likelihood).reshape(-1, n)
         return _normalised(posterior, probs, a_x * width), children
 
@@ -254,15 +326,17 @@ class Pomdp:
         Returns the posteriors (m * A_x * K, n), parent-major, their weights (m * A_x, K)
         (each row sums to 1: ``Pr(o_k | b) = Σ_i b(i) Pr(o_k | i)``) and their contexts. K is
         the product of the planned modalities' outcome counts; in a row where a modality is
-        not expected (not the reply to a question) its only outcome is "nothing".
+        not expected (not the reply to a question) its only outcome is "nothing". A modality
+        that fails while listing is left out (and disabled), as in sampling.
         """
         m, a_x, n = len(probs), len(self.expanded), self.n
         rows = self.child_contexts(batch, 1)  # (m * A_x) rows, one per action
         probability = np.ones((m * a_x, 1, n))
         likelihood = np.ones((m * a_x, 1, n))
-        for _, modality, always in self._planned:
-            outcomes = modality.discrete_outcomes(rows)
-            assert outcomes is not None  # ``exact`` holds
+        for name, modality, always in self.planned:
+            outcomes = self._outcomes(name, modality, rows)
+            if outcomes is None:
+                continue
             p = np.broadcast_to(outcomes.probability, (m * a_x, *np.shape(outcomes.probability)[1:]))
             lik = np.broadcast_to(outcomes.likelihood, p.shape)
             if not always:  # in the rows that are not a reply: one outcome, nothing, certain
@@ -279,6 +353,35 @@ class Pomdp:
         posterior = (parent[:, None, :] * likelihood).reshape(-1, n)
         children = self.child_contexts(batch, k)
         return _normalised(posterior, probs, a_x * k), weights, children
+
+
+def _bad_rows(rows: object, shape: tuple[int, int]) -> str | None:
+    """Why sampled likelihood rows are unusable (shape, NaN, infinite, negative), or None."""
+    if not isinstance(rows, np.ndarray):
+        return f"were a {type(rows).__name__}, not an array of shape {shape}"
+    if rows.shape != shape:
+        return f"had shape {rows.shape}, expected {shape}"
+    if rows.size and not (np.isfinite(rows).all() and rows.min() >= 0):
+        return "were NaN, infinite or negative"
+    return None
+
+
+def _bad_outcomes(outcomes: object, m: int, n: int) -> str | None:
+    """Why listed outcomes are unusable, or None: arrays broadcastable to (m, K, n), finite and
+    non-negative, with probabilities that sum to 1 over K for every row and item."""
+    if not isinstance(outcomes, Outcomes):
+        return f"were a {type(outcomes).__name__}, not Outcomes"
+    try:
+        p = np.broadcast_to(outcomes.probability, (m, np.shape(outcomes.probability)[1], n))
+        lik = np.broadcast_to(outcomes.likelihood, p.shape)
+    except (ValueError, IndexError):
+        return f"had shapes {np.shape(outcomes.probability)} and {np.shape(outcomes.likelihood)}, not (m, K, {n})"
+    for array in (p, lik):
+        if not (np.isfinite(array).all() and array.min() >= 0):
+            return "were NaN, infinite or negative"
+    if not np.allclose(p.sum(axis=1), 1.0, atol=1e-6):
+        return "had probabilities that do not sum to 1"
+    return None
 
 
 def _normalised(posterior: np.ndarray, probs: np.ndarray, per_parent: int) -> np.ndarray:

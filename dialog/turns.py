@@ -224,4 +224,5 @@ def decide_and_act(
         text = carry_out(model, filt, action, now)
     if floor is not None:
         floor.acted(action, now)
+    errors += model.faults.drain()  # a plugin the planner had to take out while deciding
     return Act(action, text, values, elapsed, tuple(errors))

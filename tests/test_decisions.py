@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -9,10 +11,13 @@ from dialog.actions import Action
 from dialog.belief import Belief
 from dialog.context import Question, StepContext
 from dialog.domain import load_domain
+from dialog.errors import UserError
 from dialog.model import compile_model
 from dialog.pomdp import compile_pomdp
 from dialog.script import run_script
 from dialog.solver import solver_policy
+
+ROOT = Path(__file__).resolve().parent.parent
 
 
 def actions(model, turns, policy="sparse-sampling", **options):
@@ -178,3 +183,38 @@ def test_the_pending_question_shapes_the_response_likelihood():
     filt.asked(Question("highlight", 1), now=0.0)
     filt.step([speech(["yes"])], now=1.0)
     np.testing.assert_allclose(filt.belief.probs, [0.1, 0.9])
+
+
+def test_a_planner_budget_that_cannot_fit_is_refused_at_validation_with_its_estimate(tmp_path, capsys):
+    from dialog.commands import main
+    from plugins.solvers.sparse_sampling import BYTES_PER_BELIEF_ROW, tree_bytes
+
+    text = (
+        (ROOT / "domains" / "pvd.yaml")
+        .read_text()
+        .replace(
+            "policy: {name: sparse-sampling, depth: 2, width: 10}",
+            "policy: {name: sparse-sampling, depth: 6, width: 100000}",
+        )
+    )
+    path = tmp_path / "deep.yaml"
+    path.write_text(text)
+    assert main(["validate", str(path)]) == 1
+    err = capsys.readouterr().out
+    assert "policy.width: a depth-6 tree over 6 items, 7 actions and 100,000 observations" in err
+    # the estimate: the rows of levels 1..5, each of 6 beliefs of BYTES_PER_BELIEF_ROW bytes per item
+    need = sum((7 * 100_000) ** level for level in range(1, 6)) * 6 * BYTES_PER_BELIEF_ROW
+    assert tree_bytes(6, 7, 100_000, 6) == need and "TiB per decision, over memory_mb 1,024" in err
+
+
+def test_a_tree_that_grows_past_the_budget_with_feedback_from_the_command_line_is_refused(capsys):
+    from dialog.commands import main
+
+    assert main(["script", "pvd", "--feedback", "point,look,highlight,speak", "--policy", "sparse-sampling", "x"]) == 0
+    capsys.readouterr()
+    # with a budget too small for the tree the command line asks for, the policy is refused
+    from dialog.sensors import Sensors
+
+    model = compile_model(load_domain("pvd"), feedback=["point", "look", "highlight", "speak"])
+    with pytest.raises(UserError, match="over memory_mb 1"):
+        solver_policy(compile_pomdp(model, Sensors.streaming(model)), "sparse-sampling", {"depth": 3, "memory_mb": 1})

@@ -36,10 +36,14 @@ async def started(pilot) -> None:
 
 
 async def freeze(pilot) -> None:
-    """Stop the loop, so that the screen stays as it is."""
+    """Stop the loop, so that the screen stays as it is, once the screen shows the loop's last belief
+    (on a loaded machine the bars' messages may still be on their way)."""
     app = pilot.app
-    app.bridge.detach()
     app.live.stop()
+    await pilot.pause(0.1)
+    session = app.live.session
+    await until(pilot, lambda: app.beliefs.belief == session.filter.belief.as_dict(), "the last belief on screen")
+    app.bridge.detach()
     await pilot.pause(0.1)
 
 

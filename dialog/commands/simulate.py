@@ -17,7 +17,7 @@ from dialog.commands.common import add_model_arguments, add_policy_arguments
 from dialog.display import markup, safe, styled, text
 from dialog.domain import load_domain
 from dialog.model import parse_list_option
-from dialog.sim.cli import add_run_arguments, progress_bar, workers_from
+from dialog.sim.cli import add_run_arguments, progress_bar, report_faults, workers_from
 from dialog.sim.report import participant_size, participants, plot_participants, summarise
 from dialog.sim.runner import MAX_TRIALS, RunSpec, run_trials, worker_for
 from dialog.sim.tables import SUMMARY_HEADER, rich_table, summary_cells
@@ -52,10 +52,12 @@ def run(args) -> int:
         label = f"{policy}, {model.world.layout_name}" if model.world.layout_name else policy
         groups = {label: participants(trials, participant_size(model.world.n))}
         plot_participants(groups, args.plot, safe(f"{domain.name}: accuracy and time per simulated participant"))
+    status = report_faults(trials.faults)
     if args.json:
         described = model.describe()
-        print(json.dumps({**summary.to_json(), **described, "policy": policy, "seed": args.seed}))
-        return 0
+        faults = {"plugin_faults": dict(trials.faults)} if trials.faults else {}
+        print(json.dumps({**summary.to_json(), **described, "policy": policy, "seed": args.seed, **faults}))
+        return status
     console = Console(highlight=False)
     kinds = ", ".join(model.feedback_kinds) or "none"
     console.print(
@@ -67,4 +69,4 @@ def run(args) -> int:
     console.print(rich_table(SUMMARY_HEADER, [summary_cells(summary)]))
     if args.plot:
         console.print(text(f"wrote {args.plot}"))
-    return 0
+    return status

@@ -17,7 +17,7 @@ from rich.console import Console
 from dialog.commands import options
 from dialog.display import text
 from dialog.model import parse_list_option
-from dialog.sim.cli import add_run_arguments, progress_bar, workers_from
+from dialog.sim.cli import add_run_arguments, progress_bar, report_faults, workers_from
 from dialog.sim.report import plot_participants
 from dialog.sim.runner import MAX_TRIALS
 from dialog.sim.study import (
@@ -71,6 +71,7 @@ def run(args) -> int:
             advance,
         )
     checks = check_claims(study, results)
+    status = report_faults({k: v for r in results for k, v in r.trials.faults.items()})
     if args.plot:
         plot_participants(
             participant_groups(results),
@@ -79,10 +80,10 @@ def run(args) -> int:
         )
     if args.json:
         print(json.dumps([condition_json(r) for r in results], indent=2))
-        return 0
+        return status
     if args.markdown:
         print(study_markdown(study, results, checks), end="")
-        return 0
+        return status
     console = Console(highlight=False)
     console.print(rich_table(STUDY_HEADER, study_rows(results), title=f"{study.description}: simulated and thesis"))
     if checks:
@@ -90,7 +91,7 @@ def run(args) -> int:
         console.print(rich_table(CLAIM_HEADER, claim_rows(checks), title="differences the thesis reports"))
     if args.plot:
         console.print(text(f"wrote {args.plot}"))
-    return 0
+    return status
 
 
 def condition_json(result) -> dict:

@@ -16,6 +16,8 @@ robot has acted on everything it heard.
 
 Every event goes to the listeners (the log, ``--json``, the headless printer, the TUI);
 a listener or plugin that raises is reported and dropped, and the session goes on. A
+modality or transition call that takes longer than ``plugin_budget_s`` (one step period
+by default) is abandoned and its plugin disabled, so the loop keeps its rate. A
 listener marked ``essential`` (the log) that fails stops the session instead
 (``end_reason`` says why), and a dropped listener is also reported on standard error, so
 that no printer is ever lost silently.
@@ -74,10 +76,13 @@ class Session:
         clock: Callable[[], float] | None = None,
         settings: dict[str, Any] | None = None,
         sensors: Sensors | None = None,
+        plugin_budget_s: float | None = None,
     ):
         self.model, self.policy, self.sources = model, policy, list(sources)
         self.listeners = list(listeners)
         self.rate_hz = rate_hz or model.domain.rate_hz
+        # a plugin call that takes longer than a step is abandoned and its plugin disabled (dialog.guard)
+        model.faults.budget_s = plugin_budget_s or 1.0 / self.rate_hz
         self.trials = trials
         self.sensors = sensors or Sensors.of(model, [s.delivers for s in self.sources])
         self.rules = TurnRules.of(model, self.sensors, timeout_s)

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import sys
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 
 from rich.console import Console
@@ -17,6 +17,7 @@ from rich.progress import (
 )
 
 from dialog.commands import options
+from dialog.display import safe
 from dialog.sim.runner import EXECUTORS, default_workers, local_workers
 
 
@@ -65,3 +66,11 @@ def progress_bar(total: int, label: str) -> Iterator:
     task = progress.add_task(label, total=total)
     with progress:
         yield lambda k: progress.advance(task, k)
+
+
+def report_faults(faults: Mapping[str, str]) -> int:
+    """Say on standard error which plugins a run had to disable, one line each; the exit status:
+    1 when there were any (the results are not of the model asked for), else 0."""
+    for source, message in sorted(faults.items()):
+        print(safe(f"deixis: plugin {source}: {message}; the trials after it ran without it"), file=sys.stderr)
+    return 1 if faults else 0

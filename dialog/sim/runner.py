@@ -5,6 +5,8 @@ Trial ``k`` wants item ``k mod n`` (the studies gave every item equally often, 4
 ``SeedSequence(seed, spawn_key=(k, ...))``, never from the worker that runs it: the same
 seed gives the same numbers whatever the number of workers or the executor. Each worker
 compiles the model and resolves the policy once per run and reuses them across trials.
+A plugin that fails in a worker is disabled there for the rest of the run
+(``dialog.guard``); the faults come back with the rows and ``Trials.faults`` names them.
 """
 
 from __future__ import annotations
@@ -15,9 +17,9 @@ import multiprocessing
 import os
 import queue
 import signal
-from collections.abc import Callable, Generator, Iterator
+from collections.abc import Callable, Generator, Iterator, Mapping
 from contextlib import closing
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
@@ -69,6 +71,7 @@ class Trials:
     picked: np.ndarray
     time_s: np.ndarray
     questions: np.ndarray
+    faults: Mapping[str, str] = field(default_factory=dict)  # plugin -> what went wrong (it was disabled)
 
     def __len__(self) -> int:
         return len(self.desired)
@@ -118,16 +121,20 @@ class Worker:
         self.person = SimulatedPerson(self.model, self.config, np.random.default_rng(spec.seed))
         self.seed = spec.seed
 
-    def run(self, indices: range) -> np.ndarray:
+    def run(self, indices: range) -> tuple[np.ndarray, dict[str, str]]:
+        """The rows of trials ``indices``, and the faults found while running them (each once)."""
         rows = np.empty((len(indices), len(FIELDS)))
         n = self.model.world.n
+        faults: dict[str, str] = {}
         for r, k in enumerate(indices):
             person_rng, planner_rng = trial_rngs(self.seed, int(k))
             self.policy.reseed(planner_rng)
             self.person.rng = person_rng  # the person draws everything from its ``rng``
             result = self.runner.run(self.person, int(k) % n)
             rows[r] = (result.desired, result.picked, result.time_s, result.questions)
-        return rows
+            for source, message in result.errors:
+                faults.setdefault(source, f"{message} (from trial {k + 1})")
+        return rows, faults
 
 
 _workers: dict[str, Worker] = {}
@@ -141,9 +148,11 @@ def worker_for(spec: RunSpec) -> Worker:
     return _workers[key]
 
 
-def run_chunk(spec: RunSpec, start: int, stop: int) -> tuple[int, np.ndarray]:
-    """Trials ``start`` to ``stop`` of ``spec``: ``start``, and rows of (desired, picked, time_s, questions)."""
-    return start, worker_for(spec).run(range(start, stop))
+def run_chunk(spec: RunSpec, start: int, stop: int) -> tuple[int, np.ndarray, dict[str, str]]:
+    """Trials ``start`` to ``stop`` of ``spec``: ``start``, rows of (desired, picked, time_s,
+    questions), and the plugin faults found on the way."""
+    rows, faults = worker_for(spec).run(range(start, stop))
+    return start, rows, faults
 
 
 Chunk = tuple[int, int]  # trials start to stop
@@ -164,14 +173,17 @@ class TrialTable:
         self.picked = np.empty(trials, dtype=np.int32)
         self.time_s = np.empty(trials, dtype=np.float64)
         self.questions = np.empty(trials, dtype=np.int32)
+        self.faults: dict[str, str] = {}
 
-    def fill(self, start: int, rows: np.ndarray) -> None:
+    def fill(self, start: int, rows: np.ndarray, faults: Mapping[str, str] = {}) -> None:
+        for source, message in faults.items():
+            self.faults.setdefault(source, message)
         stop = start + len(rows)
         self.desired[start:stop], self.picked[start:stop] = rows[:, 0], rows[:, 1]
         self.time_s[start:stop], self.questions[start:stop] = rows[:, 2], rows[:, 3]
 
     def trials(self) -> Trials:
-        return Trials(self.desired, self.picked, self.time_s, self.questions)
+        return Trials(self.desired, self.picked, self.time_s, self.questions, dict(self.faults))
 
 
 Progress = Callable[[int], None]
@@ -206,8 +218,8 @@ def run_trials(
         raise UserError(f"unknown executor {executor!r} (known: {', '.join(EXECUTORS)})")
     table = TrialTable(trials)
     with closing(done):  # stops the workers at once if this loop ends early
-        for start, rows in done:
-            table.fill(start, rows)
+        for start, rows, faults in done:
+            table.fill(start, rows, faults)
             if progress is not None:
                 progress(len(rows))
     return table.trials()
@@ -223,7 +235,7 @@ def _quiet_worker() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def _local(spec: RunSpec, parts: Iterator[Chunk], workers: int) -> Generator[tuple[int, np.ndarray]]:
+def _local(spec: RunSpec, parts: Iterator[Chunk], workers: int) -> Generator[tuple[int, np.ndarray, dict[str, str]]]:
     if workers == 1:
         for start, stop in parts:
             yield run_chunk(spec, start, stop)
@@ -246,7 +258,9 @@ def _local(spec: RunSpec, parts: Iterator[Chunk], workers: int) -> Generator[tup
             in_flight += submit(next(parts, None)) - 1
 
 
-def _ray(spec: RunSpec, parts: Iterator[Chunk], workers: int, address: str | None) -> Generator[tuple[int, np.ndarray]]:
+def _ray(
+    spec: RunSpec, parts: Iterator[Chunk], workers: int, address: str | None
+) -> Generator[tuple[int, np.ndarray, dict[str, str]]]:
     try:
         import ray
     except ImportError:

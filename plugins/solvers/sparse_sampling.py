@@ -15,6 +15,11 @@ over samples is replaced by the exact expectation ``Σ_k Pr(o_k | b) V_{d-1}(b'_
 every outcome (``Pomdp.exact``): the same tree, with no sampling noise, so the robot
 does not flip between asking and picking with the seed (docs/decisions.md). Waiting is
 left out of the tree when it brings nothing (``Pomdp.waiting_pays``).
+
+A tree's arrays grow as ``(A·n)^(d-1)`` rows of the n items' beliefs (A the actions it
+expands, n its branching: the width, or the outcomes it lists). A configuration whose tree
+would need more than ``memory_mb`` for one decision is refused, with the estimate, when the
+domain is validated and when the policy is made (docs/domains.md, "Limits").
 """
 
 from __future__ import annotations
@@ -24,6 +29,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from dialog.belief import Belief
 from dialog.context import BatchContext, StepContext
+from dialog.errors import UserError
 from dialog.pomdp import Pomdp
 from dialog.sampling import sample_items as sample_items  # re-exported: it was defined here
 from dialog.solver import Decision, Policy, Solver, best_index, values_dict
@@ -33,6 +39,41 @@ class SparseSamplingConfig(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
     depth: int = Field(2, ge=1, le=6, description="Tree depth d in actions (FETCH: 2).")
     width: int = Field(10, ge=1, le=100_000, description="Observations sampled per action node, n (FETCH: 10).")
+    memory_mb: int = Field(
+        1024,
+        ge=1,
+        le=1_048_576,
+        description="The most memory one decision's tree may take (MiB); a larger tree is refused with its estimate.",
+    )
+
+
+BYTES_PER_BELIEF_ROW = 6 * 8  # per item: a level's posteriors, likelihoods and their products (measured: 4.4-5.5)
+
+
+def tree_bytes(items: int, actions: int, branching: int, depth: int) -> int:
+    """The memory one decision's tree takes: every expanded level's belief rows at once."""
+    rows = sum((actions * branching) ** level for level in range(1, depth))
+    return rows * items * BYTES_PER_BELIEF_ROW
+
+
+def too_big(items: int, actions: int, branching: int, config: SparseSamplingConfig) -> str | None:
+    """Why a tree with these dimensions does not fit the budget, or None."""
+    need = tree_bytes(items, actions, branching, config.depth)
+    if need <= config.memory_mb * 2**20:
+        return None
+    return (
+        f"a depth-{config.depth} tree over {items:,} items, {actions:,} actions and {branching:,} observations a "
+        f"node needs about {_size(need)} per decision, over memory_mb {config.memory_mb:,}: lower depth or width, "
+        "enable fewer feedback kinds, or decide with no-feedback"
+    )
+
+
+def _size(count: int) -> str:
+    for unit, scale in (("TiB", 2**40), ("GiB", 2**30), ("MiB", 2**20)):
+        if count >= scale:
+            size = count / scale
+            return f"{size:.1e} {unit}" if size >= 1e4 else f"{size:,.1f} {unit}"
+    return f"{count / 2**10:,.1f} KiB"
 
 
 class SparseSamplingPolicy(Policy):
@@ -95,4 +136,16 @@ class SparseSampling(Solver):
     description = "Online sparse-sampling tree on the exact belief (Kearns et al.; FETCH d=2, n=10)."
 
     def solve(self, pomdp: Pomdp, config: SparseSamplingConfig, rng: np.random.Generator) -> Policy:
+        branching = pomdp.listed_outcomes if pomdp.exact else config.width
+        problem = too_big(pomdp.n, len(pomdp.expanded), branching, config) if len(pomdp.expanded) else None
+        if problem:
+            raise UserError(f"sparse-sampling: {problem}")
         return SparseSamplingPolicy(pomdp, config.depth, config.width, rng)
+
+    def check_domain(self, domain, config: SparseSamplingConfig):
+        """At validation: the domain's own feedback kinds, with waiting, at the configured width."""
+        kinds = sum(1 for options in domain.feedback.values() if options.get("enabled", True) is not False)
+        items = len(domain.items)
+        problem = too_big(items, 1 + kinds * items, config.width, config)
+        if problem:
+            yield ("width",), problem

@@ -1,0 +1,97 @@
+"""Calls into plugins, guarded the same way on every path: the filter, the planner, the simulator.
+
+A modality or transition that raises, returns something unusable (the wrong shape, NaN,
+a negative likelihood) or, in a live session, takes longer than its time budget is
+named once, taken out of the filter and the planner alike for the rest of the session,
+and the session goes on. ``PluginFaults`` lives on the compiled ``DialogModel``, so
+everything that uses one model (a session's filter and policy, a simulator worker's
+trials) shares what it knows; each loop reports the faults as they are found
+(``drain``): an ``error`` event, a line of ``deixis script``, a count in ``deixis simulate``.
+
+The time budget applies where the clock is real (``deixis run``, the TUI): a call runs
+on a helper thread and the loop waits for it at most ``budget_s``; a call that overruns
+is abandoned (Python cannot stop it; its result, when it comes, is dropped), reported with
+how long it was allowed, and its plugin is disabled, so the loop keeps its rate. Batch
+commands (scripts, simulations, replay) have no budget and call plugins directly.
+"""
+
+from __future__ import annotations
+
+import queue
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+
+class PluginFault(Exception):
+    """A guarded call failed; the message says how (the plugin is disabled by then)."""
+
+
+@dataclass
+class PluginFaults:
+    """The plugins taken out of a model's session, why, and what has not been reported yet."""
+
+    budget_s: float | None = None  # per call, in a live session; None: no budget
+    disabled: dict[str, str] = field(default_factory=dict)
+    _new: list[tuple[str, str]] = field(default_factory=list)
+    _watchdog: _Watchdog | None = field(default=None, repr=False)
+    _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
+
+    def disable(self, name: str, problem: str, what: str = "modality") -> None:
+        """Take ``name`` out of the session, once, with the reason."""
+        with self._lock:
+            if name in self.disabled:
+                return
+            self.disabled[name] = problem
+            self._new.append((name, f"{problem}; {what} disabled"))
+
+    def drain(self) -> list[tuple[str, str]]:
+        """The faults found since the last call, as (plugin, message) pairs, each once."""
+        with self._lock:
+            new, self._new = self._new, []
+        return new
+
+    def call(self, name: str, fn: Callable[..., Any], *args: Any) -> Any:
+        """``fn(*args)``, within the budget when there is one; ``PluginFault`` when it raises or overruns."""
+        if self.budget_s is None:
+            try:
+                return fn(*args)
+            except Exception as exc:  # a plugin's bug: the caller disables it
+                raise PluginFault(f"raised {exc!r}") from None
+        if self._watchdog is None:
+            self._watchdog = _Watchdog()
+        return self._watchdog.run(fn, args, self.budget_s)
+
+
+class _Watchdog:
+    """Runs calls on a helper thread and waits for each at most its budget."""
+
+    def __init__(self) -> None:
+        self._requests: queue.SimpleQueue | None = None
+
+    def run(self, fn: Callable[..., Any], args: tuple, budget_s: float) -> Any:
+        if self._requests is None:
+            self._requests = queue.SimpleQueue()
+            threading.Thread(target=_serve, args=(self._requests,), name="plugin-watchdog", daemon=True).start()
+        done = threading.Event()
+        outcome: list = []
+        self._requests.put((fn, args, done, outcome))
+        if not done.wait(budget_s):
+            self._requests.put(None)  # the helper stops once the call it is stuck in returns
+            self._requests = None  # the next call gets a fresh helper
+            raise PluginFault(f"took longer than its {budget_s * 1000:.0f} ms budget per call")
+        ok, value = outcome[0]
+        if not ok:
+            raise PluginFault(f"raised {value!r}")
+        return value
+
+
+def _serve(requests: queue.SimpleQueue) -> None:
+    while (request := requests.get()) is not None:
+        fn, args, done, outcome = request
+        try:
+            outcome.append((True, fn(*args)))
+        except Exception as exc:
+            outcome.append((False, exc))
+        done.set()

@@ -1,0 +1,193 @@
+"""Plugins fail alone, on every path: the filter, the planner, the simulator and the live loop.
+
+A faulty modality (it raises while sampling for the planner, samples NaN, lists outcomes that
+are not a distribution, or sleeps through its likelihood) is named once, taken out of the
+filter and the planner alike, and the session goes on: ``deixis script`` prints one line and
+the robot still acts, ``deixis simulate`` reports it and exits 1, and the live loop keeps its
+rate past a plugin that overruns its time budget.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+from dialog.commands import main
+from dialog.guard import PluginFault, PluginFaults
+from dialog.modality import CompiledModality, Modality, Outcomes
+from dialog.observation import Observation
+
+FAULTS = ("raise", "nan", "outcomes", "slow")
+
+
+class Faulty(CompiledModality):
+    """Reads ``tap`` observations (a flat likelihood) and misbehaves as ``fault`` says."""
+
+    answers_questions = True  # so that a chat's planner calls it too
+
+    def __init__(self, n: int, fault: str):
+        self.n, self.fault = n, fault
+
+    def log_likelihood(self, observations, ctx):
+        if self.fault == "slow" and observations:
+            time.sleep(2.0)
+        return np.zeros(self.n)
+
+    def sample(self, item, ctx, rng):
+        return []
+
+    def sample_likelihoods(self, items, batch, rng):
+        if self.fault == "raise":
+            raise RuntimeError("planner boom")
+        if self.fault == "nan":
+            return np.full((len(items), self.n), np.nan)
+        return np.ones((len(items), self.n))
+
+    def discrete_outcomes(self, batch):
+        if self.fault == "raise":
+            raise RuntimeError("outcomes boom")
+        if self.fault == "outcomes":  # probabilities that do not sum to 1
+            return Outcomes(np.full((1, 2, self.n), 0.9), np.ones((1, 2, self.n)))
+        return None  # continuous: the planner samples it
+
+
+def faulty_plugin(fault: str):
+    import types
+
+    from dialog import hookimpl
+
+    class Tap(Modality):
+        name = "tap"
+        reads = ("tap",)
+
+        def compile(self, config, context):
+            return Faulty(context.world.n, fault)
+
+    module = types.ModuleType(f"faulty_{fault}")
+    module.register_modalities = hookimpl(lambda register: register(Tap()))
+    return module
+
+
+DOMAIN = """
+name: tapping
+items:
+  - {id: glass_1, words: [glass]}
+  - {id: glass_2, words: [glass]}
+  - {id: duck, words: [duck]}
+modalities:
+  language: {}
+  response: {model: pvd}
+  tap: {}
+feedback:
+  speak: {}
+"""
+
+
+@pytest.fixture
+def domain_with(tmp_path, monkeypatch):
+    def make(fault: str) -> str:
+        from dialog import registry as registry_module
+
+        registry = registry_module.build_registry([faulty_plugin(fault)], entry_points=False)
+        monkeypatch.setattr(registry_module, "default_registry", lambda: registry)
+        monkeypatch.setattr("dialog.model.default_registry", lambda: registry)
+        monkeypatch.setattr("dialog.domain.crossref.default_registry", lambda: registry, raising=False)
+        path = tmp_path / f"{fault}.yaml"
+        path.write_text(DOMAIN)
+        return str(path)
+
+    return make
+
+
+@pytest.mark.parametrize("fault", ["raise", "nan", "outcomes"])
+def test_a_planner_fault_in_a_script_is_one_line_and_the_robot_still_acts(domain_with, fault, capsys):
+    path = domain_with(fault)
+    assert main(["script", path, "duck"]) == 0
+    out = capsys.readouterr().out
+    faults = [line for line in out.splitlines() if "plugin error: tap:" in line]
+    assert len(faults) == 1 and "modality disabled" in faults[0], out
+    assert "robot: pick(duck)" in out  # the robot decided without it
+    assert "Traceback" not in out
+
+
+def test_a_fault_found_by_the_planner_takes_the_modality_out_of_the_filter_too(domain_with):
+    from dialog.domain import load_domain
+    from dialog.filter import BeliefFilter
+    from dialog.model import compile_model
+    from dialog.policy import resolve_policy
+    from dialog.sensors import Sensors
+
+    model = compile_model(load_domain(domain_with("raise")))
+    sensors = Sensors.chat(model)
+    policy = resolve_policy(model, None, sensors=sensors)  # making it asks the modality for its outcomes
+    filt = BeliefFilter(model, sensors=sensors)
+    step = filt.step([Observation("speech", {"words": ["glass"]})])
+    assert [(e.source, e.message) for e in step.errors] == [
+        ("tap", "listing its outcomes raised RuntimeError('outcomes boom'); modality disabled")
+    ]
+    assert "tap" in model.faults.disabled and "tap" in filt.disabled
+    policy.decide(filt.belief, filt.context(0.0))  # the planner goes on without it
+    assert model.faults.drain() == []  # reported once
+
+
+def test_simulate_reports_a_modality_fault_and_exits_1(domain_with, capsys):
+    path = domain_with("nan")
+    assert main(["simulate", path, "--trials", "6", "--workers", "1"]) == 1
+    err = capsys.readouterr().err
+    assert "deixis: plugin tap: sampled likelihoods were NaN, infinite or negative; modality disabled" in err
+    assert "the trials after it ran without it" in err
+
+
+def test_a_call_over_its_budget_is_abandoned_and_the_plugin_disabled():
+    faults = PluginFaults(budget_s=0.05)
+    started = time.perf_counter()
+    with pytest.raises(PluginFault, match="took longer than its 50 ms budget"):
+        faults.call("sleepy", time.sleep, 2.0)
+    assert time.perf_counter() - started < 0.5
+    assert faults.call("quick", sum, [1, 2]) == 3  # a fresh helper takes the next call
+    with pytest.raises(PluginFault, match="raised ValueError"):
+        faults.call("bad", int, "x")
+
+
+def test_the_live_loop_keeps_its_rate_past_a_slow_likelihood(domain_with, tmp_path):
+    """A likelihood that sleeps 2 s: the turn after it is read on time, and the plugin is named."""
+    from dialog.session.log import read_log
+    from dialog.session.setup import SessionSettings, assemble_session
+
+    turns = tmp_path / "turns.txt"
+    turns.write_text("@0.1 glass\n@0.3 /tap\n@0.6 duck\n")
+    domain = domain_with("slow")
+    from dialog.modality import ChatCommand
+
+    def tap(args, world):
+        return Observation("tap", {}), 0
+
+    import dialog.model as model_module
+
+    compile_model = model_module.compile_model
+
+    def with_tap(*args, **kwargs):
+        model = compile_model(*args, **kwargs)
+        model.commands["tap"] = ChatCommand("tap", "/tap", "a tap", tap)
+        return model
+
+    import dialog.session.setup as setup
+
+    setup.compile_model = with_tap
+    try:
+        log = tmp_path / "slow.jsonl"
+        settings = SessionSettings(domain, inputs=[f"text:{turns}"], rate_hz=20)
+        assembled = assemble_session(settings, [], str(log))
+        assembled.session.run()
+        assembled.writer.close()
+    finally:
+        setup.compile_model = compile_model
+    events = read_log(log)[0]
+    errors = [e for e in events if e["event"] == "error" and e["source"] == "tap"]
+    assert len(errors) == 1 and "budget" in errors[0]["message"] and "modality disabled" in errors[0]["message"]
+    duck = next(e for e in events if e["event"] == "observation" and e["observation"]["data"].get("words") == ["duck"])
+    assert duck["t"] - duck["observation"]["time"] < 0.2  # read at the next steps, not 2 s late
+    end = events[-1]
+    assert end["steps"] >= 0.8 * 20 * end["t"]  # the loop kept its 20 Hz all along
