@@ -82,7 +82,11 @@ class BeliefFilter:
             for name, modality in self.model.modalities.items()
         ]
         self._read = frozenset().union(*(kinds for _, _, kinds, _ in self._modalities))
-        sensors = self.sensors
+        self.use_sensors(self.sensors)
+
+    def use_sensors(self, sensors: Sensors | None) -> None:
+        """From now on, modalities that do not stream are not asked on a step without their observations."""
+        self.sensors = sensors
         self._silent_ok = frozenset(
             () if sensors is None else (name for name in self.model.modalities if not sensors.planned_always(name))
         )

@@ -69,6 +69,9 @@ class SourceContext:
     options: Mapping[str, Any] = field(default_factory=dict)
     text_lines: Any = None  # an iterable of text turns the front end supplies (the TUI's chat box)
     report: Callable[[str], None] = print  # tell the person about bad input; the source goes on
+    # call after changing the opened source's ``delivers`` (a client starts streaming gaze): the
+    # session plans with the new sensors from its next step on (thread-safe)
+    redeclared: Callable[[], None] = lambda: None
 
 
 class RunningSource:

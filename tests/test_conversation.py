@@ -298,3 +298,58 @@ def test_the_live_loop_and_the_simulator_agree_on_a_fake_clock():
         assert live == simulated, seed
         picked = [r for r in records if r["event"] == "trial" and r["status"] == "picked"]
         assert picked and picked[0]["item"] == ids[result.picked]
+
+
+def test_a_source_that_starts_streaming_is_planned_for_and_replay_follows(tmp_path):
+    """A source redeclares what it delivers (a headset starts sending gaze): the session replans
+    from its next step, logs a ``sensors`` event, and replay rebuilds the same policy there."""
+    from dialog.inputs import ANY_KIND, InputSource, RunningSource
+    from dialog.observation import speech
+    from dialog.registry import build_registry
+    from dialog.session.replay import replay
+    from dialog.session.setup import SessionSettings, assemble_session
+
+    class Headset(RunningSource):
+        polled = False
+
+        def __init__(self, context):
+            self.context, self.delivers = context, {ANY_KIND: IN_TURNS}
+
+        def run(self, emit, stop):
+            emit(speech(["the", "glass"], self.context.clock(), "headset"))
+            stop.wait(0.3)
+            self.delivers = {ANY_KIND: STREAMED}  # from now on it streams everything
+            self.context.redeclared()
+            stop.wait(0.3)
+            emit(speech(["no"], self.context.clock(), "headset"))
+            stop.wait(0.5)
+
+    class HeadsetInput(InputSource):
+        name = "headset"
+
+        def open(self, argument, context):
+            return Headset(context)
+
+    import types
+
+    from dialog import hookimpl
+
+    module = types.ModuleType("headset_plugin")
+    module.register_inputs = hookimpl(lambda register: register(HeadsetInput()))
+    registry = build_registry([module], entry_points=False)
+    import dialog.model as model_module
+
+    original = model_module.default_registry
+    model_module.default_registry = lambda: registry
+    try:
+        log = tmp_path / "headset.jsonl"
+        assembled = assemble_session(SessionSettings("pvd", inputs=["headset"], trials=1, rate_hz=20), [], str(log))
+        assembled.session.run()
+        assembled.writer.close()
+        events = read_log(log)[0]
+        changes = [e for e in events if e["event"] == "sensors"]
+        assert len(changes) == 1 and set(changes[0]["sensors"].values()) == {"streamed"}
+        assert assembled.session.sensors.all_streamed
+        assert replay(str(log)).ok
+    finally:
+        model_module.default_registry = original

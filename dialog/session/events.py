@@ -9,6 +9,7 @@
   decision time and what the robot waits for now; the robot decides when the rules of a
   turn let it (``dialog.turns``)
 - ``no_evidence``: an observation that favoured no item over another, with the reason
+- ``sensors``: a source changed what it delivers, and the robot plans with these sensors from now on
 - ``error``: a plugin or source that failed, by name; the session goes on
 - ``end``: why the session ended
 
@@ -121,6 +122,12 @@ class NoEvidenceEvent(LoggedEvent):
     reason: str
 
 
+class SensorsEvent(LoggedEvent):
+    event: Literal["sensors"]
+    t: Seconds
+    sensors: dict[str, Literal["streamed", "turns", "absent"]]
+
+
 class EndEvent(LoggedEvent):
     event: Literal["end"]
     reason: str
@@ -136,5 +143,6 @@ EVENT_MODELS: dict[str, type[LoggedEvent]] = {
     "action": ActionEvent,
     "error": ErrorEvent,
     "no_evidence": NoEvidenceEvent,
+    "sensors": SensorsEvent,
     "end": EndEvent,
 }

@@ -77,6 +77,7 @@ class Session:
         settings: dict[str, Any] | None = None,
         sensors: Sensors | None = None,
         plugin_budget_s: float | None = None,
+        policy_for: Callable[[Sensors], Any] | None = None,
     ):
         self.model, self.policy, self.sources = model, policy, list(sources)
         self.listeners = list(listeners)
@@ -84,6 +85,8 @@ class Session:
         # a plugin call that takes longer than a step is abandoned and its plugin disabled (dialog.guard)
         model.faults.budget_s = plugin_budget_s or 1.0 / self.rate_hz
         self.trials = trials
+        self.policy_for = policy_for  # the policy for other sensors (a source redeclared what it delivers)
+        self._redeclared = threading.Event()
         self.sensors = sensors or Sensors.of(model, [s.delivers for s in self.sources])
         self.rules = TurnRules.of(model, self.sensors, timeout_s)
         self._t0 = time.monotonic()
@@ -105,6 +108,25 @@ class Session:
     @property
     def timeout_s(self) -> float | None:
         return self.rules.timeout_s
+
+    def redeclared(self) -> None:
+        """A source changed what it delivers: replan with the new sensors at the next step (thread-safe)."""
+        self._redeclared.set()
+
+    def _replan(self, now: float) -> None:
+        """Plan with the sensors the sources declare now: new rules of a turn, filter and policy."""
+        sensors = Sensors.of(self.model, [s.delivers for s in self.sources])
+        if sensors == self.sensors or self.policy_for is None:
+            return
+        try:
+            policy = self.policy_for(sensors)
+        except Exception as exc:  # a policy that cannot plan for them (a solved file): keep the old one
+            self.error("policy", f"cannot plan for the new sensors ({sensors.describe()}): {exc}")
+            return
+        self.sensors, self.policy = sensors, policy
+        self.rules = self.floor.rules = TurnRules.of(self.model, sensors, self.rules.timeout_s)
+        self.filter.use_sensors(sensors)
+        self.emit(event("sensors", t=round(now, 6), sensors=sensors.to_json()))
 
     def request_new_trial(self) -> None:
         """Abandon the trial under way at the next step and start a new one (thread-safe)."""
@@ -203,6 +225,9 @@ class Session:
 
     def step(self, now: float) -> None:
         """One step of the loop at time ``now`` (seconds since the session started)."""
+        if self._redeclared.is_set():
+            self._redeclared.clear()
+            self._replan(now)
         if self._new_trial.is_set():
             self._new_trial.clear()
             self._end_trial(now, "abandoned", None)

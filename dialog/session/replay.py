@@ -29,6 +29,7 @@ from dialog.actions import Action
 from dialog.errors import UserError, user_errors
 from dialog.filter import BeliefFilter
 from dialog.observation import Observation
+from dialog.policy import resolve_policy
 from dialog.session.log import LogLine, read_lines
 from dialog.session.setup import model_from_record, record_sensors
 from dialog.turns import decide_and_act
@@ -108,6 +109,7 @@ class _SessionReplay:
         assert header.record is not None
         self.path, self.notes = path, notes
         self.result = ReplayResult(line=header.number)
+        self.header = header.record
         self.order = EventOrder()
         try:
             self.model, self.policy = model_from_record(header.record, f"{path}:{header.number}")
@@ -138,10 +140,22 @@ class _SessionReplay:
         if problem:
             self._fail(line, problem)
             return
+        if record["event"] == "sensors":  # a source redeclared what it delivers: the loop replanned
+            self._replan(line, record)
+            return
         try:
             _replay_event(record, self.model, self.policy, self.filter, self.pending, self.result)
         except (KeyError, ValueError, TypeError) + user_errors() as exc:
             self._fail(line, f"the {record['event']!r} event is malformed: {exc}")
+
+    def _replan(self, line: LogLine, record: dict[str, Any]) -> None:
+        try:
+            sensors = record_sensors(record, self.model)
+            self.policy = resolve_policy(self.model, self.header["policy"], seed=self.header["seed"], sensors=sensors)
+        except (UserError,) + user_errors() as exc:
+            self._fail(line, f"the 'sensors' event is malformed: {exc}")
+            return
+        self.filter.use_sensors(sensors)
 
     def finish(self) -> ReplayResult:
         if not self.done:

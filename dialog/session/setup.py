@@ -157,7 +157,13 @@ def assemble_session(
         if holder:
             holder[0].error("text", message)
 
-    context = SourceContext(model, clock, settings.options, text_lines=text_lines, report=report or reported)
+    def redeclared() -> None:
+        if holder:
+            holder[0].redeclared()
+
+    context = SourceContext(
+        model, clock, settings.options, text_lines=text_lines, report=report or reported, redeclared=redeclared
+    )
     sources, opened, failed = [], [], {}
     for spec in settings.inputs:
         try:
@@ -182,6 +188,7 @@ def assemble_session(
         clock=clock,
         settings=session_record(settings, model, text, sensors, opened),
         sensors=sensors,
+        policy_for=lambda new: resolve_policy(model, settings.policy, seed=settings.seed, sensors=new),
     )
     holder.append(session)
     return Assembled(session, writer, failed)
