@@ -5,6 +5,7 @@ BUILTIN = (
     "plugins.response",
     "plugins.pointing",
     "plugins.transitions",
+    "plugins.context_models",
     "plugins.feedback",
     "plugins.solvers",
     "plugins.sim_input",

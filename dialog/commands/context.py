@@ -1,0 +1,168 @@
+"""Context models from a corpus: ``deixis context fit CORPUS --domain D -o FILE``.
+
+Maps the corpus's names onto the domain's items (through item names, ids and words,
+singular or plural: ``dialog.corpus``), reports what did not map and how often, holds out a
+deterministic share of the sequences, and writes the unigram, bigram and trigram counts of
+the rest as a JSON file a domain names in ``transition: {name: bigram, counts: FILE}``,
+relative to the domain file (docs/context.md). The held-out sequences, as item ids, go to a
+plain-text file beside it for ``deixis study kitchen``.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import yaml
+
+from dialog.corpus import MappingReport, NameMap, map_sequences, read_corpus, split, write_sequences
+from dialog.domain import Domain, DomainError, load_domain
+from dialog.domain.load import DomainLoader, resolve_shipped
+from dialog.errors import UserError
+from dialog.ngram import ORDERS, NgramCounts, NgramModel, perplexity
+
+NAME = "context"
+COUNTS_KEY = "transition.counts"
+HELP = "fit context models (unigram, bigram, trigram counts) from a corpus of ordered sequences"
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("action", choices=["fit"], help="fit: count a corpus for a domain")
+    parser.add_argument("corpus", metavar="CORPUS", help="JSON lines with a list of names, or comma-separated text")
+    parser.add_argument("--domain", required=True, metavar="D", help="the domain whose items the names map to")
+    parser.add_argument("-o", "--output", required=True, metavar="FILE", help="the counts file to write (JSON)")
+    parser.add_argument(
+        "--holdout",
+        type=float,
+        default=0.1,
+        metavar="SHARE",
+        help="share of sequences held out from fitting, by a hash of their id (default 0.1; 0 fits all)",
+    )
+    parser.add_argument(
+        "--heldout",
+        metavar="FILE",
+        help="where the held-out sequences go, as item ids (default: beside FILE, *.heldout.txt)",
+    )
+    parser.add_argument(
+        "--field", default="ingredients", metavar="KEY", help="the JSON key of the name list (default ingredients)"
+    )
+    parser.add_argument("--top", type=int, default=15, metavar="K", help="unmapped names to list (default 15)")
+    parser.add_argument("--json", action="store_true", help="print the mapping report as JSON")
+
+
+def heldout_path(output: Path) -> Path:
+    """``kitchen.counts.json`` -> ``kitchen.heldout.txt``."""
+    stem = output.name.removesuffix(".json").removesuffix(".counts")
+    return output.with_name(f"{stem}.heldout.txt")
+
+
+def domain_to_fit(name: str) -> Domain:
+    """The domain, validated; one whose only problem is its counts file (missing, stale) is what fitting fixes."""
+    try:
+        return load_domain(name)
+    except DomainError as exc:
+        if not exc.problems or any(p.path != COUNTS_KEY for p in exc.problems):
+            raise
+    path = Path(name) if Path(name).exists() else resolve_shipped(name)
+    assert path is not None  # load_domain found it
+    return Domain.model_validate(yaml.load(path.read_text(encoding="utf-8"), Loader=DomainLoader))
+
+
+def run(args) -> int:
+    if not 0.0 <= args.holdout < 1.0:
+        raise UserError(f"--holdout is a share in [0, 1), not {args.holdout}")
+    if args.top < 0:
+        raise UserError(f"--top is a count, not {args.top}")
+    domain = domain_to_fit(args.domain)
+    corpus = Path(args.corpus)
+    sequences = read_corpus(corpus, args.field)
+    if not sequences:
+        raise UserError(f"{corpus}: no sequences in the corpus")
+    fitted, held = split(sequences, args.holdout)
+    names = NameMap(domain.items)
+    report = MappingReport()
+    fitted_ids, report = map_sequences((s.names for s in fitted), names, report)
+    held_ids, report = map_sequences((s.names for s in held), names, report)
+    output = Path(args.output)
+    held_file = Path(args.heldout) if args.heldout else heldout_path(output)
+    source = {
+        "corpus": corpus.name,
+        "field": args.field,
+        "sequences": len(sequences),
+        "fitted": len(fitted),
+        "held_out": len(held),
+        "holdout": args.holdout,
+        "held_out_file": held_file.name if held else None,
+        "occurrences": report.occurrences,
+        "mapped": report.mapped,
+        "rebuild": f"deixis context fit {corpus.name} --domain {domain.name} -o {output.name} --holdout {args.holdout}",
+    }
+    counts = NgramCounts.from_sequences(fitted_ids, domain.name, domain.item_ids, source)
+    written = _write(output, counts, held_file, held_ids, domain.item_ids, held, source)
+    model = NgramModel.estimate(counts)
+    scores = {name: perplexity(model, order, held_ids) for name, order in ORDERS.items()} if held else {}
+    summary = _summary(report, domain.item_ids, args.top, source, scores, written)
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        print("\n".join(_text(summary, args.top)))
+    return 0
+
+
+def _write(output, counts, held_file, held_ids, item_ids, held, source) -> list[str]:
+    try:
+        counts.write(output)
+        written = [str(output)]
+        if held:
+            header = (
+                f"Held-out sequences of {source['corpus']} (item ids, in order), not in {output.name}'s counts.\n"
+                f"Rebuild: {source['rebuild']}"
+            )
+            write_sequences(held_file, ([item_ids[i] for i in s] for s in held_ids), header)
+            written.append(str(held_file))
+    except OSError as exc:
+        raise UserError(f"cannot write {exc.filename or output}: {exc.strerror or exc}") from None
+    return written
+
+
+def _summary(report: MappingReport, item_ids, top: int, source: dict, scores: dict, written: list[str]) -> dict:
+    return {
+        **source,
+        "mapped_share": report.share,
+        "distinct_unknown": len(report.unknown),
+        "unknown": [[name, k] for name, k in report.unknown.most_common(top)],
+        "ambiguous": [
+            [name, k, [item_ids[i] for i in report.candidates[name]]] for name, k in report.ambiguous.most_common(top)
+        ],
+        "unseen_items": [item_ids[i] for i in range(len(item_ids)) if report.per_item[i] == 0],
+        "held_out_perplexity": scores,
+        "written": written,
+    }
+
+
+def shown(text: str) -> str:
+    """A name from the corpus, printable: control characters escaped."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
+def _text(s: dict, top: int) -> list[str]:
+    lines = [
+        f"corpus {shown(s['corpus'])}: {s['sequences']:,} sequences; fitted {s['fitted']:,}, "
+        f"held out {s['held_out']:,} (--holdout {s['holdout']})",
+        f"mapped {s['mapped']:,} of {s['occurrences']:,} name occurrences ({100 * s['mapped_share']:.1f} %)",
+    ]
+    if s["unknown"]:
+        lines.append(
+            f"names no item fits ({s['distinct_unknown']:,} distinct; the {min(top, len(s['unknown']))} commonest):"
+        )
+        lines += [f"  {k:>7,}  {shown(name)}" for name, k in s["unknown"]]
+    if s["ambiguous"]:
+        lines.append("names several items fit (left out):")
+        lines += [f"  {k:>7,}  {shown(name)} -> {', '.join(ids)}" for name, k, ids in s["ambiguous"]]
+    if s["unseen_items"]:
+        lines.append(f"items no name mapped to: {', '.join(s['unseen_items'])}")
+    if s["held_out_perplexity"]:
+        scores = ", ".join(f"{name} {value:.1f}" for name, value in s["held_out_perplexity"].items())
+        lines.append(f"held-out perplexity (lower is better): {scores}")
+    lines.append(f"wrote {', '.join(s['written'])}")
+    return lines
