@@ -50,7 +50,7 @@ items:
   - {id: turmeric, name: ground turmeric, words: [turmeric, ground]}
   - {id: curry_powder, name: curry powder, words: [curry, powder]}
   - {id: chili_powder, name: chili powder, words: [chili, powder]}
-  - {id: paprika, words: [paprika]}
+  - {id: paprika, name: sweet paprika, words: [paprika, sweet]}
   - {id: smoked_paprika, name: smoked paprika, words: [paprika, smoked]}
   - {id: cayenne_pepper, name: cayenne pepper, words: [cayenne, pepper]}
   - {id: red_pepper_flakes, name: red pepper flakes, words: [pepper, flakes, red, chili]}
@@ -98,7 +98,7 @@ items:
   - {id: mustard, name: dijon mustard, words: [mustard, dijon]}
   - {id: chicken_broth, name: chicken broth, words: [broth, chicken, stock]}
   # produce basket
-  - {id: onion, words: [onion, onions, yellow, white, red]}
+  - {id: onion, words: [onion, yellow, onions, white, red]}
   - {id: garlic, words: [garlic, clove, cloves]}
   - {id: lemon, words: [lemon, lemons, juice]}
   - {id: lime, words: [lime, limes, juice]}

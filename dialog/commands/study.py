@@ -36,11 +36,11 @@ from dialog.sim.tables import (
 )
 
 NAME = "study"
-HELP = "run a user study's conditions (fetch, pvd) in simulation beside the thesis's figures"
+HELP = "run a thesis study's conditions (fetch, pvd, kitchen) in simulation beside the thesis's figures"
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("study", metavar="STUDY", help="fetch or pvd")
+    parser.add_argument("study", metavar="STUDY", help="fetch, pvd or kitchen (chapter 3's context study)")
     parser.add_argument("--trials", type=int, metavar="N", help="trials per condition (default: the study's own)")
     parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     parser.add_argument("--conditions", metavar="NAMES", help="run only these conditions, a comma list")
@@ -49,6 +49,10 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
+    if args.study == "kitchen":
+        from dialog.sim.kitchen_report import run_command
+
+        return run_command(args)
     study = get_study(args.study)
     if args.trials is not None:
         check_trials(args.trials)
