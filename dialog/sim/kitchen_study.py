@@ -94,7 +94,9 @@ class Cell:
 
     @property
     def ci95(self) -> tuple[float, float]:
-        return wilson(self.correct, self.trials)
+        # Wilson's interval holds the estimate; at 0 or 1 correct shares its rounding says 0.9999999999999998
+        low, high = wilson(self.correct, self.trials)
+        return (min(low, self.accuracy), max(high, self.accuracy)) if self.trials else (low, high)
 
     @property
     def thesis(self) -> float:
