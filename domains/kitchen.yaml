@@ -5,7 +5,7 @@
 #
 # The items are the corpus's most frequent pantry names (basics, herbs and spices, as chapter 3's
 # pantry came from "How to Cook Everything"), with the words a cook says for them, singular and
-# plural: three sugars, two flours, two salts, four peppers (and a pepper sauce), three oils,
+# plural: three sugars, two flours, two salts, three peppers (and a hot pepper sauce), three oils,
 # three vinegars, three creams. The context counts beside this file were fitted with
 #
 #   deixis context fit ../shared/data/recipes/normalized.jsonl --domain domains/kitchen.yaml \

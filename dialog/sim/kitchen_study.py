@@ -264,7 +264,7 @@ def run_kitchen_study(
     progress: Callable[[int], None] | None = None,
     study: KitchenStudy | None = None,
 ) -> list[Cell]:
-    """Every cell of Table 3.2's design on the same requests; ``progress(k)`` after every k requests."""
+    """Every cell of Table 3.2's design on the same requests; ``progress(k)`` as k more requests are done."""
     study = study or KitchenStudy.build()
     # the design (recipe order, gestures, words) and the tie-breaks draw from streams of their own,
     # so that a run with fewer cells or trials makes the same requests
