@@ -18,10 +18,10 @@ from order k's count-of-counts (``n1`` n-grams seen once, ``n2`` twice), the est
 Ney et al.; 0.5 when nothing was seen once (a formula that would give 0). Why this one:
 the thesis's raw ratios make any pair the corpus lacks impossible, and a person who asks
 for it next could then never be understood; add-one smoothing would hand most of a sparse
-trigram row to unseen items (70³ cells against ~70,000 trigrams), while a discount takes
-the same small amount from every seen count and gives it to unseen items in proportion to
-the lower order, so seen pairs keep nearly their raw ratio and the model's ranking of seen
-items is the thesis's. It needs no held-out tuning (Witten-Bell would also do; Chen &
+trigram row to unseen items (the kitchen: 70³ = 343,000 cells, 20,000 trigrams seen),
+while a discount takes the same small amount from every seen count and gives it to unseen
+items in proportion to the lower order, so seen pairs keep nearly their raw ratio and the
+model's ranking of seen items is the thesis's. It needs no held-out tuning (Witten-Bell would also do; Chen &
 Goodman 1998 found absolute discounting the better of the two on small counts). Every
 probability is positive: D > 0 and the chain ends in the uniform ``1 / V``. When every
 item has been seen, ``p1`` is exactly eq. 3.8.
@@ -184,12 +184,14 @@ def _interpolated(counts: np.ndarray, d: float, lower: np.ndarray) -> np.ndarray
 
 @dataclass(frozen=True, eq=False)
 class NgramModel:
-    """The smoothed estimates of one set of counts: ``unigram`` (n,), ``bigram`` (n, n), ``trigram`` (n, n, n)."""
+    """The smoothed estimates of one set of counts: ``unigram`` (n,), ``bigram`` (n, n), and trigram
+    rows made when first asked for (``trigram_row``): a dense (n, n, n) table would be 8 GB at 1,000 items."""
 
     unigram: np.ndarray
     bigram: np.ndarray  # [previous, next]
-    trigram: np.ndarray  # [second last, last, next]
     discounts: tuple[float, float, float]
+    trigram_counts: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]]  # history -> (next items, counts)
+    _rows: dict[tuple[int, int], np.ndarray] = field(default_factory=dict, repr=False)
 
     @classmethod
     def estimate(cls, counts: NgramCounts) -> NgramModel:
@@ -202,13 +204,31 @@ class NgramModel:
         else:
             unigram = np.full(n, 1.0 / n)
         bigram = _interpolated(counts.bigram.astype(float), d2, unigram[None, :])
-        dense = np.zeros((n, n, n))
+        grouped: dict[tuple[int, int], list[tuple[int, int]]] = {}
         for (a, b, c), k in counts.trigram.items():
-            dense[a, b, c] = k
-        trigram = _interpolated(dense, d3, bigram[None, :, :])
-        for table in (unigram, bigram, trigram):
+            grouped.setdefault((a, b), []).append((c, k))
+        trigram_counts = {
+            h: (np.array([c for c, _ in row]), np.array([k for _, k in row])) for h, row in grouped.items()
+        }
+        for table in (unigram, bigram):
             table.setflags(write=False)
-        return cls(unigram, bigram, trigram, (d1, d2, d3))
+        return cls(unigram, bigram, (d1, d2, d3), trigram_counts)
+
+    def trigram_row(self, a: int, b: int) -> np.ndarray:
+        """``p3(. | a b)``; the bigram after b when a b was never followed by anything."""
+        row = self._rows.get((a, b))
+        if row is None:
+            seen = self.trigram_counts.get((a, b))
+            if seen is None:
+                return self.bigram[b]
+            d = self.discounts[2]
+            items, counts = seen
+            row = d * len(items) * self.bigram[b]
+            row[items] += np.maximum(counts - d, 0.0)
+            row /= counts.sum()
+            row.setflags(write=False)
+            self._rows[(a, b)] = row
+        return row
 
     def predict(self, order: int, history: Sequence[int]) -> np.ndarray:
         """``p(next | history)`` with at most ``order - 1`` items of history, the most recent last.
@@ -221,7 +241,7 @@ class NgramModel:
             return self.unigram
         if used == 1:
             return self.bigram[history[-1]]
-        return self.trigram[history[-2], history[-1]]
+        return self.trigram_row(history[-2], history[-1])
 
 
 def perplexity(model: NgramModel, order: int, sequences: Iterable[Sequence[int]]) -> float:

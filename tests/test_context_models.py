@@ -63,7 +63,7 @@ def test_each_order_predicts_from_its_history(folder):
     assert bigram.prior([]) == pytest.approx(estimate.unigram)  # the first request: the unigram prior
     assert bigram.prior([sugar, flour]) == pytest.approx(estimate.bigram[flour])
     assert trigram.prior([sugar]) == pytest.approx(estimate.bigram[sugar])
-    assert trigram.prior([flour, sugar]) == pytest.approx(estimate.trigram[flour, sugar])
+    assert trigram.prior([flour, sugar]) == pytest.approx(estimate.trigram_row(flour, sugar))
     # after flour, sugar comes twice out of three: far from uniform
     assert bigram.prior([flour]).argmax() == sugar and bigram.prior([flour])[sugar] > 0.6
 

@@ -50,9 +50,9 @@ def test_estimates_by_hand():
     assert model.bigram[D] == pytest.approx(p1, rel=1e-12)
     # after a b: c twice, a once (D3 = 1/3, 2 kinds): (max(c - 1/3, 0) + 2/3 * p2(w | b)) / 3
     p3_ab = (np.array([2 / 3, 0.0, 5 / 3, 0.0]) + (2 / 3) * p2_b) / 3
-    assert model.trigram[A, B] == pytest.approx(p3_ab, rel=1e-12)
+    assert model.trigram_row(A, B) == pytest.approx(p3_ab, rel=1e-12)
     # b c was never followed by anything: the bigram after c
-    assert model.trigram[B, C] == pytest.approx(model.bigram[C], rel=1e-12)
+    assert model.trigram_row(B, C) == pytest.approx(model.bigram[C], rel=1e-12)
 
 
 def test_predict_uses_as_much_history_as_the_order_allows():
@@ -61,7 +61,7 @@ def test_predict_uses_as_much_history_as_the_order_allows():
     assert model.predict(2, []) is model.unigram  # nothing handed over yet: the unigram
     assert model.predict(2, [C, A]) == pytest.approx(model.bigram[A])
     assert model.predict(3, [A]) == pytest.approx(model.bigram[A])  # one item: the trigram's bigram
-    assert model.predict(3, [C, A, B]) == pytest.approx(model.trigram[A, B])
+    assert model.predict(3, [C, A, B]) == pytest.approx(model.trigram_row(A, B))
 
 
 def test_every_item_seen_gives_eq_3_8_exactly():
@@ -71,7 +71,7 @@ def test_every_item_seen_gives_eq_3_8_exactly():
 
 def test_an_empty_corpus_is_uniform():
     model = NgramModel.estimate(NgramCounts.from_sequences([], "d", ["x", "y"]))
-    assert model.trigram[1, 0] == pytest.approx([0.5, 0.5])
+    assert model.trigram_row(1, 0) == pytest.approx([0.5, 0.5])
 
 
 @settings(max_examples=150, deadline=None)
@@ -83,7 +83,8 @@ def test_an_empty_corpus_is_uniform():
 def test_smoothing_never_gives_zero_and_every_row_sums_to_one(case):
     n, sequences = case
     model = NgramModel.estimate(NgramCounts.from_sequences(sequences, "d", [f"i{k}" for k in range(n)]))
-    for table in (model.unigram, model.bigram, model.trigram):
+    trigram = np.array([[model.trigram_row(a, b) for b in range(n)] for a in range(n)])
+    for table in (model.unigram, model.bigram, trigram):
         assert (table > 0).all()
         assert table.sum(axis=-1) == pytest.approx(np.ones(table.shape[:-1]), rel=1e-12)
 
