@@ -75,7 +75,7 @@ BROKEN = (DOMAINS / "fetch.yaml").read_text().split("\nsimulation:")[0] + "\nsim
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
-        (["study", "kitchen"], "unknown study 'kitchen'"),
+        (["study", "bakery"], "unknown study 'bakery'"),
         (["study", "fetch", "--conditions", "pomdp,sometimes"], "unknown condition 'sometimes'"),
         (["simulate", "no-such-domain", "--trials", "5"], "no-such-domain"),
         (["simulate", "fetch", "--trials", "5", "--layout", "round"], "unknown layout 'round'"),

@@ -38,11 +38,11 @@ from dialog.sim.tables import (
 )
 
 NAME = "study"
-HELP = "run a user study's conditions (fetch, pvd) in simulation beside the thesis's figures"
+HELP = "run a thesis study's conditions (fetch, pvd, kitchen) in simulation beside the thesis's figures"
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("study", metavar="STUDY", help="fetch or pvd")
+    parser.add_argument("study", metavar="STUDY", help="fetch, pvd or kitchen (chapter 3's context study)")
     parser.add_argument(
         "--trials",
         type=options.trials,
@@ -56,6 +56,10 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
+    if args.study == "kitchen":
+        from dialog.sim.kitchen_report import run_command
+
+        return run_command(args)
     study = get_study(args.study)
     conditions = select(study, parse_list_option(args.conditions))
     total = sum(condition_trials(study, c, args.trials) for c in conditions)

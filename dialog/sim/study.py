@@ -241,7 +241,7 @@ def get_study(name: str) -> Study:
     try:
         return STUDIES[name]()
     except KeyError:
-        raise UserError(f"unknown study {name!r} (known: {', '.join(STUDIES)})") from None
+        raise UserError(f"unknown study {name!r} (known: {', '.join([*STUDIES, 'kitchen'])})") from None
 
 
 def select(study: Study, names: list[str] | None) -> tuple[Condition, ...]:
