@@ -96,9 +96,9 @@ class BeliefFilter:
         """The plugins taken out of this model's session (``DialogModel.faults``)."""
         return set(self.model.faults.disabled)
 
-    def reset(self) -> None:
-        """A new trial: uniform belief, no question asked."""
-        self.belief = Belief.uniform(self.model.item_ids)
+    def reset(self, prior: Belief | None = None) -> None:
+        """A new trial: the ``prior`` belief (uniform by default), no question asked."""
+        self.belief = prior if prior is not None else Belief.uniform(self.model.item_ids)
         self.question = None
         self.question_time = float("-inf")
 

@@ -19,7 +19,7 @@ from dialog.filter import BeliefFilter, FilterError
 from dialog.model import DialogModel
 from dialog.sensors import Sensors
 from dialog.textlang import TextInputError, parse_turn
-from dialog.turns import Floor, TurnRules, decide_and_act
+from dialog.turns import Floor, Handovers, TurnRules, decide_and_act
 
 UNDECIDED_TURN_S = 1.0  # the time between turns the robot did not reply to (no policy, or nothing heard)
 
@@ -46,6 +46,8 @@ def run_script(
     filt = BeliefFilter(model, sensors=sensors)
     rules = TurnRules.of(model, sensors)
     floor = Floor(rules, 0.0)
+    handovers = Handovers(model)
+    filt.reset(handovers.prior()[0])  # the first request starts from the transition's prior
     registry = model.registry
     observer_errors = tuple(FilterError(f.plugin, f.message) for f in registry.notify("session_started", session=filt))
     now = 0.0
@@ -92,8 +94,9 @@ def run_script(
             now += UNDECIDED_TURN_S
             continue
         now = max(now, floor.action_end)
-        if act.action.kind == PICK:  # the next turn starts a new trial
-            filt.reset()
+        if act.action.kind == PICK and act.action.item is not None:  # the next turn starts a new trial
+            handovers.handed(act.action.item)
+            filt.reset(handovers.prior()[0])
             floor = Floor(rules, now)
 
 

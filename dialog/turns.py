@@ -22,6 +22,9 @@ their inputs. The rules (docs/session.md):
 - **When a trial ends.** With a pick, once the pick is carried out; with no pick after
   ``timeout_s``, if the session has a timeout (the studies' 30 s, thesis 7.4.3; an
   interactive session has none).
+- **What the next trial starts from.** A pick hands an item over; the next trial's belief
+  starts from the transition's prior given the items handed over so far (``Handovers``: the
+  context models of thesis 3.8-3.10; uniform for ``static`` and ``sticky``).
 
 ``decide_and_act`` is the one decide-and-act step: it asks the policy (a policy that
 raises or returns an action the model does not have is reported, and the robot waits),
@@ -41,6 +44,8 @@ from typing import TYPE_CHECKING, Any
 
 from dialog.acting import carry_out, check_action
 from dialog.actions import PICK, WAIT, Action
+from dialog.belief import Belief
+from dialog.guard import PluginFault
 from dialog.observation import Observation, answered
 
 if TYPE_CHECKING:
@@ -178,6 +183,37 @@ class Floor:
         if self.rules.streamed:
             return f"more evidence ({', '.join(self.rules.streamed)})"
         return "its action to be done"
+
+
+class Handovers:
+    """The items handed over in a session (picks), oldest first, and the prior they give the
+    next trial (``CompiledTransition.prior``; a transition that fails there is disabled and
+    the trial starts uniform)."""
+
+    def __init__(self, model: DialogModel):
+        self.model = model
+        self.items: list[int] = []
+
+    def handed(self, item: int) -> None:
+        self.items.append(item)
+
+    def prior(self) -> tuple[Belief, str]:
+        """The next trial's starting belief and a few words saying which prior it is."""
+        model, name = self.model, self.model.domain.transition.name
+        faults = model.faults
+        uniform = Belief.uniform(model.item_ids)
+        if name in faults.disabled:
+            return uniform, "uniform"
+        history = tuple(self.items)
+        try:
+            probs = faults.call(name, model.transition.prior, history)
+            if probs is None:
+                return uniform, "uniform"
+            label = faults.call(name, model.transition.describe_prior, history)
+            return Belief.from_probs(model.item_ids, probs), str(label)
+        except (PluginFault, ValueError) as exc:  # it raised, or its prior is not a distribution
+            faults.disable(name, f"prior failed ({exc})", what="transition")
+            return uniform, "uniform"
 
 
 @dataclass(frozen=True)

@@ -247,3 +247,17 @@ def test_a_log_that_fails_mid_session_stops_it_and_the_command_fails(tmp_path, c
     assert session.end_reason.startswith("log failed") and writer.failure
     assert "log" in session.lost_listeners
     assert "deixis: log:" in capsys.readouterr().err  # said on the terminal, not only to the other listeners
+
+
+def test_a_context_model_session_logs_each_trial_s_prior_and_replays(tmp_path):
+    log = tmp_path / "kitchen.jsonl"
+    source = timed_turns(tmp_path, "@0.05 the all-purpose flour", "@0.3 the white sugar", "@0.6 the butter")
+    assert run_headless(SessionSettings("kitchen", inputs=[source], trials=3, rate_hz=20), log=str(log)) == 0
+    started = [e for e in events_of(log, "trial") if e["status"] == "started"]
+    assert [e["prior"] for e in started] == [
+        "unigram (bigram, no item handed over yet)",
+        "bigram after flour",
+        "bigram after white_sugar",
+    ]
+    result = replay(str(log))
+    assert result.ok, result.mismatch

@@ -614,3 +614,19 @@ def test_markup_and_control_characters_from_a_person_or_a_file_are_shown_as_text
         assert "\x1b" not in app.decision.render().plain
 
     drive(scenario, SessionSettings(str(domain)))
+
+
+def test_the_kitchen_starts_a_request_from_what_was_handed_over_before():
+    """After flour and sugar are handed over, the next trial's bars start from the bigram's prior."""
+
+    async def scenario(pilot):
+        app = pilot.app
+        for trial, request in ((2, "the all-purpose flour"), (3, "the white sugar")):
+            await say(pilot, request)
+            await until(pilot, lambda t=trial: f"trial {t}" in transcript(app), f"trial {trial}")
+        await until(pilot, lambda: "from bigram" in str(app.beliefs.border_title), "the prior in the bars")
+        belief = app.beliefs.belief
+        assert max(belief.values()) > 3 * min(belief.values())  # not uniform before anything is said
+        assert "trial 3, from bigram after white_sugar" in transcript(app)
+
+    drive(scenario, SessionSettings("kitchen"))

@@ -41,7 +41,7 @@ from dialog.model import DialogModel
 from dialog.observation import Observation
 from dialog.sensors import Sensors
 from dialog.session.events import event
-from dialog.turns import Floor, TurnRules, decide_and_act
+from dialog.turns import Floor, Handovers, TurnRules, decide_and_act
 
 Listener = Callable[[dict[str, Any]], None]
 
@@ -99,6 +99,7 @@ class Session:
         self.trial = 0
         self.floor = Floor(self.rules, 0.0)
         self.trials_done = 0
+        self.handovers = Handovers(model)  # picks so far: the next trial's prior (context models)
         self._threads: list[threading.Thread] = []
         self._new_trial = threading.Event()
         self._turn_offered = True
@@ -188,8 +189,11 @@ class Session:
     def _start_trial(self, now: float) -> None:
         self.trial += 1
         self.floor = Floor(self.rules, now)
-        self.filter.reset()
-        self.emit(event("trial", trial=self.trial, status="started", t=round(now, 6)))
+        prior, which = self.handovers.prior()
+        self.filter.reset(prior)
+        self.emit(event("trial", trial=self.trial, status="started", t=round(now, 6), prior=which))
+        for source, message in self.model.faults.drain():
+            self.error(source, message)
         self._tell_sources("trial_started", self.trial, now)
         self._turn_offered = False
 
@@ -258,6 +262,8 @@ class Session:
             self._tell_sources("person_turn", now)
         ended = self.floor.ended(now)
         if ended:
+            if ended == "picked" and self.floor.picked is not None:
+                self.handovers.handed(self.floor.picked)
             self._end_trial(now, ended, self.floor.picked)
             self._next_trial_or_stop(now)
         for failure in self.model.registry.notify("step_completed", session=self, step=record):

@@ -32,7 +32,7 @@ from dialog.observation import Observation
 from dialog.policy import resolve_policy
 from dialog.session.log import LogLine, read_lines
 from dialog.session.setup import model_from_record, record_sensors
-from dialog.turns import decide_and_act
+from dialog.turns import Handovers, decide_and_act
 
 TOLERANCE = 1e-9
 
@@ -121,6 +121,7 @@ class _SessionReplay:
         except UserError as exc:
             self.result.error = f"{path}:{header.number}: {exc}"
         self.pending: dict[int, list[Observation]] = {}
+        self.handovers = Handovers(self.model)
 
     @property
     def done(self) -> bool:
@@ -144,7 +145,7 @@ class _SessionReplay:
             self._replan(line, record)
             return
         try:
-            _replay_event(record, self.model, self.policy, self.filter, self.pending, self.result)
+            _replay_event(record, self.model, self.policy, self.filter, self.pending, self.result, self.handovers)
         except (KeyError, ValueError, TypeError) + user_errors() as exc:
             self._fail(line, f"the {record['event']!r} event is malformed: {exc}")
 
@@ -300,11 +301,14 @@ def _replay_event(
     filt: BeliefFilter,
     pending: dict[int, list[Observation]],
     result: ReplayResult,
+    handovers: Handovers,
 ) -> bool:
     """Replay one event; True when a step differs (``result.mismatch`` says how)."""
     kind = record["event"]
     if kind == "trial" and record["status"] == "started":
-        filt.reset()
+        filt.reset(handovers.prior()[0])  # the items handed over before give the trial's prior
+    elif kind == "trial" and record["status"] == "picked":
+        handovers.handed(model.world.index(record["item"]))
     elif kind == "observation":
         pending.setdefault(record["step"], []).append(Observation.from_json(record["observation"]))
     elif kind == "belief":

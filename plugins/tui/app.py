@@ -187,9 +187,11 @@ class DeixisApp(App[int]):
     # what the loop tells ---------------------------------------------------------------
     def on_trial_changed(self, message: TrialChanged) -> None:
         if message.status == "started":
-            self.transcript.say("trial", str(message.trial))
+            prior = message.prior or "uniform"
+            self.transcript.say("trial", str(message.trial) if prior == "uniform" else f"{message.trial}, from {prior}")
             self.map.clear()
             self.decision.new_trial(message.trial)
+            self.beliefs.show_prior(prior)
             return
         outcome = {"picked": "done", "timeout": "timed out"}.get(message.status, message.status)
         took = "" if self.steady or message.duration_s is None else f" in {message.duration_s:.1f} s"

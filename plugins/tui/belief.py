@@ -8,7 +8,7 @@ from rich.cells import cell_len
 from rich.text import Text
 from textual.widget import Widget
 
-from dialog.display import safe
+from dialog.display import markup, safe
 from dialog.domain.schema import Item
 from plugins.tui.marks import item_mark
 from plugins.tui.messages import BeliefUpdated
@@ -34,6 +34,10 @@ class BeliefBars(Widget):
 
     def on_mount(self) -> None:
         self.border_title = "belief"
+
+    def show_prior(self, prior: str) -> None:
+        """The trial started from ``prior`` (a context model's prediction, or uniform)."""
+        self.border_title = "belief" if prior == "uniform" else f"belief · from {markup(prior)}"
 
     def show_items(self, items: Sequence[Item]) -> None:
         self.items = [(item.id, safe(item.display_name)) for item in items]

@@ -41,7 +41,9 @@ def event_message(record: dict[str, Any]) -> Message | None:
             record.get("waiting_for"),
         )
     if kind == "trial":
-        return TrialChanged(record["trial"], record["status"], record.get("item"), record.get("duration_s"))
+        return TrialChanged(
+            record["trial"], record["status"], record.get("item"), record.get("duration_s"), record.get("prior")
+        )
     if kind == "observation":
         observation = record["observation"]
         return Observed(observation["kind"], observation["data"], observation["source"])

@@ -54,6 +54,7 @@ class TrialChanged(Message):
     status: str
     item: str | None = None
     duration_s: float | None = None
+    prior: str | None = None  # a started trial: the belief it starts from ("uniform", "bigram after ...")
 
 
 @dataclass
