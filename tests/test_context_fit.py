@@ -182,8 +182,13 @@ def test_fit_errors_are_one_line(tmp_path, capsys):
     domain = write(tmp_path / "pantry.yaml", PANTRY)
     corpus = write(tmp_path / "c.txt", "salt\n")
     out = str(tmp_path / "o.json")
-    assert main(["context", "fit", corpus, "--domain", domain, "-o", out, "--holdout", "1.5"]) == 1
-    assert capsys.readouterr().err == "deixis: error: --holdout is a share in [0, 1), not 1.5\n"
+    with pytest.raises(SystemExit) as exit:  # a usage error, at parse time
+        main(["context", "fit", corpus, "--domain", domain, "-o", out, "--holdout", "1.5"])
+    assert exit.value.code == 2
+    assert (
+        capsys.readouterr().err
+        == "deixis context: error: argument --holdout: expected a number from 0 to 0.99, got '1.5'\n"
+    )
     assert main(["context", "fit", str(tmp_path / "none.txt"), "--domain", domain, "-o", out]) == 1
     assert "no such corpus file" in capsys.readouterr().err
     assert main(["context", "fit", corpus, "--domain", domain, "-o", str(tmp_path / "no" / "dir.json")]) == 1

@@ -22,6 +22,7 @@ BASE = {
     "simulate": ["fetch", "--trials", "2"],
     "study": ["fetch"],
     "solve": ["pvd", "-o", "policy.json"],
+    "context": ["fit", "corpus.jsonl", "--domain", "kitchen", "-o", "counts.json"],
 }
 
 

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import yaml
 
+from dialog.commands import options
 from dialog.corpus import MappingReport, NameMap, map_sequences, read_corpus, split, write_sequences
 from dialog.domain import Domain, DomainError, load_domain
 from dialog.domain.load import DomainLoader, resolve_shipped
@@ -33,7 +34,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("-o", "--output", required=True, metavar="FILE", help="the counts file to write (JSON)")
     parser.add_argument(
         "--holdout",
-        type=float,
+        type=options.Number(0.0, 0.99),
         default=0.1,
         metavar="SHARE",
         help="share of sequences held out from fitting, by a hash of their id (default 0.1; 0 fits all)",
@@ -46,7 +47,9 @@ def add_arguments(parser) -> None:
     parser.add_argument(
         "--field", default="ingredients", metavar="KEY", help="the JSON key of the name list (default ingredients)"
     )
-    parser.add_argument("--top", type=int, default=15, metavar="K", help="unmapped names to list (default 15)")
+    parser.add_argument(
+        "--top", type=options.Integer(0, 10_000), default=15, metavar="K", help="unmapped names to list (default 15)"
+    )
     parser.add_argument("--json", action="store_true", help="print the mapping report as JSON")
 
 
@@ -69,10 +72,6 @@ def domain_to_fit(name: str) -> Domain:
 
 
 def run(args) -> int:
-    if not 0.0 <= args.holdout < 1.0:
-        raise UserError(f"--holdout is a share in [0, 1), not {args.holdout}")
-    if args.top < 0:
-        raise UserError(f"--top is a count, not {args.top}")
     domain = domain_to_fit(args.domain)
     corpus = Path(args.corpus)
     sequences = read_corpus(corpus, args.field)
