@@ -60,6 +60,13 @@ def register_asr_engines(register: Register) -> None:
 
 
 @hookspec
+def register_commands(register: Register) -> None:
+    """Register ``deixis`` commands: ``dialog.command.Command`` instances (``name``, ``help``,
+    ``add_arguments(parser)``, ``run(args) -> int``). ``deixis NAME`` runs one; a name a
+    built-in command has is refused."""
+
+
+@hookspec
 def session_started(session: Any) -> None:
     """Called once when a live session (``deixis run``, the TUI) or a script run starts.
 

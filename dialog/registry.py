@@ -8,7 +8,9 @@ load. A hook name that no hookspec defines (a misspelling) stops start-up with
 ``PluginStartupError`` (tox's ``check_pending``). Lifecycle hooks go through
 ``Registry.notify``, which takes a plugin that raises out of the loop.
 
-Set ``DEIXIS_TRACE_HOOKS=1`` to print every hook call to standard error.
+Set ``DEIXIS_TRACE_HOOKS=1`` to print every hook call to standard error, and
+``DEIXIS_DISABLE_PLUGINS=NAME,...`` to leave plugins out (by distribution, entry-point or
+module name: ``deixis-nod``, ``plugins.speech_vosk``), to find which one breaks an install.
 """
 
 from __future__ import annotations
@@ -28,9 +30,11 @@ from typing import Any
 import pluggy
 
 from dialog import hookspecs
+from dialog.display import safe
 
 PROJECT = "deixis"
 TRACE_ENV = "DEIXIS_TRACE_HOOKS"
+DISABLE_ENV = "DEIXIS_DISABLE_PLUGINS"  # a comma list of plugins not to load (tox's way to debug an install)
 
 # kind -> the hook that registers components of that kind
 KIND_HOOKS: dict[str, str] = {
@@ -40,6 +44,7 @@ KIND_HOOKS: dict[str, str] = {
     "input": "register_inputs",
     "transition": "register_transitions",
     "asr": "register_asr_engines",
+    "command": "register_commands",
 }
 LIFECYCLE_HOOKS: tuple[str, ...] = ("session_started", "step_completed")
 
@@ -98,6 +103,7 @@ class Registry:
     versions: dict[str, str] = field(default_factory=dict)
     trace: bool = False
     disabled: set[str] = field(default_factory=set)  # plugins taken out of the lifecycle hooks
+    blocked: set[str] = field(default_factory=set)  # plugins DEIXIS_DISABLE_PLUGINS left out
 
     def get(self, kind: str, name: str) -> Any:
         try:
@@ -238,7 +244,10 @@ def build_registry(extra_modules: Iterable[ModuleType] = (), entry_points: bool 
     manager = pluggy.PluginManager(PROJECT)
     manager.add_hookspecs(hookspecs)
     registry = Registry(manager, trace=bool(os.environ.get(TRACE_ENV)))
+    registry.blocked = {name.strip() for name in os.environ.get(DISABLE_ENV, "").split(",") if name.strip()}
     for module_name in BUILTIN:
+        if module_name in registry.blocked or module_name.removeprefix("plugins.") in registry.blocked:
+            continue
         try:
             module = importlib.import_module(module_name)
         except Exception as exc:  # loaded exactly as a third-party plugin: reported and skipped
@@ -312,6 +321,8 @@ def _load_entry_points(registry: Registry) -> None:
     for entry_point in metadata.entry_points(group=PROJECT):
         dist = entry_point.dist
         label = dist.metadata["Name"] if dist is not None else entry_point.name
+        if {label, entry_point.name, entry_point.value.split(":")[0]} & registry.blocked:
+            continue
         if registry.manager.has_plugin(label):  # a second entry point of the same distribution
             label = f"{label}:{entry_point.name}"
         try:
@@ -340,5 +351,8 @@ def default_registry() -> Registry:
         _default = build_registry()
         if multiprocessing.parent_process() is None:
             for failure in _default.failures:
-                print(f"deixis: warning: {failure}", file=sys.stderr)
+                print(safe(f"deixis: warning: {failure}"), file=sys.stderr)
+            if _default.blocked:
+                names = ", ".join(sorted(_default.blocked))
+                print(safe(f"deixis: note: {DISABLE_ENV} leaves out {names}"), file=sys.stderr)
     return _default

@@ -203,6 +203,45 @@ def test_hook_register_asr_engines():
     assert (component.plugin, component.version) == ("ears_plugin", "0.3")
 
 
+def test_hook_register_commands(monkeypatch, capsys):
+    """A plugin's command runs as ``deixis NAME``, is listed by ``deixis plugins``, and one that
+    takes a built-in command's name is refused."""
+    from dialog.command import Command
+
+    class Greet(Command):
+        name = "greet"
+        help = "say hello to a domain's items"
+
+        def add_arguments(self, parser):
+            parser.add_argument("who")
+
+        def run(self, args):
+            print(f"hello {args.who}")
+            return 3
+
+    class Shadow(Command):
+        name = "script"
+
+    reg = registry(plugin("greet_plugin", "1.2", register_commands=registers(Greet(), Shadow())))
+    monkeypatch.setattr("dialog.registry.default_registry", lambda: reg)
+    from dialog.commands import main
+
+    assert main(["greet", "duck"]) == 3
+    out, err = capsys.readouterr()
+    assert out == "hello duck\n" and "command 'script' is built in; skipped" in err
+    assert {"kind": "command", "name": "greet", "plugin": "greet_plugin", "version": "1.2"}.items() <= next(
+        row for row in rows(reg) if row["name"] == "greet"
+    ).items()
+
+
+def test_deixis_disable_plugins_leaves_plugins_out_by_name():
+    listed = json.loads(
+        deixis("plugins", "--json", env={"DEIXIS_DISABLE_PLUGINS": "speech_vosk, plugins.feedback"}).stdout
+    )
+    names = {(row["kind"], row["name"]) for row in listed}
+    assert ("asr", "vosk") not in names and ("feedback", "point") not in names and ("asr", "pocketsphinx") in names
+
+
 def test_hook_session_started():
     seen = []
     reg = registry(plugin("watch_plugin", session_started=lambda session: seen.append(session)))

@@ -1,4 +1,7 @@
-"""Subcommands of ``deixis``: every module here that has ``NAME``, ``HELP``, ``add_arguments`` and ``run``.
+"""Subcommands of ``deixis``: every module here that has ``NAME``, ``HELP``, ``add_arguments`` and
+``run`` (its ``NAME`` is its module's name), and every command a plugin registers
+(``dialog.command.Command``). Only the command asked for is imported, so a command starts
+with what it needs.
 
 User errors (a broken domain, an unknown item or plugin, bad options) are printed
 as one line on standard error with exit status 1 (2 for usage errors); tracebacks
@@ -22,11 +25,26 @@ from dialog.domain.errors import DomainError
 from dialog.errors import UserError, user_errors
 
 
-def _command_modules():
-    for info in sorted(pkgutil.iter_modules(__path__), key=lambda i: i.name):
-        module = importlib.import_module(f"{__name__}.{info.name}")
-        if hasattr(module, "NAME"):
-            yield module
+BUILTIN = tuple(sorted(info.name for info in pkgutil.iter_modules(__path__) if not info.name.startswith("_")))
+LIBRARY = {"common", "options"}  # helper modules here that are not commands
+
+
+def _builtin(name: str):
+    return importlib.import_module(f"{__name__}.{name}")
+
+
+def _plugin_commands() -> dict:
+    """Commands plugins register, by name; one that shadows a built-in is reported and left out."""
+    from dialog.registry import default_registry
+
+    found = {}
+    for component in default_registry().of_kind("command"):
+        if component.name in BUILTIN:
+            message = f"deixis: warning: plugin {component.plugin}: command {component.name!r} is built in; skipped"
+            print(safe(message), file=sys.stderr)
+            continue
+        found[component.name] = component.obj
+    return found
 
 
 class _Parser(argparse.ArgumentParser):
@@ -37,8 +55,9 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {safe(message)}\n")
 
 
-def build_parser() -> tuple[argparse.ArgumentParser, dict[str, argparse.ArgumentParser]]:
-    """The top-level parser (for help) and one standalone parser per command.
+def build_parser(only: str | None = None) -> tuple[argparse.ArgumentParser, dict[str, argparse.ArgumentParser]]:
+    """The top-level parser (for help) and one standalone parser per command (with ``only``, just
+    that command's when it is built in: nothing else is imported).
 
     Each command is parsed on its own with ``parse_intermixed_args``, so options may
     come after the positional turns (``deixis script pvd "glass" --json``).
@@ -51,20 +70,28 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict[str, argparse.Argument
     parser.add_argument("--version", action="version", version=f"deixis {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     commands: dict[str, argparse.ArgumentParser] = {}
-    for module in _command_modules():
+    for name in BUILTIN if only is None or only in BUILTIN else ():
+        if name in LIBRARY or (only is not None and name != only):
+            continue
+        module = _builtin(name)
         sub.add_parser(module.NAME, help=module.HELP, add_help=False)
         command = _Parser(prog=f"deixis {module.NAME}", description=module.__doc__)
         module.add_arguments(command)
         command.set_defaults(run=module.run)
         commands[module.NAME] = command
+    if only is None or only not in BUILTIN:
+        for name, plugin_command in _plugin_commands().items():
+            sub.add_parser(name, help=safe(plugin_command.help), add_help=False)
+            command = _Parser(prog=f"deixis {name}", description=plugin_command.description or plugin_command.help)
+            plugin_command.add_arguments(command)
+            command.set_defaults(run=plugin_command.run)
+            commands[name] = command
     return parser, commands
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    argv = list(sys.argv[1:] if argv is None else argv)
-    parser, commands = build_parser()
-    if not argv and "tui" in commands:
-        argv = ["tui"]
+    argv = list(sys.argv[1:] if argv is None else argv) or ["tui"]
+    parser, commands = build_parser(argv[0] if argv[0] in BUILTIN else None)
     if not argv or argv[0] not in commands:
         parser.parse_args(argv)  # --help, --version, or a usage error
         parser.print_help()
