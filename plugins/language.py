@@ -7,33 +7,55 @@ Two models, chosen per domain with ``model``:
 
 Words outside the domain's vocabulary and response words carry no evidence and are
 dropped (docs/model.md decision). An utterance with no word left is "no base utterance".
+
+Nothing here is |words| × |items|: which words refer to which items is kept as sparse lists
+both ways, so a 100,000-word vocabulary costs memory and time linear in the words items have.
 """
 
 from __future__ import annotations
 
-from collections import Counter
 from collections.abc import Sequence
-from math import comb
+from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
 
 from dialog import hookimpl
 from dialog.context import BatchContext, StepContext
 from dialog.modality import CompileContext, CompiledModality, Modality, frozen
 from dialog.observation import Observation, speech, words_of
-from dialog.sampling import sample_cumulative
 from dialog.world import World
+from plugins.utterances import MAX_WORDS, UtteranceSetTooLarge, gather, listener, normaliser, word_classes
+
+TABLE_CELLS = 1 << 20  # one-word likelihood rows are tabulated when words (or classes) × items is at most this
 
 
 class LanguageConfig(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
     model: Literal["unigram", "pragmatic"] = Field("unigram", description="FETCH unigram or PVD pragmatic speaker.")
     p_l: float = Field(0.95, ge=0.0, le=1.0, description="Probability that a step has a base utterance.")
-    alpha: float = Field(0.2, gt=0.0, description="Smoothing: FETCH's alpha (0.2) or the literal listener's (0.02).")
-    theta: float = Field(15.0, ge=0.0, description="Pragmatic speaker's soft-max rationality (PVD: 15).")
-    max_words: int = Field(3, ge=1, le=6, description="Pragmatic utterance set U: at most this many words.")
+    alpha: float = Field(
+        0.2,
+        gt=0.0,
+        description="Smoothing, finite and > 0: FETCH's alpha (0.2) or the literal listener's (0.02), which is at "
+        "most 1 (beyond it eq. 7.2's weights turn negative).",
+    )
+    theta: float = Field(15.0, ge=0.0, description="Pragmatic speaker's soft-max rationality, finite (PVD: 15).")
+    max_words: int = Field(
+        3,
+        ge=1,
+        le=MAX_WORDS,
+        description=f"Pragmatic utterance set U: at most this many words, 1 to {MAX_WORDS} (the thesis's "
+        "planning bound, 7.3.2; U is counted exactly, which longer utterances would make intractable).",
+    )
+
+    @field_validator("alpha")
+    @classmethod
+    def _listener_alpha(cls, alpha: float, info: ValidationInfo) -> float:
+        if info.data.get("model") == "pragmatic" and alpha > 1:
+            raise ValueError(f"the literal listener's alpha is at most 1 (eq. 7.2), not {alpha}")
+        return alpha
 
 
 def base_words(observations: Sequence[Observation], world: World) -> list[str]:
@@ -43,9 +65,9 @@ def base_words(observations: Sequence[Observation], world: World) -> list[str]:
 
 
 def base_word_rows(world: World) -> dict[str, int]:
-    """Word -> row of the word matrix, for the words that may be in l_b (not response words)."""
+    """Word -> its row (index in the vocabulary), for the words that may be in l_b (not response words)."""
     response = world.positive_words | world.negative_words
-    return {w: k for w, k in world.word_index.items() if w not in response}
+    return {w: k for k, w in enumerate(world.vocabulary) if w not in response}
 
 
 def _rows_of(observations: Sequence[Observation], rows: dict[str, int]) -> list[int]:
@@ -53,134 +75,232 @@ def _rows_of(observations: Sequence[Observation], rows: dict[str, int]) -> list[
     return [rows[w] for o in observations if o.kind == "speech" for w in o.data.get("words", ()) if w in rows]
 
 
+@dataclass(frozen=True, eq=False)
+class ItemWords:
+    """Which vocabulary rows each item has (``item_ptr``/``item_word``, ascending) and which items
+    each row refers to (``word_ptr``/``word_item``, ascending): the word matrix, kept sparse."""
+
+    item_ptr: np.ndarray
+    item_word: np.ndarray
+    word_ptr: np.ndarray
+    word_item: np.ndarray
+
+    @classmethod
+    def of(cls, world: World) -> ItemWords:
+        index = world.word_index
+        rows = [sorted(index[w] for w in item.words) for item in world.items]
+        item_ptr = np.concatenate([[0], np.cumsum([len(r) for r in rows])]).astype(np.int64)
+        item_word = np.array([w for r in rows for w in r], dtype=np.int64)
+        owner = np.repeat(np.arange(world.n), np.diff(item_ptr))
+        order = np.argsort(item_word, kind="stable")  # by word, items ascending within a word
+        counts = np.bincount(item_word, minlength=len(world.vocabulary))
+        word_ptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+        return cls(item_ptr, item_word, word_ptr, owner[order])
+
+    def referents(self, rows: Sequence[int]) -> np.ndarray:
+        """The items the words ``rows`` refer to, an item once per word (so "red red" counts twice)."""
+        return gather(self.word_ptr, self.word_item, np.asarray(rows, dtype=np.int64))[1]
+
+
+def _likelihood_rows(build, count: int, n: int):
+    """``build(np.arange(count))`` tabulated when small (a gather then), else None (built per call)."""
+    return build(np.arange(count)) if count * n <= TABLE_CELLS else None
+
+
+class WordSampler:
+    """One word for item i per uniform u: the inverse of item i's cumulative weights over the
+    vocabulary (a draw is the number of cumulative weights below u × their total, as a dense
+    items × words table would give it), without the table. A word of item i weighs ``own[e]``
+    (e its entry in ``ItemWords``), any other word ``scale[i] · base[w]``."""
+
+    def __init__(self, words: ItemWords, base: np.ndarray, scale: np.ndarray, own: np.ndarray):
+        lengths = np.diff(words.item_ptr)
+        owner = np.repeat(np.arange(len(lengths)), lengths)
+        self.words, self._scale = words, scale
+        self._cumulative = np.cumsum(base)
+        gain = own - scale[owner] * base[words.item_word]  # what each own word adds to its base weight
+        self._gained = _segment_cumsum(gain, lengths)  # the item's own words up to each, inclusive
+        before = np.concatenate([[0.0], self._cumulative])[words.item_word]
+        self._start = scale[owner] * before + self._gained - gain  # where each own word's weight begins
+        self._end = self._start + own
+        self._total = scale * self._cumulative[-1] + np.bincount(owner, gain, minlength=len(lengths))
+
+    def draw(self, items: np.ndarray, u: np.ndarray) -> np.ndarray:
+        x = u * self._total[items]
+        first = self.words.item_ptr[items]
+        after = _first_at_least(self._start, first, self.words.item_ptr[items + 1], x)  # own words before x
+        last = np.maximum(after - 1, 0)
+        own = (after > first) & (x <= self._end[last])
+        x = x - np.where(after > first, self._gained[last], 0.0)  # back on the base weights' scale
+        with np.errstate(divide="ignore", invalid="ignore"):  # a zero scale: the other words weigh nothing
+            other = np.searchsorted(self._cumulative, x / self._scale[items], side="left")
+        return np.where(own, self.words.item_word[last], np.minimum(other, len(self._cumulative) - 1))
+
+
+def _first_at_least(values: np.ndarray, lo: np.ndarray, hi: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Row by row, the first index in [lo, hi) whose value is at least x (hi if none): a binary
+    search within each row's ascending segment of ``values``."""
+    lo, hi = lo.copy(), hi.copy()
+    while True:
+        open_ = lo < hi
+        if not open_.any():
+            return lo
+        mid = (lo + hi) // 2
+        below = open_ & (values[np.minimum(mid, len(values) - 1)] < x)
+        lo = np.where(below, mid + 1, lo)
+        hi = np.where(open_ & ~below, mid, hi)
+
+
 class UnigramLanguage(CompiledModality):
-    """``Pr(l_b | i) = p_l Π p(w | i)``, ``p(w | i) = (1[w ∈ vocab(i)] + α) / (|vocab(i)| + α|words|)``."""
+    """``Pr(l_b | i) = p_l Π p(w | i)``, ``p(w | i) = (1[w ∈ vocab(i)] + α) / (|vocab(i)| + α|words|)``.
+
+    ``log p(w | i)`` takes two values per item, in and out of its vocabulary, and their difference
+    ``log((1 + α) / α)`` is the same for every item, so an utterance of k words is
+    ``log p_l + k·log p_out(i) + (its words in vocab(i))·log((1 + α) / α)``.
+    """
 
     depends_on_context = False
 
     def __init__(self, config: LanguageConfig, world: World):
         self.world, self.p_l = world, config.p_l
-        sizes = world.word_matrix.sum(axis=0)  # |vocab(i)|
-        self.word_probs = (world.word_matrix + config.alpha) / (sizes + config.alpha * len(world.vocabulary))
-        self.log_word_probs = np.log(self.word_probs)  # (V, n)
-        self._cumulative = np.ascontiguousarray(np.cumsum(self.word_probs, axis=0).T)  # (n, V), per item
-        # compiled once for log_likelihood: the rows of l_b's words, read-only constant vectors
+        self.words = ItemWords.of(world)
+        size = np.diff(self.words.item_ptr)  # |vocab(i)|, at least 1
+        vocabulary = len(world.vocabulary)
+        # in logs, so that neither a huge nor a tiny alpha overflows or underflows into NaN
+        denominator = np.logaddexp(np.log(size), np.log(config.alpha) + np.log(vocabulary))
+        self._log_out = np.log(config.alpha) - denominator  # (n,)
+        self._log_in = np.log1p(config.alpha) - denominator
+        self._log_gain = float(np.log1p(config.alpha) - np.log(config.alpha))
+        owner = np.repeat(np.arange(world.n), size)
+        self._sampler = WordSampler(self.words, np.ones(vocabulary), np.exp(self._log_out), np.exp(self._log_in[owner]))
         self._rows = base_word_rows(world)
         with np.errstate(divide="ignore"):
             self._log_p_l = float(np.log(config.p_l))
-        self._log_first = frozen(self._log_p_l + self.log_word_probs)  # p_l times a first word
         self._none = frozen(np.full(world.n, np.log1p(-config.p_l) if config.p_l < 1 else -np.inf))
+        self._table = _likelihood_rows(self._word_rows, vocabulary, world.n)
+
+    def word_probability(self, word: str) -> np.ndarray:
+        """``p(w | i)`` for every item (eq. 4.5)."""
+        log = self._log_out.copy()
+        log[self.words.referents([self.world.word_index[word]])] += self._log_gain
+        return np.exp(log)
 
     def log_likelihood(self, observations: Sequence[Observation], ctx: StepContext) -> np.ndarray:
         rows = _rows_of(observations, self._rows)
         if not rows:
             return self._none
-        if len(rows) > 4:  # a long utterance: one gather and one sum
-            return self._log_p_l + self.log_word_probs[rows].sum(axis=0)
-        log = self._log_first[rows[0]]
-        for row in rows[1:]:
-            log = log + self.log_word_probs[row]
-        return log
+        hits = np.bincount(self.words.referents(rows), minlength=self.world.n)
+        return self._log_p_l + len(rows) * self._log_out + hits * self._log_gain
+
+    def _word_rows(self, words: np.ndarray) -> np.ndarray:
+        """``p_l p(w | ·)`` for each word: rows (len(words), n)."""
+        rows = np.tile(self.p_l * np.exp(self._log_out), (len(words), 1))
+        owner, items = gather(self.words.word_ptr, self.words.word_item, words)
+        rows[owner, items] = self.p_l * np.exp(self._log_in[items])
+        return rows
 
     def sample(self, item: int, ctx: StepContext, rng: np.random.Generator) -> list[Observation]:
         if rng.random() >= self.p_l:
             return []
-        w = int(np.searchsorted(self._cumulative[item], rng.random() * self._cumulative[item, -1]))
-        return [speech([self.world.vocabulary[min(w, len(self.world.vocabulary) - 1)]])]
+        (w,) = self._sampler.draw(np.array([item]), np.array([rng.random()]))
+        return [speech([self.world.vocabulary[w]])]
 
     def sample_likelihoods(self, items: np.ndarray, batch: BatchContext, rng: np.random.Generator) -> np.ndarray:
         """One-word utterances, as FETCH's planner sampled them (4.3.3)."""
-        w = sample_cumulative(self._cumulative[items], 1, rng)
+        w = self._sampler.draw(items, rng.random(len(items)))
         spoke = rng.random(len(items)) < self.p_l
-        out = np.where(spoke[:, None], self.p_l * self.word_probs[w], 1.0 - self.p_l)
-        return out
-
-
-def utterance_counts(class_sizes: Sequence[int], contains: Sequence[bool], max_words: int) -> Counter:
-    """Count utterances of 1..max_words word classes by (a, s) for one item.
-
-    ``a`` is how many of the utterance's words refer to the item (``l_b(i)``) and ``s``
-    the total referent count (``|l_b|``); classes may repeat (a multiset). The count of
-    ways to take ``t`` classes from a group of ``g`` interchangeable ones is C(g+t-1, t).
-    """
-    groups = Counter(zip(class_sizes, contains, strict=True))
-    table: Counter = Counter({(0, 0, 0): 1})  # (words, a, s) -> count
-    for (size, member), g in groups.items():
-        grown: Counter = Counter()
-        for (k, a, s), count in table.items():
-            for t in range(0, max_words - k + 1):
-                grown[(k + t, a + t * int(member), s + t * size)] += count * comb(g + t - 1, t)
-        table = grown
-    counts: Counter = Counter()
-    for (k, a, s), c in table.items():
-        if k >= 1:  # utterances of different lengths may share (a, s): add, never overwrite
-            counts[(a, s)] += c
-    return counts
+        rows = self._table[w] if self._table is not None else self._word_rows(w)
+        rows[~spoke] = 1.0 - self.p_l
+        return rows
 
 
 class PragmaticLanguage(CompiledModality):
     """PVD's speaker: ``Pr(l_b | i_d) = p_l exp(θ Pr_lex(i_d | l_b)) / Σ_{u∈U} exp(θ Pr_lex(i_d | u))``.
 
-    ``Pr_lex(i | l_b) = ((1-α) l_b(i) + α) / ((1-α)|l_b| + α|I|)`` (eq. 7.2). ``U`` is
-    every utterance of one to ``max_words`` words, words with the same referents
-    counting once since they make the same utterance vector (docs/model.md §3.2).
+    ``Pr_lex(i | l_b) = ((1-α) l_b(i) + α) / ((1-α)|l_b| + α|I|)`` (eq. 7.2). ``U`` is the set of
+    utterance vectors of one to ``max_words`` words, each counted once (plugins/utterances.py).
     """
 
     depends_on_context = False
 
     def __init__(self, config: LanguageConfig, world: World):
         self.world, self.p_l, self.alpha, self.theta = world, config.p_l, config.alpha, config.theta
-        refers = world.word_matrix  # (V, n)
-        classes, word_class = np.unique(refers, axis=0, return_inverse=True)
-        sizes = classes.sum(axis=1).astype(int)
-        self.log_normaliser = np.empty(world.n)
-        for i in range(world.n):
-            counts = utterance_counts(sizes, classes[:, i] > 0, config.max_words)
-            terms = [(c, self.theta * self._lex(a, s)) for (a, s), c in counts.items()]
-            top = max(t for _, t in terms)
-            self.log_normaliser[i] = top + np.log(sum(c * np.exp(t - top) for c, t in terms))
-        # single-word utterances, for sampling (the planners' one-word samples, 4.3.3): a class
-        # of U with probability ∝ exp(θ Pr_lex), then one of its words uniformly, so synonyms
-        # share their class's weight instead of multiplying it
-        single = self.theta * self._lex(refers, refers.sum(axis=1, keepdims=True))  # (V, n)
-        self.single_word_likelihood = self.p_l * np.exp(single - self.log_normaliser)
-        synonyms = np.bincount(word_class.ravel())[word_class.ravel()]  # words in each word's class
-        choice = np.exp(single - single.max(axis=0)) / synonyms[:, None]
-        self._cumulative = np.ascontiguousarray(np.cumsum(choice / choice.sum(axis=0), axis=0).T)  # (n, V)
-        # compiled once for log_likelihood, as UnigramLanguage's: the rows of l_b's words, constants
+        self.words = ItemWords.of(world)
+        self.classes = classes_of(world, self.words)
+        norm = normaliser(self.classes, config.max_words, config.alpha, config.theta)
+        self._peak, self._log_rest = norm.peak, norm.log_rest  # log Z_i = θ peak_i + log_rest_i
+        self._sampler = self._one_word_speaker()
         self._rows = base_word_rows(world)
         with np.errstate(divide="ignore"):
             self._log_p_l = float(np.log(config.p_l))
         self._none = frozen(np.full(world.n, np.log1p(-config.p_l) if config.p_l < 1 else -np.inf))
+        self._table = _likelihood_rows(self._class_rows, len(self.classes.members), world.n)
 
-    def _lex(self, a, s):
-        n = self.world.n
-        return ((1 - self.alpha) * a + self.alpha) / ((1 - self.alpha) * s + self.alpha * n)
+    def _one_word_speaker(self) -> WordSampler:
+        """One-word samples (the planners', 4.3.3): a class c with probability ∝ exp(θ Pr_lex(i | c)),
+        then one of its words uniformly, so synonyms share their class's weight (a word weighs its
+        class's weight over the class's words). Item i's own words weigh exp(θ Pr_lex(1, |c|)),
+        every other word exp(θ Pr_lex(0, |c|)), the same for all items; each is scaled to the
+        item's heaviest word, so that no θ overflows."""
+        cls, n, theta, alpha = self.classes, self.world.n, self.theta, self.alpha
+        synonyms = np.bincount(cls.word_class)[cls.word_class]  # the words in each word's class
+        size = cls.sizes[cls.word_class]
+        heaviest = listener(0, int(cls.sizes.min()), n, alpha)  # the heaviest word that does not refer
+        base = np.exp(theta * (listener(0, size, n, alpha) - heaviest)) / synonyms
+        owner = np.repeat(np.arange(n), np.diff(self.words.item_ptr))
+        own_lex = listener(1, size[self.words.item_word], n, alpha)
+        best = np.full(n, -np.inf)
+        np.maximum.at(best, owner, own_lex)  # every item has a word: finite
+        own = np.exp(theta * (own_lex - best[owner])) / synonyms[self.words.item_word]
+        return WordSampler(self.words, base, np.exp(theta * (heaviest - best)), own)
+
+    def _class_rows(self, classes: np.ndarray) -> np.ndarray:
+        """``p_l Pr(c | ·)`` for each one-word class c: rows (len(classes), n)."""
+        n, size = self.world.n, self.classes.sizes[classes]
+        exponent = listener(0, size[:, None], n, self.alpha) - self._peak[None, :]
+        owner, items = gather(self.classes.member_ptr, self.classes.member_item, classes)
+        exponent[owner, items] = listener(1, size[owner], n, self.alpha) - self._peak[items]
+        return self.p_l * np.exp(self.theta * exponent - self._log_rest[None, :])
 
     def literal_listener(self, words: Sequence[str]) -> np.ndarray:
         """``Pr_lex(i | l_b)`` for every item; uniform for an empty utterance."""
         if not words:
             return np.full(self.world.n, 1.0 / self.world.n)
-        counts = self.world.word_matrix[[self.world.word_index[w] for w in words]].sum(axis=0)
-        return self._lex(counts, counts.sum())
+        counts = np.bincount(self.words.referents([self.world.word_index[w] for w in words]), minlength=self.world.n)
+        return listener(counts, counts.sum(), self.world.n, self.alpha)
 
     def log_likelihood(self, observations: Sequence[Observation], ctx: StepContext) -> np.ndarray:
         rows = _rows_of(observations, self._rows)
         if not rows:
             return self._none
-        counts = self.world.word_matrix[rows].sum(axis=0)
-        return self._log_p_l + self.theta * self._lex(counts, counts.sum()) - self.log_normaliser
+        counts = np.bincount(self.words.referents(rows), minlength=self.world.n)
+        lex = listener(counts, counts.sum(), self.world.n, self.alpha)
+        return self._log_p_l + self.theta * (lex - self._peak) - self._log_rest
 
     def sample(self, item: int, ctx: StepContext, rng: np.random.Generator) -> list[Observation]:
         if rng.random() >= self.p_l:
             return []
-        w = int(np.searchsorted(self._cumulative[item], rng.random()))
-        return [speech([self.world.vocabulary[min(w, len(self.world.vocabulary) - 1)]])]
+        (w,) = self._sampler.draw(np.array([item]), np.array([rng.random()]))
+        return [speech([self.world.vocabulary[w]])]
 
     def sample_likelihoods(self, items: np.ndarray, batch: BatchContext, rng: np.random.Generator) -> np.ndarray:
-        w = sample_cumulative(self._cumulative[items], 1, rng, normalised=True)
+        c = self.classes.word_class[self._sampler.draw(items, rng.random(len(items)))]
         spoke = rng.random(len(items)) < self.p_l
-        return np.where(spoke[:, None], self.single_word_likelihood[w], 1.0 - self.p_l)
+        rows = self._table[c] if self._table is not None else self._class_rows(c)
+        rows[~spoke] = 1.0 - self.p_l
+        return rows
+
+
+def _segment_cumsum(values: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+    """Running sums of ``values`` that start again at each segment of the given lengths."""
+    total = np.concatenate([[0.0], np.cumsum(values)])
+    return total[1:] - np.repeat(total[np.cumsum(lengths) - lengths], lengths)
+
+
+def classes_of(world: World, words: ItemWords):
+    """The word classes of the world's vocabulary (plugins/utterances.py)."""
+    rows = np.split(words.item_word, words.item_ptr[1:-1])
+    return word_classes([r.tolist() for r in rows], len(world.vocabulary))
 
 
 class Language(Modality):
@@ -193,6 +313,16 @@ class Language(Modality):
         if config.model == "unigram":
             return UnigramLanguage(config, context.world)
         return PragmaticLanguage(config, context.world)
+
+    def check_domain(self, domain, config: LanguageConfig):
+        """A pragmatic domain whose utterance set is too large to count within budget is refused here."""
+        if config.model != "pragmatic":
+            return
+        world = World(domain, None)
+        try:
+            normaliser(classes_of(world, ItemWords.of(world)), config.max_words, config.alpha, config.theta)
+        except UtteranceSetTooLarge as exc:
+            yield (), str(exc)
 
 
 @hookimpl

@@ -55,7 +55,7 @@ class CompiledResponse(CompiledModality):
                 self.yes[kind] = r * config.p_right + (1 - r) * config.p_wrong
             else:
                 self.yes[kind] = config.p_r * (r * config.p_rc + (1 - r) * (1 - config.p_rc))
-        self._tables: dict[tuple[str, ...], tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._tables: dict[tuple[str, ...], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         # for log_likelihood: the log rows of the answers to each question asked, made on first
         # use (a full table would be n × n per kind and per answer), and read-only constants
         self._answer_rows: dict[tuple[str | None, int], _AnswerRows] = {}
@@ -135,27 +135,36 @@ class CompiledResponse(CompiledModality):
         return []
 
     def sample_likelihoods(self, items: np.ndarray, batch: BatchContext, rng: np.random.Generator) -> np.ndarray:
-        """One-word responses (4.3.3): each row is the likelihood of yes, no or nothing."""
-        positive, either, negative, none = self._batch_tables(batch.kinds)
-        slot = np.where(batch.kind < 0, len(batch.kinds), batch.kind)
-        pos, both = positive[slot, batch.item], either[slot, batch.item]  # (m, n)
-        rows = np.arange(len(items))
-        u = rng.random(len(items))
-        said_yes = (u < pos[rows, items])[:, None]
-        said_no = (u < both[rows, items])[:, None]
-        return np.where(said_yes, pos, np.where(said_no, negative[slot, batch.item], none))
+        """One-word responses (4.3.3): each row is the likelihood of yes, no or nothing.
 
-    def _batch_tables(self, kinds: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        With no question pending an answer says nothing about the item, so those rows are constants
+        (no n × n table for them, which a 10,000-item domain could not hold).
+        """
+        u = rng.random(len(items))
+        (yes,), (no,), (none,) = self._outcome_rows(np.array([self._unasked()]))
+        rows = np.empty((len(items), self.world.n))
+        asked = batch.kind >= 0
+        if not asked.all():
+            said = u[~asked]
+            rows[~asked] = np.where(said < yes, yes, np.where(said < yes + no, no, none))[:, None]
+        if asked.any():
+            positive, either, negative = self._batch_tables(batch.kinds)
+            kind, about = batch.kind[asked], batch.item[asked]
+            pos, both = positive[kind, about], either[kind, about]  # (m, n)
+            r, wanted = np.arange(len(kind)), items[asked]
+            said_yes = (u[asked] < pos[r, wanted])[:, None]
+            said_no = (u[asked] < both[r, wanted])[:, None]
+            rows[asked] = np.where(said_yes, pos, np.where(said_no, negative[kind, about], none))
+        return rows
+
+    def _batch_tables(self, kinds: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Likelihood tables of a positive answer, of any answer and of a negative one, as
-        (kinds + 1, n, n) indexed by (kind, item asked about) with the last slot for "no
-        question", and the row of no answer."""
+        (kinds, n, n) indexed by (kind, item asked about)."""
         cached = self._tables.get(kinds)
         if cached is None:
-            n = self.world.n
-            unasked = np.full((1, n, n), self._unasked())
-            p_pos = np.concatenate([*(self.yes[k][None] for k in kinds), unasked])
-            positive, negative, none = self._outcome_rows(p_pos)
-            cached = self._tables[kinds] = (positive, positive + negative, negative, none[0, 0])
+            p_pos = np.stack([self.yes[k] for k in kinds]) if kinds else np.empty((0, self.world.n, self.world.n))
+            positive, negative, _ = self._outcome_rows(p_pos)
+            cached = self._tables[kinds] = (positive, positive + negative, negative)
         return cached
 
 

@@ -12,7 +12,6 @@ import pytest
 
 from dialog.context import BatchContext, StepContext
 from dialog.observation import speech
-from plugins.language import utterance_counts
 
 CTX = StepContext()
 
@@ -62,7 +61,6 @@ def test_word_probabilities_eq_4_5(unigram):
     # a: in-vocabulary (1 + 1/5) / 3 = 2/5, otherwise (1/5) / 3 = 1/15; b: 3/10 and 1/20; c as a.
     assert p_word(True, 2) == Fraction(2, 5) and p_word(False, 2) == Fraction(1, 15)
     assert p_word(True, 3) == Fraction(3, 10) and p_word(False, 3) == Fraction(1, 20)
-    vocabulary = ("bowl", "expo", "green", "marker", "red")
     expected = {
         "bowl": (Fraction(1, 15), Fraction(1, 20), Fraction(2, 5)),
         "expo": (Fraction(1, 15), Fraction(3, 10), Fraction(1, 15)),
@@ -70,10 +68,10 @@ def test_word_probabilities_eq_4_5(unigram):
         "marker": (Fraction(2, 5), Fraction(3, 10), Fraction(1, 15)),
         "red": (Fraction(2, 5), Fraction(1, 20), Fraction(2, 5)),
     }
-    for k, word in enumerate(vocabulary):
-        assert unigram.word_probs[k] == pytest.approx([float(p) for p in expected[word]], rel=1e-12)
+    for word, row in expected.items():
+        assert unigram.word_probability(word) == pytest.approx([float(p) for p in row], rel=1e-12)
     # each item's word distribution sums to one: 2·2/5 + 3·1/15 = 1, 3·3/10 + 2·1/20 = 1
-    assert unigram.word_probs.sum(axis=0) == pytest.approx([1, 1, 1], rel=1e-12)
+    assert sum(unigram.word_probability(w) for w in expected) == pytest.approx([1, 1, 1], rel=1e-12)
 
 
 def test_utterance_eq_4_4_drops_unknown_and_response_words(unigram):
@@ -156,17 +154,12 @@ def test_unigram_sample_likelihoods_rows(unigram):
 
 # --- pragmatic speaker -----------------------------------------------------------------------------
 
-# U for item a with classes r = {a}, g = {b}, m = {a, b}, counted by hand as (l_b(a), |l_b|):
-#   1 word:  r (1,1)  g (0,1)  m (1,2)
-#   2 words: rr (2,2)  rg (1,2)  rm (2,3)  gg (0,2)  gm (1,3)  mm (2,4)
-#   3 words: rrr (3,3)  rrg (2,3)  rrm (3,4)  rgg (1,3)  rgm (2,4)  rmm (3,5)
-#            ggg (0,3)  ggm (1,4)  gmm (2,5)  mmm (3,6)
-# 3 + 6 + 10 = 19 multisets of 3 classes.
-HAND_U_A = {
-    (1, 1): 1, (0, 1): 1, (1, 2): 2,
-    (2, 2): 1, (2, 3): 2, (0, 2): 1, (1, 3): 2, (2, 4): 2,
-    (3, 3): 1, (3, 4): 1, (3, 5): 1, (0, 3): 1, (1, 4): 1, (2, 5): 1, (3, 6): 1,
-}  # fmt: skip
+# The utterance set U of the two-item domain, by hand. A vector (x, y) counts the words that refer to
+# a and to b; the classes are r = (1, 0), g = (0, 1), m = (1, 1). p r's, q g's and t m's make
+# (p + t, q + t), so (x, y) takes at least max(x, y) words (t = min(x, y)), and with at most three
+# words U is every (x, y) with 1 <= max(x, y) <= 3: 15 vectors. ("r g" is "m": as multisets of
+# classes there are 3 + 6 + 10 = 19, and counting those would weigh four vectors twice.)
+HAND_U = [(x, y) for x in range(4) for y in range(4) if 1 <= max(x, y) <= 3]
 
 
 def lex(a: int, s: int, n_items: int = 2, alpha: float = 0.02) -> float:
@@ -179,44 +172,90 @@ def pragmatic(build):
     return build(PRAGMATIC).modalities["language"]
 
 
-def test_utterance_set_counted_by_hand():
-    assert sum(HAND_U_A.values()) == 19
-    # classes r (size 1, refers to a), g (size 1, not a), m (size 2, refers to a)
-    assert utterance_counts([1, 1, 2], [True, False, True], 3) == Counter(HAND_U_A)
-    # at most one word: the three classes themselves
-    assert utterance_counts([1, 1, 2], [True, False, True], 1) == Counter({(1, 1): 1, (0, 1): 1, (1, 2): 1})
+def test_utterance_set_is_a_set_of_vectors_by_hand(build):
+    assert len(HAND_U) == 15
+    # θ = 0: every utterance weighs exp(0) = 1, so Z = |U| = 15 and a one-word utterance has
+    # probability p_l / 15 = 1/150 for both items (the multiset count would give 1/190)
+    flat = build(PRAGMATIC.replace("theta: 15", "theta: 0")).modalities["language"]
+    for words in (["red"], ["marker"], ["red", "blue", "expo"]):
+        assert probs(flat, words) == pytest.approx([1 / 150, 1 / 150], rel=1e-12)
 
 
-def brute_force_counts(classes: list[frozenset], item: str, max_words: int) -> Counter:
-    """Every multiset of 1..max_words word classes, by (l_b(item), |l_b|)."""
-    counts: Counter = Counter()
+def test_speaker_eq_7_3_hand_normaliser(pragmatic):
+    z_a = sum(math.exp(15 * lex(x, x + y)) for x, y in HAND_U)  # item a counts x of x + y referents
+    z_b = sum(math.exp(15 * lex(y, x + y)) for x, y in HAND_U)  # b counts y; U is symmetric, so z_b = z_a
+    assert z_b == pytest.approx(z_a, rel=1e-15)
+    expected = [0.1 * math.exp(15 * 1.98 / 2.98) / z_a, 0.1 * math.exp(15 * 1.0 / 2.98) / z_b]
+    assert probs(pragmatic, ["red", "marker"]) == pytest.approx(expected, rel=1e-10)
+    assert probs(pragmatic, ["the", "red", "expo", "please"]) == pytest.approx(expected, rel=1e-10)
+    # one word: "blue" -> lex (0.02/1.02, 1/1.02)
+    expected = [0.1 * math.exp(15 * 0.02 / 1.02) / z_a, 0.1 * math.exp(15 / 1.02) / z_b]
+    assert probs(pragmatic, ["blue"]) == pytest.approx(expected, rel=1e-10)
+    assert probs(pragmatic, ["yes", "the"]) == pytest.approx([0.9, 0.9], rel=1e-12)  # 1 - p_l
+
+
+# Three items whose classes overlap: "plastic" names the duck and the marker, "red" the marker and
+# the cup. Classes D = (1,0,0), M = (0,1,0), P = (1,1,0), R = (0,1,1), C = (0,0,1) over (duck, marker, cup).
+OVERLAP = """
+name: overlap
+items:
+  - {id: duck, words: [duck, plastic]}
+  - {id: marker, words: [marker, plastic, red]}
+  - {id: cup, words: [cup, red]}
+modalities:
+  language: {model: pragmatic, p_l: 0.1, alpha: 0.02, theta: 15, max_words: MAX}
+"""
+# U with at most two words, written out. One word: the five classes. Two words: the 15 pairs of
+# classes make 12 vectors, since D+M = P, M+C = R (both one word already) and P+C = D+R = (1,1,1).
+OVERLAP_U2 = [
+    (1, 0, 0), (0, 1, 0), (1, 1, 0), (0, 1, 1), (0, 0, 1),  # D M P R C
+    (2, 0, 0), (2, 1, 0), (1, 1, 1), (1, 0, 1),  # DD DP DR(=PC) DC
+    (0, 2, 0), (1, 2, 0), (0, 2, 1),  # MM MP MR
+    (2, 2, 0), (1, 2, 1),  # PP PR
+    (0, 2, 2), (0, 1, 2), (0, 0, 2),  # RR RC CC
+]  # fmt: skip
+CLASS = {"duck": (1, 0, 0), "marker": (0, 1, 0), "plastic": (1, 1, 0), "red": (0, 1, 1), "cup": (0, 0, 1)}
+
+
+def vectors_by_brute_force(max_words: int) -> set[tuple[int, ...]]:
+    """Every multiset of 1..max_words of OVERLAP's words, kept once per vector it makes."""
+    found = set()
     for k in range(1, max_words + 1):
-        for multiset in combinations_with_replacement(range(len(classes)), k):
-            a = sum(item in classes[c] for c in multiset)
-            s = sum(len(classes[c]) for c in multiset)
-            counts[(a, s)] += 1
-    return counts
+        for words in combinations_with_replacement(CLASS, k):
+            found.add(tuple(sum(CLASS[w][i] for w in words) for i in range(3)))
+    return found
 
 
-@pytest.mark.parametrize("max_words", [1, 2, 3, 4])
-def test_utterance_counts_match_brute_force(max_words):
-    # a 3-item domain with five classes, two of the same size and membership for item "x"
-    vocab = {
-        "x": ["red", "pen", "tall"],
-        "y": ["blue", "pen", "tall"],
-        "z": ["green", "tall", "cup"],
-    }
-    refers: dict[str, set] = {}
-    for item, words in vocab.items():
-        for w in words:
-            refers.setdefault(w, set()).add(item)
-    classes = sorted({frozenset(r) for r in refers.values()}, key=sorted)  # {x} {x,y} {x,y,z} {y} {z}
-    assert len(classes) == 5
-    for item in vocab:
-        sizes = [len(c) for c in classes]
-        members = [item in c for c in classes]
-        assert utterance_counts(sizes, members, max_words) == brute_force_counts(classes, item, max_words)
-    assert sum(brute_force_counts(classes, "x", 3).values()) == 5 + 15 + 35  # C(5,1) + C(6,2) + C(7,3)
+def speaker(u_set, words: list[str]) -> list[float]:
+    """p_l exp(θ Pr_lex(i | words)) / Σ_{u ∈ U} exp(θ Pr_lex(i | u)), for the three OVERLAP items."""
+    said = [sum(CLASS[w][i] for w in words) for i in range(3)]
+    out = []
+    for i in range(3):
+        z = sum(math.exp(15 * lex(u[i], sum(u), 3)) for u in u_set)
+        out.append(0.1 * math.exp(15 * lex(said[i], sum(said), 3)) / z)
+    return out
+
+
+def test_overlapping_classes_two_words_by_hand(build):
+    assert len(OVERLAP_U2) == len(set(OVERLAP_U2)) == 17 and set(OVERLAP_U2) == vectors_by_brute_force(2)
+    language = build(OVERLAP.replace("MAX", "2")).modalities["language"]
+    for words in (["plastic"], ["duck", "marker"], ["red", "duck"], ["cup", "cup", "cup"]):
+        assert probs(language, words) == pytest.approx(speaker(OVERLAP_U2, words), rel=1e-10)
+
+
+@pytest.mark.parametrize("max_words", [1, 2, 3])
+def test_overlapping_classes_against_brute_force(build, max_words):
+    u_set = vectors_by_brute_force(max_words)
+    language = build(OVERLAP.replace("MAX", str(max_words))).modalities["language"]
+    for words in (["plastic"], ["duck", "red"], ["marker", "marker", "cup"]):
+        assert probs(language, words) == pytest.approx(speaker(u_set, words), rel=1e-10)
+    # the speaker's distribution over U sums to p_l: one utterance per vector
+    representatives = {}
+    for k in range(1, max_words + 1):
+        for words in combinations_with_replacement(CLASS, k):
+            representatives.setdefault(tuple(sum(CLASS[w][i] for w in words) for i in range(3)), list(words))
+    total = sum(probs(language, words) for words in representatives.values())
+    assert total == pytest.approx([0.1] * 3, rel=1e-10)
 
 
 def test_literal_listener_eq_7_2(pragmatic):
@@ -225,18 +264,6 @@ def test_literal_listener_eq_7_2(pragmatic):
     assert pragmatic.literal_listener(["expo"]) == pytest.approx([0.5, 0.5], rel=1e-12)  # (1, 1) over 2
     assert pragmatic.literal_listener(["blue"]) == pytest.approx([0.02 / 1.02, 1.0 / 1.02], rel=1e-12)
     assert pragmatic.literal_listener([]) == pytest.approx([0.5, 0.5], rel=1e-12)
-
-
-def test_speaker_eq_7_3_hand_normaliser(pragmatic):
-    z_a = sum(c * math.exp(15 * lex(a, s)) for (a, s), c in HAND_U_A.items())
-    z_b = z_a  # b's classes mirror a's: g = {b}, r = {a}, m = {a, b}
-    expected = [0.1 * math.exp(15 * 1.98 / 2.98) / z_a, 0.1 * math.exp(15 * 1.0 / 2.98) / z_b]
-    assert probs(pragmatic, ["red", "marker"]) == pytest.approx(expected, rel=1e-10)
-    assert probs(pragmatic, ["the", "red", "expo", "please"]) == pytest.approx(expected, rel=1e-10)
-    # one word: "blue" -> lex (0.02/1.02, 1/1.02)
-    expected = [0.1 * math.exp(15 * 0.02 / 1.02) / z_a, 0.1 * math.exp(15 / 1.02) / z_b]
-    assert probs(pragmatic, ["blue"]) == pytest.approx(expected, rel=1e-10)
-    assert probs(pragmatic, ["yes", "the"]) == pytest.approx([0.9, 0.9], rel=1e-12)  # 1 - p_l
 
 
 def test_speaker_max_words_one(build):
@@ -252,7 +279,7 @@ def test_speaker_max_words_one(build):
 
 
 def test_speaker_sums_to_p_l_over_u(build):
-    """Σ_{u ∈ U} Pr(u | i) = p_l: one representative word per class, every multiset of 1..3 classes."""
+    """Σ_{u ∈ U} Pr(u | i) = p_l: one representative utterance per distinct vector of 1..3 classes."""
     model = build(
         """
 name: three
@@ -265,17 +292,14 @@ modalities:
 """
     )
     language = model.modalities["language"]
-    representatives = [
-        "red",
-        "pen",
-        "tall",
-        "blue",
-        "green",
-    ]  # {x} {x,y} {x,y,z} {y} {z}; "cup" is {z} too
-    total = np.zeros(3)
+    # {x} {x,y} {x,y,z} {y} {z}; "cup" is {z} too. {x} + {y} = {x,y}, and {x,y} + {z} = {x} + {y} + {z}...
+    classes = {"red": (1, 0, 0), "pen": (1, 1, 0), "tall": (1, 1, 1), "blue": (0, 1, 0), "green": (0, 0, 1)}
+    representatives: dict[tuple, list[str]] = {}
     for k in (1, 2, 3):
-        for multiset in combinations_with_replacement(representatives, k):
-            total += probs(language, list(multiset))
+        for words in combinations_with_replacement(classes, k):
+            representatives.setdefault(tuple(map(sum, zip(*(classes[w] for w in words), strict=True))), list(words))
+    assert len(representatives) < 5 + 15 + 35  # the multisets of classes make fewer vectors
+    total = sum(probs(language, words) for words in representatives.values())
     assert total == pytest.approx([0.3, 0.3, 0.3], rel=1e-10)
     assert probs(language, ["cup"]) == pytest.approx(probs(language, ["green"]), rel=1e-12)
 
