@@ -34,8 +34,8 @@ class PointConfig(FeedbackConfig):
 class LookConfig(FeedbackConfig):
     reward: float = Field(-3.0, description="Between point and highlight (7.3.1 gives only the order).")
     duration_s: float = Field(1.5, ge=0.0, description="Seconds to turn the head and ask (our assumption).")
-    w0: float = Field(6.0, ge=0.0, description="Angular noise scale (eq. 7.6).")
-    w1: float = Field(6.0, ge=0.0, description="Angular noise exponent (eq. 7.6).")
+    w0: float = Field(6.0, ge=0.0, allow_inf_nan=False, description="Angular noise scale (eq. 7.6), finite.")
+    w1: float = Field(6.0, ge=0.0, allow_inf_nan=False, description="Angular noise exponent (eq. 7.6), finite.")
 
 
 class HighlightConfig(FeedbackConfig):
@@ -54,16 +54,29 @@ def exact_interpretation(n: int) -> np.ndarray:
 
 
 def look_interpretation(world: World, w0: float, w1: float) -> np.ndarray:
-    """Row j: ``Pr_l(k | j)`` over k (eq. 7.6)."""
+    """Row j: ``Pr_l(k | j)`` over k (eq. 7.6), normalised in logs: ``(1 + w0·ang)^w1`` overflows for
+    large w0 and w1, and the row's own item (angle 0, on its own side) keeps every row's maximum finite."""
     to_items = world.positions - world.face
+    if not np.all(np.isfinite(to_items)):
+        raise ValueError(f"layout {world.layout_name!r} has a position that is not a finite number")
     distance = np.linalg.norm(to_items, axis=1)
+    at_face = np.flatnonzero(distance == 0)
+    if len(at_face):
+        raise ValueError(look_problem(str(world.layout_name), world.item_ids[at_face[0]]))
     unit = to_items / distance[:, None]
     cross = np.linalg.norm(np.cross(unit[:, None, :], unit[None, :, :]), axis=-1)
     angle = np.arctan2(cross, unit @ unit.T)  # ang(k, j), accurate for small angles too
     side = np.sign(np.round(to_items[:, 0], 9))
     same_side = (side[:, None] == side[None, :]) | (side[:, None] == 0) | (side[None, :] == 0)
-    weight = same_side / (distance[None, :] * (1.0 + w0 * angle) ** w1)  # [j, k]
+    with np.errstate(over="ignore"):  # w0·ang beyond the floats is an infinite penalty: weight 0
+        penalty = w1 * np.log1p(w0 * angle) if w1 > 0 else np.zeros_like(angle)
+    log_weight = np.where(same_side, -np.log(distance)[None, :] - penalty, -np.inf)  # [j, k]
+    weight = np.exp(log_weight - log_weight.max(axis=1, keepdims=True))
     return weight / weight.sum(axis=1, keepdims=True)
+
+
+def look_problem(layout: str, item: str) -> str:
+    return f"layouts.{layout}.robot.face is at item {item}'s position: the robot cannot look at it"
 
 
 def shortest_description(world: World, j: int) -> tuple[tuple[str, ...], list[int]]:
@@ -145,6 +158,16 @@ class Look(FeedbackKind):
     def compile(self, config: LookConfig, world: World) -> CompiledFeedback:
         matrix = look_interpretation(world, config.w0, config.w1)
         return compiled(self.name, config, matrix, _phrases(world, "looks at"))
+
+    def check_domain(self, domain, config: LookConfig):
+        """A face exactly on an item: no direction to look in (the layout's problem, found at validation)."""
+        if not config.enabled:
+            return
+        for name, layout in domain.layouts.items():
+            face = tuple(map(float, layout.robot.face))
+            for item, at in layout.items.items():
+                if tuple(map(float, at)) == face:
+                    yield (), look_problem(name, item)
 
 
 class Speak(FeedbackKind):

@@ -12,6 +12,8 @@ the modality.
 Sampling (the planners, the simulated person): with probability p_g a ray from the
 configured origin whose angle to the true direction is ``|N(0, σ²)|``, turned about
 it by a uniform angle. The planners draw from a bank of such rays made once per item.
+A chat ``/point ITEM`` starts at that origin too, so a ray typed at an item is the model's
+ideal ray at it (FETCH: head through the item, eq. 4.7; PVD: from the hand).
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from collections.abc import Sequence
 from typing import Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from dialog import hookimpl
 from dialog.context import BatchContext, StepContext
@@ -39,21 +41,54 @@ from dialog.world import World
 LOG_SQRT_2PI = 0.5 * np.log(2 * np.pi)
 
 
+# A ray's direction resolves angles to about 1e-8 rad (the arccos of a dot product a rounding
+# error from 1): a sigma or threshold below this would make every ray, even one typed straight at
+# an item, impossible or no ray at all. A sigma far beyond pi is a flat distribution already, and
+# past about 1e307 the angles sampled with it overflow.
+FINEST_ANGLE = 1e-6
+WIDEST_SIGMA = 1e6
+
+
 class RayConfig(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-    sigma: float = Field(0.15, gt=0.0, description="Standard deviation of the angle, radians (FETCH 0.15, PVD 0.06).")
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+    sigma: float = Field(
+        0.15,
+        gt=0.0,
+        description="Standard deviation of the angle, radians, 1e-6 to 1e6 (finer than a ray's direction "
+        "resolves, or wider than flat) (FETCH 0.15, PVD 0.06).",
+    )
     p_g: float = Field(0.1, ge=0.0, le=1.0, description="Probability that a step has a ray (FETCH 0.1, PVD 0.3).")
-    threshold: float = Field(0.3, gt=0.0, description="A ray further than this (radians) from every item is none.")
-    origin: Literal["head", "hand", "elbow"] = Field("hand", description="Where sampled rays start.")
+    threshold: float = Field(
+        0.3, gt=0.0, description="A ray further than this (radians, finite, at least 1e-6) from every item is none."
+    )
+    origin: Literal["head", "hand", "elbow"] = Field(
+        "hand", description="Where the model's rays start: sampled ones and those typed with a chat command."
+    )
     ignore_after_question_s: float = Field(
         0.0, ge=0.0, description="Seconds after a question during which rays are ignored."
     )
 
+    @field_validator("sigma", "threshold")
+    @classmethod
+    def _resolvable(cls, angle: float) -> float:
+        if angle < FINEST_ANGLE:
+            raise ValueError(f"at least {FINEST_ANGLE:g} rad: a ray's direction resolves angles to about 1e-8 rad")
+        return angle
+
+    @field_validator("sigma")
+    @classmethod
+    def _not_flat(cls, sigma: float) -> float:
+        if sigma > WIDEST_SIGMA:
+            raise ValueError(f"at most {WIDEST_SIGMA:g} rad: far beyond pi the Gaussian is flat already")
+        return sigma
+
 
 class GazeConfig(RayConfig):
-    sigma: float = Field(0.02, gt=0.0, description="Standard deviation of the angle, radians (PVD 0.02).")
+    sigma: float = Field(0.02, gt=0.0, description="Standard deviation of the angle, radians, 1e-6 to 1e6 (PVD 0.02).")
     p_g: float = Field(0.8, ge=0.0, le=1.0, description="Probability that a step has a gaze ray (PVD p_e = 0.8).")
-    origin: Literal["head", "hand", "elbow"] = Field("head", description="Where sampled rays start.")
+    origin: Literal["head", "hand", "elbow"] = Field(
+        "head", description="Where the model's rays start: sampled ones and those typed with a chat command."
+    )
     ignore_after_question_s: float = Field(
         1.0, ge=0.0, description="Gaze is ignored this long after a question (7.3.2)."
     )
@@ -64,6 +99,15 @@ def ray_origin(world: World, origin: str) -> np.ndarray:
     if point is None:
         raise ValueError(f"the layout has no person.{origin}")
     return point
+
+
+def on_an_item(origin: Sequence[float], items: dict[str, Sequence[float]]) -> str | None:
+    """The id of an item at exactly ``origin`` (a ray from there to it has no direction), or None."""
+    return next((item for item, at in items.items() if tuple(map(float, at)) == tuple(map(float, origin))), None)
+
+
+def joint_on_item_message(layout: str, joint: str, item: str) -> str:
+    return f"layouts.{layout}.person.{joint} is at item {item}'s position: rays from it have no direction"
 
 
 def perturb(directions: np.ndarray, sigma: float, rng: np.random.Generator) -> np.ndarray:
@@ -79,7 +123,9 @@ def perturb(directions: np.ndarray, sigma: float, rng: np.random.Generator) -> n
 
 
 def _unit_rows(vectors: np.ndarray) -> np.ndarray:
-    return vectors / np.linalg.norm(vectors, axis=1, keepdims=True)
+    """Rows scaled to length 1; a zero row (an item at the ray's origin) stays zero, 90° from every ray."""
+    length = np.linalg.norm(vectors, axis=1, keepdims=True)
+    return np.divide(vectors, length, out=np.zeros_like(vectors), where=length > 0)
 
 
 def _person_points(world: World) -> list[np.ndarray]:
@@ -91,7 +137,12 @@ class CompiledRay(CompiledModality):
         self.config, self.world, self.kind = config, world, kind
         self.positions = world.positions
         self.origin = ray_origin(world, config.origin)
-        self.unit_to_items = _unit_rows(self.positions - self.origin)  # from the sampling origin
+        if not (np.all(np.isfinite(self.positions)) and np.all(np.isfinite(self.origin))):
+            raise ValueError(f"layout {world.layout_name!r} has a position that is not a finite number")
+        item = on_an_item(self.origin, dict(zip(world.item_ids, self.positions.tolist(), strict=True)))
+        if item is not None:  # the model's rays at that item would have no direction
+            raise ValueError(joint_on_item_message(str(world.layout_name), config.origin, item))
+        self.unit_to_items = _unit_rows(self.positions - self.origin)  # from the model's origin
         self.log_gauss_norm = -np.log(config.sigma) - LOG_SQRT_2PI
         self._bank: np.ndarray | None = None
         self.depends_on_context = config.ignore_after_question_s > 0
@@ -99,7 +150,7 @@ class CompiledRay(CompiledModality):
         # and elbow (where rays start), the constants of the Gaussian, read-only constant rows
         self._units = {tuple(map(float, o)): _unit_rows(self.positions - o) for o in _person_points(world)}
         self._log_peak = float(np.log(config.p_g)) + self.log_gauss_norm if config.p_g > 0 else -np.inf
-        self._half_precision = 1.0 / (2.0 * config.sigma**2)
+        self._half_precision = 0.5 / config.sigma / config.sigma  # 1 / (2σ²); σ² would overflow a huge σ
         # every item more than ``threshold`` away <=> every cosine below cos(threshold)
         self._far_cos = float(np.cos(config.threshold)) if config.threshold < np.pi else -np.inf
         self._none = frozen(np.full(world.n, np.log1p(-config.p_g) if config.p_g < 1 else -np.inf))
@@ -143,7 +194,9 @@ class CompiledRay(CompiledModality):
             cos = np.clip(np.asarray(directions) @ self._units[origin].T, -1.0, 1.0)  # (k, n)
             far = cos.max(axis=1) < self._far_cos
             theta = np.arccos(cos[~far])
-            total += far.sum() * self._none + (self._log_peak - theta * theta * self._half_precision).sum(axis=0)
+            if far.any():  # 0 · log(1 - p_g) would be NaN at p_g = 1
+                total += far.sum() * self._none
+            total += (self._log_peak - theta * theta * self._half_precision).sum(axis=0)
         return total
 
     def _log_ray(self, origin: Sequence[float], direction: Sequence[float]) -> np.ndarray:
@@ -217,14 +270,17 @@ def _leading_numbers(args: Sequence[str]) -> list[float]:
     return numbers
 
 
-def target_command(kind: str, start: str, noun: str) -> ChatCommand:
-    """``/point ITEM`` or ``/point X Y Z``: a ray from the person's ``start`` at a target."""
+def target_command(modality: str, kind: str, noun: str, config: type[RayConfig]) -> ChatCommand:
+    """``/point ITEM`` or ``/point X Y Z``: a ray at a target from the joint the domain's ``modality``
+    section names as ``origin``, where the model's rays start, so that a ray typed at an item is
+    the model's ideal ray at it (FETCH: from the head through the item, eq. 4.7; PVD: from the hand)."""
 
     def parse(args: Sequence[str], world: World) -> tuple[Observation, int]:
         if not args:
             raise ChatCommandError(f"/{noun} needs an item id or X Y Z (items: {', '.join(world.item_ids)})")
         if not world.spatial:
             raise ChatCommandError(f"/{noun} needs positions, but domain {world.domain.name!r} has no layouts")
+        start = config.model_validate(world.domain.modalities.get(modality) or {}).origin
         origin = ray_origin(world, start)
         numbers = _leading_numbers(args[:3])
         if numbers:
@@ -237,21 +293,28 @@ def target_command(kind: str, start: str, noun: str) -> ChatCommand:
             raise ChatCommandError(f"/{noun} needs a finite point, not {' '.join(args[:3])}")
         direction = target - origin
         if not np.any(direction):
-            raise ChatCommandError(f"/{noun} at the {start} itself has no direction")
+            raise ChatCommandError(f"/{noun} at the person's {start}, where the ray starts, has no direction")
         return ray(kind, origin, direction), used
 
     return ChatCommand(
-        noun, f"/{noun} ITEM | /{noun} X Y Z", f"{kind} from the person's {start} at an item or a point", parse
+        noun,
+        f"/{noun} ITEM | /{noun} X Y Z",
+        f"{kind} at an item or a point, from the person's joint that the domain's {modality}.origin names",
+        parse,
     )
 
 
-def missing_origins(domain, config: RayConfig):
-    """A check for validation: every layout must have the person's joint the rays start from."""
-    if config.origin != "elbow":
-        return
+def origin_problems(domain, config: RayConfig):
+    """Checks for validation: every layout has the person's joint the rays start from, and that
+    joint is not on an item (the rays to it would have no direction)."""
     for name, layout in domain.layouts.items():
-        if layout.person.elbow is None:
-            yield ("origin",), f"rays start at the elbow, but layout {name!r} has no person.elbow"
+        joint = getattr(layout.person, config.origin)
+        if joint is None:
+            yield ("origin",), f"rays start at the {config.origin}, but layout {name!r} has no person.{config.origin}"
+            continue
+        item = on_an_item(joint, layout.items)
+        if item is not None:
+            yield ("origin",), joint_on_item_message(name, config.origin, item)
 
 
 class Gesture(Modality):
@@ -262,13 +325,13 @@ class Gesture(Modality):
     description = "Pointing rays: Gaussian on the angle (3.3-3.5, 4.7, 7.9)."
 
     def commands(self) -> Sequence[ChatCommand]:
-        return (target_command("gesture", "hand", "point"),)
+        return (target_command(self.name, "gesture", "point", RayConfig),)
 
     def compile(self, config: RayConfig, context: CompileContext) -> CompiledModality:
         return CompiledRay(config, context.world, "gesture")
 
     def check_domain(self, domain, config: RayConfig):
-        return missing_origins(domain, config)
+        return origin_problems(domain, config)
 
 
 class Gaze(Modality):
@@ -279,13 +342,13 @@ class Gaze(Modality):
     description = "Eye gaze rays, ignored for a while after a question (7.10)."
 
     def commands(self) -> Sequence[ChatCommand]:
-        return (target_command("gaze", "head", "gaze"),)
+        return (target_command(self.name, "gaze", "gaze", GazeConfig),)
 
     def compile(self, config: GazeConfig, context: CompileContext) -> CompiledModality:
         return CompiledRay(config, context.world, "gaze")
 
     def check_domain(self, domain, config: GazeConfig):
-        return missing_origins(domain, config)
+        return origin_problems(domain, config)
 
 
 @hookimpl

@@ -37,7 +37,7 @@ from math import comb
 import numpy as np
 
 MAX_WORDS = 3
-SEARCH_BUDGET = 2_000_000  # item and class visits of the collision search (about 2 s of Python)
+SEARCH_BUDGET = 4_000_000  # item and class visits of the collision search (about 2-4 s of Python)
 TABLE_BUDGET = 500_000_000  # multiply-adds of the exp(θ Pr_lex) tables (about 5 s and 64 MB a block)
 TERM_BUDGET = 5_000_000  # per-item terms held at once (about 200 MB)
 _BLOCK = 1 << 21  # entries of one block of the table computation
@@ -73,12 +73,18 @@ def word_classes(item_rows: Sequence[Sequence[int]], n_rows: int) -> WordClasses
     for i, rows in enumerate(item_rows):
         for w in rows:
             referents[w].append(i)
-    index: dict[tuple[int, ...], int] = {}
-    word_class = np.full(n_rows, -1, dtype=np.int64)
+    found: dict[tuple[int, ...], int] = {}
+    word_found = np.full(n_rows, -1, dtype=np.int64)
     for w, items in enumerate(referents):
         if items:
-            word_class[w] = index.setdefault(tuple(items), len(index))
-    members = tuple(index)
+            word_found[w] = found.setdefault(tuple(items), len(found))
+    # the largest classes first, so that a collision search from a pair's first class adds only
+    # classes no larger than it (plugins/utterances.collisions)
+    by_size = sorted(found, key=len, reverse=True)  # stable: ties keep their first appearance
+    renumber = np.empty(len(found), dtype=np.int64)
+    renumber[[found[m] for m in by_size]] = np.arange(len(found))
+    word_class = np.where(word_found >= 0, renumber[np.maximum(word_found, 0)], -1)
+    members = tuple(by_size)
     of_item: list[list[int]] = [[] for _ in item_rows]
     for c, items in enumerate(members):
         for i in items:
@@ -111,9 +117,10 @@ def gather(ptr: np.ndarray, values: np.ndarray, rows: np.ndarray) -> tuple[np.nd
 # --- 1. collisions ------------------------------------------------------------------------------
 
 
-def collisions(classes: WordClasses, max_words: int, budget: int = SEARCH_BUDGET) -> set[tuple[tuple, tuple]]:
+def collisions(classes: WordClasses, max_words: int, budget: int | None = None) -> set[tuple[tuple, tuple]]:
     """Every pair (P, Q) of disjoint multisets (sorted tuples) of 1..max_words classes with one
-    vector, P holding the pair's least class."""
+    vector, P holding the pair's least class; past ``budget`` steps (SEARCH_BUDGET) it gives up."""
+    budget = SEARCH_BUDGET if budget is None else budget
     members, of_item = classes.members, classes.of_item
     found: set[tuple[tuple, tuple]] = set()
     work = 0
@@ -130,9 +137,9 @@ def collisions(classes: WordClasses, max_words: int, budget: int = SEARCH_BUDGET
             work += cost
             if work > budget:
                 raise UtteranceSetTooLarge(
-                    f"the pragmatic speaker's utterance set has too many overlapping word classes to count "
-                    f"exactly within {budget:,} steps (max_words {max_words}); use fewer shared words, a lower "
-                    f"max_words or model: unigram"
+                    f"the items' words overlap in too many ways to count the pragmatic speaker's utterances of "
+                    f"up to {max_words} words exactly within {budget:,} steps (words that each name a few of many "
+                    f"items do this); use model: unigram, or a lower max_words (1 needs no search)"
                 )
             if not closable:
                 continue
@@ -295,11 +302,12 @@ def _times_numerator(G: np.ndarray, terms, sizes: np.ndarray, K: int, span: int)
     return out
 
 
-def _within_budget(work: int, budget: int = TABLE_BUDGET, what: str = "table terms") -> None:
+def _within_budget(work: int, budget: int | None = None, what: str = "table terms") -> None:
+    budget = TABLE_BUDGET if budget is None else budget
     if work > budget:
         raise UtteranceSetTooLarge(
             f"the pragmatic speaker's normaliser needs {work:,} {what}, more than its budget of {budget:,} "
-            f"(too many word classes of different sizes); lower max_words or use model: unigram"
+            f"(many words naming sets of items of many different sizes); use model: unigram, or a lower max_words"
         )
 
 
@@ -336,22 +344,25 @@ def _local_terms(classes: WordClasses, K: int, span: int):
             grown = (item[ok], k[ok] + t, shift[ok] + t * size[ok], coef[ok])
             parts.append((grown[0], grown[1], a[ok] + t, grown[2], grown[3]))
             parts.append((grown[0], grown[1], a[ok] + t - 1, grown[2], -grown[3]))
-        item, k, a, shift, coef = _merged([np.concatenate(col) for col in zip(*parts, strict=True)], K, span)
+        item, k, a, shift, coef = (np.concatenate(col) for col in zip(*parts, strict=True))
+        if len(item) > _BLOCK:  # equal terms added up on the way only when there are many (sorting costs)
+            item, k, a, shift, coef = _merged((item, k, a, shift, coef), K, span)
         _within_budget(len(item), TERM_BUDGET, "per-item terms")
     finished.append((item, k, a, shift, coef))
-    columns = [np.concatenate(col) for col in zip(*finished, strict=True)]
-    order = np.argsort(columns[0], kind="stable")  # by item, as _touching_terms reads them
-    return tuple(col[order] for col in columns)
+    # equal terms added up, sorted by item (as _touching_terms reads them)
+    return _merged([np.concatenate(col) for col in zip(*finished, strict=True)], K, span)
 
 
 def _merged(columns, K: int, span: int):
-    """Terms with the same (item, k, a, shift) added up; zero sums dropped."""
+    """Terms with the same (item, k, a, shift) added up, zero sums dropped, sorted by item."""
     item, k, a, shift, coef = columns
     key = ((item * (K + 1) + k) * (K + 1) + a) * (2 * span) + shift
-    unique, inverse = np.unique(key, return_inverse=True)
-    total = np.bincount(inverse, weights=coef)
+    order = np.argsort(key, kind="stable")
+    key = key[order]
+    first = np.flatnonzero(np.diff(key, prepend=key[:1] - 1))  # where each run of one key starts
+    total = np.add.reduceat(coef[order], first)
     keep = total != 0
-    unique, total = unique[keep], total[keep]
+    unique, total = key[first][keep], total[keep]
     shift, rest = unique % (2 * span), unique // (2 * span)
     a, rest = rest % (K + 1), rest // (K + 1)
     k, item = rest % (K + 1), rest // (K + 1)

@@ -93,3 +93,45 @@ def test_a_kind_switched_off_with_no_stays_off_and_needs_no_layout():
     text = SPEAK.replace("speak: {}", "speak: {}\n  point: {enabled: no, reward: -6}")
     model = compile_model(parse_domain(text))  # a voice-only domain may keep a disabled spatial kind
     assert list(model.feedback) == ["speak"]
+
+
+# --- at the limits (docs/reliability.md) ------------------------------------------------------------
+
+
+def test_look_without_angular_noise_weighs_by_distance(build):
+    """w1 = 0: (1 + w0·ang)^0 = 1, so Pr_l(k | j) ∝ M(k, j) / d_k, whatever w0 (even 1e308)."""
+    look = build(LOOK.replace("{w0: 6, w1: 6}", "{w0: 1.0e+308, w1: 0}")).feedback["look"].interpretation
+    d_a, d_b = math.hypot(0.5, 1.0), math.hypot(1.0, 1.0)
+    right = [1 / d_a / (1 / d_a + 1 / d_b), 1 / d_b / (1 / d_a + 1 / d_b), 0.0]
+    np.testing.assert_allclose(look, [right, right, [0.0, 0.0, 1.0]], rtol=1e-12, atol=1e-15)
+
+
+def test_look_with_huge_noise_is_exact_not_nan(build):
+    """w0 = w1 = 1e308: (1 + w0·ang)^w1 overflows for every other item; each row keeps its own."""
+    look = build(LOOK.replace("{w0: 6, w1: 6}", "{w0: 1.0e+308, w1: 1.0e+308}")).feedback["look"].interpretation
+    np.testing.assert_array_equal(look, np.eye(3))
+
+
+FACE_ON_ITEM = LOOK.replace("robot: {face: [0.0, 0.0, 0.0]}", "robot: {face: [1.0, 1.0, 0.0]}")
+
+
+def test_a_face_on_an_item_is_refused_at_validation_and_at_compile(build):
+    from dialog.domain import DomainError, parse_domain
+    from dialog.model import ModelError
+
+    with pytest.raises(DomainError) as info:
+        parse_domain(FACE_ON_ITEM)
+    assert str(info.value) == (
+        "<string>:13: feedback.look: layouts.t.robot.face is at item b's position: the robot cannot look at it"
+    )
+    parse_domain(FACE_ON_ITEM.replace("look: {w0: 6, w1: 6}", "look: {enabled: false}"))  # not asked: no problem
+    with pytest.raises(ModelError, match="feedback plugin 'look' failed to compile the domain: layouts.t.robot.face"):
+        build(FACE_ON_ITEM)
+
+
+@pytest.mark.parametrize("option", ["w0: .inf", "w1: .nan"])
+def test_look_options_are_finite(option):
+    from dialog.domain import DomainError, parse_domain
+
+    with pytest.raises(DomainError, match=r"feedback\.look\.w[01]: Input should be a finite number"):
+        parse_domain(LOOK.replace("{w0: 6, w1: 6}", "{" + option + "}"))

@@ -348,3 +348,105 @@ def test_pragmatic_sample_likelihoods_rows(mild_speaker):
     expected = {"": 0.5} | {k: 0.5 * w / total for k, w in weights.items()}
     for outcome, p in expected.items():
         assert counts[outcome] / n == pytest.approx(p, abs=binomial_tolerance(p, n)), outcome
+
+
+# --- at the limits (docs/reliability.md) ------------------------------------------------------------
+
+
+def test_a_huge_theta_puts_all_the_speaker_on_the_best_utterance(build):
+    """θ = 1e300: Z_a is dominated by a's best vector in U. Pr_lex(a | x a-words, 0 b-words) is
+    (0.98x + 0.02) / (0.98x + 0.04): 1/1.02, 1.98/2, 2.96/2.98 for x = 1, 2, 3, so "red red red" is
+    the peak, alone: Pr = p_l · exp(0) / 1 = 0.1 exactly, and every other utterance has probability 0."""
+    sharp = build(PRAGMATIC.replace("theta: 15", "theta: 1.0e+300")).modalities["language"]
+    assert lex(3, 3) > lex(2, 2) > lex(1, 1)
+    best = probs(sharp, ["red", "red", "red"])
+    assert best[0] == pytest.approx(0.1, rel=1e-12) and best[1] == 0.0
+    for words in (["red"], ["blue", "red"], ["marker"], ["red"] * 5):
+        log = sharp.log_likelihood([speech(words)], CTX)
+        assert not np.any(np.isnan(log)) and not np.any(log == np.inf)
+    rows = sharp.sample_likelihoods(np.arange(2), BatchContext.repeat(CTX, 2, ()), np.random.default_rng(0))
+    assert np.all(np.isfinite(rows)) and np.all(rows >= 0)
+
+
+@pytest.mark.parametrize(
+    "alpha, expected",
+    [
+        # α = 1e308: (1[w ∈ vocab] + α) / (|vocab| + 5α) is 1/5 for every word and item
+        (1.0e308, [0.95 / 5] * 3),
+        # α = 1e-300: 1/|vocab| in the vocabulary (a: 1/2, b: 1/3, c: 1/2), α/|vocab| outside
+        (1.0e-300, [0.95 / 2, 0.95 * 1e-300 / 3, 0.95 / 2]),
+    ],
+)
+def test_unigram_alpha_at_its_extremes(build, alpha, expected):
+    language = build(UNIGRAM.replace("{model: unigram}", f"{{model: unigram, alpha: {alpha}}}")).modalities["language"]
+    assert probs(language, ["red"]) == pytest.approx(expected, rel=1e-12)
+
+
+def test_unigram_alpha_below_the_floats_stays_finite_in_logs(build):
+    tiny = build(UNIGRAM.replace("{model: unigram}", "{model: unigram, alpha: 5.0e-324}")).modalities["language"]
+    log = tiny.log_likelihood([speech(["green"])], CTX)  # green is b's only: a and c have log(α / 2)
+    assert log == pytest.approx(
+        [
+            math.log(0.95) + math.log(5e-324) - math.log(2),
+            math.log(0.95 / 3),
+            math.log(0.95) + math.log(5e-324) - math.log(2),
+        ],
+        rel=1e-12,
+    )
+
+
+@pytest.mark.parametrize(
+    "option, message",
+    [
+        ("{model: pragmatic, alpha: 1.5}", "modalities.language.alpha: the literal listener's alpha is at most 1"),
+        ("{model: pragmatic, theta: .inf}", "modalities.language.theta: Input should be a finite number"),
+        ("{model: unigram, alpha: .nan}", "modalities.language.alpha: Input should be a finite number"),
+        ("{model: pragmatic, max_words: 4}", "modalities.language.max_words: Input should be less than or equal to 3"),
+    ],
+)
+def test_language_options_past_their_limits_are_refused(option, message):
+    from dialog.domain import DomainError, parse_domain
+
+    with pytest.raises(DomainError) as info:
+        parse_domain(UNIGRAM.replace("{model: unigram}", option))
+    assert message in str(info.value)
+
+
+def test_an_utterance_set_past_the_budget_is_refused_at_validation_and_compile(build, monkeypatch):
+    """The exact count of U has a work budget; past it the domain is refused with the budget named,
+    at validation (so that a file that validates compiles) and at compile."""
+    import plugins.utterances
+    from dialog.domain import DomainError, parse_domain
+    from dialog.model import ModelError
+
+    monkeypatch.setattr(plugins.utterances, "SEARCH_BUDGET", 10)
+    text = OVERLAP.replace("MAX", "3")
+    with pytest.raises(DomainError) as info:
+        parse_domain(text)
+    assert "modalities.language: the items' words overlap in too many ways" in str(info.value)
+    assert "within 10 steps" in str(info.value)
+    with pytest.raises(ModelError, match="modality plugin 'language' failed to compile the domain: the items' words"):
+        build(text)
+    parse_domain(OVERLAP.replace("MAX", "1"))  # one word: no collisions to search for
+
+
+def test_a_large_vocabulary_is_not_words_by_items():
+    """100,000 words over 2,000 items, 50 each: a words × items matrix would be 1.6 GB; the language
+    models hold their word lists only (the 100,000 word rows and item lists, a few MB)."""
+    import random
+    import tracemalloc
+
+    from dialog.domain.schema import Domain
+    from dialog.model import compile_model
+
+    rng = random.Random(7)
+    items = [{"id": f"i{i}", "words": [f"w{k}" for k in rng.sample(range(100_000), 50)]} for i in range(2000)]
+    for options in ({}, {"model": "pragmatic", "max_words": 1}):
+        domain = Domain.model_validate({"name": "big", "items": items, "modalities": {"language": options}})
+        tracemalloc.start()
+        language = compile_model(domain).modalities["language"]
+        peak = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+        assert peak < 60_000_000, peak  # measured: 14 MB (unigram), 27 MB (pragmatic)
+        rows = language.sample_likelihoods(np.arange(5), BatchContext.repeat(CTX, 5, ()), np.random.default_rng(0))
+        assert rows.shape == (5, 2000) and np.all(np.isfinite(rows))

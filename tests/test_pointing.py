@@ -285,3 +285,97 @@ def test_many_rays_in_one_step_add_up_like_single_rays():
         rays += [ray("gesture", [0.1, 2.0, 0.5], [0.0, -1.0, -0.2]), ray("gesture", world.head, [0.0, 0.0, 0.0])]
         one_by_one = sum(gesture.log_likelihood([r], StepContext()) for r in rays)
         np.testing.assert_allclose(gesture.log_likelihood(rays, StepContext()), one_by_one, rtol=1e-12)
+
+
+# --- at the limits (docs/reliability.md) ------------------------------------------------------------
+
+
+def test_held_rays_at_p_g_one_stay_finite(build):
+    """Three rays a step go through one product; with p_g = 1 and none of them far, log(1 - p_g) = -inf
+    must not be multiplied by zero far rays (0 · -inf is NaN)."""
+    certain = build(domain(gesture="{p_g: 1.0}")).modalities["gesture"]
+    rays = [at(0.05), at(0.05), at(0.3)]
+    single = [0.1 * gaussian(t, 0.15) / 0.1 for t in (0.05, 0.15, 0.45)]  # p_g = 1: N(θ) alone
+    third = [gaussian(t, 0.15) for t in (0.3, 0.1, 0.2)]
+    expected = [s * s * t for s, t in zip(single, third, strict=True)]
+    assert probs(certain, rays) == pytest.approx(expected, rel=1e-9)
+    assert probs(certain, [at(-1.0)] * 3) == pytest.approx([0.0] * 3, abs=0)  # three far rays: impossible
+
+
+@pytest.mark.parametrize("sigma", [1e-6, 1e6])
+def test_sigma_at_its_bounds(build, sigma):
+    """σ = 1e-6 rad still sees a ray typed straight at an item (angle ~1e-8); σ = 1e6 is flat and finite."""
+    modality = build(domain(gesture=f"{{sigma: {sigma}}}")).modalities["gesture"]
+    straight = modality.log_likelihood([at(0.0)], NO_QUESTION)  # straight at a
+    peak = math.log(0.1) - math.log(sigma * math.sqrt(2 * math.pi))
+    assert straight[0] == pytest.approx(peak, abs=1e-3)
+    assert np.all(np.isfinite(straight) | (straight == -np.inf)) and not np.any(straight == np.inf)
+    rows = modality.sample_likelihoods(np.arange(3), BatchContext.repeat(NO_QUESTION, 3, ()), np.random.default_rng(0))
+    assert np.all(np.isfinite(rows)) and np.all(rows >= 0)
+
+
+@pytest.mark.parametrize(
+    "option, message",
+    [
+        ("{sigma: 5.0e-324}", "modalities.gesture.sigma: at least 1e-06 rad"),
+        ("{sigma: 1.0e+308}", "modalities.gesture.sigma: at most 1e+06 rad"),
+        ("{threshold: 1.0e-9}", "modalities.gesture.threshold: at least 1e-06 rad"),
+        ("{sigma: .nan}", "modalities.gesture.sigma: Input should be a finite number"),
+        (
+            "{ignore_after_question_s: .inf}",
+            "modalities.gesture.ignore_after_question_s: Input should be a finite number",
+        ),
+    ],
+)
+def test_options_past_their_limits_are_refused_at_validation(option, message):
+    from dialog.domain import DomainError, parse_domain
+
+    with pytest.raises(DomainError) as info:
+        parse_domain(domain(gesture=option))
+    assert message in str(info.value)
+
+
+ON_ITEM = """
+name: on_item
+items:
+  - {id: glass_1, words: [glass]}
+  - {id: cup, words: [cup]}
+layouts:
+  table:
+    items: {glass_1: [0.1, 0.5, 0.0], cup: [0.3, 0.5, 0.0]}
+    person: {head: [0.0, 2.0, 0.8], hand: [0.1, 0.5, 0.0]}
+    robot: {face: [0.0, 0.0, 0.9]}
+modalities:
+  gesture: {origin: ORIGIN}
+"""
+
+
+def test_a_joint_on_an_item_is_refused_at_validation():
+    from dialog.domain import DomainError, parse_domain
+
+    with pytest.raises(DomainError) as info:
+        parse_domain(ON_ITEM.replace("ORIGIN", "hand"))
+    assert str(info.value) == (
+        "<string>:12: modalities.gesture.origin: layouts.table.person.hand is at item glass_1's position: "
+        "rays from it have no direction"
+    )
+    parse_domain(ON_ITEM.replace("ORIGIN", "head"))  # the model's rays start at the head: nothing wrong
+
+
+def test_a_joint_on_an_item_is_refused_at_compile_too(build):
+    from dialog.model import ModelError
+
+    with pytest.raises(
+        ModelError,
+        match="modality plugin 'gesture' failed to compile the domain: layouts.table.person.hand is at item glass_1",
+    ):
+        build(ON_ITEM.replace("ORIGIN", "hand"))
+
+
+def test_a_ray_from_another_joint_on_an_item_is_finite(build):
+    """Rays start at the head; one from the hand, which is on glass_1, sees glass_1 at 90° (no direction)."""
+    gesture = build(ON_ITEM.replace("ORIGIN", "head")).modalities["gesture"]
+    toward_cup = ray("gesture", (0.1, 0.5, 0.0), (1.0, 0.0, 0.0))  # from the hand straight at the cup
+    assert probs(gesture, [toward_cup]) == pytest.approx(
+        [0.1 * gaussian(math.pi / 2, 0.15), 0.1 * gaussian(0.0, 0.15)], rel=1e-9
+    )

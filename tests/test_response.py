@@ -235,3 +235,52 @@ def test_pvd_rounding_never_makes_a_negative_probability(world, feedback):
         np.zeros(50, dtype=int), BatchContext.repeat(ctx, 50, ("look",)), np.random.default_rng(0)
     )
     assert np.all(rows >= 0)
+
+
+# --- at the limits (docs/reliability.md) ------------------------------------------------------------
+
+
+@pytest.mark.parametrize("p_r, p_rc", [(0.0, 0.999), (1.0, 1.0), (1.0, 0.0), (0.6, 0.0), (0.6, 1.0)])
+def test_pvd_probabilities_at_their_edges(compile_response, p_r, p_rc):
+    """Pr(yes | i_d) = p_r (r p_rc + (1 - r)(1 - p_rc)), r exact (a point at a); zeros are -inf, never NaN."""
+    pvd = compile_response(model="pvd", p_r=p_r, p_rc=p_rc)
+    ctx = ask("point", 0)
+    yes = [p_r * p_rc, p_r * (1 - p_rc), p_r * (1 - p_rc)]
+    cases = [(["yes"], yes), (["no"], [p_r - y for y in yes]), (None, [1 - p_r] * 3)]
+    for words, expected in cases:
+        log = pvd.log_likelihood([speech(words)] if words else [], ctx)
+        assert not np.any(np.isnan(log)) and not np.any(log == np.inf)
+        assert np.exp(log) == pytest.approx(expected, abs=1e-15)
+    rows = pvd.sample_likelihoods(
+        np.arange(3), BatchContext.repeat(ctx, 3, ("point", "look")), np.random.default_rng(1)
+    )
+    assert np.all(np.isfinite(rows)) and np.all(rows >= 0)
+
+
+@pytest.mark.parametrize("p_l", [0.0, 1.0])
+def test_fetch_p_l_at_its_edges(compile_response, p_l):
+    fetch = compile_response(model="fetch", p_l=p_l)
+    for words, expected in ((["yes", "yes"], [p_l * 0.99**2, p_l * 0.01**2, p_l * 0.01**2]), (None, [1 - p_l] * 3)):
+        log = fetch.log_likelihood([speech(words)] if words else [], ask("point", 0))
+        assert not np.any(np.isnan(log)) and not np.any(log == np.inf)
+        assert np.exp(log) == pytest.approx(expected, abs=1e-15)
+
+
+def test_no_question_needs_no_items_by_items_table(build):
+    """Rows sampled with no question pending are constants: 3,000 items hold no 3,000 × 3,000 table
+    (72 MB a table; the old code made four)."""
+    import tracemalloc
+
+    items = "\n".join(f"  - {{id: i{k}, words: [w{k}]}}" for k in range(3000))
+    model = build(f"name: big\nitems:\n{items}\nmodalities:\n  response: {{}}\n")
+    response = model.modalities["response"]
+    tracemalloc.start()
+    rows = response.sample_likelihoods(
+        np.arange(10), BatchContext.repeat(NO_QUESTION, 10, ()), np.random.default_rng(2)
+    )
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert peak < 2_000_000  # the ten rows are 240 kB
+    # fetch, p_l = 0.95, nothing asked: a yes or a no is 0.95 · 0.5 for every item, no answer 0.05
+    assert set(np.unique(rows)) <= {0.475, 0.05}
+    assert np.all(rows == rows[:, :1])

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from dialog.context import StepContext
 from dialog.filter import BeliefFilter
 from dialog.modality import ChatCommand, ChatCommandError
 from dialog.observation import Observation
@@ -30,6 +31,7 @@ items:
   - {id: coffee, words: [coffee]}
 """
 HAND, HEAD = np.array([0.2, -1.2, 0.3]), np.array([0.0, -1.5, 0.6])
+CTX = StepContext()
 
 
 @pytest.fixture(scope="module")
@@ -162,3 +164,33 @@ def test_a_turn_moves_the_belief(model):
     filt = BeliefFilter(model)
     probs = filt.step(parse(model, "the yellow one /point duck")).belief.probs
     assert probs.argmax() == 2 and probs[2] > 0.9
+
+
+def test_chat_rays_start_where_the_models_rays_start(build):
+    """/point and /gaze start at the joint the domain's gesture.origin and gaze.origin name."""
+    model = build(DOMAIN.replace("gesture: {}, gaze: {}", "gesture: {origin: head}, gaze: {origin: hand}"))
+    (gesture,) = parse(model, "/point duck")
+    assert_ray(gesture, "gesture", HEAD, [0.3, 0.1, 0.0])
+    (gaze,) = parse(model, "/gaze 0 0 0")
+    assert_ray(gaze, "gaze", HAND, [0.0, 0.0, 0.0])
+    with pytest.raises(TextInputError, match="/point at the person's head, where the ray starts, has no direction"):
+        parse(model, "/point 0 -1.5 0.6")
+
+
+def test_a_typed_point_at_an_item_is_the_models_ideal_gesture_at_it():
+    """FETCH points from the head through the wrist (eq. 4.7): /point ITEM is a ray from the head
+    through the item, 0 rad from it, so it has the model's peak p_g N(0; 0, σ²) = 0.1 / (0.15 √(2π))."""
+    from dialog.domain import load_domain
+    from dialog.model import compile_model
+
+    model = compile_model(load_domain("fetch"), layout="ambiguous")
+    (gesture,) = parse(model, "/point marker_1")
+    assert gesture.data["origin"] == pytest.approx(list(model.world.head))
+    likelihood = np.exp(model.modalities["gesture"].log_likelihood([gesture], CTX))
+    marker = model.world.index("marker_1")
+    assert likelihood[marker] == pytest.approx(0.1 / (0.15 * np.sqrt(2 * np.pi)), rel=1e-9)
+    assert likelihood.argmax() == marker
+    # and the rays the planners sample for marker_1 start there too (p_g = 0.1: some steps have one)
+    rng = np.random.default_rng(1)
+    sampled = [o for _ in range(100) for o in model.modalities["gesture"].sample(marker, CTX, rng)]
+    assert sampled and all(o.data["origin"] == pytest.approx(list(model.world.head)) for o in sampled)
