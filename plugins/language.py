@@ -15,7 +15,6 @@ both ways, so a 100,000-word vocabulary costs memory and time linear in the word
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
@@ -24,9 +23,10 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validat
 from dialog import hookimpl
 from dialog.context import BatchContext, StepContext
 from dialog.modality import CompileContext, CompiledModality, Modality, frozen
-from dialog.observation import Observation, speech, words_of
+from dialog.observation import Observation, speech
 from dialog.world import World
-from plugins.utterances import MAX_WORDS, UtteranceSetTooLarge, gather, listener, normaliser, word_classes
+from plugins.utterances import MAX_WORDS, UtteranceSetTooLarge, WordClasses, listener, normaliser, word_classes
+from plugins.vocabulary import ItemWords, WordSampler, gather
 
 TABLE_CELLS = 1 << 20  # one-word likelihood rows are tabulated when words (or classes) × items is at most this
 
@@ -58,12 +58,6 @@ class LanguageConfig(BaseModel):
         return alpha
 
 
-def base_words(observations: Sequence[Observation], world: World) -> list[str]:
-    """The words of l_b: in the vocabulary and not response words."""
-    response = world.positive_words | world.negative_words
-    return [w for w in words_of(observations) if w in world.word_index and w not in response]
-
-
 def base_word_rows(world: World) -> dict[str, int]:
     """Word -> its row (index in the vocabulary), for the words that may be in l_b (not response words)."""
     response = world.positive_words | world.negative_words
@@ -71,84 +65,13 @@ def base_word_rows(world: World) -> dict[str, int]:
 
 
 def _rows_of(observations: Sequence[Observation], rows: dict[str, int]) -> list[int]:
-    """The rows of the base utterance's words, in order (as ``base_words``, without the strings)."""
+    """The rows of the base utterance's words (in the vocabulary, not response words), in order."""
     return [rows[w] for o in observations if o.kind == "speech" for w in o.data.get("words", ()) if w in rows]
-
-
-@dataclass(frozen=True, eq=False)
-class ItemWords:
-    """Which vocabulary rows each item has (``item_ptr``/``item_word``, ascending) and which items
-    each row refers to (``word_ptr``/``word_item``, ascending): the word matrix, kept sparse."""
-
-    item_ptr: np.ndarray
-    item_word: np.ndarray
-    word_ptr: np.ndarray
-    word_item: np.ndarray
-
-    @classmethod
-    def of(cls, world: World) -> ItemWords:
-        index = world.word_index
-        rows = [sorted(index[w] for w in item.words) for item in world.items]
-        item_ptr = np.concatenate([[0], np.cumsum([len(r) for r in rows])]).astype(np.int64)
-        item_word = np.array([w for r in rows for w in r], dtype=np.int64)
-        owner = np.repeat(np.arange(world.n), np.diff(item_ptr))
-        order = np.argsort(item_word, kind="stable")  # by word, items ascending within a word
-        counts = np.bincount(item_word, minlength=len(world.vocabulary))
-        word_ptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
-        return cls(item_ptr, item_word, word_ptr, owner[order])
-
-    def referents(self, rows: Sequence[int]) -> np.ndarray:
-        """The items the words ``rows`` refer to, an item once per word (so "red red" counts twice)."""
-        return gather(self.word_ptr, self.word_item, np.asarray(rows, dtype=np.int64))[1]
 
 
 def _likelihood_rows(build, count: int, n: int):
     """``build(np.arange(count))`` tabulated when small (a gather then), else None (built per call)."""
     return build(np.arange(count)) if count * n <= TABLE_CELLS else None
-
-
-class WordSampler:
-    """One word for item i per uniform u: the inverse of item i's cumulative weights over the
-    vocabulary (a draw is the number of cumulative weights below u × their total, as a dense
-    items × words table would give it), without the table. A word of item i weighs ``own[e]``
-    (e its entry in ``ItemWords``), any other word ``scale[i] · base[w]``."""
-
-    def __init__(self, words: ItemWords, base: np.ndarray, scale: np.ndarray, own: np.ndarray):
-        lengths = np.diff(words.item_ptr)
-        owner = np.repeat(np.arange(len(lengths)), lengths)
-        self.words, self._scale = words, scale
-        self._cumulative = np.cumsum(base)
-        gain = own - scale[owner] * base[words.item_word]  # what each own word adds to its base weight
-        self._gained = _segment_cumsum(gain, lengths)  # the item's own words up to each, inclusive
-        before = np.concatenate([[0.0], self._cumulative])[words.item_word]
-        self._start = scale[owner] * before + self._gained - gain  # where each own word's weight begins
-        self._end = self._start + own
-        self._total = scale * self._cumulative[-1] + np.bincount(owner, gain, minlength=len(lengths))
-
-    def draw(self, items: np.ndarray, u: np.ndarray) -> np.ndarray:
-        x = u * self._total[items]
-        first = self.words.item_ptr[items]
-        after = _first_at_least(self._start, first, self.words.item_ptr[items + 1], x)  # own words before x
-        last = np.maximum(after - 1, 0)
-        own = (after > first) & (x <= self._end[last])
-        x = x - np.where(after > first, self._gained[last], 0.0)  # back on the base weights' scale
-        with np.errstate(divide="ignore", invalid="ignore"):  # a zero scale: the other words weigh nothing
-            other = np.searchsorted(self._cumulative, x / self._scale[items], side="left")
-        return np.where(own, self.words.item_word[last], np.minimum(other, len(self._cumulative) - 1))
-
-
-def _first_at_least(values: np.ndarray, lo: np.ndarray, hi: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """Row by row, the first index in [lo, hi) whose value is at least x (hi if none): a binary
-    search within each row's ascending segment of ``values``."""
-    lo, hi = lo.copy(), hi.copy()
-    while True:
-        open_ = lo < hi
-        if not open_.any():
-            return lo
-        mid = (lo + hi) // 2
-        below = open_ & (values[np.minimum(mid, len(values) - 1)] < x)
-        lo = np.where(below, mid + 1, lo)
-        hi = np.where(open_ & ~below, mid, hi)
 
 
 class UnigramLanguage(CompiledModality):
@@ -291,13 +214,7 @@ class PragmaticLanguage(CompiledModality):
         return rows
 
 
-def _segment_cumsum(values: np.ndarray, lengths: np.ndarray) -> np.ndarray:
-    """Running sums of ``values`` that start again at each segment of the given lengths."""
-    total = np.concatenate([[0.0], np.cumsum(values)])
-    return total[1:] - np.repeat(total[np.cumsum(lengths) - lengths], lengths)
-
-
-def classes_of(world: World, words: ItemWords):
+def classes_of(world: World, words: ItemWords) -> WordClasses:
     """The word classes of the world's vocabulary (plugins/utterances.py)."""
     rows = np.split(words.item_word, words.item_ptr[1:-1])
     return word_classes([r.tolist() for r in rows], len(world.vocabulary))

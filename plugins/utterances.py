@@ -36,11 +36,13 @@ from math import comb
 
 import numpy as np
 
+from plugins.vocabulary import gather
+
 MAX_WORDS = 3
 SEARCH_BUDGET = 4_000_000  # item and class visits of the collision search (about 2-4 s of Python)
-TABLE_BUDGET = 500_000_000  # multiply-adds of the exp(θ Pr_lex) tables (about 5 s and 64 MB a block)
-TERM_BUDGET = 5_000_000  # per-item terms held at once (about 200 MB)
-_BLOCK = 1 << 21  # entries of one block of the table computation
+TABLE_BUDGET = 500_000_000  # multiply-adds of the exp(θ Pr_lex) tables (about 5 s, in blocks of 1M entries)
+TERM_BUDGET = 5_000_000  # per-item terms held at once (at most about 400 MB at the peak)
+_BLOCK = 1 << 20  # entries of one block of the table computation
 
 
 class UtteranceSetTooLarge(ValueError):
@@ -104,14 +106,6 @@ def word_classes(item_rows: Sequence[Sequence[int]], n_rows: int) -> WordClasses
 
 def _pointers(lengths: Sequence[int]) -> np.ndarray:
     return np.concatenate([[0], np.cumsum(lengths, dtype=np.int64)]).astype(np.int64)
-
-
-def gather(ptr: np.ndarray, values: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """CSR rows ``rows``: (which of ``rows`` each entry belongs to, the entries), in order."""
-    lengths = ptr[rows + 1] - ptr[rows]
-    owner = np.repeat(np.arange(len(rows)), lengths)
-    offset = np.arange(int(lengths.sum())) - np.repeat(np.cumsum(lengths) - lengths, lengths)
-    return owner, values[np.repeat(ptr[rows], lengths) + offset]
 
 
 # --- 1. collisions ------------------------------------------------------------------------------
@@ -324,49 +318,51 @@ def _peaks(classes: WordClasses, K: int, alpha: float) -> np.ndarray:
 
 def _local_terms(classes: WordClasses, K: int, span: int):
     """The terms of ``Π_{c∋i} (1 − x y^|c|) / (1 − x y^|c| z)`` up to x^K for every item i, as arrays
-    (item, k words, a = z's power, shift = y's power, coef): the item's own classes taken out of G
-    (as if they did not refer to it) and put back as referring. Per class,
-    ``(1 − u) / (1 − u z) = 1 + Σ_{t≥1} u^t (z^t − z^{t−1})``."""
-    n = classes.n
+    (item, k words, a = z's power, shift = y's power, coef), sorted by item: the item's own classes
+    taken out of G (as if they did not refer to it) and put back as referring. Per class,
+    ``(1 − u) / (1 − u z) = 1 + Σ_{t≥1} u^t (z^t − z^{t−1})``.
+
+    A term is kept as one integer key ((item·(K+1) + k)·(K+1) + a)·2·span + shift and its coefficient
+    (16 bytes), so that t more words of size s add t·((K+1)·2·span + s) and z^t adds t·2·span.
+    """
+    word, power = (K + 1) * 2 * span, 2 * span  # what one more word, and one more z, add to a key
     degree = np.diff(classes.item_ptr)
-    item = np.arange(n)
-    k = np.zeros(n, dtype=np.int64)
-    a, shift, coef = k.copy(), k.copy(), np.ones(n)
+    key = np.arange(classes.n, dtype=np.int64) * (K + 1) * word
+    coef = np.ones(classes.n)
     finished = []
     for r in range(int(degree.max(initial=0))):
+        item = key // ((K + 1) * word)
         busy = degree[item] > r
-        finished.append((item[~busy], k[~busy], a[~busy], shift[~busy], coef[~busy]))
-        item, k, a, shift, coef = item[busy], k[busy], a[busy], shift[busy], coef[busy]
+        finished.append((key[~busy], coef[~busy]))
+        key, coef, item = key[busy], coef[busy], item[busy]
+        k = key // word % (K + 1)
         size = classes.sizes[classes.item_class[classes.item_ptr[item] + r]]
-        parts = [(item, k, a, shift, coef)]
+        keys, coefs = [key], [coef]
         for t in range(1, K + 1):
             ok = k + t <= K
-            grown = (item[ok], k[ok] + t, shift[ok] + t * size[ok], coef[ok])
-            parts.append((grown[0], grown[1], a[ok] + t, grown[2], grown[3]))
-            parts.append((grown[0], grown[1], a[ok] + t - 1, grown[2], -grown[3]))
-        item, k, a, shift, coef = (np.concatenate(col) for col in zip(*parts, strict=True))
-        if len(item) > _BLOCK:  # equal terms added up on the way only when there are many (sorting costs)
-            item, k, a, shift, coef = _merged((item, k, a, shift, coef), K, span)
-        _within_budget(len(item), TERM_BUDGET, "per-item terms")
-    finished.append((item, k, a, shift, coef))
-    # equal terms added up, sorted by item (as _touching_terms reads them)
-    return _merged([np.concatenate(col) for col in zip(*finished, strict=True)], K, span)
+            grown = key[ok] + t * (word + size[ok]) + (t - 1) * power
+            keys += [grown + power, grown]  # z^t and -z^(t-1)
+            coefs += [coef[ok], -coef[ok]]
+        key, coef = np.concatenate(keys), np.concatenate(coefs)
+        if len(key) > _BLOCK:  # equal terms added up on the way only when there are many (sorting costs)
+            key, coef = _merged(key, coef)
+        _within_budget(len(key), TERM_BUDGET, "per-item terms")
+    finished.append((key, coef))
+    key, coef = _merged(*(np.concatenate(col) for col in zip(*finished, strict=True)))
+    shift, rest = key % power, key // power
+    a, rest = rest % (K + 1), rest // (K + 1)
+    k, item = rest % (K + 1), rest // (K + 1)
+    return item, k, a, shift, coef
 
 
-def _merged(columns, K: int, span: int):
-    """Terms with the same (item, k, a, shift) added up, zero sums dropped, sorted by item."""
-    item, k, a, shift, coef = columns
-    key = ((item * (K + 1) + k) * (K + 1) + a) * (2 * span) + shift
+def _merged(key: np.ndarray, coef: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Terms with the same key added up, zero sums dropped, in key order (so by item)."""
     order = np.argsort(key, kind="stable")
     key = key[order]
     first = np.flatnonzero(np.diff(key, prepend=key[:1] - 1))  # where each run of one key starts
     total = np.add.reduceat(coef[order], first)
     keep = total != 0
-    unique, total = key[first][keep], total[keep]
-    shift, rest = unique % (2 * span), unique // (2 * span)
-    a, rest = rest % (K + 1), rest // (K + 1)
-    k, item = rest % (K + 1), rest // (K + 1)
-    return item, k, a, shift, total
+    return key[first][keep], total[keep]
 
 
 def _touching_terms(classes: WordClasses, terms, K: int, local):
