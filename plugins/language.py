@@ -101,6 +101,8 @@ class UnigramLanguage(CompiledModality):
             self._log_p_l = float(np.log(config.p_l))
         self._none = frozen(np.full(world.n, np.log1p(-config.p_l) if config.p_l < 1 else -np.inf))
         self._table = _likelihood_rows(self._word_rows, vocabulary, world.n)
+        # small domains: log p(w | ·) rows made once, so that an utterance is a gather and a sum
+        self._log_words = _likelihood_rows(self._log_word_rows, vocabulary, world.n)
 
     def word_probability(self, word: str) -> np.ndarray:
         """``p(w | i)`` for every item (eq. 4.5)."""
@@ -112,15 +114,21 @@ class UnigramLanguage(CompiledModality):
         rows = _rows_of(observations, self._rows)
         if not rows:
             return self._none
+        if self._log_words is not None:
+            return self._log_p_l + (self._log_words[rows[0]] if len(rows) == 1 else self._log_words[rows].sum(axis=0))
         hits = np.bincount(self.words.referents(rows), minlength=self.world.n)
         return self._log_p_l + len(rows) * self._log_out + hits * self._log_gain
 
+    def _log_word_rows(self, words: np.ndarray) -> np.ndarray:
+        """``log p(w | ·)`` for each word: rows (len(words), n)."""
+        rows = np.tile(self._log_out, (len(words), 1))
+        owner, items = gather(self.words.word_ptr, self.words.word_item, words)
+        rows[owner, items] = self._log_in[items]
+        return rows
+
     def _word_rows(self, words: np.ndarray) -> np.ndarray:
         """``p_l p(w | ·)`` for each word: rows (len(words), n)."""
-        rows = np.tile(self.p_l * np.exp(self._log_out), (len(words), 1))
-        owner, items = gather(self.words.word_ptr, self.words.word_item, words)
-        rows[owner, items] = self.p_l * np.exp(self._log_in[items])
-        return rows
+        return self.p_l * np.exp(self._log_word_rows(words))
 
     def sample(self, item: int, ctx: StepContext, rng: np.random.Generator) -> list[Observation]:
         if rng.random() >= self.p_l:
@@ -158,6 +166,20 @@ class PragmaticLanguage(CompiledModality):
             self._log_p_l = float(np.log(config.p_l))
         self._none = frozen(np.full(world.n, np.log1p(-config.p_l) if config.p_l < 1 else -np.inf))
         self._table = _likelihood_rows(self._class_rows, len(self.classes.members), world.n)
+        self._refers = _likelihood_rows(self._referent_rows, len(world.vocabulary), world.n)  # small domains
+
+    def _referent_rows(self, words: np.ndarray) -> np.ndarray:
+        """1 where word w refers to item i: rows (len(words), n), the word matrix of small domains."""
+        rows = np.zeros((len(words), self.world.n))
+        owner, items = gather(self.words.word_ptr, self.words.word_item, words)
+        rows[owner, items] = 1.0
+        return rows
+
+    def _counts(self, rows: Sequence[int]) -> np.ndarray:
+        """``l_b(i)`` for every item: how many of the words refer to it."""
+        if self._refers is not None:
+            return self._refers[rows[0]] if len(rows) == 1 else self._refers[rows].sum(axis=0)
+        return np.bincount(self.words.referents(rows), minlength=self.world.n)
 
     def _one_word_speaker(self) -> WordSampler:
         """One-word samples (the planners', 4.3.3): a class c with probability ∝ exp(θ Pr_lex(i | c)),
@@ -189,14 +211,14 @@ class PragmaticLanguage(CompiledModality):
         """``Pr_lex(i | l_b)`` for every item; uniform for an empty utterance."""
         if not words:
             return np.full(self.world.n, 1.0 / self.world.n)
-        counts = np.bincount(self.words.referents([self.world.word_index[w] for w in words]), minlength=self.world.n)
+        counts = self._counts([self.world.word_index[w] for w in words])
         return listener(counts, counts.sum(), self.world.n, self.alpha)
 
     def log_likelihood(self, observations: Sequence[Observation], ctx: StepContext) -> np.ndarray:
         rows = _rows_of(observations, self._rows)
         if not rows:
             return self._none
-        counts = np.bincount(self.words.referents(rows), minlength=self.world.n)
+        counts = self._counts(rows)
         lex = listener(counts, counts.sum(), self.world.n, self.alpha)
         return self._log_p_l + self.theta * (lex - self._peak) - self._log_rest
 
