@@ -150,7 +150,7 @@ class CompiledRay(CompiledModality):
         # and elbow (where rays start), the constants of the Gaussian, read-only constant rows
         self._units = {tuple(map(float, o)): _unit_rows(self.positions - o) for o in _person_points(world)}
         self._log_peak = float(np.log(config.p_g)) + self.log_gauss_norm if config.p_g > 0 else -np.inf
-        self._half_precision = 0.5 / config.sigma / config.sigma  # 1 / (2σ²); σ² would overflow a huge σ
+        self._half_precision = 1.0 / (2.0 * config.sigma**2)
         # every item more than ``threshold`` away <=> every cosine below cos(threshold)
         self._far_cos = float(np.cos(config.threshold)) if config.threshold < np.pi else -np.inf
         self._none = frozen(np.full(world.n, np.log1p(-config.p_g) if config.p_g < 1 else -np.inf))
