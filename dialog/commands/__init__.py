@@ -24,7 +24,6 @@ from dialog.display import safe
 from dialog.domain.errors import DomainError
 from dialog.errors import UserError, user_errors
 
-
 BUILTIN = tuple(sorted(info.name for info in pkgutil.iter_modules(__path__) if not info.name.startswith("_")))
 LIBRARY = {"common", "options"}  # helper modules here that are not commands
 
