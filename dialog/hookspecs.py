@@ -56,7 +56,7 @@ def register_transitions(register: Register) -> None:
 
 @hookspec
 def register_asr_engines(register: Register) -> None:
-    """Register speech recognisers for the ``wav`` and ``mic`` inputs: ``dialog.asr.AsrEngine`` instances."""
+    """Register speech recognisers for the ``wav`` and ``mic`` inputs: ``dialog.speech.asr.AsrEngine`` instances."""
 
 
 @hookspec

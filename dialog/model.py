@@ -66,13 +66,6 @@ def parse_list_option(text: str | None) -> list[str] | None:
     return [k.strip() for k in text.split(",") if k.strip()]
 
 
-def enabled_feedback(domain: Domain, override: Sequence[str] | None, registry: Registry | None = None) -> list[str]:
-    """The feedback kinds the robot may use: the override, or those the domain enables."""
-    if override is not None:
-        return list(override)
-    return list(_enabled_feedback_configs(domain, registry or default_registry()))
-
-
 def _enabled_feedback_configs(domain: Domain, registry: Registry) -> dict[str, Any]:
     """The feedback kinds the domain enables, with their validated configs (every kind is validated)."""
     configs = {}

@@ -36,9 +36,6 @@ class Policy:
     def decide(self, belief: Belief, ctx: StepContext) -> Decision:
         raise NotImplementedError
 
-    def action(self, belief: Belief, ctx: StepContext | None = None) -> Action:
-        return self.decide(belief, ctx or StepContext()).action
-
     def reseed(self, rng: np.random.Generator) -> None:
         """Draw from ``rng`` from now on (a policy that samples; the simulator gives each trial its own)."""
 

@@ -22,7 +22,7 @@ from pydantic import Field
 
 from dialog import hookimpl
 from dialog.feedback import CompiledFeedback, FeedbackConfig, FeedbackKind
-from dialog.speech_out import say
+from dialog.speech.out import say
 from dialog.world import World
 
 

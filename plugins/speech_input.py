@@ -14,11 +14,11 @@ from collections.abc import Iterator
 from types import MappingProxyType
 
 from dialog import hookimpl
-from dialog.asr import DEFAULT_ENGINE, SAMPLE_RATE, RecognizedWord, Recognizer, get_engine
-from dialog.audio import CHUNK_S, SAMPLE_WIDTH, check_wav, open_microphone, wav_chunks
-from dialog.grammar import domain_words
 from dialog.inputs import STREAMED, Emit, InputError, InputSource, RunningSource, SourceContext
 from dialog.observation import Observation
+from dialog.speech.asr import DEFAULT_ENGINE, SAMPLE_RATE, RecognizedWord, Recognizer, get_engine
+from dialog.speech.audio import CHUNK_S, SAMPLE_WIDTH, check_wav, open_microphone, wav_chunks
+from dialog.speech.grammar import domain_words
 
 
 def open_recognizer(context: SourceContext) -> Recognizer:

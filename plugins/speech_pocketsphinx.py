@@ -1,7 +1,7 @@
 """The ``pocketsphinx`` ASR engine: CMU PocketSphinx 5 with its bundled US English model.
 
 What the FETCH study used. With a domain, recognition follows the JSGF grammar of
-``dialog.grammar`` (the domain's words inside carrier phrases); without one, the
+``dialog.speech.grammar`` (the domain's words inside carrier phrases); without one, the
 bundled English language model. An endpointer (voice activity detection) cuts the
 stream into utterances; each is decoded as it is spoken. PocketSphinx's grammar
 search gives no word posteriors, so confidences are None.
@@ -13,7 +13,8 @@ import re
 from collections.abc import Mapping, Sequence
 
 from dialog import hookimpl
-from dialog.asr import (
+from dialog.errors import UserError
+from dialog.speech.asr import (
     SAMPLE_RATE,
     AsrEngine,
     EngineUnavailable,
@@ -22,8 +23,7 @@ from dialog.asr import (
     UtteranceWords,
     import_engine_library,
 )
-from dialog.errors import UserError
-from dialog.grammar import jsgf_grammar
+from dialog.speech.grammar import jsgf_grammar
 
 FRAME_RATE = 100  # the model's feature frames per second (frate)
 SEARCH = "deixis"

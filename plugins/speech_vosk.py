@@ -5,7 +5,7 @@ the ``DEIXIS_VOSK_MODEL`` environment variable, ``model`` in the ``[vosk]`` tabl
 the settings file (``dialog.config``). There is no silent default: a model for the
 wrong language would still "recognise" every utterance as some grammar word.
 
-With a domain, recognition is restricted to ``dialog.grammar.vosk_grammar`` (the
+With a domain, recognition is restricted to ``dialog.speech.grammar.vosk_grammar`` (the
 domain's words and ``[unk]``), less the words the model does not know, which are
 reported in ``Recognizer.missing``. Partial results give words as they are heard;
 every final word keeps vosk's confidence and times.
@@ -22,7 +22,9 @@ from pathlib import Path
 from typing import Any
 
 from dialog import hookimpl
-from dialog.asr import (
+from dialog.config import config_path, setting
+from dialog.errors import UserError
+from dialog.speech.asr import (
     SAMPLE_RATE,
     SAMPLE_WIDTH,
     AsrEngine,
@@ -32,9 +34,7 @@ from dialog.asr import (
     UtteranceWords,
     import_engine_library,
 )
-from dialog.config import config_path, setting
-from dialog.errors import UserError
-from dialog.grammar import UNKNOWN, vosk_grammar
+from dialog.speech.grammar import UNKNOWN, vosk_grammar
 
 ENV = "DEIXIS_VOSK_MODEL"
 MODEL_LIST = "the model list on alphacephei's Vosk website"

@@ -13,7 +13,11 @@ from pathlib import Path
 
 import pytest
 
-from dialog.asr import (
+from dialog.commands import main
+from dialog.domain import load_domain
+from dialog.errors import UserError
+from dialog.registry import build_registry
+from dialog.speech.asr import (
     EngineUnavailable,
     RecognizedWord,
     UtteranceWords,
@@ -21,11 +25,8 @@ from dialog.asr import (
     import_engine_library,
     recognize,
 )
-from dialog.audio import check_wav, wav_chunks
-from dialog.commands import main
-from dialog.domain import load_domain
-from dialog.errors import UserError
-from dialog.grammar import (
+from dialog.speech.audio import check_wav, wav_chunks
+from dialog.speech.grammar import (
     CARRIERS,
     UNKNOWN,
     carrier_words,
@@ -33,7 +34,6 @@ from dialog.grammar import (
     jsgf_grammar,
     vosk_grammar,
 )
-from dialog.registry import build_registry
 
 FIXTURES = Path(__file__).resolve().parent / "fixtures"
 AUDIO = FIXTURES / "audio"

@@ -15,8 +15,9 @@ from pathlib import Path
 
 import pytest
 
-from dialog.asr import EngineUnavailable
-from dialog.audio import (
+from dialog.commands import main
+from dialog.speech.asr import EngineUnavailable
+from dialog.speech.audio import (
     CHANNELS,
     PORTAUDIO_HINT,
     SAMPLE_WIDTH,
@@ -26,7 +27,6 @@ from dialog.audio import (
     open_microphone,
     wav_chunks,
 )
-from dialog.commands import main
 
 ROOT = Path(__file__).resolve().parent.parent
 AUDIO = ROOT / "tests" / "fixtures" / "audio"

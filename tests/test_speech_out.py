@@ -6,7 +6,7 @@ import shutil
 
 import pytest
 
-from dialog import speech_out
+from dialog.speech import out as speech_out
 
 
 def test_without_an_engine_the_question_stays_text_with_one_notice(monkeypatch, capsys):

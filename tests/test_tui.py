@@ -19,11 +19,11 @@ from rich.console import Console
 from textual.binding import Binding
 
 from dialog.actions import WAIT
-from dialog.asr import EngineUnavailable
 from dialog.commands import main
 from dialog.domain.errors import DomainError
 from dialog.errors import UserError, user_errors
 from dialog.session.setup import SessionSettings
+from dialog.speech.asr import EngineUnavailable
 from plugins.tui import app as tui_app
 from plugins.tui.app import DeixisApp
 from plugins.tui.belief import bar

@@ -11,12 +11,12 @@ from __future__ import annotations
 
 import sys
 
-from dialog.asr import get_engine, recognize
-from dialog.audio import wav_chunks
 from dialog.display import json_text, safe
 from dialog.domain import load_domain
 from dialog.errors import UserError
-from dialog.grammar import domain_words
+from dialog.speech.asr import get_engine, recognize
+from dialog.speech.audio import wav_chunks
+from dialog.speech.grammar import domain_words
 
 NAME = "transcribe"
 HELP = "recognise the speech in a WAV file with an ASR engine and print the words"

@@ -13,8 +13,8 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
-from dialog.asr import INSTALL_HINT, SAMPLE_RATE, SAMPLE_WIDTH, EngineUnavailable
 from dialog.errors import UserError
+from dialog.speech.asr import INSTALL_HINT, SAMPLE_RATE, SAMPLE_WIDTH, EngineUnavailable
 
 CHANNELS = 1
 CHUNK_S = 0.1
