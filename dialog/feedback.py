@@ -7,6 +7,7 @@ about item ``k`` (docs/model.md §3.3). The response modality uses that matrix.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, ClassVar
 
@@ -14,6 +15,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 if TYPE_CHECKING:
+    from dialog.domain.schema import Domain
     from dialog.world import World
 
 
@@ -59,3 +61,8 @@ class FeedbackKind:
     def perform(self, feedback: CompiledFeedback, item: int, world: World) -> str:
         """Carry out the question; return the line of text every front end shows."""
         return feedback.describe(item)
+
+    def check_domain(self, domain: Domain, config: Any) -> Iterable[tuple[tuple[Any, ...], str]]:
+        """Checks of a domain file beyond ``Config`` (phase two of ``deixis validate``): yield
+        ``(key_path, message)`` pairs, the key path below this plugin's section. None by default."""
+        return ()

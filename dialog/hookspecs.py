@@ -9,19 +9,61 @@ command lines use. A plugin module implements any subset of the hooks with
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from typing import Any
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING, Protocol, TypedDict
 
 import pluggy
+
+if TYPE_CHECKING:
+    from dialog.actions import Action
+    from dialog.belief import Belief
+    from dialog.command import Command
+    from dialog.feedback import FeedbackKind
+    from dialog.inputs import InputSource
+    from dialog.modality import Modality
+    from dialog.model import DialogModel
+    from dialog.observation import Observation
+    from dialog.sensors import Sensors
+    from dialog.solver import Solver
+    from dialog.speech.asr import AsrEngine
+    from dialog.transition import Transition
 
 hookspec = pluggy.HookspecMarker("deixis")
 hookimpl = pluggy.HookimplMarker("deixis")
 
-Register = Callable[[Any], None]
+# the register callback of each component hook: it takes one instance of the kind's base class
+RegisterModality = Callable[["Modality"], None]
+RegisterFeedback = Callable[["FeedbackKind"], None]
+RegisterSolver = Callable[["Solver"], None]
+RegisterInput = Callable[["InputSource"], None]
+RegisterTransition = Callable[["Transition"], None]
+RegisterAsrEngine = Callable[["AsrEngine"], None]
+RegisterCommand = Callable[["Command"], None]
+
+
+class SessionInfo(Protocol):
+    """What ``session_started`` and ``step_completed`` receive as ``session``: a live session
+    (``dialog.session.loop.Session``) or a script's ``BeliefFilter``, both with these."""
+
+    @property
+    def model(self) -> DialogModel: ...
+
+    @property
+    def sensors(self) -> Sensors | None: ...
+
+
+class StepRecord(TypedDict):
+    """What ``step_completed`` receives as ``step``: one step of a session or a script."""
+
+    step: int  # its index, from 1
+    time: float  # seconds since the session started
+    belief: Belief  # the belief after the step
+    observations: Sequence[Observation]  # what the step took in
+    action: Action | None  # what the robot decided in the step, if it decided
 
 
 @hookspec
-def register_modalities(register: Register) -> None:
+def register_modalities(register: RegisterModality) -> None:
     """Register observation modalities: instances of ``dialog.modality.Modality`` subclasses.
 
     Each has ``name``, ``reads`` (the observation kinds it consumes), ``Config`` (a
@@ -31,7 +73,7 @@ def register_modalities(register: Register) -> None:
 
 
 @hookspec
-def register_feedback(register: Register) -> None:
+def register_feedback(register: RegisterFeedback) -> None:
     """Register feedback kinds, the robot's questions: ``dialog.feedback.FeedbackKind`` instances.
 
     ``compile(config, world)`` returns a ``CompiledFeedback`` with the question's reward,
@@ -40,47 +82,46 @@ def register_feedback(register: Register) -> None:
 
 
 @hookspec
-def register_solvers(register: Register) -> None:
+def register_solvers(register: RegisterSolver) -> None:
     """Register solvers: ``dialog.solver.Solver`` instances, ``solve(pomdp, config, rng) -> Policy``."""
 
 
 @hookspec
-def register_inputs(register: Register) -> None:
+def register_inputs(register: RegisterInput) -> None:
     """Register input sources: ``dialog.inputs.InputSource`` instances, ``open(argument, context)``."""
 
 
 @hookspec
-def register_transitions(register: Register) -> None:
+def register_transitions(register: RegisterTransition) -> None:
     """Register transition models for the belief's time update: ``dialog.transition.Transition`` instances."""
 
 
 @hookspec
-def register_asr_engines(register: Register) -> None:
+def register_asr_engines(register: RegisterAsrEngine) -> None:
     """Register speech recognisers for the ``wav`` and ``mic`` inputs: ``dialog.speech.asr.AsrEngine`` instances."""
 
 
 @hookspec
-def register_commands(register: Register) -> None:
+def register_commands(register: RegisterCommand) -> None:
     """Register ``deixis`` commands: ``dialog.command.Command`` instances (``name``, ``help``,
     ``add_arguments(parser)``, ``run(args) -> int``). ``deixis NAME`` runs one; a name a
     built-in command has is refused."""
 
 
 @hookspec
-def session_started(session: Any) -> None:
-    """Called once when a live session (``deixis run``, the TUI) or a script run starts.
+def session_started(session: SessionInfo) -> None:
+    """Called once when a live session (``deixis run``, ``deixis serve``, the TUI) or a script run starts.
 
-    ``session.model`` is the session's ``DialogModel`` (a script passes its ``BeliefFilter``,
-    which has ``model`` too). The simulator does not call the lifecycle hooks. An implementation that raises is
-    reported by name and receives no further lifecycle calls.
+    ``session.model`` is the session's ``DialogModel`` and ``session.sensors`` what it plans with
+    (``SessionInfo``). The simulator does not call the lifecycle hooks (thousands of trials a
+    second). An implementation that raises is reported by name and receives no further
+    lifecycle calls.
     """
 
 
 @hookspec
-def step_completed(session: Any, step: Any) -> None:
-    """Called after every belief update and decision, with the step's record.
-
-    ``step`` is a dict: ``step`` (its index), ``time`` (seconds), ``belief`` (the belief
-    after the step), ``observations`` and ``action`` (the action chosen, or None). Keep it
-    fast: it runs inside the session's loop.
+def step_completed(session: SessionInfo, step: StepRecord) -> None:
+    """Called after every belief update and decision, with the step's record (``StepRecord``:
+    ``step``, ``time``, ``belief``, ``observations``, ``action``). Keep it fast: it runs inside
+    the session's loop.
     """

@@ -14,7 +14,7 @@ Gaussians never underflow) and a vectorised ``sample_likelihoods``.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, ClassVar
 
@@ -25,6 +25,7 @@ from dialog.context import BatchContext, StepContext
 from dialog.observation import Observation
 
 if TYPE_CHECKING:
+    from dialog.domain.schema import Domain
     from dialog.feedback import CompiledFeedback
     from dialog.world import World
 
@@ -131,7 +132,13 @@ class Modality:
     description: ClassVar[str] = ""
 
     def commands(self) -> Sequence[ChatCommand]:
+        """Chat commands the modality adds to every text source (``/point``); none by default."""
         return ()
 
     def compile(self, config: Any, context: CompileContext) -> CompiledModality:
         raise NotImplementedError
+
+    def check_domain(self, domain: Domain, config: Any) -> Iterable[tuple[tuple[Any, ...], str]]:
+        """Checks of a domain file beyond ``Config`` (phase two of ``deixis validate``): yield
+        ``(key_path, message)`` pairs, the key path below this plugin's section. None by default."""
+        return ()

@@ -51,7 +51,11 @@ def speech(words: Sequence[str], time: float = 0.0, source: str = "") -> Observa
 
 
 def ray(
-    kind: str, origin: Sequence[float], direction: Sequence[float], time: float = 0.0, source: str = ""
+    kind: str,
+    origin: Sequence[float] | np.ndarray,
+    direction: Sequence[float] | np.ndarray,
+    time: float = 0.0,
+    source: str = "",
 ) -> Observation:
     return Observation(
         kind, {"origin": [float(v) for v in origin], "direction": [float(v) for v in direction]}, time, source

@@ -66,6 +66,9 @@ def write_policy_file(
 ) -> None:
     """Write ``policy``, solved by ``solver`` for ``model`` observed by ``sensors`` (None: all streamed)."""
     sensors = sensors or Sensors.streaming(model)
+    payload = policy.to_payload()
+    if payload is None:
+        raise UserError(f"solver {solver!r} decides online and has nothing to write; use --policy {solver}")
     envelope = PolicyEnvelope(
         format=FORMAT,
         version=VERSION,
@@ -77,7 +80,7 @@ def write_policy_file(
         items=list(model.item_ids),
         modalities=list(model.modalities),
         sensors=sensors.to_json(),
-        policy=policy.to_payload(),
+        policy=payload,
     )
     try:
         Path(path).write_text(envelope.model_dump_json() + "\n")
@@ -116,10 +119,10 @@ def read_policy_file(path: str | Path, model: DialogModel, sensors: Sensors | No
         solver = model.registry.get("solver", envelope.solver)
     except UnknownComponent:
         raise UserError(f"{path} was solved by {envelope.solver!r}, a solver that is not installed") from None
-    if not hasattr(solver, "load_policy"):
-        raise UserError(f"{path} was solved by {envelope.solver!r}, which cannot load policy files")
     try:
         return solver.load_policy(compile_pomdp(model, sensors), envelope.policy)
+    except UserError as exc:  # it cannot load policy files
+        raise UserError(f"{path} was solved by {envelope.solver!r}: {exc}") from None
     except ValueError as exc:
         raise UserError(f"{path} is not a valid {envelope.solver} policy: {exc}") from None
 

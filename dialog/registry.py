@@ -47,6 +47,22 @@ KIND_HOOKS: dict[str, str] = {
     "command": "register_commands",
 }
 LIFECYCLE_HOOKS: tuple[str, ...] = ("session_started", "step_completed")
+# kind -> the class every component of that kind is an instance of (module, name)
+KIND_BASES: dict[str, tuple[str, str]] = {
+    "modality": ("dialog.modality", "Modality"),
+    "feedback": ("dialog.feedback", "FeedbackKind"),
+    "solver": ("dialog.solver", "Solver"),
+    "input": ("dialog.inputs", "InputSource"),
+    "transition": ("dialog.transition", "Transition"),
+    "asr": ("dialog.speech.asr", "AsrEngine"),
+    "command": ("dialog.command", "Command"),
+}
+
+
+def kind_base(kind: str) -> type:
+    """The base class of a component kind (imported when first needed)."""
+    module, name = KIND_BASES[kind]
+    return getattr(importlib.import_module(module), name)
 
 
 def hook_names() -> list[str]:
@@ -203,7 +219,13 @@ class Registry:
         plugin = impl.plugin_name
         mine: list[Component] = []
 
+        base = kind_base(kind)
+
         def register(obj: Any) -> None:
+            if not isinstance(obj, base):
+                raise TypeError(
+                    f"a registered {kind} must be a {base.__module__}.{base.__name__}, got {_short.repr(obj)}"
+                )
             name = getattr(obj, "name", None)
             if not isinstance(name, str) or not name:
                 raise TypeError(f"a registered {kind} needs a non-empty string 'name', got {_short.repr(obj)}")

@@ -16,6 +16,7 @@ from dialog.actions import PICK, Action
 from dialog.belief import Belief
 from dialog.evidence import no_evidence_reason
 from dialog.filter import BeliefFilter, FilterError
+from dialog.hookspecs import StepRecord
 from dialog.model import DialogModel
 from dialog.sensors import Sensors
 from dialog.textlang import TextInputError, parse_turn
@@ -64,7 +65,7 @@ def run_script(
         act = None
         if policy is not None and floor.may_decide(now):
             act = decide_and_act(model, filt, policy, floor, now)
-        record = {
+        record: StepRecord = {
             "step": index,
             "time": now,
             "belief": step.belief,

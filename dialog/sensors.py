@@ -73,7 +73,7 @@ class Sensors:
         bad = {m for m in modes.values() if m not in MODES}
         if bad:
             raise ValueError(f"unknown sensor mode {sorted(bad)[0]!r} (modes: {', '.join(MODES)})")
-        answers = frozenset(n for n, m in model.modalities.items() if getattr(m, "answers_questions", False))
+        answers = frozenset(n for n, m in model.modalities.items() if m.answers_questions)
         return cls(MappingProxyType(dict(modes)), answers)
 
     @property

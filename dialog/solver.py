@@ -12,8 +12,9 @@ policies ``to_payload() -> dict`` and itself ``load_policy(pomdp, payload) -> Po
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 from pydantic import BaseModel, ValidationError
@@ -24,6 +25,9 @@ from dialog.context import StepContext
 from dialog.errors import UserError, first_validation_error
 from dialog.modality import NoOptions
 from dialog.pomdp import Pomdp
+
+if TYPE_CHECKING:
+    from dialog.domain.schema import Domain
 
 
 @dataclass(frozen=True)
@@ -36,6 +40,16 @@ class Policy:
     def decide(self, belief: Belief, ctx: StepContext) -> Decision:
         raise NotImplementedError
 
+    def to_payload(self) -> dict[str, Any] | None:
+        """The policy as JSON-ready data for a policy file (``deixis solve -o``); None (the default)
+        for a policy with nothing to save, one that decides online."""
+        return None
+
+    @property
+    def stats(self) -> dict[str, Any]:
+        """Figures about how the policy was made, for ``deixis solve`` to print (none by default)."""
+        return {}
+
     def reseed(self, rng: np.random.Generator) -> None:
         """Draw from ``rng`` from now on (a policy that samples; the simulator gives each trial its own)."""
 
@@ -47,6 +61,16 @@ class Solver:
 
     def solve(self, pomdp: Pomdp, config: Any, rng: np.random.Generator) -> Policy:
         raise NotImplementedError
+
+    def load_policy(self, pomdp: Pomdp, payload: dict[str, Any]) -> Policy:
+        """Rebuild a policy from its ``to_payload`` data; ``ValueError`` says what is wrong with it.
+        A solver whose policies cannot be saved keeps this default, which refuses."""
+        raise UserError(f"solver {self.name!r} decides online: it cannot load policy files")
+
+    def check_domain(self, domain: Domain, config: Any) -> Iterable[tuple[tuple[Any, ...], str]]:
+        """Checks of a domain file beyond ``Config`` (phase two of ``deixis validate``): yield
+        ``(key_path, message)`` pairs, the key path below this plugin's section. None by default."""
+        return ()
 
 
 def solver_policy(pomdp: Pomdp, name: str, options: dict[str, Any], seed: int = 0) -> Policy:

@@ -12,7 +12,7 @@ Two jobs, one plugin (docs/plugins.md, "Transition model"):
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from typing import TYPE_CHECKING, Any, ClassVar, cast
 
 import numpy as np
@@ -22,6 +22,7 @@ from dialog.belief import Belief
 from dialog.modality import NoOptions
 
 if TYPE_CHECKING:
+    from dialog.domain.schema import Domain
     from dialog.world import World
 
 
@@ -64,3 +65,8 @@ class Transition:
 
     def compile(self, config: Any, world: World) -> CompiledTransition:
         raise NotImplementedError
+
+    def check_domain(self, domain: Domain, config: Any) -> Iterable[tuple[tuple[Any, ...], str]]:
+        """Checks of a domain file beyond ``Config`` (phase two of ``deixis validate``): yield
+        ``(key_path, message)`` pairs, the key path below this plugin's section. None by default."""
+        return ()

@@ -165,17 +165,17 @@ class UnigramLanguage(CompiledModality):
 
     def discrete_outcomes(self, batch: BatchContext) -> Outcomes | None:
         """Exactly what ``sample_likelihoods`` draws from, listed (the same for every context)."""
-        if self._outcomes is None:
+        if not self._listed:
             classes = classes_of(self.world, self.words)
             first = np.zeros(len(classes.members), dtype=int)
             first[classes.word_class[::-1]] = np.arange(len(classes.word_class))[::-1]  # a word of each class
-            self._outcomes = (
-                one_word_outcomes(self.world, classes, self._sampler, lambda c: self._word_rows(first[c]), self.p_l)
-                or False
-            )
-        return self._outcomes or None
+            rows = lambda c: self._word_rows(first[c])  # noqa: E731
+            self._outcomes = one_word_outcomes(self.world, classes, self._sampler, rows, self.p_l)
+            self._listed = True
+        return self._outcomes
 
-    _outcomes: Outcomes | None | bool = None
+    _listed = False  # listed once; None (too many to list) is remembered too
+    _outcomes: Outcomes | None = None
 
 
 class PragmaticLanguage(CompiledModality):
@@ -270,13 +270,13 @@ class PragmaticLanguage(CompiledModality):
 
     def discrete_outcomes(self, batch: BatchContext) -> Outcomes | None:
         """Exactly what ``sample_likelihoods`` draws from, listed (the same for every context)."""
-        if self._outcomes is None:
-            self._outcomes = (
-                one_word_outcomes(self.world, self.classes, self._sampler, self._class_rows, self.p_l) or False
-            )
-        return self._outcomes or None
+        if not self._listed:
+            self._outcomes = one_word_outcomes(self.world, self.classes, self._sampler, self._class_rows, self.p_l)
+            self._listed = True
+        return self._outcomes
 
-    _outcomes: Outcomes | None | bool = None
+    _listed = False  # listed once; None (too many to list) is remembered too
+    _outcomes: Outcomes | None = None
 
 
 def classes_of(world: World, words: ItemWords) -> WordClasses:

@@ -101,7 +101,7 @@ def ray_origin(world: World, origin: str) -> np.ndarray:
     return point
 
 
-def on_an_item(origin: Sequence[float], items: dict[str, Sequence[float]]) -> str | None:
+def on_an_item(origin: Sequence[float] | np.ndarray, items: dict[str, Sequence[float]]) -> str | None:
     """The id of an item at exactly ``origin`` (a ray from there to it has no direction), or None."""
     return next((item for item, at in items.items() if tuple(map(float, at)) == tuple(map(float, origin))), None)
 
@@ -171,10 +171,9 @@ class CompiledRay(CompiledModality):
             return self._none
         if len(observations) > 2:  # a held gesture: many rays a step, one matrix product
             return self._log_many(observations)
-        total = None
-        for observation in observations:  # several rays (two arms) multiply, eq. 3.2
-            log = self._log_ray(observation.data["origin"], observation.data["direction"])
-            total = log if total is None else total + log
+        total = self._log_ray(observations[0].data["origin"], observations[0].data["direction"])
+        for observation in observations[1:]:  # several rays (two arms) multiply, eq. 3.2
+            total = total + self._log_ray(observation.data["origin"], observation.data["direction"])
         return total
 
     def _log_many(self, observations: Sequence[Observation]) -> np.ndarray:

@@ -12,6 +12,7 @@ from __future__ import annotations
 import threading
 from collections.abc import Iterator
 from types import MappingProxyType
+from typing import Any
 
 from dialog import hookimpl
 from dialog.inputs import STREAMED, Emit, InputError, InputSource, RunningSource, SourceContext
@@ -30,7 +31,7 @@ def open_recognizer(context: SourceContext) -> Recognizer:
 
 
 def word_observation(word: RecognizedWord, now: float, source: str) -> Observation:
-    data = {"words": [word.word.lower()]}
+    data: dict[str, Any] = {"words": [word.word.lower()]}
     if word.confidence is not None:
         data["confidence"] = [word.confidence]
     if word.end_s is not None:

@@ -86,10 +86,10 @@ def word_classes(item_rows: Sequence[Sequence[int]], n_rows: int) -> WordClasses
     renumber = np.empty(len(found), dtype=np.int64)
     renumber[[found[m] for m in by_size]] = np.arange(len(found))
     word_class = np.where(word_found >= 0, renumber[np.maximum(word_found, 0)], -1)
-    members = tuple(by_size)
+    members: tuple[tuple[int, ...], ...] = tuple(by_size)
     of_item: list[list[int]] = [[] for _ in item_rows]
-    for c, items in enumerate(members):
-        for i in items:
+    for c, member_items in enumerate(members):
+        for i in member_items:
             of_item[i].append(c)
     sizes = np.array([len(m) for m in members], dtype=np.int64)
     return WordClasses(
@@ -116,10 +116,10 @@ def collisions(classes: WordClasses, max_words: int, budget: int | None = None) 
     vector, P holding the pair's least class; past ``budget`` steps (SEARCH_BUDGET) it gives up."""
     budget = SEARCH_BUDGET if budget is None else budget
     members, of_item = classes.members, classes.of_item
-    found: set[tuple[tuple, tuple]] = set()
+    found: set[tuple[tuple[int, ...], tuple[int, ...]]] = set()
     work = 0
     for first in range(len(members) if max_words > 1 else 0):
-        start = ((first,), ())
+        start: tuple[tuple[int, ...], tuple[int, ...]] = ((first,), ())
         seen = {start}
         stack = [(start, dict.fromkeys(members[first], 1))]
         while stack:

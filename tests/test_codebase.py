@@ -42,4 +42,5 @@ def test_ruff_format() -> None:
 
 
 def test_mypy() -> None:
-    assert_passes(run_tool("mypy", "dialog", "--ignore-missing-imports"))
+    """The framework, the built-in plugins and the example plugin package are type-checked."""
+    assert_passes(run_tool("mypy", "dialog", "plugins", "examples/deixis-nod", "--ignore-missing-imports"))

@@ -37,6 +37,7 @@ from dialog.registry import (
     UnknownComponent,
     build_registry,
     hook_names,
+    kind_base,
 )
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -70,11 +71,13 @@ def registers(*objects):
     return hook
 
 
-class Thing:
-    """A stand-in component: the registry needs only a ``name``."""
-
-    def __init__(self, name: str, description: str = ""):
-        self.name, self.description = name, description
+def thing(kind: str, name: str, description: str = ""):
+    """A stand-in component of ``kind``: an instance of the kind's base class with a ``name``."""
+    base = kind_base(kind)
+    methods = {"name": name, "description": description}
+    if kind == "asr":  # the base is abstract
+        methods["open"] = lambda self, *args, **kwargs: None
+    return type(f"Stand_in_{kind}", (base,), methods)()
 
 
 def registry(*modules, entry_points: bool = False):
@@ -164,18 +167,18 @@ def test_hook_register_modalities():
 
 
 def test_hook_register_feedback():
-    reg = registry(plugin("nudge_plugin", register_feedback=registers(Thing("nudge"))))
+    reg = registry(plugin("nudge_plugin", register_feedback=registers(thing("feedback", "nudge"))))
     assert reg.get("feedback", "nudge").name == "nudge"
     assert reg.of_kind("feedback")[[c.name for c in reg.of_kind("feedback")].index("nudge")].plugin == "nudge_plugin"
 
 
 def test_hook_register_solvers():
-    reg = registry(plugin("coin_plugin", register_solvers=registers(Thing("coin-flip"))))
+    reg = registry(plugin("coin_plugin", register_solvers=registers(thing("solver", "coin-flip"))))
     assert reg.has("solver", "coin-flip") and not reg.has("modality", "coin-flip")
 
 
 def test_hook_register_inputs():
-    reg = registry(plugin("keys_plugin", register_inputs=registers(Thing("keyboard"))))
+    reg = registry(plugin("keys_plugin", register_inputs=registers(thing("input", "keyboard"))))
     assert reg.get("input", "keyboard").name == "keyboard"
 
 
@@ -198,7 +201,7 @@ def test_hook_register_transitions():
 
 
 def test_hook_register_asr_engines():
-    reg = registry(plugin("ears_plugin", "0.3", register_asr_engines=registers(Thing("ears"))))
+    reg = registry(plugin("ears_plugin", "0.3", register_asr_engines=registers(thing("asr", "ears"))))
     component = reg.of_kind("asr")[reg.names("asr").index("ears")]
     assert (component.plugin, component.version) == ("ears_plugin", "0.3")
 
@@ -280,11 +283,11 @@ def boom(register):
 def test_a_plugin_whose_register_hook_raises_is_reported_by_name_and_skipped():
     broken = plugin(
         "broken_plugin",
-        register_transitions=registers(Thing("half-registered")),
+        register_transitions=registers(thing("transition", "half-registered")),
         register_modalities=boom,
         step_completed=lambda step: None,
     )
-    good = plugin("good_plugin", register_feedback=registers(Thing("wave")))
+    good = plugin("good_plugin", register_feedback=registers(thing("feedback", "wave")))
     reg = registry(broken, good)
     [message] = failures_of(reg, "broken_plugin")
     assert "register_modalities raised RuntimeError('boom')" in message and "skipped" in message
@@ -298,9 +301,9 @@ def test_a_plugin_whose_register_hook_raises_is_reported_by_name_and_skipped():
 @pytest.mark.parametrize(
     ("hook", "expected"),
     [
-        (registers(Thing("")), "non-empty string 'name'"),
-        (registers(object()), "non-empty string 'name'"),
-        (lambda register: [Thing("returned")], "call register(...) instead"),
+        (registers(thing("solver", "")), "non-empty string 'name'"),
+        (registers(object()), "must be a dialog.solver.Solver"),
+        (lambda register: [thing("solver", "returned")], "call register(...) instead"),
     ],
 )
 def test_a_plugin_that_registers_garbage_is_reported_and_skipped(hook, expected):
@@ -311,9 +314,11 @@ def test_a_plugin_that_registers_garbage_is_reported_and_skipped(hook, expected)
 
 
 def test_duplicate_component_names_are_reported_and_the_first_kept():
-    first = plugin("first_plugin", register_solvers=registers(Thing("twin", "first")))
-    second = plugin("second_plugin", register_solvers=registers(Thing("twin", "second"), Thing("single")))
-    shadow = plugin("shadow_plugin", register_modalities=registers(Thing("language")))
+    first = plugin("first_plugin", register_solvers=registers(thing("solver", "twin", "first")))
+    second = plugin(
+        "second_plugin", register_solvers=registers(thing("solver", "twin", "second"), thing("solver", "single"))
+    )
+    shadow = plugin("shadow_plugin", register_modalities=registers(thing("modality", "language")))
     reg = registry(first, second, shadow)
     assert reg.get("solver", "twin").description == "first"
     assert failures_of(reg, "second_plugin") == ["solver 'twin' is already provided by first_plugin; skipped"]
@@ -323,7 +328,7 @@ def test_duplicate_component_names_are_reported_and_the_first_kept():
 
 
 def test_two_plugins_with_one_name_are_reported():
-    reg = registry(plugin("same_name"), plugin("same_name", register_inputs=registers(Thing("echo"))))
+    reg = registry(plugin("same_name"), plugin("same_name", register_inputs=registers(thing("input", "echo"))))
     assert failures_of(reg, "same_name") == ["a plugin of that name is already loaded; skipped"]
     assert not reg.has("input", "echo")
 
@@ -345,8 +350,9 @@ def test_an_entry_point_that_fails_to_import_is_reported_and_skipped(tmp_path, m
         "deixis_fine",
         """
         from dialog import hookimpl
+        from dialog.solver import Solver
 
-        class Sure:
+        class Sure(Solver):
             name = "sure"
 
         @hookimpl
@@ -377,7 +383,7 @@ def test_deixis_reports_a_plugin_that_fails_to_import_and_goes_on(tmp_path):
 
 
 def test_a_misspelled_hook_name_stops_start_up_naming_the_plugin():
-    typo = plugin("typo_plugin", register_modalitis=registers(Thing("x")))
+    typo = plugin("typo_plugin", register_modalitis=registers(thing("modality", "x")))
     with pytest.raises(PluginStartupError) as caught:
         registry(plugin("innocent_plugin"), typo)
     message = str(caught.value)
@@ -513,3 +519,26 @@ def test_every_hook_is_tested_and_documented():
     assert not {s.split("(")[0] for s in documented} - set(names), (
         "docs/plugins.md documents a hook that does not exist"
     )
+
+
+def test_every_public_name_is_exported_and_documented():
+    """``dialog.__all__`` is the plugin API: each name imports from ``dialog`` and docs/plugins.md
+    lists it in its API table, and each documented World attribute exists."""
+    import dialog
+
+    api = {name for name in dialog.__all__ if name != "__version__"}
+    assert api == set(dialog._API) | {"hookimpl"}
+    for name in api:
+        assert getattr(dialog, name) is not None
+    docs = (ROOT / "docs" / "plugins.md").read_text(encoding="utf-8")
+    section = docs.split("## The plugin API", 1)[1].split("\n## ", 1)[0]
+    listed = set(re.findall(r"`(\w+)`", section))
+    assert api <= listed, f"not in docs/plugins.md's API table: {sorted(api - listed)}"
+    world_table = section.split("### `World`", 1)[1]
+    attributes = {name for name in re.findall(r"^\| `(\w+)`", world_table, flags=re.M)}
+    attributes |= {
+        name for row in re.findall(r"^\| (`.+?) \|", world_table, flags=re.M) for name in re.findall(r"`(\w+)", row)
+    }
+    fields = getattr(dialog.World, "__dataclass_fields__", {})
+    missing = [a for a in attributes if not hasattr(dialog.World, a) and a not in fields]
+    assert not missing, f"docs/plugins.md documents World attributes that do not exist: {missing}"

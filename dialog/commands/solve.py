@@ -71,15 +71,13 @@ def run(args) -> int:
     start = time.perf_counter()
     policy = solver_policy(pomdp, args.solver, options, args.seed)
     seconds = time.perf_counter() - start
-    if not hasattr(policy, "to_payload"):
-        raise UserError(f"solver {args.solver!r} decides online and has nothing to write; use --policy {args.solver}")
     config = model.registry.get("solver", args.solver).Config.model_validate(options)
     write_policy_file(args.output, model, args.solver, config.model_dump(), policy, sensors)
     decision = policy.decide(Belief.uniform(model.item_ids), StepContext())
     feedback = ", ".join(model.feedback_kinds) or "none"
     stats = ", ".join(
         f"{k.replace('_', ' ')} {v:.3g}" if isinstance(v, float) else f"{k.replace('_', ' ')} {v}"
-        for k, v in getattr(policy, "stats", {}).items()
+        for k, v in policy.stats.items()
     )
     print(
         safe(

@@ -36,6 +36,7 @@ from typing import Any
 from dialog.actions import PICK
 from dialog.evidence import no_evidence_reason
 from dialog.filter import BeliefFilter
+from dialog.hookspecs import StepRecord
 from dialog.inputs import RunningSource
 from dialog.model import DialogModel
 from dialog.observation import Observation
@@ -251,7 +252,13 @@ class Session:
             reason = no_evidence_reason(obs, self.model.world, context)
             self.emit(event("no_evidence", step=step, t=round(now, 6), observation=obs.to_json(), reason=reason))
         self.emit(event("belief", step=step, trial=self.trial, t=round(now, 6), belief=result.belief.as_dict()))
-        record = {"step": step, "time": now, "belief": result.belief, "observations": observations, "action": None}
+        record: StepRecord = {
+            "step": step,
+            "time": now,
+            "belief": result.belief,
+            "observations": observations,
+            "action": None,
+        }
         self.floor.heard(result.evidence, now, self.model.world)
         if self.floor.may_decide(now):
             record["action"] = self._decide(now, step)

@@ -55,11 +55,18 @@ from collections.abc import Sequence
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from dialog import hookimpl
-from dialog.context import BatchContext, StepContext
-from dialog.modality import ChatCommand, CompileContext, CompiledModality, Modality, Outcomes
-from dialog.observation import Observation
-from dialog.world import World
+from dialog import (
+    BatchContext,
+    ChatCommand,
+    CompileContext,
+    CompiledModality,
+    Modality,
+    Observation,
+    Outcomes,
+    StepContext,
+    World,
+    hookimpl,
+)
 
 __version__ = "0.1.0"
 
@@ -137,7 +144,8 @@ class CompiledNod(CompiledModality):
         """``Pr(nod | i_d)`` and ``Pr(shake | i_d)`` over the items, and ``Pr(no gesture)``."""
         s = self._slot(ctx)
         total = self.config.p_unprompted if s == self.unprompted else self.config.p_nod
-        p_nod = self.table[s, 0 if s == self.unprompted else ctx.question.item]
+        asked = 0 if ctx.question is None or s == self.unprompted else ctx.question.item
+        p_nod = self.table[s, asked]
         return p_nod, total - p_nod, 1.0 - total
 
     def likelihood(self, observations: Sequence[Observation], ctx: StepContext) -> np.ndarray:

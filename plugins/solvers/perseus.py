@@ -288,7 +288,7 @@ class PerseusPolicy(Policy):
 
     def __init__(self, model: DiscreteModel, vectors, actions, samples_per_item: int, seed: int, stats=None):
         self.model, self.vectors, self.actions = model, vectors, actions
-        self.samples_per_item, self.seed, self.stats = samples_per_item, seed, stats or {}
+        self.samples_per_item, self.seed, self._stats = samples_per_item, seed, stats or {}
 
     def q_values(self, belief: Belief, ctx: StepContext) -> np.ndarray:
         c = self.model.contexts.of(ctx)
@@ -303,6 +303,10 @@ class PerseusPolicy(Policy):
         q = self.q_values(belief, ctx)
         pomdp = self.model.pomdp
         return Decision(pomdp.actions[best_index(q)], values_dict(pomdp, q))
+
+    @property
+    def stats(self) -> dict[str, Any]:
+        return self._stats
 
     def to_payload(self) -> dict[str, Any]:
         """The policy as JSON-ready data: its α-vector sets, per context, with their actions."""
