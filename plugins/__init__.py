@@ -12,4 +12,5 @@ BUILTIN = (
     "plugins.speech_input",
     "plugins.speech_pocketsphinx",
     "plugins.speech_vosk",
+    "plugins.bridge",
 )
