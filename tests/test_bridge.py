@@ -528,6 +528,7 @@ def test_the_page_and_its_files_are_served_with_a_content_security_policy():
             with pytest.raises(urllib.error.HTTPError) as missing:
                 urllib.request.urlopen(base + path, timeout=5)
             assert missing.value.code == 404
+            missing.value.close()
 
 
 def test_the_package_data_ships_every_file_of_the_page():
@@ -579,3 +580,18 @@ def test_the_bridge_input_is_opened_by_deixis_serve_only(capsys):
 
     assert main(["run", "pvd", "--headless", "--input", "bridge"]) == 1
     assert "the bridge input is opened by `deixis serve DOMAIN`" in capsys.readouterr().err
+
+
+def test_a_client_may_ask_for_a_new_trial():
+    with served() as (session, events):
+        client = Socket(session.server.socket_url)
+        client.send(publish("/deixis/speech", {"data": "the glass"}))
+        events.wait(lambda e: e["event"] == "action" and e["action"]["kind"] == "highlight", what="the question")
+        client.send(publish("/deixis/new_trial", {}))
+        events.wait(lambda e: e["event"] == "trial" and e["trial"] == 2 and e["status"] == "started", what="trial 2")
+        client.close()
+    assert [(e["trial"], e["status"]) for e in events.of("trial")][:3] == [
+        (1, "started"),
+        (1, "abandoned"),
+        (2, "started"),
+    ]

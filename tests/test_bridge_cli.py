@@ -63,15 +63,17 @@ def test_serve_beyond_loopback_makes_a_token_and_ends_cleanly_on_sigterm(tmp_pat
         port, token = url.group(2), url.group(3)
         assert url.group(4) == f"ws://0.0.0.0:{port}/?token={token}"
         assert errors.until(r"every connection must present the token (\S+)").group(1) == token
+        client = Socket(f"ws://127.0.0.1:{port}/?token={token}")
+        client.send({"op": "subscribe", "topic": "/deixis/scene"})
+        client.until(on("/deixis/scene"))  # the session runs (refusals before it are notes on stderr)
         stranger = Socket(f"ws://127.0.0.1:{port}/")
         stranger.send(publish("/deixis/speech", {"data": "the duck"}))
         assert "needs a token" in stranger.recv()["msg"]
-        client = Socket(f"ws://127.0.0.1:{port}/?token={token}")
         client.send({"op": "subscribe", "topic": "/deixis/trial"})
         client.send(publish("/deixis/speech", {"data": "the yellow duck"}))
         picked = client.until(lambda m: on("/deixis/trial")(m) and m["msg"]["status"] == "picked")
         assert picked["msg"]["item"] == "duck"
-        output.until(r"heard 'the yellow duck' \(bridge:2\)")
+        output.until(r"heard 'the yellow duck' \(bridge:1\)")
         output.until(r"trial 1 picked duck")
         client.close()
         process.send_signal(signal.SIGTERM)

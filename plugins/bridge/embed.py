@@ -18,6 +18,8 @@ from dialog.session.setup import Assembled, SessionSettings, assemble_session
 from plugins.bridge.limits import Limits
 from plugins.bridge.server import BridgeServer
 
+STARTUP_S = 30.0  # entering waits this long at most for the session to run
+
 
 def assemble_served(
     settings: SessionSettings,
@@ -35,7 +37,8 @@ def assemble_served(
 
 
 class ServedSession:
-    """A served session in a thread of its own; leaving the ``with`` block stops it and the server."""
+    """A served session in a thread of its own: entering returns once it runs (what clients publish
+    reaches it, and refusals are its error events); leaving stops it and the server."""
 
     def __init__(
         self,
@@ -63,6 +66,9 @@ class ServedSession:
         self.session = self.assembled.session
         self.thread = threading.Thread(target=self.session.run, name="served-session", daemon=True)
         self.thread.start()
+        if not self.server.running.wait(STARTUP_S):
+            self.__exit__()
+            raise RuntimeError(f"the served session did not start within {STARTUP_S:g} s")
         return self
 
     def __exit__(self, *exc_info: Any) -> None:

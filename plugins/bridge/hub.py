@@ -98,7 +98,6 @@ class Hub:
         self.on_streams: Callable[[frozenset[str]], None] = lambda kinds: None
         self.new_trial: Callable[[], None] = lambda: None
         self.refusals = TokenBucket(limits.reports_per_s, limits.report_burst, clock())  # refused connections
-        self.received = 0  # frames taken in, all clients
 
     # the session's side ---------------------------------------------------------------
     def start_emitting(self, emit: Callable[[Observation], None]) -> None:
@@ -109,11 +108,14 @@ class Hub:
 
     def publish(self, topic: str, msg: dict[str, Any]) -> None:
         """Send ``msg`` to every subscriber of ``topic`` (and keep it if the topic is latched)."""
+        subscribers, latched = self.subscribers[topic], TOPICS[topic].latched
+        if not subscribers and not latched:
+            return
         now = self.clock()
         frame = _frame({"op": "publish", "topic": topic, "msg": msg})
-        if TOPICS[topic].latched:
+        if latched:
             self.latched[topic] = frame
-        for number, subscription in self.subscribers[topic].items():
+        for number, subscription in subscribers.items():
             if subscription.throttle_s and now - subscription.last_sent < subscription.throttle_s:
                 continue
             subscription.last_sent = now
@@ -165,7 +167,6 @@ class Hub:
         if client.closing is not None:
             return
         now = self.clock()
-        self.received += 1
         if not client.bucket.take(now):
             client.over_rate += 1
             if client.reports.take(now):

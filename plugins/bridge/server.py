@@ -38,6 +38,7 @@ from plugins.bridge.topics import TOPICS
 if TYPE_CHECKING:
     from dialog.inputs import SourceContext
     from dialog.model import DialogModel
+    from dialog.observation import Observation
     from dialog.session.loop import Session
 
 MESSAGE_TOO_BIG = 1009
@@ -94,6 +95,8 @@ class BridgeServer:
         self._thread: threading.Thread | None = None
         self._server: Any = None
         self._closed = False
+        self._session: Session | None = None
+        self.running = threading.Event()  # set once the session runs and the hub hands it observations
         self.__name__ = "bridge"  # a session listener's name (``Session.emit`` reports a lost one by it)
 
     # addresses ----------------------------------------------------------------------------
@@ -148,23 +151,30 @@ class BridgeServer:
             max_size=self.limits.frame_bytes,
             max_queue=self.limits.receive_queue,
             compression=None,  # frames are small, and deflate would cost memory a connection
+            close_timeout=2.0,  # closing the server waits at most this for each connection
             logger=logger,
             server_header="deixis-bridge",
         )
 
     def attach(self, session: Session) -> None:
-        """Report refusals as the session's ``error`` events; ``/deixis/new_trial`` asks it for one."""
-        assert self.hub is not None and self._loop is not None
+        """Once the session runs, report refusals as its ``error`` events and let ``/deixis/new_trial``
+        ask it for a new trial (until then refusals are notes: a log begins with its ``session`` event)."""
+        self._session = session
+
+    def begin(self, emit: Callable[[Observation], None]) -> None:
+        """The session runs (its source's ``run``): observations go to ``emit`` from now on."""
+        session = self._session
 
         def report(message: str) -> None:
-            session.error("bridge", message)
-
-        def new_trial() -> None:
-            session.request_new_trial()
+            if session is not None:
+                session.error("bridge", message)
 
         def wire() -> None:
             assert self.hub is not None
-            self.hub.report, self.hub.new_trial = report, new_trial
+            if session is not None:
+                self.hub.report, self.hub.new_trial = report, session.request_new_trial
+            self.hub.start_emitting(emit)
+            self.running.set()
 
         self.call(wire)
 

@@ -50,7 +50,7 @@ class BridgeSource(RunningSource):
         self.context.redeclared()
 
     def run(self, emit: Emit, stop: threading.Event) -> None:
-        self.server.call(self.hub.start_emitting, emit)
+        self.server.begin(emit)
         stop.wait()  # the server closes after the session's last event (deixis serve closes it)
 
 

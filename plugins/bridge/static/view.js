@@ -212,7 +212,7 @@ export class View {
     const sphere = new THREE.Sphere().setFromPoints(points);
     const back = this.person.head.clone().sub(centre).setZ(0).normalize();
     const side = new THREE.Vector3(0, 0, 1).cross(back);
-    const azimuth = THREE.MathUtils.degToRad(25);
+    const azimuth = THREE.MathUtils.degToRad(20);
     const elevation = THREE.MathUtils.degToRad(38);
     const direction = back
       .multiplyScalar(Math.cos(azimuth))
@@ -220,7 +220,7 @@ export class View {
       .multiplyScalar(Math.cos(elevation))
       .setZ(Math.sin(elevation));
     const fov = THREE.MathUtils.degToRad(this.camera.fov) / 2;
-    const distance = (sphere.radius / Math.sin(Math.min(fov, fov * this.camera.aspect))) * 0.8;
+    const distance = (sphere.radius / Math.sin(Math.min(fov, fov * this.camera.aspect))) * 0.9;
     this.target = sphere.center.clone().lerp(centre, 0.35);
     this.camera.position.copy(this.target).addScaledVector(direction, distance);
     this.camera.lookAt(this.target);
