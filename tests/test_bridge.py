@@ -74,9 +74,9 @@ class Events:
 
 
 @contextlib.contextmanager
-def served(domain="pvd", log=None, **options):
+def served(domain="pvd", log=None, feedback=None, **options):
     events = Events()
-    settings = SessionSettings(domain, inputs=[], rate_hz=20)
+    settings = SessionSettings(domain, inputs=[], rate_hz=20, feedback=feedback)
     with ServedSession(settings, [events], log, **options) as session:
         yield session, events
 
@@ -406,9 +406,10 @@ def test_with_a_token_the_first_message_must_authenticate(pvd):
     hub.receive(stranger, json.dumps(publish("/deixis/speech", {"data": "duck"})))
     assert stranger.closing == (POLICY_VIOLATION, "a token is needed") and not observed
     assert "needs a token: send auth first" in replies(stranger)[0]["msg"]
-    liar = hub.connect("b", False)
-    hub.receive(liar, json.dumps({"op": "auth", "token": "guess"}))
-    assert liar.closing is not None and replies(liar)[0]["msg"] == "wrong token"
+    for guess in ("guess", "clé", "\ud800"):  # not ASCII, a lone surrogate: still just wrong
+        liar = hub.connect("b", False)
+        hub.receive(liar, json.dumps({"op": "auth", "token": guess}))
+        assert liar.closing is not None and replies(liar)[0]["msg"] == "wrong token"
     friend = hub.connect("c", False)
     hub.receive(friend, json.dumps({"op": "auth", "token": "the-right-token"}))
     hub.receive(friend, json.dumps(publish("/deixis/speech", {"data": "duck"})))

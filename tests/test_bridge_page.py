@@ -145,3 +145,34 @@ def test_the_page_shows_the_session_and_takes_turns_clicks_and_gaze(browser, tmp
         )
 
         assert console_errors(browser) == []
+
+
+def test_the_robots_point_and_look_are_drawn_as_rays_at_the_item(browser):
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.common.keys import Keys
+    from test_bridge import served
+
+    with served(feedback=["point", "look"]) as (session, events):
+        world = session.session.model.world
+        browser.get(session.server.page_url)
+        until(browser, "window.deixis && window.deixis.state.connected && window.deixis.view.built", "the table")
+        browser.find_element(By.ID, "turn").send_keys("the glass", Keys.ENTER)
+        kind = until(
+            browser,
+            "['point', 'look'].includes(window.deixis.state.action?.kind) && window.deixis.state.action.kind",
+            "a question",
+        )
+        item = browser.execute_script("return window.deixis.state.action.item")
+        ray = "pointRay" if kind == "point" else "lookRay"
+        visible, end = browser.execute_script(
+            f"const r = window.deixis.view.{ray}; const p = r.geometry.attributes.position;"
+            " return [r.visible, [p.getX(1), p.getY(1), p.getZ(1)]]"
+        )
+        assert visible and end == pytest.approx(list(world.positions[world.index(item)]))
+        start = browser.execute_script(
+            f"const p = window.deixis.view.{ray}.geometry.attributes.position; return [p.getX(0), p.getY(0), p.getZ(0)]"
+        )
+        if kind == "look":  # from the robot's face (eq. 7.5 measures the look from there)
+            assert start == pytest.approx(list(world.face))
+        assert not browser.execute_script("return window.deixis.highlighted()")
+        assert console_errors(browser) == []

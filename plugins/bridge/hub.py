@@ -146,7 +146,10 @@ class Hub:
         self.note(f"{client} disconnected")
 
     def token_ok(self, given: str | None) -> bool:
-        return self.token is None or (given is not None and hmac.compare_digest(given, self.token))
+        """Whether ``given`` is the token (compared in constant time, as bytes: it may hold anything)."""
+        if self.token is None:
+            return True
+        return given is not None and hmac.compare_digest(given.encode("utf-8", "surrogatepass"), self.token.encode())
 
     def refuse_connection(self, peer: str, why: str) -> None:
         """A connection refused before it opened (wrong token, origin, too many clients)."""

@@ -92,7 +92,8 @@ class Inbound:
         try:
             found = parse_turn(turn.data, self.model.commands, self.world, self.clock(), source)
         except TextInputError as exc:
-            raise Refused(f"publish {topic}: {turn.data!r}: {exc}") from None
+            shown = turn.data if len(turn.data) <= 60 else turn.data[:60] + "…"
+            raise Refused(f"publish {topic}: {shown!r}: {exc}") from None
         return Effect(found)
 
     def _words(self, msg: dict[str, Any], topic: str, source: str) -> Effect:

@@ -118,7 +118,7 @@ class BridgeServer:
         except ImportError:
             raise InputError("the bridge needs the websockets library: pip install 'deixis[bridge]'") from None
         if self.hub is not None:
-            raise InputError("the bridge input can be opened once a session")
+            raise InputError("the bridge input can be opened only once in a session")
         self.model = context.model
         self.hub = Hub(Inbound(context.model, context.clock), self.limits, self.token, time.monotonic)
         self.hub.note = self.note
@@ -128,9 +128,10 @@ class BridgeServer:
         self._thread.start()
         try:
             self._server = asyncio.run_coroutine_threadsafe(self._serve(), loop).result(timeout=30)
-        except OSError as exc:
+        except (OSError, TimeoutError) as exc:  # the port is taken, the host unknown
             self._stop_loop()
-            raise InputError(f"the bridge cannot listen on {self.host}:{self.port}: {exc.strerror or exc}") from None
+            why = getattr(exc, "strerror", None) or str(exc) or "timed out"
+            raise InputError(f"the bridge cannot listen on {self.host}:{self.port}: {why}") from None
         self.port = self._server.sockets[0].getsockname()[1]  # the port chosen for port 0
         return self.hub
 
@@ -221,7 +222,10 @@ class BridgeServer:
             return
         if not TOPICS[topic].latched and not hub.has_subscribers(topic):
             return  # nobody listens: not even a hand-over
-        loop.call_soon_threadsafe(self._publish, outbound.messages(record, model))
+        try:
+            loop.call_soon_threadsafe(self._publish, outbound.messages(record, model))
+        except RuntimeError:  # the server closed meanwhile: nobody to tell
+            return
 
     def _publish(self, messages: list[tuple[str, dict[str, Any]]]) -> None:
         assert self.hub is not None
