@@ -34,7 +34,7 @@ from plugins.bridge.inbound import Inbound  # noqa: E402
 from plugins.bridge.limits import Limits, TokenBucket  # noqa: E402
 from plugins.bridge.protocol import Refused, parse  # noqa: E402
 from plugins.bridge.server import BridgeServer, is_loopback  # noqa: E402
-from plugins.bridge.static import ROOT as STATIC  # noqa: E402
+from plugins.bridge.webfiles import ROOT as STATIC  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 VOICE_ONLY = "tests/fixtures/voice_only.yaml"

@@ -138,7 +138,7 @@ class BridgeServer:
     async def _serve(self) -> Any:
         from websockets.asyncio.server import serve
 
-        from plugins.bridge.static import StaticFiles
+        from plugins.bridge.webfiles import StaticFiles
 
         self._static = StaticFiles()
         logger = logging.getLogger(f"deixis.bridge.{id(self)}")
