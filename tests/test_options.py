@@ -23,6 +23,7 @@ BASE = {
     "study": ["fetch"],
     "solve": ["pvd", "-o", "policy.json"],
     "context": ["fit", "corpus.jsonl", "--domain", "kitchen", "-o", "counts.json"],
+    "serve": ["pvd"],
 }
 
 

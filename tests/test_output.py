@@ -249,7 +249,9 @@ def test_validate_names_a_hostile_domain_literally(tmp_path, capsys):
 
 
 def hostile_plugin() -> types.ModuleType:
-    class Solver:
+    from dialog.solver import Solver as Base
+
+    class Solver(Base):
         name = f"[/x]{TITLE}"
         description = f"[link=https://x]click[/link]{CLEAR}"
 

@@ -122,7 +122,8 @@ class BridgeServer:
         self.model = context.model
         self.hub = Hub(Inbound(context.model, context.clock), self.limits, self.token, time.monotonic)
         self.hub.note = self.note
-        self.hub.report = self.note
+        self._early: list[str] = []  # refusals before the session runs: logged once it does
+        self.hub.report = self._early.append
         loop = self._loop = asyncio.new_event_loop()
         self._thread = threading.Thread(target=loop.run_forever, name="bridge", daemon=True)
         self._thread.start()
@@ -159,7 +160,7 @@ class BridgeServer:
 
     def attach(self, session: Session) -> None:
         """Once the session runs, report refusals as its ``error`` events and let ``/deixis/new_trial``
-        ask it for a new trial (until then refusals are notes: a log begins with its ``session`` event)."""
+        ask it for a new trial (refusals made before it runs are kept, and logged once it runs)."""
         self._session = session
 
     def begin(self, emit: Callable[[Observation], None]) -> None:
@@ -174,6 +175,11 @@ class BridgeServer:
             assert self.hub is not None
             if session is not None:
                 self.hub.report, self.hub.new_trial = report, session.request_new_trial
+            else:
+                self.hub.report = self.note
+            for message in self._early:  # what was refused while the session started
+                self.hub.report(message)
+            self._early.clear()
             self.hub.start_emitting(emit)
             self.running.set()
 
