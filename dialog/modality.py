@@ -74,6 +74,17 @@ class Outcomes:
     likelihood: np.ndarray
 
 
+class Commands(dict[str, ChatCommand]):
+    """The chat commands of a model's modalities, by name; ``dormant`` names, for each command an
+    installed modality the model does not use would add, that modality (``/tap`` without ``tap``)."""
+
+    dormant: dict[str, str]
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.dormant = {}
+
+
 class CompiledModality:
     """A modality bound to one world and configuration. Subclass and override.
 

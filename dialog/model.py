@@ -17,7 +17,7 @@ from dialog.domain.schema import Domain
 from dialog.errors import first_validation_error
 from dialog.feedback import CompiledFeedback
 from dialog.guard import PluginFaults
-from dialog.modality import ChatCommand, CompileContext, CompiledModality
+from dialog.modality import Commands, CompileContext, CompiledModality
 from dialog.registry import Registry, UnknownComponent, default_registry
 from dialog.transition import CompiledTransition
 from dialog.world import World
@@ -35,7 +35,7 @@ class DialogModel:
     reads: dict[str, tuple[str, ...]]
     feedback: dict[str, CompiledFeedback]
     transition: CompiledTransition
-    commands: dict[str, ChatCommand]
+    commands: Commands  # the chat commands of its modalities (and which installed ones it does not use)
     registry: Registry = field(repr=False)
     faults: PluginFaults = field(default_factory=PluginFaults, repr=False)  # shared by filter and planner
 
@@ -83,6 +83,35 @@ def plugin_config(plugin: Any, options: dict[str, Any], where: str) -> Any:
         raise ModelError(f"{where}.{first_validation_error(exc)}") from None
 
 
+def _dormant_commands(registry: Registry, used: set[str], commands: Commands, spatial: bool) -> dict[str, str]:
+    dormant: dict[str, str] = {}
+    for component in registry.of_kind("modality"):
+        if component.name in used or (component.obj.spatial and not spatial):
+            continue
+        try:
+            names = [command.name for command in component.obj.commands()]
+        except Exception:  # a plugin's bug: it is reported when the modality is used
+            continue
+        for command in names:
+            if command not in commands:
+                dormant.setdefault(command, component.name)
+    return dormant
+
+
+def default_config(plugin: Any, name: str) -> Any:
+    """An installed modality's options when the domain has no section for it: its defaults, or a
+    ``ModelError`` naming the options it needs."""
+    try:
+        return plugin.Config.model_validate({})
+    except ValidationError as exc:
+        needed = sorted({str(error["loc"][0]) for error in exc.errors() if error["type"] == "missing"})
+        if not needed:
+            raise ModelError(f"modality {name!r}: {first_validation_error(exc)}") from None
+        raise ModelError(
+            f"modality {name!r} needs options ({', '.join(needed)}): give it a modalities.{name} section in the domain"
+        ) from None
+
+
 def compile_plugin(kind: str, name: str, compile: Any, *args: Any) -> Any:
     """Call a plugin's ``compile``; a plugin that raises is named in one ``ModelError``."""
     try:
@@ -100,14 +129,21 @@ def compile_model(
     registry: Registry | None = None,
     modalities: Sequence[str] | None = None,
 ) -> DialogModel:
-    """``feedback`` and ``modalities`` restrict the domain's own (None keeps them all)."""
+    """``feedback`` restricts or extends the domain's kinds (None keeps its own). ``modalities``
+    names the modalities to use (None: the domain's): one the domain configures keeps its
+    options, an installed one it does not gets its defaults (``--modalities language,tap``), so
+    a plugin can be tried on a shipped domain without copying the file."""
     registry = registry or default_registry()
+    sections = dict(domain.modalities)
     if modalities is not None:
-        unknown = [name for name in modalities if name not in domain.modalities]
-        if unknown:
-            raise ModelError(
-                f"modality {unknown[0]!r} is not in domain {domain.name!r} (its modalities: {', '.join(domain.modalities)})"
-            )
+        for name in modalities:
+            if name not in sections and not registry.has("modality", name):
+                installed = ", ".join(registry.names("modality"))
+                raise ModelError(
+                    f"unknown modality {name!r} (the domain's: {', '.join(domain.modalities)}; installed: {installed})"
+                )
+            sections.setdefault(name, {})
+        sections = {name: sections[name] for name in sections if name in modalities}
     layout_name = domain.layout_name(layout)
     if layout_name is not None and layout_name not in domain.layouts:
         known = ", ".join(domain.layouts) or "none"
@@ -118,20 +154,22 @@ def compile_model(
         context = CompileContext(world, compiled_feedback)
         compiled_modalities: dict[str, CompiledModality] = {}
         reads: dict[str, tuple[str, ...]] = {}
-        commands: dict[str, ChatCommand] = {}
-        for name, options in domain.modalities.items():
-            if modalities is not None and name not in modalities:
-                continue
+        commands = Commands()
+        for name, options in sections.items():
             plugin = registry.get("modality", name)
             if plugin.spatial and not world.spatial:
                 raise ModelError(f"modality {name!r} needs item positions, but the domain has no layouts")
-            config = plugin_config(plugin, options, f"modalities.{name}")
+            if name not in domain.modalities:
+                config = default_config(plugin, name)
+            else:
+                config = plugin_config(plugin, options, f"modalities.{name}")
             compiled = compile_plugin("modality", name, plugin.compile, config, context)
             compiled.name = name
             compiled_modalities[name] = compiled
             reads[name] = tuple(plugin.reads)
             for command in plugin.commands():
                 commands.setdefault(command.name, command)
+        commands.dormant = _dormant_commands(registry, set(sections), commands, world.spatial)
         transition_plugin = registry.get("transition", domain.transition.name)
         transition_config = plugin_config(transition_plugin, domain.transition.options, "transition")
         transition = compile_plugin(

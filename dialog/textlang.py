@@ -11,7 +11,7 @@ from __future__ import annotations
 import re
 from collections.abc import Mapping
 
-from dialog.modality import ChatCommand, ChatCommandError
+from dialog.modality import ChatCommand, ChatCommandError, Commands
 from dialog.observation import Observation, speech
 from dialog.world import UnknownItem, World
 
@@ -40,8 +40,7 @@ def parse_turn(
             name = token[1:].lower()
             command = commands.get(name)
             if command is None:
-                known = ", ".join(f"/{c}" for c in sorted(commands)) or "none"
-                raise TextInputError(f"unknown command /{name} (commands: {known})")
+                raise TextInputError(_unknown_command(name, commands))
             args = _args_until_next_command(tokens[i + 1 :])
             try:
                 observation, used = command.parse(args, world)
@@ -64,3 +63,16 @@ def _args_until_next_command(tokens: list[str]) -> list[str]:
             break
         args.append(token)
     return args
+
+
+def _unknown_command(name: str, commands: Mapping[str, ChatCommand]) -> str:
+    """Why ``/name`` is not a command here: an installed modality this session does not use has it
+    (say how to use it), or nothing does."""
+    owner = commands.dormant.get(name) if isinstance(commands, Commands) else None
+    if owner is not None:
+        return (
+            f"/{name} is a command of modality {owner!r}, installed but not used here: add it with "
+            f"--modalities (with the domain's others) or a modalities.{owner} section in the domain"
+        )
+    known = ", ".join(f"/{c}" for c in sorted(commands)) or "none"
+    return f"unknown command /{name} (commands: {known})"

@@ -22,11 +22,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from pydantic import BaseModel
 
 from dialog.context import BatchContext, Question, StepContext
 from dialog.domain.schema import Domain
 from dialog.feedback import CompiledFeedback
-from dialog.modality import CompileContext
+from dialog.modality import CompileContext, Modality
 from dialog.model import compile_model
 from dialog.registry import build_registry
 from dialog.textlang import parse_turn
@@ -304,3 +305,41 @@ def test_the_batch_sampler_draws_what_sample_then_likelihood_draws(nod_model, ki
     slow_rows, slow_counts = np.unique(slow, axis=0, return_counts=True)
     assert np.allclose(fast_rows, slow_rows)
     assert np.allclose(fast_counts / m, slow_counts / m, atol=0.015)
+
+
+# --- an installed plugin on a shipped domain, with no file copied ------------------------------------
+
+
+def test_modalities_adds_an_installed_modality_to_a_shipped_domain(site):
+    """``--modalities`` names the plugin's modality beside the domain's: it gets its default options."""
+    result = deixis("script", "pvd", "--modalities", "language,response,nod", "--json", "the glass", "/nod", site=site)
+    assert result.returncode == 0, result.stderr
+    first, second = (json.loads(line) for line in result.stdout.splitlines())
+    assert first["action"]["kind"] == "highlight"  # the nod answers questions: asking pays
+    asked = first["action"]["item"]
+    assert second["action"] == {"kind": "pick", "item": asked}  # a nod says yes to it
+
+
+def test_a_command_of_an_installed_but_unused_modality_says_how_to_use_it(site):
+    result = deixis("script", "pvd", "the glass", "/nod", site=site)
+    assert result.returncode == 1
+    assert (
+        "/nod is a command of modality 'nod', installed but not used here: add it with --modalities "
+        "(with the domain's others) or a modalities.nod section in the domain" in result.stdout
+    )
+
+
+def test_an_installed_modality_with_required_options_says_which(build):
+    from dialog.model import ModelError, default_config
+
+    class Needs(Modality):
+        name = "needy"
+        reads = ("needy",)
+
+        class Config(BaseModel):
+            level: int
+
+    with pytest.raises(
+        ModelError, match=r"modality 'needy' needs options \(level\): give it a modalities.needy section"
+    ):
+        default_config(Needs(), "needy")
