@@ -18,18 +18,19 @@ import pytest
 
 from dialog.commands import main
 from dialog.commands.schema import render
+from dialog.domain.yamltree import LIBYAML
 from domains import DIRECTORY as SHIPPED
 
 ROOT = Path(__file__).resolve().parents[1]
 FIXTURES = Path(__file__).resolve().parent / "fixtures"
 BAD = FIXTURES / "bad_domains"
 KNOWN = "(known: …"
+# libyaml and PyYAML's own parser word a syntax error differently
+UNCLOSED = "did not find expected ',' or ']'" if LIBYAML else "expected ',' or ']', but got ':'"
 
 EXPECTED = {
-    "syntax_error": [
-        "6: YAML syntax error: expected ',' or ']', but got ':' (while parsing a flow sequence that starts on line 5)"
-    ],
-    "unknown_key": ["6: items.0.color: unknown key 'color'"],
+    "syntax_error": [f"6: YAML syntax error: {UNCLOSED} (while parsing a flow sequence that starts on line 5)"],
+    "unknown_key": ["6: items.0.color: unknown key 'color' (the keys are: id, name, words, attributes)"],
     "wrong_type": ["3: rate_hz: Input should be a valid number, unable to parse string as a number"],
     "short_position": ["9: layouts.desk.items.cup: a position is three numbers [x, y, z] in metres; this one has 2"],
     "negative_sigma": ["17: modalities.gesture.sigma: Input should be greater than 0"],
@@ -38,10 +39,10 @@ EXPECTED = {
     "layout_missing_item": ["10: layouts.desk.items: no position for item(s) pen"],
     "empty_vocabulary": ["7: items.1.words: empty vocabulary: an item needs at least one word that refers to it"],
     "unknown_plugin": [
-        f"14: modalities.gestures: unknown modality plugin 'gestures' {KNOWN}",
+        f"14: modalities.gestures: unknown modality plugin 'gestures'; did you mean 'gesture'? {KNOWN}",
         f"16: feedback.wave: unknown feedback plugin 'wave' {KNOWN}",
         f"17: transition.name: unknown transition plugin 'slippery' {KNOWN}",
-        f"19: policy.name: unknown solver plugin 'sparse-sampler' {KNOWN}",
+        f"19: policy.name: unknown solver plugin 'sparse-sampler'; did you mean 'sparse-sampling'? {KNOWN}",
     ],
     "empty": ["1: the file is empty; a domain is a mapping with 'name' and 'items'"],
     "not_a_mapping": ["2: a domain must be a mapping of keys, not a list"],
@@ -50,7 +51,10 @@ EXPECTED = {
         "13: feedback.point: feedback 'point' needs item positions, but the domain has no layouts (add a layout or remove it)",
     ],
     "duplicate_item_id": ["6: items.1.id: duplicate item id 'apple' (also items.0)"],
-    "duplicate_key": ["12: layouts.desk.items.cup: duplicate key 'cup' (first given on line 11)"],
+    "duplicate_key": [
+        "10: layouts.desk.items: no position for item(s) pen",
+        "12: layouts.desk.items.cup: duplicate key 'cup' (first given on line 11)",
+    ],
 }
 
 
@@ -176,7 +180,7 @@ def test_shipped_domains_match_the_schema():
     jsonschema = pytest.importorskip("jsonschema")
     import yaml
 
-    from dialog.domain.load import DomainLoader
+    from dialog.domain.yamltree import DomainLoader
 
     validator = jsonschema.Draft202012Validator(json.loads((SHIPPED / "domain.schema.json").read_text()))
     for name in ("fetch", "pvd", "tabletop"):

@@ -1,80 +1,61 @@
-"""Load a domain file: YAML with line numbers, the schema, then cross-references.
+"""Load a domain file: bounded reading, YAML with line numbers, the schema, then cross-references.
 
 Every mistake becomes a ``Problem`` naming the file, the line and the key path
 (the approach of Dagster's ``pydantic_yaml``): the YAML node tree gives a line for
-every key path, and each pydantic error's ``loc`` is looked up in it.
+every key path, and each pydantic error's ``loc`` is looked up in it. Every problem
+of a file is reported at once: a document that fails the schema still has its
+well-formed parts checked for cross-references (``dialog.domain.salvage``).
 """
 
 from __future__ import annotations
 
-import re
+import math
+import os
+import stat
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-import yaml
-from pydantic import ValidationError
+from pydantic import BaseModel, ValidationError
 
 from dialog.domain.errors import DomainError, Problem
+from dialog.domain.limits import MAX_FILE_BYTES
 from dialog.domain.schema import Domain
+from dialog.domain.suggest import unknown_key
+from dialog.domain.yamltree import Lines, dotted, read_document
 
-LineMap = dict[tuple[Any, ...], int]
-
-_BOOL = "tag:yaml.org,2002:bool"
-
-
-class DomainLoader(yaml.SafeLoader):
-    """SafeLoader with YAML 1.2 booleans: only true/false.
-
-    Domain files are mostly word lists, and YAML 1.1 reads ``yes``, ``no``, ``on``
-    and ``off`` as booleans: ``positive: [yes, yeah]`` would fail as "not a valid
-    string". Boolean options still accept ``yes``/``no``, which pydantic converts.
-    """
-
-
-DomainLoader.yaml_implicit_resolvers = {
-    first: [(tag, regexp) for tag, regexp in resolvers if tag != _BOOL]
-    for first, resolvers in yaml.SafeLoader.yaml_implicit_resolvers.items()
-}
-DomainLoader.add_implicit_resolver(_BOOL, re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"), list("tTfF"))
+__all__ = [
+    "Lines",
+    "check_text",
+    "dotted",
+    "line_for",
+    "load_domain",
+    "non_finite",
+    "parse_domain",
+    "problems_from_validation",
+]
 
 
-def _line_map(node: yaml.Node, path: tuple[Any, ...] = (), lines: LineMap | None = None) -> LineMap:
-    """Map every key path in a YAML node tree to its 1-based line."""
-    lines = {} if lines is None else lines
-    lines.setdefault(path, node.start_mark.line + 1)
-    if isinstance(node, yaml.MappingNode):
-        for key_node, value_node in node.value:
-            key = key_node.value
-            lines[path + (key,)] = key_node.start_mark.line + 1
-            _line_map(value_node, path + (key,), lines)
-    elif isinstance(node, yaml.SequenceNode):
-        for index, child in enumerate(node.value):
-            _line_map(child, path + (index,), lines)
-    return lines
-
-
-def line_for(lines: LineMap, loc: tuple[Any, ...]) -> int | None:
+def line_for(lines: Lines, loc: tuple[Any, ...]) -> int:
     """The line of the longest prefix of ``loc`` that the file has."""
-    for end in range(len(loc), -1, -1):
-        if loc[:end] in lines:
-            return lines[loc[:end]]
-    return None
-
-
-def dotted(loc: tuple[Any, ...]) -> str:
-    return ".".join(str(part) for part in loc)
+    return lines.line(loc)
 
 
 def problems_from_validation(
-    error: ValidationError, file: str, lines: LineMap, prefix: tuple[Any, ...] = ()
+    error: ValidationError,
+    file: str,
+    lines: Lines,
+    prefix: tuple[Any, ...] = (),
+    model: type[BaseModel] | None = None,
 ) -> list[Problem]:
+    """One problem per pydantic error; ``model`` (validated at ``prefix``) names the keys a typo could mean."""
     problems = []
     for detail in error.errors():
-        loc = prefix + tuple(p for p in detail["loc"] if not _is_union_tag(p))
+        inner = tuple(p for p in detail["loc"] if not _is_union_tag(p))
+        loc = prefix + inner
         message = detail["msg"]
         if detail["type"] == "extra_forbidden":
-            message = f"unknown key {loc[-1]!r}"
+            message = unknown_key(loc[-1], model, inner[:-1])
         elif detail["type"] == "missing":
             message = f"missing required key {loc[-1]!r}"
         elif detail["type"] == "value_error":
@@ -83,9 +64,11 @@ def problems_from_validation(
             message = (
                 f"{detail['input']!r} is not an id: use letters, digits, '_' and '-', starting with a letter or digit"
             )
+        elif detail["type"] == "finite_number" and isinstance(detail["input"], float):
+            continue  # a YAML .nan or .inf: check_text reported it wherever it stands
         elif detail["type"] in {"model_type", "dict_type", "model_attributes_type"}:
             message = "should be a mapping of keys to values, e.g. {name: sticky, stay: 0.9995}"
-        problems.append(Problem(file, line_for(lines, loc), dotted(loc), message))
+        problems.append(Problem(file, lines.line(loc), dotted(loc), message))
     return problems
 
 
@@ -94,86 +77,119 @@ def _is_union_tag(part: Any) -> bool:
     return isinstance(part, str) and ("[" in part or part in {"function-after", "function-before"})
 
 
-def _read_yaml(text: str, file: str) -> tuple[Any, LineMap]:
+def non_finite(value: Any, loc: tuple[Any, ...] = ()) -> Iterator[tuple[tuple[Any, ...], float]]:
+    """Every number in ``value`` that is not finite (YAML's ``.nan``, ``.inf``, ``1e999``), with its key path.
+
+    No number in a domain may be: a NaN reward leaves the robot waiting for ever, and JSON has no NaN.
+    """
+    stack = [(loc, value)]
+    while stack:
+        loc, value = stack.pop()
+        if isinstance(value, float) and not math.isfinite(value):
+            yield loc, value
+        elif isinstance(value, dict):
+            stack.extend((loc + (key,), child) for key, child in reversed(value.items()))
+        elif isinstance(value, list | tuple):
+            stack.extend((loc + (index,), child) for index, child in reversed(list(enumerate(value))))
+
+
+def check_text(text: str, file: str = "<string>", registry: Any = None) -> tuple[Domain | None, list[Problem]]:
+    """Every problem of a domain's text, in file order, and the domain when there are none."""
+    from dialog.domain.crossref import check_references
+    from dialog.domain.salvage import Partial, salvage
+
+    data, lines, problems = read_document(text, file)
+    problems += [
+        Problem(file, lines.line(loc), dotted(loc), f"{value} is not a finite number (write a number)")
+        for loc, value in non_finite(data)
+    ]
+    domain: Domain | None
     try:
-        node = yaml.compose(text, Loader=DomainLoader)
-        data = yaml.load(text, Loader=DomainLoader)
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        line = mark.line + 1 if mark is not None else None
-        reason = exc.problem or str(exc)
-        if exc.context:
-            # the context often starts lines above the problem: an unclosed bracket
-            where = exc.context_mark
-            started = f" that starts on line {where.line + 1}" if where is not None and where.line + 1 != line else ""
-            reason = f"{reason} ({exc.context}{started})"
-        raise DomainError([Problem(file, line, "", f"YAML syntax error: {reason}")]) from None
-    except yaml.YAMLError as exc:
-        raise DomainError([Problem(file, None, "", f"YAML error: {exc}")]) from None
-    if node is None:
-        raise DomainError([Problem(file, 1, "", "the file is empty; a domain is a mapping with 'name' and 'items'")])
-    if not isinstance(data, dict):
-        kind = type(data).__name__
-        raise DomainError(
-            [Problem(file, node.start_mark.line + 1, "", f"a domain must be a mapping of keys, not a {kind}")]
-        )
-    duplicates = list(_duplicate_keys(node, file))
-    if duplicates:
-        raise DomainError(duplicates)
-    return data, _line_map(node)
-
-
-def _duplicate_keys(node: yaml.Node, file: str, path: tuple[Any, ...] = ()) -> Iterator[Problem]:
-    """Keys given twice in one mapping: YAML would silently keep only the last."""
-    if isinstance(node, yaml.MappingNode):
-        first: dict[Any, int] = {}
-        for key_node, value_node in node.value:
-            key, line = key_node.value, key_node.start_mark.line + 1
-            if isinstance(key, str) and key in first:
-                yield Problem(
-                    file, line, dotted(path + (key,)), f"duplicate key {key!r} (first given on line {first[key]})"
-                )
-            elif isinstance(key, str):
-                first[key] = line
-            yield from _duplicate_keys(value_node, file, path + (key,))
-    elif isinstance(node, yaml.SequenceNode):
-        for index, child in enumerate(node.value):
-            yield from _duplicate_keys(child, file, path + (index,))
+        domain = Domain.model_validate(data)
+        part: Partial | None = Partial.whole(domain)
+    except ValidationError as exc:
+        domain = None
+        problems += problems_from_validation(exc, file, lines, model=Domain)
+        part = salvage(data, exc)
+    if part is not None:
+        problems += check_references(part, file, lines, registry)
+    problems.sort(key=lambda problem: problem.line or 0)
+    return (None if problems else domain), problems
 
 
 def parse_domain(text: str, file: str = "<string>", registry: Any = None) -> Domain:
     """Validate a domain's text (schema, then cross-references) and return the model."""
-    from dialog.domain.crossref import check_references
-
-    data, lines = _read_yaml(text, file)
-    try:
-        domain = Domain.model_validate(data)
-    except ValidationError as exc:
-        raise DomainError(problems_from_validation(exc, file, lines)) from None
-    problems = check_references(domain, file, lines, registry)
-    if problems:
+    domain, problems = check_text(text, file, registry)
+    if domain is None:
         raise DomainError(problems)
     return domain
 
 
 def load_domain(path: str | Path, registry: Any = None) -> Domain:
     """Load and validate a domain file; raises ``DomainError`` with one problem per mistake."""
-    path = Path(path)
-    if not path.exists():
+    text, file = read_domain_file(path)
+    return parse_domain(text, file, registry)
+
+
+def read_domain_file(path: str | Path) -> tuple[str, str]:
+    """The text of a domain file (or of the shipped domain a bare name names) and the file's name.
+
+    Only a regular file is read, and at most ``MAX_FILE_BYTES`` of it: a FIFO would block
+    forever and ``/dev/zero`` never ends. It is opened without blocking, and checked once open.
+    """
+    try:
+        return _read_bounded(Path(path)), str(path)
+    except FileNotFoundError:
         shipped = resolve_shipped(str(path))
         if shipped is None:
-            raise DomainError([Problem(str(path), None, "", "no such file (and no shipped domain of that name)")])
-        path = shipped
+            raise DomainError(
+                [Problem(str(path), None, "", "no such file (and no shipped domain of that name)")]
+            ) from None
+        return _read_bounded(shipped), str(shipped)
+    except OSError as exc:
+        raise DomainError([Problem(str(path), None, "", f"cannot read the file: {exc.strerror or exc}")]) from None
+
+
+def _read_bounded(path: Path) -> str:
+    file = str(path)
+    fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0))
+    with os.fdopen(fd, "rb") as handle:
+        info = os.fstat(fd)
+        if not stat.S_ISREG(info.st_mode):
+            raise DomainError(
+                [Problem(file, None, "", f"not a regular file ({_kind(info.st_mode)}); a domain is a YAML file")]
+            )
+        if info.st_size > MAX_FILE_BYTES:
+            raise DomainError([Problem(file, None, "", _too_big(info.st_size))])
+        data = handle.read(MAX_FILE_BYTES + 1)
+    if len(data) > MAX_FILE_BYTES:  # it grew while we read
+        raise DomainError([Problem(file, None, "", _too_big(len(data)))])
     try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise DomainError([Problem(str(path), None, "", f"cannot read the file: {exc}")]) from None
-    return parse_domain(text, str(path), registry)
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        column = exc.start - (data.rfind(b"\n", 0, exc.start) + 1) + 1
+        message = f"not UTF-8 text: byte 0x{data[exc.start]:02x} in column {column} cannot be decoded ({exc.reason})"
+        raise DomainError([Problem(file, line, "", message)]) from None
+
+
+def _too_big(size: int) -> str:
+    return f"the file is {size:,} bytes or more (the limit is {MAX_FILE_BYTES:,} bytes, 4 MiB)"
+
+
+def _kind(mode: int) -> str:
+    kinds = {stat.S_ISDIR: "a directory", stat.S_ISFIFO: "a FIFO", stat.S_ISCHR: "a character device"}
+    return next((name for test, name in kinds.items() if test(mode)), "a special file")
 
 
 def resolve_shipped(name: str) -> Path | None:
     """A bare name such as ``pvd`` names a shipped domain in ``domains/``."""
     from domains import DIRECTORY
 
+    if "/" in name or os.sep in name:
+        return None
     candidate = DIRECTORY / f"{name}.yaml"
-    return candidate if "/" not in name and candidate.exists() else None
+    try:
+        return candidate if candidate.is_file() else None
+    except OSError:  # a name too long for the file system
+        return None

@@ -2,7 +2,9 @@
 
 Sections owned by plugins (``modalities``, ``feedback``, ``transition``) are
 mappings here; each plugin validates its own section against its ``Config``
-model in phase two (``dialog.domain.crossref``). Every model forbids unknown keys.
+model in phase two (``dialog.domain.crossref``). Every model forbids unknown keys and
+numbers that are not finite; the domain's own numbers have ranges that work
+(``dialog.domain.limits``): what validates, runs.
 """
 
 from __future__ import annotations
@@ -10,6 +12,8 @@ from __future__ import annotations
 from typing import Annotated, Any
 
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, field_validator
+
+from dialog.domain.limits import MAX_COORDINATE_M, MAX_DURATION_S, MAX_REWARD, RATE_HZ
 
 ID_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_\-]*$"
 
@@ -21,16 +25,18 @@ def _three_numbers(value: Any) -> Any:
     return value
 
 
+Coordinate = Annotated[float, Field(ge=-MAX_COORDINATE_M, le=MAX_COORDINATE_M)]
 Vec3 = Annotated[
-    tuple[float, float, float],
+    tuple[Coordinate, Coordinate, Coordinate],
     BeforeValidator(_three_numbers),
     Field(description="x, y, z in metres, table frame"),
 ]
-Probability = Annotated[float, Field(ge=0.0, le=1.0)]
+Reward = Annotated[float, Field(ge=-MAX_REWARD, le=MAX_REWARD)]
+Duration = Annotated[float, Field(ge=0.0, le=MAX_DURATION_S)]
 
 
 class Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 class Item(Strict):
@@ -54,14 +60,13 @@ class Item(Strict):
     @field_validator("words")
     @classmethod
     def _normalise_words(cls, words: list[str]) -> list[str]:
-        cleaned = []
+        cleaned: dict[str, None] = {}  # ordered, and linear in the words (a list's ``in`` is quadratic)
         for word in words:
             w = word.strip().lower()
             if not w or " " in w:
                 raise ValueError(f"vocabulary entries are single words, not {word!r}")
-            if w not in cleaned:
-                cleaned.append(w)
-        return cleaned
+            cleaned[w] = None
+        return list(cleaned)
 
     @property
     def display_name(self) -> str:
@@ -86,14 +91,14 @@ class Layout(Strict):
 
 
 class WaitAction(Strict):
-    reward: float = Field(-1.0, description="Reward of one wait step (FETCH: -1).")
-    duration_s: float = Field(0.5, ge=0.0, description="Seconds one wait step lasts.")
+    reward: Reward = Field(-1.0, description="Reward of one wait step (FETCH: -1).")
+    duration_s: Duration = Field(0.5, description="Seconds one wait step lasts.")
 
 
 class PickAction(Strict):
-    reward_correct: float = Field(10.0, description="Reward for picking the desired item (FETCH: +10).")
-    reward_wrong: float = Field(-12.5, description="Reward for picking another item (FETCH: -12.5).")
-    duration_s: float = Field(0.0, ge=0.0, description="Seconds from deciding to pick to the pick.")
+    reward_correct: Reward = Field(10.0, description="Reward for picking the desired item (FETCH: +10).")
+    reward_wrong: Reward = Field(-12.5, description="Reward for picking another item (FETCH: -12.5).")
+    duration_s: Duration = Field(0.0, description="Seconds from deciding to pick to the pick.")
 
 
 class Actions(Strict):
@@ -113,7 +118,7 @@ class ResponseWords(Strict):
 class PluginSection(BaseModel):
     """A section that names a plugin and carries its options, validated by that plugin."""
 
-    model_config = ConfigDict(extra="allow", frozen=True)
+    model_config = ConfigDict(extra="allow", frozen=True, allow_inf_nan=False)
     name: str = Field(description="The plugin's registered name.")
 
     @property
@@ -143,7 +148,9 @@ class Domain(Strict):
         description="Named table layouts; none at all makes a voice-only domain.",
     )
     default_layout: str | None = Field(None, description="Layout used when none is chosen; the first one otherwise.")
-    rate_hz: float = Field(14.0, gt=0.0, description="Steps per second of the live loop (thesis: 14 Hz).")
+    rate_hz: float = Field(
+        14.0, ge=RATE_HZ[0], le=RATE_HZ[1], description="Steps per second of the live loop (thesis: 14 Hz)."
+    )
     discount: float = Field(0.99, gt=0.0, le=1.0, description="POMDP discount gamma.")
     modalities: dict[str, dict[str, Any]] = Field(
         default_factory=_default_modalities,
