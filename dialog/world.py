@@ -8,12 +8,13 @@ from functools import cached_property
 import numpy as np
 
 from dialog.domain.schema import Domain, Item
+from dialog.domain.suggest import did_you_mean, listing
 
 
 class UnknownItem(ValueError):
     def __init__(self, item_id: str, known: list[str]):
         self.item_id, self.known = item_id, known
-        super().__init__(f"unknown item {item_id!r}; the items are: {', '.join(known)}")
+        super().__init__(f"unknown item {item_id!r}{did_you_mean(item_id, known)}; the items are: {listing(known)}")
 
 
 class NoLayout(ValueError):

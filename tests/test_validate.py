@@ -25,6 +25,12 @@ ROOT = Path(__file__).resolve().parents[1]
 FIXTURES = Path(__file__).resolve().parent / "fixtures"
 BAD = FIXTURES / "bad_domains"
 KNOWN = "(known: …"
+# the alias bomb's entries a..g, aliases expanded: list k holds 9 of list k-1, list a 9 strings; each
+# entry adds its key and its list, the document its root: 1 + sum(1 + size_k), where it passes 1,000,000
+_SIZES = [10]
+for _ in range(6):
+    _SIZES.append(1 + 9 * _SIZES[-1])
+BOMB_VALUES = 1 + sum(1 + size for size in _SIZES)
 # libyaml and PyYAML's own parser word a syntax error differently
 UNCLOSED = "did not find expected ',' or ']'" if LIBYAML else "expected ',' or ']', but got ':'"
 
@@ -51,6 +57,44 @@ EXPECTED = {
         "13: feedback.point: feedback 'point' needs item positions, but the domain has no layouts (add a layout or remove it)",
     ],
     "duplicate_item_id": ["6: items.1.id: duplicate item id 'apple' (also items.0)"],
+    "alias_bomb": [f"8: aliases expand the document to {BOMB_VALUES:,} values or more (the limit is 1,000,000)"],
+    "recursive_alias": ["3: a recursive alias: an alias inside its own anchor makes a value that contains itself"],
+    "deep_nesting": ["3: nested more than 32 levels deep (the limit is 32)"],
+    "huge_integer": ["3: a number written with 5,000 characters (the limit is 50)"],
+    "not_utf8": ["5: not UTF-8 text: byte 0xe9 in column 30 cannot be decoded (invalid continuation byte)"],
+    "bad_tag": ["3: YAML value error: 'abc' is not a valid float (could not convert string to float: 'abc')"],
+    "nan_numbers": [
+        "3: rate_hz: inf is not a finite number (write a number)",
+        "10: layouts.desk.items.cup.0: nan is not a finite number (write a number)",
+        "14: feedback.point.reward: should be a finite number, not 'nan'",
+        "16: actions.wait.reward: nan is not a finite number (write a number)",
+    ],
+    "out_of_range": [
+        "3: rate_hz: Input should be greater than or equal to 0.1",
+        "4: discount: Input should be greater than 0",
+        "10: actions.wait.reward: Input should be less than or equal to 1000000",
+        "10: actions.wait.duration_s: Input should be greater than or equal to 0",
+        "11: actions.pick.duration_s: Input should be less than or equal to 3600",
+    ],
+    "schema_and_reference": [
+        "3: default_layout: unknown layout 'dsk'; did you mean 'desk'? (the layouts are: desk)",
+        "8: items.1.words: Input should be a valid list",
+        "9: items.2.id: duplicate item id 'cup' (also items.0)",
+        f"20: modalities.gestur: unknown modality plugin 'gestur'; did you mean 'gesture'? {KNOWN}",
+    ],
+    "misspelled_keys": [
+        "3: item: unknown key 'item'; did you mean 'items'?",
+        "10: layouts.desk.person: missing required key 'person'",
+        "13: layouts.desk.persn: unknown key 'persn'; did you mean 'person'?",
+        "16: modalities.gesture.treshold: unknown key 'treshold'; did you mean 'threshold'?",
+        "18: actions.wait.duration: unknown key 'duration'; did you mean 'duration_s'?",
+        "19: policy.widht: unknown key 'widht'; did you mean 'width'?",
+        "21: simulation.speach: unknown key 'speach'; did you mean 'speech'?",
+    ],
+    "broken_layout_spatial": [
+        "9: layouts.desk.items.cup: a position is three numbers [x, y, z] in metres; this one has 2"
+    ],
+    "broken_item_in_layout": ["7: items.1.words: empty vocabulary: an item needs at least one word that refers to it"],
     "duplicate_key": [
         "10: layouts.desk.items: no position for item(s) pen",
         "12: layouts.desk.items.cup: duplicate key 'cup' (first given on line 11)",
@@ -96,13 +140,15 @@ def test_bad_domain_is_reported_with_file_line_and_key_path(name, capsys):
 @pytest.mark.parametrize("name", sorted(EXPECTED))
 def test_expected_lines_point_at_the_key(name):
     """The line of each report holds the last key of its path (the fixtures are not stale)."""
-    text = Path(fixture(name)).read_text().splitlines()
+    text = Path(fixture(name)).read_text(errors="replace").splitlines()
     for entry in EXPECTED[name]:
-        number, path, *_ = entry.split(": ")
+        number, path, *rest = entry.split(": ")
         keys = [part for part in path.split(".") if not part.isdigit()]
-        if " " in path or not keys:  # a file-level message has no key path
+        if " " in path or not keys or not rest:  # a file-level message has no key path
             continue
-        assert re.search(rf"\b{re.escape(keys[-1])}\b", text[int(number) - 1]), (name, entry)
+        message = rest[0]
+        key = keys[-2] if message.startswith("missing required key") else keys[-1]  # a missing key: its parent's line
+        assert re.search(rf"\b{re.escape(key)}\b", text[int(number) - 1]), (name, entry)
 
 
 def test_unknown_plugin_lists_the_known_ones(capsys):

@@ -1,7 +1,7 @@
 """Check domain files: the schema, then cross-references and the plugins' own checks.
 
 Prints one line per valid file; for an invalid one, one ``FILE:LINE: key.path: message``
-line per problem, and exits 1.
+line per problem (every problem of the file, in file order), and exits 1.
 """
 
 from __future__ import annotations
@@ -9,6 +9,8 @@ from __future__ import annotations
 import sys
 
 from dialog.domain import DomainError, load_domain
+from dialog.domain.errors import visible
+from dialog.domain.suggest import listing
 
 NAME = "validate"
 HELP = "check domain files and report every problem with its file and line"
@@ -30,7 +32,7 @@ def run(args) -> int:
             for problem in exc.problems:
                 print(problem)
             continue
-        layouts = ", ".join(domain.layouts) or "no layouts (voice-only)"
-        print(f"{file}: ok: domain {domain.name!r}, {len(domain.items)} items, layouts: {layouts}")
+        layouts = listing(domain.layouts) if domain.layouts else "no layouts (voice-only)"
+        print(visible(f"{file}: ok: domain {domain.name!r}, {len(domain.items)} items, layouts: {layouts}"))
     sys.stdout.flush()
     return status

@@ -153,14 +153,18 @@ def read_domain_file(path: str | Path) -> tuple[str, str]:
 def _read_bounded(path: Path) -> str:
     file = str(path)
     fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0))
-    with os.fdopen(fd, "rb") as handle:
+    try:
         info = os.fstat(fd)
         if not stat.S_ISREG(info.st_mode):
-            raise DomainError(
-                [Problem(file, None, "", f"not a regular file ({_kind(info.st_mode)}); a domain is a YAML file")]
-            )
+            kind = _kind(info.st_mode)
+            raise DomainError([Problem(file, None, "", f"not a regular file ({kind}); a domain is a YAML file")])
         if info.st_size > MAX_FILE_BYTES:
             raise DomainError([Problem(file, None, "", _too_big(info.st_size))])
+        handle = os.fdopen(fd, "rb")
+    except BaseException:
+        os.close(fd)
+        raise
+    with handle:
         data = handle.read(MAX_FILE_BYTES + 1)
     if len(data) > MAX_FILE_BYTES:  # it grew while we read
         raise DomainError([Problem(file, None, "", _too_big(len(data)))])

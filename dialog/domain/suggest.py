@@ -1,7 +1,8 @@
 """Wording of validation messages: the nearest allowed name for a misspelled one, and short lists.
 
-A misspelled key or name gets "did you mean 'X'?" with the closest allowed one (difflib's ratio,
-at least 0.6: one or two letters wrong in a short word); the allowed keys of a model are found by
+A misspelled key or name gets "did you mean 'X'?" with the closest allowed one (difflib's ratio
+at least 0.75: a letter wrong, missing or extra in a short word, 'persn' for 'person' 0.91,
+but not 'seed' for 'speech' 0.6); the allowed keys of a model are found by
 following the model's field types along the key path of the problem.
 """
 
@@ -29,7 +30,7 @@ def listing(names: Iterable[str]) -> str:
 
 def did_you_mean(word: Any, choices: Iterable[str]) -> str:
     """``"; did you mean 'X'?"`` for the closest choice, or ``""`` when none is close."""
-    close = difflib.get_close_matches(str(word), list(choices), n=1, cutoff=0.6)
+    close = difflib.get_close_matches(str(word), list(choices), n=1, cutoff=0.75)
     return f"; did you mean {close[0]!r}?" if close else ""
 
 
