@@ -98,7 +98,7 @@ def test_aliases_may_not_nest_past_the_depth_limit(capsys):
     with pytest.raises(DomainError) as caught:
         parse_domain(text, "nested.yaml")
     assert [str(p) for p in caught.value.problems] == [
-        f"nested.yaml:2: aliases nest values more than {MAX_DEPTH} levels deep (the limit is {MAX_DEPTH})"
+        f"nested.yaml:2: a: aliases nest values more than {MAX_DEPTH} levels deep (the limit is {MAX_DEPTH})"
     ]
 
 

@@ -57,12 +57,14 @@ EXPECTED = {
         "13: feedback.point: feedback 'point' needs item positions, but the domain has no layouts (add a layout or remove it)",
     ],
     "duplicate_item_id": ["6: items.1.id: duplicate item id 'apple' (also items.0)"],
-    "alias_bomb": [f"8: aliases expand the document to {BOMB_VALUES:,} values or more (the limit is 1,000,000)"],
-    "recursive_alias": ["3: a recursive alias: an alias inside its own anchor makes a value that contains itself"],
+    "alias_bomb": [f"8: g: aliases expand the document to {BOMB_VALUES:,} values or more (the limit is 1,000,000)"],
+    "recursive_alias": [
+        "3: items: a recursive alias: an alias inside its own anchor makes a value that contains itself"
+    ],
     "deep_nesting": ["3: nested more than 32 levels deep (the limit is 32)"],
-    "huge_integer": ["3: a number written with 5,000 characters (the limit is 50)"],
+    "huge_integer": ["3: rate_hz: a number written with 5,000 characters (the limit is 50)"],
     "not_utf8": ["5: not UTF-8 text: byte 0xe9 in column 30 cannot be decoded (invalid continuation byte)"],
-    "bad_tag": ["3: YAML value error: 'abc' is not a valid float (could not convert string to float: 'abc')"],
+    "bad_tag": ["3: rate_hz: YAML value error: 'abc' is not a valid float (could not convert string to float: 'abc')"],
     "nan_numbers": [
         "3: rate_hz: inf is not a finite number (write a number)",
         "10: layouts.desk.items.cup.0: nan is not a finite number (write a number)",

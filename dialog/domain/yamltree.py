@@ -185,6 +185,7 @@ def read_document(text: str, file: str) -> tuple[dict[Any, Any], Lines, list[Pro
         message = f"the character U+{ord(bad.group()):04X} (column {column}) is not allowed in YAML text"
         raise DomainError([Problem(file, line, "", message)])
     loader = DomainLoader(text)
+    node = None
     try:
         node = loader.get_single_node()
         if node is None:
@@ -195,7 +196,7 @@ def read_document(text: str, file: str) -> tuple[dict[Any, Any], Lines, list[Pro
         duplicates = list(_duplicate_keys(node, file))
         data = loader.construct_document(node)
     except yaml.YAMLError as exc:
-        raise DomainError([_yaml_problem(exc, file)]) from None
+        raise DomainError([_yaml_problem(exc, file, node)]) from None
     finally:
         loader.dispose()
     if not isinstance(data, dict):
@@ -206,16 +207,18 @@ def read_document(text: str, file: str) -> tuple[dict[Any, Any], Lines, list[Pro
     return data, Lines(node), duplicates
 
 
-def _yaml_problem(exc: yaml.YAMLError, file: str) -> Problem:
+def _yaml_problem(exc: yaml.YAMLError, file: str, root: yaml.Node | None) -> Problem:
+    """One line for a YAML error; once the tree is built (``root``), with the key path of the value."""
     if not isinstance(exc, yaml.MarkedYAMLError):
         return Problem(file, None, "", f"YAML error: {' '.join(str(exc).split())}")
     mark = exc.problem_mark or exc.context_mark
     line = mark.line + 1 if mark is not None else None
     reason = exc.problem or " ".join(str(exc).split())
+    path = dotted(_path_at(root, mark)) if root is not None and mark is not None else ""
     if isinstance(exc, LimitExceeded):
-        return Problem(file, line, "", reason)
+        return Problem(file, line, path, reason)
     if isinstance(exc, ConstructorError):
-        return Problem(file, line, "", f"YAML value error: {reason}")
+        return Problem(file, line, path, f"YAML value error: {reason}")
     if exc.context:
         # the context often starts lines above the problem: an unclosed bracket
         where = exc.context_mark
@@ -273,6 +276,32 @@ def _measure(root: yaml.Node) -> None:
                 f"aliases expand the document to {chars:,} characters or more (the limit is {MAX_EXPANDED_CHARS:,})",
                 entry[0].start_mark,
             )
+
+
+def _path_at(root: yaml.Node, mark: yaml.Mark) -> tuple[Any, ...]:
+    """The shortest key path of a value (or key) that starts at ``mark``; () if none does.
+
+    Shortest: a block mapping starts where its first key does, and an anchor where its aliases point.
+    """
+    found: tuple[Any, ...] | None = None
+    seen: set[int] = set()
+    stack: list[tuple[yaml.Node, tuple[Any, ...]]] = [(root, ())]
+    while stack:
+        node, path = stack.pop()
+        at = (node.start_mark.line, node.start_mark.column) == (mark.line, mark.column)
+        if at and (found is None or len(path) < len(found)):
+            found = path
+        if id(node) in seen:
+            continue
+        seen.add(id(node))
+        if isinstance(node, yaml.MappingNode):
+            for key, value in node.value:
+                # a key that is a list or a mapping has no path of its own: its mapping's
+                here = path + (key.value,) if isinstance(key, yaml.ScalarNode) else path
+                stack += [(key, here), (value, here)]
+        elif isinstance(node, yaml.SequenceNode):
+            stack.extend((child, path + (index,)) for index, child in enumerate(node.value))
+    return found or ()
 
 
 def _children(node: yaml.Node) -> Iterator[yaml.Node]:
