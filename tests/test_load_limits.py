@@ -167,3 +167,12 @@ def test_a_hundred_thousand_words_load_in_linear_time():
     small, large = seconds(20_000), seconds(100_000)
     # five times the words: about five times the time when linear, twenty-five when quadratic
     assert large < 12 * small, (small, large)
+
+
+def test_characters_yaml_does_not_allow_are_one_line_with_their_column():
+    for text, line, code, column in (("name: a\x07b\n", 1, "0007", 8), ("name: a\nitems: [\ud800]\n", 2, "D800", 9)):
+        with pytest.raises(DomainError) as caught:
+            parse_domain(text, "chars.yaml")
+        assert [str(p) for p in caught.value.problems] == [
+            f"chars.yaml:{line}: the character U+{code} (column {column}) is not allowed in YAML text"
+        ]
