@@ -51,7 +51,8 @@ JUNK = st.one_of(
     st.lists(st.one_of(st.integers(), st.text(max_size=4)), max_size=3),
     st.dictionaries(st.text(max_size=5), st.integers(), max_size=2),
 )
-# what a mutation does, weighted so that about a third of the files still validate
+NO_NUMBERS = st.one_of(st.none(), st.booleans(), st.text(max_size=12), st.lists(st.text(max_size=4), max_size=3))
+# what a mutation does, weighted so that about one file in seven still validates
 KINDS = ["number"] * 6 + ["alias", "many", "delete", "junk", "extreme", "rename", "add", "nest", "cycle", "bomb"]
 BOMB = {"a": ["lol"] * 9}
 for _level in "bcdefghi":
@@ -95,7 +96,7 @@ def mutations(draw):
         if kind == "delete":
             del container[key]
         elif kind == "junk":
-            container[key] = draw(JUNK)
+            container[key] = draw(JUNK if _numbers_allowed(path) else NO_NUMBERS)
         elif kind == "extreme":
             container[key] = draw(st.sampled_from(EXTREMES))
         elif kind == "number":

@@ -66,10 +66,10 @@ EXPECTED = {
     "not_utf8": ["5: not UTF-8 text: byte 0xe9 in column 30 cannot be decoded (invalid continuation byte)"],
     "bad_tag": ["3: rate_hz: YAML value error: 'abc' is not a valid float (could not convert string to float: 'abc')"],
     "nan_numbers": [
-        "3: rate_hz: inf is not a finite number (write a number)",
-        "10: layouts.desk.items.cup.0: nan is not a finite number (write a number)",
+        "3: rate_hz: should be a finite number, not inf",
+        "10: layouts.desk.items.cup.0: should be a finite number, not nan",
         "14: feedback.point.reward: should be a finite number, not 'nan'",
-        "16: actions.wait.reward: nan is not a finite number (write a number)",
+        "16: actions.wait.reward: should be a finite number, not nan",
     ],
     "out_of_range": [
         "3: rate_hz: Input should be greater than or equal to 0.1",

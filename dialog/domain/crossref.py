@@ -17,10 +17,11 @@ from typing import Any
 from pydantic import BaseModel, ValidationError
 
 from dialog.domain.errors import Problem
-from dialog.domain.load import Lines, dotted, non_finite, problems_from_validation
+from dialog.domain.load import non_finite, problems_from_validation
 from dialog.domain.salvage import Partial
 from dialog.domain.schema import ID_PATTERN
 from dialog.domain.suggest import did_you_mean, listing
+from dialog.domain.yamltree import Lines, dotted
 
 Report = Callable[[tuple[Any, ...], str], None]
 

@@ -20,25 +20,10 @@ from pydantic import BaseModel, ValidationError
 
 from dialog.domain.errors import DomainError, Problem
 from dialog.domain.limits import MAX_FILE_BYTES
+from dialog.domain.salvage import Partial, salvage
 from dialog.domain.schema import Domain
 from dialog.domain.suggest import unknown_key
 from dialog.domain.yamltree import Lines, dotted, read_document
-
-__all__ = [
-    "Lines",
-    "check_text",
-    "dotted",
-    "line_for",
-    "load_domain",
-    "non_finite",
-    "parse_domain",
-    "problems_from_validation",
-]
-
-
-def line_for(lines: Lines, loc: tuple[Any, ...]) -> int:
-    """The line of the longest prefix of ``loc`` that the file has."""
-    return lines.line(loc)
 
 
 def problems_from_validation(
@@ -95,12 +80,11 @@ def non_finite(value: Any, loc: tuple[Any, ...] = ()) -> Iterator[tuple[tuple[An
 
 def check_text(text: str, file: str = "<string>", registry: Any = None) -> tuple[Domain | None, list[Problem]]:
     """Every problem of a domain's text, in file order, and the domain when there are none."""
-    from dialog.domain.crossref import check_references
-    from dialog.domain.salvage import Partial, salvage
+    from dialog.domain.crossref import check_references  # crossref imports this module
 
     data, lines, problems = read_document(text, file)
     problems += [
-        Problem(file, lines.line(loc), dotted(loc), f"{value} is not a finite number (write a number)")
+        Problem(file, lines.line(loc), dotted(loc), f"should be a finite number, not {value}")
         for loc, value in non_finite(data)
     ]
     domain: Domain | None
