@@ -66,8 +66,11 @@ def _unknown_plugin(kind: str, name: str, registry: Any) -> str:
 
 def _enabled(plugin: Any, options: dict) -> bool:
     """Whether a section is switched on, as its plugin reads ``enabled`` (``no`` is false)."""
+    config_model = getattr(plugin, "Config", None)
+    if config_model is None:
+        return bool(options.get("enabled", True))
     try:
-        return bool(getattr(plugin.Config.model_validate(options), "enabled", True))
+        return bool(getattr(config_model.model_validate(options), "enabled", True))
     except ValidationError:
         return True  # the section's own problems are reported by its Config
 
