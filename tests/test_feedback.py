@@ -133,5 +133,5 @@ def test_a_face_on_an_item_is_refused_at_validation_and_at_compile(build):
 def test_look_options_are_finite(option):
     from dialog.domain import DomainError, parse_domain
 
-    with pytest.raises(DomainError, match=r"feedback\.look\.w[01]: Input should be a finite number"):
+    with pytest.raises(DomainError, match=r"feedback\.look\.w[01]: should be a finite number, not"):
         parse_domain(LOOK.replace("{w0: 6, w1: 6}", "{" + option + "}"))

@@ -399,8 +399,8 @@ def test_unigram_alpha_below_the_floats_stays_finite_in_logs(build):
     "option, message",
     [
         ("{model: pragmatic, alpha: 1.5}", "modalities.language.alpha: the literal listener's alpha is at most 1"),
-        ("{model: pragmatic, theta: .inf}", "modalities.language.theta: Input should be a finite number"),
-        ("{model: unigram, alpha: .nan}", "modalities.language.alpha: Input should be a finite number"),
+        ("{model: pragmatic, theta: .inf}", "modalities.language.theta: should be a finite number, not"),
+        ("{model: unigram, alpha: .nan}", "modalities.language.alpha: should be a finite number, not"),
         ("{model: pragmatic, max_words: 4}", "modalities.language.max_words: Input should be less than or equal to 3"),
     ],
 )

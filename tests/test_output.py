@@ -238,7 +238,10 @@ def test_validate_shows_a_hostile_key_literally(tmp_path, capsys):
     assert main(["validate", str(domain)]) == 1
     out, _ = out_and_err(capsys)
     [line] = [n for n, row in enumerate(domain.read_text(encoding="utf-8").splitlines(), 1) if "bogus" in row]
-    assert out == f"{domain}:{line}: \\x1b]0;pwned\\x07bogus: unknown key '\\x1b]0;pwned\\x07bogus'\n"
+    assert out.startswith(
+        f"{domain}:{line}: \\x1b]0;pwned\\x07bogus: unknown key '\\x1b]0;pwned\\x07bogus' (the keys are: "
+    )
+    assert "\x1b" not in out
 
 
 def test_validate_names_a_hostile_domain_literally(tmp_path, capsys):

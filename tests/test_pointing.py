@@ -320,10 +320,10 @@ def test_sigma_at_its_bounds(build, sigma):
         ("{sigma: 5.0e-324}", "modalities.gesture.sigma: at least 1e-06 rad"),
         ("{sigma: 1.0e+308}", "modalities.gesture.sigma: at most 1e+06 rad"),
         ("{threshold: 1.0e-9}", "modalities.gesture.threshold: at least 1e-06 rad"),
-        ("{sigma: .nan}", "modalities.gesture.sigma: Input should be a finite number"),
+        ("{sigma: .nan}", "modalities.gesture.sigma: should be a finite number, not"),
         (
             "{ignore_after_question_s: .inf}",
-            "modalities.gesture.ignore_after_question_s: Input should be a finite number",
+            "modalities.gesture.ignore_after_question_s: should be a finite number, not",
         ),
     ],
 )

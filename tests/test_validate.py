@@ -18,18 +18,25 @@ import pytest
 
 from dialog.commands import main
 from dialog.commands.schema import render
+from dialog.domain.yamltree import LIBYAML
 from domains import DIRECTORY as SHIPPED
 
 ROOT = Path(__file__).resolve().parents[1]
 FIXTURES = Path(__file__).resolve().parent / "fixtures"
 BAD = FIXTURES / "bad_domains"
 KNOWN = "(known: …"
+# the alias bomb's entries a..g, aliases expanded: list k holds 9 of list k-1, list a 9 strings; each
+# entry adds its key and its list, the document its root: 1 + sum(1 + size_k), where it passes 1,000,000
+_SIZES = [10]
+for _ in range(6):
+    _SIZES.append(1 + 9 * _SIZES[-1])
+BOMB_VALUES = 1 + sum(1 + size for size in _SIZES)
+# libyaml and PyYAML's own parser word a syntax error differently
+UNCLOSED = "did not find expected ',' or ']'" if LIBYAML else "expected ',' or ']', but got ':'"
 
 EXPECTED = {
-    "syntax_error": [
-        "6: YAML syntax error: expected ',' or ']', but got ':' (while parsing a flow sequence that starts on line 5)"
-    ],
-    "unknown_key": ["6: items.0.color: unknown key 'color'"],
+    "syntax_error": [f"6: YAML syntax error: {UNCLOSED} (while parsing a flow sequence that starts on line 5)"],
+    "unknown_key": ["6: items.0.color: unknown key 'color' (the keys are: id, name, words, attributes)"],
     "wrong_type": ["3: rate_hz: Input should be a valid number, unable to parse string as a number"],
     "short_position": ["9: layouts.desk.items.cup: a position is three numbers [x, y, z] in metres; this one has 2"],
     "negative_sigma": ["17: modalities.gesture.sigma: Input should be greater than 0"],
@@ -38,10 +45,10 @@ EXPECTED = {
     "layout_missing_item": ["10: layouts.desk.items: no position for item(s) pen"],
     "empty_vocabulary": ["7: items.1.words: empty vocabulary: an item needs at least one word that refers to it"],
     "unknown_plugin": [
-        f"14: modalities.gestures: unknown modality plugin 'gestures' {KNOWN}",
+        f"14: modalities.gestures: unknown modality plugin 'gestures'; did you mean 'gesture'? {KNOWN}",
         f"16: feedback.wave: unknown feedback plugin 'wave' {KNOWN}",
         f"17: transition.name: unknown transition plugin 'slippery' {KNOWN}",
-        f"19: policy.name: unknown solver plugin 'sparse-sampler' {KNOWN}",
+        f"19: policy.name: unknown solver plugin 'sparse-sampler'; did you mean 'sparse-sampling'? {KNOWN}",
     ],
     "empty": ["1: the file is empty; a domain is a mapping with 'name' and 'items'"],
     "not_a_mapping": ["2: a domain must be a mapping of keys, not a list"],
@@ -50,7 +57,50 @@ EXPECTED = {
         "13: feedback.point: feedback 'point' needs item positions, but the domain has no layouts (add a layout or remove it)",
     ],
     "duplicate_item_id": ["6: items.1.id: duplicate item id 'apple' (also items.0)"],
-    "duplicate_key": ["12: layouts.desk.items.cup: duplicate key 'cup' (first given on line 11)"],
+    "alias_bomb": [f"8: g: aliases expand the document to {BOMB_VALUES:,} values or more (the limit is 1,000,000)"],
+    "recursive_alias": [
+        "3: items: a recursive alias: an alias inside its own anchor makes a value that contains itself"
+    ],
+    "deep_nesting": ["3: nested more than 32 levels deep (the limit is 32)"],
+    "huge_integer": ["3: rate_hz: a number written with 5,000 characters (the limit is 50)"],
+    "not_utf8": ["5: not UTF-8 text: byte 0xe9 in column 30 cannot be decoded (invalid continuation byte)"],
+    "bad_tag": ["3: rate_hz: YAML value error: 'abc' is not a valid float (could not convert string to float: 'abc')"],
+    "nan_numbers": [
+        "3: rate_hz: should be a finite number, not inf",
+        "10: layouts.desk.items.cup.0: should be a finite number, not nan",
+        "14: feedback.point.reward: should be a finite number, not 'nan'",
+        "16: actions.wait.reward: should be a finite number, not nan",
+    ],
+    "out_of_range": [
+        "3: rate_hz: Input should be greater than or equal to 0.1",
+        "4: discount: Input should be greater than 0",
+        "10: actions.wait.reward: Input should be less than or equal to 1000000",
+        "10: actions.wait.duration_s: Input should be greater than or equal to 0",
+        "11: actions.pick.duration_s: Input should be less than or equal to 3600",
+    ],
+    "schema_and_reference": [
+        "3: default_layout: unknown layout 'dsk'; did you mean 'desk'? (the layouts are: desk)",
+        "8: items.1.words: Input should be a valid list",
+        "9: items.2.id: duplicate item id 'cup' (also items.0)",
+        f"20: modalities.gestur: unknown modality plugin 'gestur'; did you mean 'gesture'? {KNOWN}",
+    ],
+    "misspelled_keys": [
+        "3: item: unknown key 'item'; did you mean 'items'?",
+        "10: layouts.desk.person: missing required key 'person'",
+        "13: layouts.desk.persn: unknown key 'persn'; did you mean 'person'?",
+        "16: modalities.gesture.treshold: unknown key 'treshold'; did you mean 'threshold'?",
+        "18: actions.wait.duration: unknown key 'duration'; did you mean 'duration_s'?",
+        "19: policy.widht: unknown key 'widht'; did you mean 'width'?",
+        "21: simulation.speach: unknown key 'speach'; did you mean 'speech'?",
+    ],
+    "broken_layout_spatial": [
+        "9: layouts.desk.items.cup: a position is three numbers [x, y, z] in metres; this one has 2"
+    ],
+    "broken_item_in_layout": ["7: items.1.words: empty vocabulary: an item needs at least one word that refers to it"],
+    "duplicate_key": [
+        "10: layouts.desk.items: no position for item(s) pen",
+        "12: layouts.desk.items.cup: duplicate key 'cup' (first given on line 11)",
+    ],
 }
 
 
@@ -92,13 +142,15 @@ def test_bad_domain_is_reported_with_file_line_and_key_path(name, capsys):
 @pytest.mark.parametrize("name", sorted(EXPECTED))
 def test_expected_lines_point_at_the_key(name):
     """The line of each report holds the last key of its path (the fixtures are not stale)."""
-    text = Path(fixture(name)).read_text().splitlines()
+    text = Path(fixture(name)).read_text(errors="replace").splitlines()
     for entry in EXPECTED[name]:
-        number, path, *_ = entry.split(": ")
+        number, path, *rest = entry.split(": ")
         keys = [part for part in path.split(".") if not part.isdigit()]
-        if " " in path or not keys:  # a file-level message has no key path
+        if " " in path or not keys or not rest:  # a file-level message has no key path
             continue
-        assert re.search(rf"\b{re.escape(keys[-1])}\b", text[int(number) - 1]), (name, entry)
+        message = rest[0]
+        key = keys[-2] if message.startswith("missing required key") else keys[-1]  # a missing key: its parent's line
+        assert re.search(rf"\b{re.escape(key)}\b", text[int(number) - 1]), (name, entry)
 
 
 def test_unknown_plugin_lists_the_known_ones(capsys):
@@ -176,7 +228,7 @@ def test_shipped_domains_match_the_schema():
     jsonschema = pytest.importorskip("jsonschema")
     import yaml
 
-    from dialog.domain.load import DomainLoader
+    from dialog.domain.yamltree import DomainLoader
 
     validator = jsonschema.Draft202012Validator(json.loads((SHIPPED / "domain.schema.json").read_text()))
     for name in ("fetch", "pvd", "tabletop"):

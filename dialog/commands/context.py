@@ -13,12 +13,11 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import yaml
-
 from dialog.commands import options
 from dialog.corpus import MappingReport, NameMap, map_sequences, read_corpus, split, write_sequences
 from dialog.domain import Domain, DomainError, load_domain
-from dialog.domain.load import DomainLoader, resolve_shipped
+from dialog.domain.load import read_domain_file
+from dialog.domain.yamltree import read_document
 from dialog.errors import UserError
 from dialog.ngram import ORDERS, NgramCounts, NgramModel, perplexity
 
@@ -66,9 +65,8 @@ def domain_to_fit(name: str) -> Domain:
     except DomainError as exc:
         if not exc.problems or any(p.path != COUNTS_KEY for p in exc.problems):
             raise
-    path = Path(name) if Path(name).exists() else resolve_shipped(name)
-    assert path is not None  # load_domain found it
-    return Domain.model_validate(yaml.load(path.read_text(encoding="utf-8"), Loader=DomainLoader))
+    data, _, _ = read_document(*read_domain_file(name))  # the schema holds: only the counts failed
+    return Domain.model_validate(data)
 
 
 def run(args) -> int:

@@ -1,7 +1,7 @@
 """Check domain files: the schema, then cross-references and the plugins' own checks.
 
 Prints one line per valid file; for an invalid one, one ``FILE:LINE: key.path: message``
-line per problem, and exits 1.
+line per problem (every problem of the file, in file order), and exits 1.
 """
 
 from __future__ import annotations
@@ -10,6 +10,7 @@ import sys
 
 from dialog.display import safe
 from dialog.domain import DomainError, load_domain
+from dialog.domain.suggest import listing
 
 NAME = "validate"
 HELP = "check domain files and report every problem with its file and line"
@@ -31,7 +32,7 @@ def run(args) -> int:
             for problem in exc.problems:
                 print(safe(problem))
             continue
-        layouts = ", ".join(domain.layouts) or "no layouts (voice-only)"
+        layouts = listing(domain.layouts) if domain.layouts else "no layouts (voice-only)"
         print(safe(f"{file}: ok: domain {domain.name!r}, {len(domain.items)} items, layouts: {layouts}"))
     sys.stdout.flush()
     return status

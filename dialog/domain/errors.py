@@ -4,6 +4,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from dialog.display import safe
+from dialog.errors import UserError
+
 
 @dataclass(frozen=True)
 class Problem:
@@ -14,10 +17,11 @@ class Problem:
 
     def __str__(self) -> str:
         where = f"{self.file}:{self.line}" if self.line is not None else self.file
-        return f"{where}: {self.path}: {self.message}" if self.path else f"{where}: {self.message}"
+        text = f"{where}: {self.path}: {self.message}" if self.path else f"{where}: {self.message}"
+        return safe(text)  # a file name, key or value quoted here came from a file or a person
 
 
-class DomainError(Exception):
+class DomainError(UserError):
     """A domain file that cannot be used; ``problems`` holds one entry per mistake."""
 
     def __init__(self, problems: list[Problem]):
