@@ -10,6 +10,8 @@ and the source that made it. Built-in payloads:
 
 from __future__ import annotations
 
+import json
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
@@ -34,6 +36,20 @@ class Observation:
     @classmethod
     def from_json(cls, obj: Mapping[str, Any]) -> Observation:
         return cls(obj["kind"], obj.get("data", {}), float(obj.get("time", 0.0)), obj.get("source", ""))
+
+
+def unusable(observation: Observation) -> str | None:
+    """Why an observation cannot enter a session (and its log), or None: its kind must be a
+    non-empty string, its time a finite number, and its data JSON with finite numbers only."""
+    if not isinstance(observation.kind, str) or not observation.kind:
+        return f"its kind {observation.kind!r} is not a non-empty string"
+    if not isinstance(observation.time, (int, float)) or not math.isfinite(observation.time):
+        return f"its time {observation.time!r} is not a finite number"
+    try:
+        json.dumps(_plain(observation.data), allow_nan=False)
+    except (TypeError, ValueError) as exc:
+        return f"its data is not JSON with finite numbers ({exc})"
+    return None
 
 
 def _plain(value: Any) -> Any:

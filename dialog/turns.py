@@ -216,6 +216,13 @@ class Handovers:
             return uniform, "uniform"
 
 
+def _finite_values(values: Any) -> dict[str, float] | None:
+    """A policy's action values as JSON can hold them: finite numbers by label (others left out)."""
+    if not isinstance(values, Mapping):
+        return None
+    return {str(k): float(v) for k, v in values.items() if isinstance(v, (int, float)) and math.isfinite(v)}
+
+
 @dataclass(frozen=True)
 class Act:
     """What ``decide_and_act`` did: the action, its line of text, every action's value,
@@ -248,7 +255,7 @@ def decide_and_act(
         try:
             decision = policy.decide(filt.belief, filt.context(now))
             check_action(model, decision.action)
-            action, values = decision.action, decision.values
+            action, values = decision.action, _finite_values(decision.values)
         except Exception as exc:  # a policy's bug: report it and wait (once, not every tick)
             errors.append(("policy", f"{exc!r}; waiting"))
             action = Action(WAIT)

@@ -191,3 +191,34 @@ def test_the_live_loop_keeps_its_rate_past_a_slow_likelihood(domain_with, tmp_pa
     assert duck["t"] - duck["observation"]["time"] < 0.2  # read at the next steps, not 2 s late
     end = events[-1]
     assert end["steps"] >= 0.8 * 20 * end["t"]  # the loop kept its 20 Hz all along
+
+
+def test_a_garbled_observation_from_a_source_is_refused_at_the_door_and_the_log_stays_json(tmp_path):
+    from dialog.inputs import STREAMED, RunningSource
+    from dialog.observation import ray, speech
+    from dialog.session.log import read_log
+    from dialog.session.loop import Session
+    from dialog.session.replay import replay
+    from dialog.session.setup import SessionSettings, assemble_session
+
+    class Garbled(RunningSource):
+        name, delivers = "garbled", {"*": STREAMED}
+
+        def run(self, emit, stop):
+            emit(ray("gesture", [0.0, 2.0, 1.0], [float("nan"), 0.0, 0.0], 0.01, "garbled"))
+            emit(Observation("speech", {"words": ["duck"], "confidence": [float("inf")]}, 0.02, "garbled"))
+            emit("not an observation")
+            emit(speech(["the", "duck"], 0.03, "garbled"))
+            stop.wait(0.5)
+
+    log = tmp_path / "garbled.jsonl"
+    assembled = assemble_session(SessionSettings("pvd", inputs=["text:/dev/null"], trials=1, rate_hz=20), [], str(log))
+    session: Session = assembled.session
+    session.sources.append(Garbled())
+    session.run()
+    assembled.writer.close()
+    events = read_log(log)[0]
+    ignored = [e["message"] for e in events if e["event"] == "error" and "was ignored" in e["message"]]
+    assert len(ignored) == 3 and "finite numbers" in ignored[0]
+    assert any(e["event"] == "trial" and e["status"] == "picked" for e in events)  # the session went on
+    assert replay(str(log)).ok

@@ -39,7 +39,7 @@ from dialog.filter import BeliefFilter
 from dialog.hookspecs import StepRecord
 from dialog.inputs import RunningSource
 from dialog.model import DialogModel
-from dialog.observation import Observation
+from dialog.observation import Observation, unusable
 from dialog.sensors import Sensors
 from dialog.session.events import event
 from dialog.turns import Floor, Handovers, TurnRules, decide_and_act
@@ -226,7 +226,15 @@ class Session:
             try:
                 observations.append(self.inbox.get_nowait())
             except queue.Empty:
-                return observations
+                break
+        usable = []
+        for obs in observations:  # a garbled observation from a source is refused at the door, by name
+            problem = unusable(obs) if isinstance(obs, Observation) else f"{obs!r} is not an Observation"
+            if problem:
+                self.error(getattr(obs, "source", "") or "input", f"an observation was ignored: {problem}")
+            else:
+                usable.append(obs)
+        return usable
 
     def step(self, now: float) -> None:
         """One step of the loop at time ``now`` (seconds since the session started)."""
