@@ -13,8 +13,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from dialog.errors import UserError
 
-class ImpossibleEvidence(ValueError):
+
+class ImpossibleEvidence(UserError, ValueError):
     """Every item has probability zero after an observation; the belief is kept."""
 
 

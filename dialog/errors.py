@@ -1,4 +1,10 @@
-"""The exceptions that mean "the user's mistake", printed as one line, never a traceback."""
+"""The exceptions that mean "the user's mistake", printed as one line, never a traceback.
+
+Every error meant for a person is a ``UserError`` (a broken domain, an unknown item, plugin
+or layout, a line that cannot be understood, a source that cannot start, a policy file that
+does not fit): the command line catches that one class, so a new error cannot turn into a
+traceback by being left out of a list.
+"""
 
 from __future__ import annotations
 
@@ -11,28 +17,12 @@ if TYPE_CHECKING:
 class UserError(Exception):
     """A mistake in what the user gave us (a file, an option, an id); the message says how to fix it."""
 
+    def lines(self) -> list[str]:
+        """What the command line prints, one line each (a domain file's problems are several)."""
+        return [f"deixis: error: {self}"]
+
 
 def first_validation_error(exc: ValidationError) -> str:
     """A pydantic error as one line: the first problem's location, dotted, and its message."""
     first = exc.errors()[0]
     return f"{'.'.join(map(str, first['loc']))}: {first['msg']}"
-
-
-def user_errors() -> tuple[type[BaseException], ...]:
-    from dialog.belief import ImpossibleEvidence
-    from dialog.domain.errors import DomainError
-    from dialog.model import ModelError
-    from dialog.registry import PluginStartupError, UnknownComponent
-    from dialog.textlang import TextInputError
-    from dialog.world import NoLayout, UnknownItem
-
-    return (
-        DomainError,
-        ModelError,
-        UnknownComponent,
-        PluginStartupError,
-        TextInputError,
-        UnknownItem,
-        NoLayout,
-        ImpossibleEvidence,
-    )

@@ -14,7 +14,7 @@ from typing import Any
 from pydantic import ValidationError
 
 from dialog.domain.schema import Domain
-from dialog.errors import first_validation_error
+from dialog.errors import UserError, first_validation_error
 from dialog.feedback import CompiledFeedback
 from dialog.guard import PluginFaults
 from dialog.modality import Commands, CompileContext, CompiledModality
@@ -23,7 +23,7 @@ from dialog.transition import CompiledTransition
 from dialog.world import World
 
 
-class ModelError(ValueError):
+class ModelError(UserError, ValueError):
     """A domain, layout or option combination that cannot be compiled; the message says why."""
 
 

@@ -38,13 +38,15 @@ from typing import Any
 
 import numpy as np
 
+from dialog.errors import UserError
+
 FORMAT = "deixis-ngram-counts"
 VERSION = 1
 ORDERS = {"unigram": 1, "bigram": 2, "trigram": 3}
 NO_SINGLETONS_DISCOUNT = 0.5
 
 
-class CountsError(ValueError):
+class CountsError(UserError, ValueError):
     """A counts file that cannot be read or does not fit the domain; the message says why."""
 
 

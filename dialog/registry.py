@@ -31,6 +31,7 @@ import pluggy
 
 from dialog import hookspecs
 from dialog.display import safe
+from dialog.errors import UserError
 
 PROJECT = "deixis"
 TRACE_ENV = "DEIXIS_TRACE_HOOKS"
@@ -70,11 +71,11 @@ def hook_names() -> list[str]:
     return [name for name, value in vars(hookspecs).items() if hasattr(value, f"{PROJECT}_spec")]
 
 
-class PluginStartupError(Exception):
+class PluginStartupError(UserError):
     """A plugin that cannot be used at all (a misspelled hook): start-up stops."""
 
 
-class UnknownComponent(KeyError):
+class UnknownComponent(UserError, KeyError):
     def __init__(self, kind: str, name: str, known: Iterable[str]):
         self.kind, self.name, self.known = kind, name, sorted(known)
         super().__init__(name)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import re
 from collections.abc import Mapping
 
+from dialog.errors import UserError
 from dialog.modality import ChatCommand, ChatCommandError, Commands
 from dialog.observation import Observation, speech
 from dialog.world import UnknownItem, World
@@ -18,7 +19,7 @@ from dialog.world import UnknownItem, World
 WORD = re.compile(r"[^\W_]+(?:['-][^\W_]+)*", re.UNICODE)
 
 
-class TextInputError(ValueError):
+class TextInputError(UserError, ValueError):
     """A turn that cannot be understood; the message is meant for the person typing."""
 
 

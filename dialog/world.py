@@ -9,15 +9,16 @@ import numpy as np
 
 from dialog.domain.schema import Domain, Item
 from dialog.domain.suggest import did_you_mean, listing
+from dialog.errors import UserError
 
 
-class UnknownItem(ValueError):
+class UnknownItem(UserError, ValueError):
     def __init__(self, item_id: str, known: list[str]):
         self.item_id, self.known = item_id, known
         super().__init__(f"unknown item {item_id!r}{did_you_mean(item_id, known)}; the items are: {listing(known)}")
 
 
-class NoLayout(ValueError):
+class NoLayout(UserError, ValueError):
     """A spatial operation on a voice-only domain."""
 
 

@@ -11,8 +11,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from dialog.bounds import MAX_TRIALS
 from dialog.commands import build_parser, main, options
-from dialog.sim.runner import MAX_TRIALS, default_workers
+from dialog.sim.runner import default_workers
 
 # what each command needs besides the option under test (only parsed, except where the test runs it)
 BASE = {

@@ -21,7 +21,7 @@ from textual.binding import Binding
 from dialog.actions import WAIT
 from dialog.commands import main
 from dialog.domain.errors import DomainError
-from dialog.errors import UserError, user_errors
+from dialog.errors import UserError
 from dialog.session.setup import SessionSettings
 from dialog.speech.asr import EngineUnavailable
 from plugins.tui import app as tui_app
@@ -430,7 +430,7 @@ def test_a_first_session_that_cannot_be_built_is_a_user_error(monkeypatch):
         asyncio.run(self.run_async(headless=True))
 
     monkeypatch.setattr(DeixisApp, "run", run_headless)
-    with pytest.raises((UserError, *user_errors()), match="no-such-solver"):
+    with pytest.raises(UserError, match="no-such-solver"):
         tui_app.run_tui(SessionSettings("pvd", policy="no-such-solver"))
     assert opened[0].return_code == 1
     with pytest.raises(DomainError):  # before the screen opens

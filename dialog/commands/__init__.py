@@ -21,8 +21,7 @@ from typing import NoReturn
 
 from dialog import __version__
 from dialog.display import safe
-from dialog.domain.errors import DomainError
-from dialog.errors import UserError, user_errors
+from dialog.errors import UserError
 
 BUILTIN = tuple(sorted(info.name for info in pkgutil.iter_modules(__path__) if not info.name.startswith("_")))
 LIBRARY = {"common", "options"}  # helper modules here that are not commands
@@ -100,12 +99,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         os.environ.setdefault("COLUMNS", "200")
     try:
         return int(args.run(args) or 0)
-    except DomainError as exc:
-        for problem in exc.problems:
-            print(safe(problem), file=sys.stderr)
-        return 1
-    except (UserError,) + user_errors() as exc:  # concatenated, not unpacked: mypy rejects a starred tuple here
-        print(f"deixis: error: {safe(exc)}", file=sys.stderr)
+    except UserError as exc:  # every mistake meant for a person: its lines, never a traceback
+        for line in exc.lines():
+            print(safe(line), file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         return 130

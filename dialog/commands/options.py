@@ -11,10 +11,8 @@ import argparse
 import math
 from dataclasses import dataclass
 
-from dialog.session.events import SEED_LIMIT
-from dialog.sim.runner import MAX_TRIALS
+from dialog.bounds import MAX_TRIALS, RATE_HZ, SEED_LIMIT
 
-RATE_HZ = (0.1, 1000.0)  # the range a domain's rate_hz may take
 MAX_WORKERS = 4096  # beyond the cores only a Ray cluster uses them; a local pool is capped at the cores
 
 

@@ -12,6 +12,7 @@ import json
 
 from rich.console import Console
 
+from dialog.bounds import MAX_TRIALS
 from dialog.commands import options
 from dialog.commands.common import add_model_arguments, add_policy_arguments
 from dialog.display import markup, safe, styled, text
@@ -19,7 +20,7 @@ from dialog.domain import load_domain
 from dialog.model import parse_list_option
 from dialog.sim.cli import add_run_arguments, progress_bar, report_faults, workers_from
 from dialog.sim.report import participant_size, participants, plot_participants, summarise
-from dialog.sim.runner import MAX_TRIALS, RunSpec, run_trials, worker_for
+from dialog.sim.runner import RunSpec, run_trials, worker_for
 from dialog.sim.tables import SUMMARY_HEADER, rich_table, summary_cells
 
 NAME = "simulate"

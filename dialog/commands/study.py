@@ -14,12 +14,12 @@ import json
 
 from rich.console import Console
 
+from dialog.bounds import MAX_TRIALS
 from dialog.commands import options
 from dialog.display import text
 from dialog.model import parse_list_option
 from dialog.sim.cli import add_run_arguments, progress_bar, report_faults, workers_from
 from dialog.sim.report import plot_participants
-from dialog.sim.runner import MAX_TRIALS
 from dialog.sim.study import (
     check_claims,
     condition_trials,

@@ -9,6 +9,8 @@ deep and hold a few hundred values; a 100,000-word vocabulary is about 1 MB and
 
 from __future__ import annotations
 
+from dialog.bounds import RATE_HZ  # noqa: F401  (re-exported: the schema reads it here)
+
 MAX_FILE_BYTES = 4 * 1024 * 1024
 """The largest domain file (or logged domain text) read: 4 MiB."""
 
@@ -24,9 +26,9 @@ MAX_EXPANDED_CHARS = MAX_FILE_BYTES
 MAX_NUMBER_CHARS = 50
 """The longest number written in a file (a double needs 24 characters, a 64-bit integer 20)."""
 
-# the ranges of the domain's own numbers (dialog.domain.schema); a plugin bounds its own options
-RATE_HZ = (0.1, 1000.0)
-"""Steps per second of the live loop: from one step in 10 s to 1 kHz (the thesis: 14 Hz)."""
+# the ranges of the domain's own numbers (dialog.domain.schema); a plugin bounds its own options.
+# RATE_HZ, the steps per second of the live loop (one step in 10 s to 1 kHz; the thesis: 14 Hz),
+# is dialog.bounds' (--rate shares it)
 
 MAX_DURATION_S = 3600.0
 """The longest duration of one action: an hour."""

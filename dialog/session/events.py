@@ -25,9 +25,10 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from dialog.bounds import SEED_LIMIT
+
 FORMAT = "deixis-session"
 VERSION = 1
-SEED_LIMIT = 2**63  # seeds are non-negative integers below this (numpy's SeedSequence takes any, we keep to 63 bits)
 
 
 def event(kind: str, **fields: Any) -> dict[str, Any]:

@@ -26,7 +26,7 @@ import numpy as np
 
 from dialog.acting import InvalidAction, check_action
 from dialog.actions import Action
-from dialog.errors import UserError, user_errors
+from dialog.errors import UserError
 from dialog.filter import BeliefFilter
 from dialog.observation import Observation
 from dialog.policy import resolve_policy
@@ -146,14 +146,14 @@ class _SessionReplay:
             return
         try:
             _replay_event(record, self.model, self.policy, self.filter, self.pending, self.result, self.handovers)
-        except (KeyError, ValueError, TypeError) + user_errors() as exc:
+        except (KeyError, ValueError, TypeError, UserError) as exc:
             self._fail(line, f"the {record['event']!r} event is malformed: {exc}")
 
     def _replan(self, line: LogLine, record: dict[str, Any]) -> None:
         try:
             sensors = record_sensors(record, self.model)
             self.policy = resolve_policy(self.model, self.header["policy"], seed=self.header["seed"], sensors=sensors)
-        except (UserError,) + user_errors() as exc:
+        except UserError as exc:
             self._fail(line, f"the 'sensors' event is malformed: {exc}")
             return
         self.filter.use_sensors(sensors)

@@ -21,7 +21,7 @@ from pydantic import ValidationError
 from dialog.domain import load_domain, parse_domain
 from dialog.domain.errors import DomainError
 from dialog.domain.load import resolve_shipped
-from dialog.errors import UserError, first_validation_error, user_errors
+from dialog.errors import UserError, first_validation_error
 from dialog.inputs import InputError, RunningSource, SourceContext, split_spec
 from dialog.model import DialogModel, compile_model
 from dialog.policy import resolve_policy
@@ -101,7 +101,7 @@ def open_source(spec: str, context: SourceContext) -> RunningSource:
     plugin = registry.get("input", name)
     try:
         source = plugin.open(argument, context)
-    except (UserError,) + user_errors():  # concatenated, not unpacked: mypy rejects a starred tuple here
+    except UserError:  # concatenated, not unpacked: mypy rejects a starred tuple here
         raise
     except Exception as exc:  # a plugin's bug: named, as every plugin failure is
         raise InputError(f"input {spec!r} failed to open: {exc!r}") from None
@@ -168,7 +168,7 @@ def assemble_session(
     for spec in settings.inputs:
         try:
             sources.append(open_source(spec, context))
-        except (UserError,) + user_errors() as exc:
+        except UserError as exc:
             if not keep_going:
                 raise
             failed[spec] = str(exc)
@@ -219,7 +219,7 @@ def model_from_record(record: dict[str, Any], where: str = "<log>") -> tuple[Dia
         raise UserError(f"{exc.problems[0]}{more}") from None
     except RecursionError:  # an alias that contains itself
         raise UserError(f"{where} (logged domain): nested too deeply (an alias that contains itself?)") from None
-    except (UserError,) + user_errors() as exc:
+    except UserError as exc:
         raise UserError(f"{where}: {exc}") from None
     return model, policy
 

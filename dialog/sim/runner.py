@@ -24,6 +24,7 @@ from functools import cached_property
 
 import numpy as np
 
+from dialog.bounds import MAX_TRIALS
 from dialog.domain.schema import Domain
 from dialog.errors import UserError
 from dialog.model import DialogModel, compile_model
@@ -35,7 +36,6 @@ from dialog.sim.trial import TrialRunner
 EXECUTORS = ("local", "ray")
 FIELDS = ("desired", "picked", "time_s", "questions")
 BYTES_PER_TRIAL = 4 + 4 + 8 + 4  # a trial's row in ``TrialTable``: int32, int32, float64, int32
-MAX_TRIALS = 10_000_000  # 200 MB of rows; some 3 hours on one core at the ambiguous FETCH rate (983 trials/s)
 IN_FLIGHT = 2  # chunks handed to each worker at a time: one running, one waiting
 
 

@@ -21,7 +21,7 @@ from textual.worker import Worker, WorkerState
 from dialog.actions import PICK, WAIT
 from dialog.display import safe
 from dialog.domain import load_domain
-from dialog.errors import UserError, user_errors
+from dialog.errors import UserError
 from dialog.model import DialogModel
 from dialog.session.setup import SessionSettings
 from dialog.textlang import TextInputError, parse_turn
@@ -110,7 +110,7 @@ class DeixisApp(App[int]):
         bridge = SessionBridge(self, self.beliefs)
         try:
             live = open_live(settings, bridge, bridge.report, log)
-        except (UserError,) + user_errors() as exc:  # concatenated, not unpacked: mypy rejects a starred tuple here
+        except UserError as exc:  # concatenated, not unpacked: mypy rejects a starred tuple here
             self._from_thread(self._not_built, generation, exc)
             return
         try:
