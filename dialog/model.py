@@ -57,15 +57,6 @@ class DialogModel:
         }
 
 
-def parse_list_option(text: str | None) -> list[str] | None:
-    """``point,look`` -> ['point', 'look']; ``none`` -> []; None keeps the domain's choice."""
-    if text is None:
-        return None
-    if text.strip().lower() in {"none", ""}:
-        return []
-    return [k.strip() for k in text.split(",") if k.strip()]
-
-
 def _enabled_feedback_configs(domain: Domain, registry: Registry) -> dict[str, Any]:
     """The feedback kinds the domain enables, with their validated configs (every kind is validated)."""
     configs = {}

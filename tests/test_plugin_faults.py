@@ -173,9 +173,7 @@ def test_the_live_loop_keeps_its_rate_past_a_slow_likelihood(domain_with, tmp_pa
         model.commands["tap"] = ChatCommand("tap", "/tap", "a tap", tap)
         return model
 
-    import dialog.session.setup as setup
-
-    setup.compile_model = with_tap
+    model_module.compile_model = with_tap
     try:
         log = tmp_path / "slow.jsonl"
         settings = SessionSettings(domain, inputs=[f"text:{turns}"], rate_hz=20)
@@ -183,7 +181,7 @@ def test_the_live_loop_keeps_its_rate_past_a_slow_likelihood(domain_with, tmp_pa
         assembled.session.run()
         assembled.writer.close()
     finally:
-        setup.compile_model = compile_model
+        model_module.compile_model = compile_model
     events = read_log(log)[0]
     errors = [e for e in events if e["event"] == "error" and e["source"] == "tap"]
     assert len(errors) == 1 and "budget" in errors[0]["message"] and "modality disabled" in errors[0]["message"]

@@ -3,8 +3,7 @@
 from __future__ import annotations
 
 from dialog.commands import options
-from dialog.domain import load_domain
-from dialog.model import DialogModel, compile_model, parse_list_option
+from dialog.spec import ModelSpec
 
 
 def add_model_arguments(parser, default_domain: str | None = None) -> None:
@@ -38,15 +37,10 @@ def add_policy_arguments(parser) -> None:
     )
 
 
-def load_model(args) -> DialogModel:
-    domain = load_domain(args.domain)
-    return compile_model(
-        domain, args.layout, parse_list_option(args.feedback), modalities=parse_list_option(args.modalities)
-    )
-
-
-def load_policy(args, model: DialogModel, sensors=None):
-    """The policy of ``--policy`` and ``--seed``, planning for ``sensors`` (None: all streamed)."""
-    from dialog.policy import resolve_policy
-
-    return resolve_policy(model, args.policy, seed=args.seed, sensors=sensors)
+def spec_from(args, policy: bool = True) -> ModelSpec:
+    """The model (``add_model_arguments``) and, with ``policy``, the policy and seed
+    (``add_policy_arguments``) the options name."""
+    feedback, modalities = options.parse_list_option(args.feedback), options.parse_list_option(args.modalities)
+    if not policy:
+        return ModelSpec(args.domain, args.layout, feedback, modalities)
+    return ModelSpec(args.domain, args.layout, feedback, modalities, args.policy, args.seed)

@@ -54,3 +54,12 @@ seed = Integer(0, SEED_LIMIT - 1)
 trials = Integer(1, MAX_TRIALS)
 workers = Integer(1, MAX_WORKERS)
 rate_hz = Number(*RATE_HZ)
+
+
+def parse_list_option(text: str | None) -> list[str] | None:
+    """``point,look`` -> ['point', 'look']; ``none`` -> []; None keeps the domain's choice."""
+    if text is None:
+        return None
+    if text.strip().lower() in {"none", ""}:
+        return []
+    return [k.strip() for k in text.split(",") if k.strip()]

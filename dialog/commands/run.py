@@ -11,9 +11,8 @@ out; piped or file input ends once its last turn has been answered.
 from __future__ import annotations
 
 from dialog.commands import options
-from dialog.commands.common import add_model_arguments, add_policy_arguments
+from dialog.commands.common import add_model_arguments, add_policy_arguments, spec_from
 from dialog.errors import UserError
-from dialog.model import parse_list_option
 from dialog.session.setup import DEFAULT, SessionSettings
 
 
@@ -78,13 +77,8 @@ def add_arguments(parser, default_domain: str | None = None, headless: bool = Tr
 
 
 def settings_from(args) -> SessionSettings:
-    return SessionSettings(
-        domain=args.domain,
-        layout=args.layout,
-        feedback=parse_list_option(args.feedback),
-        modalities=parse_list_option(args.modalities),
-        policy=args.policy,
-        seed=args.seed,
+    return SessionSettings.of(
+        spec_from(args),
         inputs=args.inputs or ["text"],
         rate_hz=args.rate,
         trials=args.trials,

@@ -12,7 +12,7 @@ from typing import Any
 
 from rich.console import Console
 
-from dialog.commands.common import add_model_arguments, add_policy_arguments, load_model, load_policy
+from dialog.commands.common import add_model_arguments, add_policy_arguments, spec_from
 from dialog.display import styled
 from dialog.errors import UserError
 from dialog.script import run_script
@@ -32,9 +32,10 @@ def add_arguments(parser) -> None:
 def run(args) -> int:
     if not args.turns:
         raise UserError('give one or more turns, e.g.: deixis script pvd "the glass" "no"')
-    model = load_model(args)
+    spec = spec_from(args)
+    model = spec.compile()
     sensors = Sensors.chat(model)  # a script is a chat: the robot plans for turns
-    policy = load_policy(args, model, sensors)
+    policy = spec.policy_for(model, sensors)
     console = Console(highlight=False)
     status = 0
     for result in run_script(model, args.turns, policy, sensors):

@@ -17,7 +17,6 @@ from dialog.commands import options
 from dialog.commands.common import add_model_arguments, add_policy_arguments
 from dialog.display import markup, safe, styled, text
 from dialog.domain import load_domain
-from dialog.model import parse_list_option
 from dialog.sim.cli import add_run_arguments, progress_bar, report_faults, workers_from
 from dialog.sim.report import participant_size, participants, plot_participants, summarise
 from dialog.sim.runner import RunSpec, run_trials, worker_for
@@ -37,7 +36,7 @@ def add_arguments(parser) -> None:
 
 
 def _tuple(text: str | None) -> tuple[str, ...] | None:
-    names = parse_list_option(text)
+    names = options.parse_list_option(text)
     return None if names is None else tuple(names)
 
 

@@ -14,7 +14,7 @@ import yaml
 
 from dialog.belief import Belief
 from dialog.commands import options
-from dialog.commands.common import add_model_arguments, load_model
+from dialog.commands.common import add_model_arguments, spec_from
 from dialog.context import StepContext
 from dialog.display import safe
 from dialog.errors import UserError
@@ -64,7 +64,7 @@ def solver_options(model: DialogModel, solver: str, pairs: list[str]) -> dict:
 
 
 def run(args) -> int:
-    model = load_model(args)
+    model = spec_from(args, policy=False).compile()
     sensors = declared_sensors(model, args.inputs or ["sim"])
     pomdp = compile_pomdp(model, sensors)
     options = solver_options(model, args.solver, args.option)

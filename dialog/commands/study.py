@@ -17,7 +17,6 @@ from rich.console import Console
 from dialog.bounds import MAX_TRIALS
 from dialog.commands import options
 from dialog.display import text
-from dialog.model import parse_list_option
 from dialog.sim.cli import add_run_arguments, progress_bar, report_faults, workers_from
 from dialog.sim.report import plot_participants
 from dialog.sim.study import (
@@ -61,7 +60,7 @@ def run(args) -> int:
 
         return run_command(args)
     study = get_study(args.study)
-    conditions = select(study, parse_list_option(args.conditions))
+    conditions = select(study, options.parse_list_option(args.conditions))
     total = sum(condition_trials(study, c, args.trials) for c in conditions)
     with progress_bar(total, f"study {study.name}") as advance:
         results = run_study(

@@ -10,45 +10,45 @@ sensors, the policy spec and the seed.
 
 from __future__ import annotations
 
+import dataclasses
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any, Literal
 
 from pydantic import ValidationError
 
-from dialog.domain import load_domain, parse_domain
+from dialog.domain import parse_domain
 from dialog.domain.errors import DomainError
-from dialog.domain.load import resolve_shipped
 from dialog.errors import UserError, first_validation_error
 from dialog.inputs import InputError, RunningSource, SourceContext, split_spec
-from dialog.model import DialogModel, compile_model
-from dialog.policy import resolve_policy
+from dialog.model import DialogModel
 from dialog.sensors import Sensors
 from dialog.session.events import FORMAT, VERSION, SessionHeader
 from dialog.session.log import LogWriter
 from dialog.session.loop import Session
 from dialog.sim.config import SimulationConfig
+from dialog.spec import ModelSpec
 
 DEFAULT: Literal["default"] = "default"
 
 
-@dataclass
-class SessionSettings:
-    domain: str
-    layout: str | None = None
-    feedback: list[str] | None = None
-    modalities: list[str] | None = None
-    policy: str | None = None
-    seed: int = 0
-    inputs: list[str] = field(default_factory=lambda: ["text"])
+@dataclass(frozen=True)
+class SessionSettings(ModelSpec):
+    """Which model and policy (``ModelSpec``), and how the session runs."""
+
+    inputs: Sequence[str] = ("text",)
     rate_hz: float | None = None
     trials: int | None = None
     # a trial with no pick after this long times out; None: never (an interactive session);
     # DEFAULT: the simulation section's timeout_s (30 s, the studies') with a ``sim`` input, else never
     timeout_s: float | None | Literal["default"] = DEFAULT
     options: dict[str, Any] = field(default_factory=dict)  # asr, vosk_model, ...
+
+    @classmethod
+    def of(cls, spec: ModelSpec, **session: Any) -> SessionSettings:
+        """Settings for a session of ``spec`` (the session's own fields as keywords)."""
+        return cls(**{f.name: getattr(spec, f.name) for f in dataclasses.fields(ModelSpec)}, **session)
 
 
 def trial_timeout(settings: SessionSettings, model: DialogModel) -> float | None:
@@ -60,31 +60,14 @@ def trial_timeout(settings: SessionSettings, model: DialogModel) -> float | None
     return None
 
 
-def domain_path(spec: str) -> Path:
-    path = Path(spec)
-    return path if path.exists() else (resolve_shipped(spec) or path)
-
-
-def build_model(settings: SessionSettings) -> tuple[DialogModel, str]:
-    domain = load_domain(settings.domain)
-    text = domain_path(settings.domain).read_text(encoding="utf-8")
-    return compile_model(domain, settings.layout, settings.feedback, modalities=settings.modalities), text
-
-
 def session_record(
-    settings: SessionSettings, model: DialogModel, domain_text: str, sensors: Sensors, inputs: list[str]
+    settings: SessionSettings, model: DialogModel, sensors: Sensors, inputs: list[str]
 ) -> dict[str, Any]:
+    """The ``session`` event: the spec's record (``ModelSpec.record``) and how the session runs."""
     return {
         "format": FORMAT,
         "version": VERSION,
-        "domain": model.domain.name,
-        "domain_file": str(domain_path(settings.domain)),
-        "domain_text": domain_text,
-        "layout": model.world.layout_name,
-        "feedback": list(model.feedback),
-        "modalities": list(model.modalities),
-        "policy": settings.policy or model.domain.policy.name,
-        "seed": settings.seed,
+        **settings.record(model),
         "rate_hz": settings.rate_hz or model.domain.rate_hz,
         "timeout_s": trial_timeout(settings, model),
         "inputs": inputs,
@@ -146,7 +129,7 @@ def assemble_session(
     default it becomes an ``error`` event). With ``keep_going`` an input that cannot start
     is left out with its reason; otherwise its ``UserError`` propagates.
     """
-    model, text = build_model(settings)
+    model = settings.compile()
     started = time.monotonic()
     holder: list[Session] = []
 
@@ -175,7 +158,7 @@ def assemble_session(
         else:
             opened.append(spec)
     sensors = Sensors.of(model, [source.delivers for source in sources])
-    policy = resolve_policy(model, settings.policy, seed=settings.seed, sensors=sensors)
+    policy = settings.policy_for(model, sensors)
     writer = LogWriter(log) if log else None
     session = Session(
         model,
@@ -186,9 +169,9 @@ def assemble_session(
         trials=settings.trials,
         timeout_s=trial_timeout(settings, model),
         clock=clock,
-        settings=session_record(settings, model, text, sensors, opened),
+        settings=session_record(settings, model, sensors, opened),
         sensors=sensors,
-        policy_for=lambda new: resolve_policy(model, settings.policy, seed=settings.seed, sensors=new),
+        policy_for=lambda new: settings.policy_for(model, new),
     )
     holder.append(session)
     return Assembled(session, writer, failed)
@@ -211,9 +194,9 @@ def model_from_record(record: dict[str, Any], where: str = "<log>") -> tuple[Dia
     except ValidationError as exc:
         raise UserError(f"{where}: the 'session' event is malformed: {first_validation_error(exc)}") from None
     try:
-        domain = parse_domain(header.domain_text, f"{where} (logged domain)")
-        model = compile_model(domain, header.layout, header.feedback, modalities=header.modalities)
-        policy = resolve_policy(model, header.policy, seed=header.seed, sensors=record_sensors(record, model))
+        spec = ModelSpec.from_record(parse_domain(header.domain_text, f"{where} (logged domain)"), header)
+        model = spec.compile()
+        policy = spec.policy_for(model, record_sensors(record, model))
     except DomainError as exc:
         more = f" (and {len(exc.problems) - 1} more)" if len(exc.problems) > 1 else ""
         raise UserError(f"{exc.problems[0]}{more}") from None

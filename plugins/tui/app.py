@@ -20,7 +20,6 @@ from textual.worker import Worker, WorkerState
 
 from dialog.actions import PICK, WAIT
 from dialog.display import safe
-from dialog.domain import load_domain
 from dialog.errors import UserError
 from dialog.model import DialogModel
 from dialog.session.setup import SessionSettings
@@ -307,7 +306,7 @@ class DeixisApp(App[int]):
 
 def run_tui(settings: SessionSettings, log: str | None = None) -> int:
     """Open the TUI on ``settings``; a first session that cannot be built raises its error."""
-    load_domain(settings.domain)  # a missing or broken domain file is reported before the screen opens
+    settings.compile()  # a missing or broken domain, layout or option is reported before the screen opens
     app = DeixisApp(settings, log=log)
     app.run()
     if app.start_error is not None:
