@@ -1,9 +1,9 @@
 """Carrying out an action: the one place the known part of the state (q) follows the robot.
 
-A question sets ``q := (kind, item)`` (MODEL.md §2, docs/model.md) and, with ``perform``,
-is carried out by its feedback plugin (the speak kind says it aloud); a pick and a wait
-change nothing the filter knows. Script runs, the live loop, replay, the simulator and
-``simulate_return`` all call ``carry_out``; what ends a trial is theirs to decide.
+A question sets ``q := (kind, item)`` (docs/model.md §2) and, with ``perform``, is carried
+out by its feedback plugin (the speak kind says it aloud); a pick and a wait change nothing
+the filter knows. Every loop reaches it through ``dialog.turns.decide_and_act``, whose rules
+of a turn decide what ends a trial.
 """
 
 from __future__ import annotations
