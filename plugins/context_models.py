@@ -63,11 +63,10 @@ def outside_reason(value: str) -> str | None:
 def domain_folder(domain: Any) -> Path:
     """The folder a domain's relative paths start from.
 
-    The domain file's own folder when the loader records it (``domain.folder``); a domain
-    loaded without one (built in code, or by a loader that does not record it yet) uses the
-    shipped domains' folder, where the shipped ``kitchen`` keeps its counts.
+    The domain file's own folder (``Domain.folder``); a domain read from no file (built in code,
+    or from a log) uses the shipped domains' folder, where the shipped ``kitchen`` keeps its counts.
     """
-    folder = getattr(domain, "folder", None)
+    folder = domain.folder
     if folder is not None:
         return Path(folder)
     from domains import DIRECTORY

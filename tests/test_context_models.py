@@ -11,7 +11,7 @@ import pytest
 
 import plugins.context_models as context_models
 from dialog.commands import main
-from dialog.domain import load_domain
+from dialog.domain import DomainError, load_domain
 from dialog.model import ModelError, compile_model
 from dialog.ngram import CountsError, NgramCounts, NgramModel
 from dialog.transition import trial_prior
@@ -179,3 +179,17 @@ def test_the_context_models_are_registered():
 
     registry = build_registry(entry_points=False)
     assert {"unigram", "bigram", "trigram", "static", "sticky"} <= set(registry.names("transition"))
+
+
+def test_a_domain_s_counts_are_found_beside_its_own_file(tmp_path):
+    """A relative counts path starts at the domain file's folder, wherever that is."""
+    import shutil
+
+    from dialog.domain import load_domain
+    from domains import DIRECTORY
+
+    shutil.copy(DIRECTORY / "kitchen.yaml", tmp_path / "kitchen.yaml")
+    with pytest.raises(DomainError, match=rf"transition.counts: no counts file {tmp_path}/kitchen.counts.json"):
+        load_domain(tmp_path / "kitchen.yaml")
+    shutil.copy(DIRECTORY / "kitchen.counts.json", tmp_path / "kitchen.counts.json")
+    assert load_domain(tmp_path / "kitchen.yaml").folder == str(tmp_path.resolve())

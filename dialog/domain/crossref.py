@@ -76,15 +76,11 @@ def _enabled(plugin: Any, options: dict) -> bool:
 
 
 def _plugin_checks(plugin: Any, options: dict, loc: tuple, part: Partial, file: str, lines: Lines) -> list[Problem]:
-    config_model = getattr(plugin, "Config", None)
-    if config_model is None:
-        return []
-    config, found = _validated(config_model, options, loc, file, lines)
-    check = getattr(plugin, "check_domain", None)
-    if config is None or check is None or not part.domain.items:  # a check on no items could only mislead
+    config, found = _validated(plugin.Config, options, loc, file, lines)
+    if config is None or not part.domain.items:  # a check on no items could only mislead
         return found
     try:
-        for sub, message in check(part.domain, config):
+        for sub, message in plugin.check_domain(part.domain, config):
             found.append(Problem(file, lines.line(loc + tuple(sub)), dotted(loc + tuple(sub)), message))
     except Exception as exc:  # a plugin's own check must not crash validation
         found.append(Problem(file, lines.line(loc), dotted(loc), f"the plugin's check raised {exc!r}"))

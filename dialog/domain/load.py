@@ -89,12 +89,14 @@ def check_text(text: str, file: str = "<string>", registry: Any = None) -> tuple
     ]
     domain: Domain | None
     try:
-        domain = Domain.model_validate(data)
+        domain = Domain.model_validate(data).located(file)
         part: Partial | None = Partial.whole(domain)
     except ValidationError as exc:
         domain = None
         problems += problems_from_validation(exc, file, lines, model=Domain)
         part = salvage(data, exc)
+        if part is not None:
+            part.domain.located(file)
     if part is not None:
         problems += check_references(part, file, lines, registry)
     problems.sort(key=lambda problem: problem.line or 0)

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any
 
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, field_validator
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, PrivateAttr, field_validator
 
 from dialog.domain.limits import MAX_COORDINATE_M, MAX_DURATION_S, MAX_REWARD, RATE_HZ
 
@@ -141,6 +141,22 @@ def _default_modalities() -> dict[str, dict[str, Any]]:
 
 class Domain(Strict):
     name: str = Field(min_length=1, description="Short name of the domain.")
+    _folder: str | None = PrivateAttr(None)  # the file's folder, set by the loader
+
+    @property
+    def folder(self) -> str | None:
+        """The folder of the file the domain was read from: where its relative paths start (a
+        context model's counts). None for a domain built in code or read from a log."""
+        return self._folder
+
+    def located(self, file: str) -> Domain:
+        """This domain, read from ``file`` (a real path: its folder is recorded)."""
+        from pathlib import Path
+
+        path = Path(file)
+        self._folder = str(path.resolve().parent) if path.is_file() else None
+        return self
+
     description: str = ""
     items: list[Item] = Field(min_length=1)
     layouts: dict[str, Layout] = Field(
