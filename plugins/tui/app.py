@@ -191,6 +191,7 @@ class DeixisApp(App[int]):
             self.map.clear()
             self.decision.new_trial(message.trial)
             self.beliefs.show_prior(prior)
+            self.map.show_prior(prior)
             return
         outcome = {"picked": "done", "timeout": "timed out"}.get(message.status, message.status)
         took = "" if self.steady or message.duration_s is None else f" in {message.duration_s:.1f} s"

@@ -16,6 +16,7 @@ import numpy as np
 from rich.text import Text
 from textual.widget import Widget
 
+from dialog.display import markup
 from dialog.world import World
 from plugins.tui.canvas import Canvas
 from plugins.tui.marks import item_mark
@@ -65,6 +66,13 @@ class TableMap(Widget):
 
     def on_mount(self) -> None:
         self.border_title = "map"
+
+    def show_prior(self, prior: str) -> None:
+        """The trial began from ``prior``: said in the title, beside the legend."""
+        if self.world is None:
+            return
+        legend = "table from above · P you · R robot"
+        self.border_title = legend if prior == "uniform" else f"{legend} · from {markup(prior)}"
 
     def clear(self) -> None:
         """A new trial: forget the rays and the question."""
