@@ -10,10 +10,19 @@ Given the session's ``Sensors``, a modality that does not stream is not asked on
 without its observations: its absence is not evidence (docs/model.md §5c). Observations
 that moved no item's likelihood relative to another (an unknown word, a "no" with no
 question pending) are returned as ``uninformative``, so front ends can say so.
+
+An observation is read in the context of the moment it was made (docs/model.md §5d): one
+that carries ``made_at`` (``dialog.observation.MADE_AT``: a word's onset, earlier than the
+step that takes it in by the recogniser's delay) is given the question that was pending
+then; any other was made when it is taken in. A step's observations are grouped by that
+question and each modality is asked once per group. When every observation was made under
+the question pending now (always, with no second question), that is one call with the
+step's context, exactly as before.
 """
 
 from __future__ import annotations
 
+import bisect
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -24,7 +33,7 @@ from dialog.context import Question, StepContext
 from dialog.guard import PluginFault
 from dialog.modality import CompiledModality
 from dialog.model import DialogModel
-from dialog.observation import Observation
+from dialog.observation import Observation, made_at
 from dialog.sensors import Sensors
 
 
@@ -68,6 +77,10 @@ class BeliefFilter:
     question: Question | None = None
     question_time: float = float("-inf")
     sensors: Sensors | None = None  # None: every modality streams (asked on every step)
+    # this trial's questions, oldest first: (time asked, question); an observation made before the
+    # last one is read with the question pending when it was made (docs/model.md §5d)
+    asked_times: list[float] = field(default_factory=list, repr=False, compare=False)
+    asked_questions: list[Question] = field(default_factory=list, repr=False, compare=False)
     # compiled once from the model: per modality (name, modality, the kinds it reads, whether it
     # has its own log_likelihood), and every kind some modality reads
     _modalities: list[tuple[str, CompiledModality, frozenset[str], bool]] = field(init=False, repr=False, compare=False)
@@ -101,14 +114,51 @@ class BeliefFilter:
         self.belief = prior if prior is not None else Belief.uniform(self.model.item_ids)
         self.question = None
         self.question_time = float("-inf")
+        self.asked_times.clear()
+        self.asked_questions.clear()
 
     def asked(self, question: Question | None, now: float) -> None:
         """The robot asked ``question`` at ``now``: q := question (docs/model.md §2)."""
         self.question = question
         self.question_time = now
+        if question is not None:
+            self.asked_times.append(now)
+            self.asked_questions.append(question)
 
     def context(self, now: float) -> StepContext:
         return StepContext(self.question, now - self.question_time if self.question else float("inf"))
+
+    def context_for(self, observation: Observation, now: float) -> StepContext:
+        """The context ``observation`` is read in, taken in at ``now``: the question pending when it
+        was made, and that question's age at ``now`` (docs/model.md §5d)."""
+        return self._contexts(self._asked_before(observation), now)
+
+    def _asked_before(self, observation: Observation) -> int:
+        """How many of this trial's questions had been asked when ``observation`` was made."""
+        made = made_at(observation)
+        if made is None or made >= self.question_time:
+            return len(self.asked_times)
+        return bisect.bisect_right(self.asked_times, made)
+
+    def _contexts(self, asked: int, now: float) -> StepContext:
+        if asked == len(self.asked_times):
+            return self.context(now)
+        if asked == 0:
+            return StepContext()
+        return StepContext(self.asked_questions[asked - 1], now - self.asked_times[asked - 1])
+
+    def _grouped(self, observations: Sequence[Observation], now: float) -> list[tuple[StepContext, list]] | None:
+        """The step's observations by the context they were made in, or None when that is the step's
+        own context for all of them (the common case, and the only one without a second question)."""
+        if not self.asked_times:
+            return None
+        counts = [self._asked_before(o) for o in observations]
+        if all(c == len(self.asked_times) for c in counts):
+            return None
+        groups: dict[int, list[Observation]] = {}
+        for count, observation in zip(counts, observations, strict=True):
+            groups.setdefault(count, []).append(observation)
+        return [(self._contexts(count, now), group) for count, group in sorted(groups.items())]
 
     def step(self, observations: Sequence[Observation], now: float = 0.0) -> StepResult:
         """Time update, then the measurement update with every modality's log-likelihood.
@@ -121,6 +171,7 @@ class BeliefFilter:
         faults = self.model.faults
         belief = self._predicted(self.belief)
         ctx = self.context(now)
+        groups = self._grouped(observations, now)
         n = self.model.world.n
         parts: list[tuple[str, np.ndarray]] = []
         total = None
@@ -132,7 +183,10 @@ class BeliefFilter:
             if not mine and name in self._silent_ok:
                 continue
             try:
-                values = faults.call(name, self._log_likelihood, modality, uses_log, mine, ctx, n)
+                if groups is None or not mine:
+                    values = faults.call(name, self._log_likelihood, modality, uses_log, mine, ctx, n)
+                else:
+                    values = self._grouped_log_likelihood(name, modality, uses_log, kinds, groups, n)
             except PluginFault as fault:  # a plugin's bug: report it and go on without it
                 faults.disable(name, str(fault))
                 continue
@@ -186,6 +240,21 @@ class BeliefFilter:
         if not good:
             return belief
         return self._updated(belief, np.sum(good, axis=0), [], errors)
+
+    def _grouped_log_likelihood(self, name, modality, uses_log, kinds, groups, n: int) -> np.ndarray | str:
+        """The sum of a modality's log-likelihoods over the groups that hold its observations, each
+        in its own context (observations of different moments are independent given the state)."""
+        total: np.ndarray | None = None
+        for ctx, group in groups:
+            mine = [o for o in group if o.kind in kinds]
+            if not mine:
+                continue
+            values = self.model.faults.call(name, self._log_likelihood, modality, uses_log, mine, ctx, n)
+            if isinstance(values, str):
+                return values
+            total = values if total is None else total + values
+        assert total is not None  # called only for a modality with observations in some group
+        return total
 
     def _log_likelihood(self, modality, uses_log: bool, observations, ctx, n: int) -> np.ndarray | str:
         """A modality's log-likelihood vector, or why it is unusable (its shape; NaN is found later).

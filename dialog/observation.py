@@ -1,15 +1,22 @@
 """Observations: small immutable events that input sources produce.
 
 An observation has a ``kind`` (``speech``, ``gesture``, ``gaze``, or whatever a
-third-party modality reads), a JSON-ready ``data`` mapping, the time it was made
-and the source that made it. Built-in payloads:
+third-party modality reads), a JSON-ready ``data`` mapping, its ``time`` (when its
+source produced it, on the session's clock) and the source that made it. Built-in payloads:
 
 - ``speech``: ``{"words": ["the", "red", "one"], "confidence": [..] (optional)}``
 - ``gesture`` and ``gaze``: ``{"origin": [x, y, z], "direction": [x, y, z]}``
+
+Any observation may carry ``made_at`` in its data: when the person made it, on the same
+clock, if that is earlier than when it reached the robot (a recognised word: its onset, a
+recogniser's delay and the word's own length before the word is heard). The filter reads
+it in the context of that moment (docs/model.md §5d); without it, an observation was made
+when the filter takes it in.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
@@ -36,6 +43,18 @@ class Observation:
         return cls(obj["kind"], obj.get("data", {}), float(obj.get("time", 0.0)), obj.get("source", ""))
 
 
+MADE_AT = "made_at"
+
+
+def made_at(observation: Observation) -> float | None:
+    """When the person made ``observation`` (its ``made_at``), or None if it does not say (or not as
+    a finite number of seconds: such a value is ignored, and the observation is made when taken in)."""
+    value = observation.data.get(MADE_AT)
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        return None
+    return float(value)
+
+
 def _plain(value: Any) -> Any:
     if isinstance(value, Mapping):
         return {k: _plain(v) for k, v in value.items()}
@@ -46,8 +65,12 @@ def _plain(value: Any) -> Any:
     return value
 
 
-def speech(words: Sequence[str], time: float = 0.0, source: str = "") -> Observation:
-    return Observation("speech", {"words": [w.lower() for w in words]}, time, source)
+def speech(words: Sequence[str], time: float = 0.0, source: str = "", made: float | None = None) -> Observation:
+    """Words heard at ``time``; ``made``: when the person began to say them, if earlier."""
+    data: dict[str, Any] = {"words": [w.lower() for w in words]}
+    if made is not None:
+        data[MADE_AT] = made
+    return Observation("speech", data, time, source)
 
 
 def ray(

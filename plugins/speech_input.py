@@ -3,8 +3,11 @@
 Audio goes to the recogniser chunk by chunk, in real time for a WAV file (it plays
 as if spoken now), and every word the engine gives is one speech observation at once,
 so the belief moves word by word as the thesis's did. Word confidences are kept in the
-observation (``confidence``) and the word's time in the audio (``audio_s``). The end
-of a WAV file is the end of this source's input.
+observation (``confidence``), the word's end in the audio (``audio_s``) and, when the
+engine gives the word's start, when it was said on the session's clock (``made_at``: the
+audio's start plus the word's start in it), so that an answer is read as an answer to the
+question pending when the person began it (docs/model.md §5d). The end of a WAV file is
+the end of this source's input.
 """
 
 from __future__ import annotations
@@ -18,7 +21,7 @@ from dialog.asr import DEFAULT_ENGINE, SAMPLE_RATE, RecognizedWord, Recognizer, 
 from dialog.audio import CHUNK_S, SAMPLE_WIDTH, check_wav, open_microphone, wav_chunks
 from dialog.grammar import domain_words
 from dialog.inputs import STREAMED, Emit, InputError, InputSource, RunningSource, SourceContext
-from dialog.observation import Observation
+from dialog.observation import MADE_AT, Observation
 
 
 def open_recognizer(context: SourceContext) -> Recognizer:
@@ -29,12 +32,15 @@ def open_recognizer(context: SourceContext) -> Recognizer:
     return engine.open(vocabulary, responses, options=engine_options)
 
 
-def word_observation(word: RecognizedWord, now: float, source: str) -> Observation:
-    data = {"words": [word.word.lower()]}
+def word_observation(word: RecognizedWord, now: float, source: str, audio_start: float | None = None) -> Observation:
+    """The word heard at ``now``; ``audio_start``: the session's time at the audio's start, if known."""
+    data: dict = {"words": [word.word.lower()]}
     if word.confidence is not None:
         data["confidence"] = [word.confidence]
     if word.end_s is not None:
         data["audio_s"] = word.end_s
+    if audio_start is not None and word.start_s is not None:
+        data[MADE_AT] = min(now, audio_start + word.start_s)
     return Observation("speech", data, now, source)
 
 
@@ -57,9 +63,9 @@ class SpeechSource(RunningSource):
                 if stop.wait(max(0.0, start + played - clock())):
                     return
             for word in self.recognizer.accept(chunk):
-                emit(word_observation(word, clock(), self.name))
+                emit(word_observation(word, clock(), self.name, start))
         for word in self.recognizer.finish():
-            emit(word_observation(word, clock(), self.name))
+            emit(word_observation(word, clock(), self.name, start))
 
 
 class Wav(InputSource):

@@ -142,7 +142,7 @@ class SimulatedPerson:
             if word.heard is not None:
                 heapq.heappush(
                     self._heard,
-                    (word.end + delay, self._order, speech([word.heard], word.end + delay, "sim")),
+                    (word.end + delay, self._order, speech([word.heard], word.end + delay, "sim", word.start)),
                 )
                 self._order += 1
         self.transcript.extend(spoken)
