@@ -9,6 +9,14 @@ robot asks (gaze is drawn to the referenced item, 7.3.2). A ray with no usable d
 or origin (zero length, NaN: a tracker's bad frame) is no ray, not a reason to disable
 the modality.
 
+**Correlated frames** (``evidence``, not in the thesis): a tracker reports 14-30 rays a second,
+and the thesis's filter multiplies them as independent (``frames``, the default). Real frames are
+not: a fixation or a held gesture keeps its error for a while (docs/simulation.md). With
+``effective`` the evidence of an interval is worth at most one independent ray per
+``correlation_s``: each frame's log-likelihood is scaled by ``min(1, 1 / (frame_hz ·
+correlation_s))``, the effective sample size of a frame, and the planners' one ray per step by
+``min(1, 1 / (rate_hz · correlation_s))``, so that they expect what the filter will take in.
+
 Sampling (the planners, the simulated person): with probability p_g a ray from the
 configured origin whose angle to the true direction is ``|N(0, σ²)|``, turned about
 it by a uniform angle. The planners draw from a bank of such rays made once per item.
@@ -47,6 +55,10 @@ LOG_SQRT_2PI = 0.5 * np.log(2 * np.pi)
 # past about 1e307 the angles sampled with it overflow.
 FINEST_ANGLE = 1e-6
 WIDEST_SIGMA = 1e6
+# bounds of ``effective`` evidence: a frame's weight 1 / (frame_hz · correlation_s) stays above 1e-9,
+# never 0 (0 · log 0 would be NaN)
+MAX_CORRELATION_S = 86_400.0
+MAX_FRAME_HZ = 10_000.0
 
 
 class RayConfig(BaseModel):
@@ -66,6 +78,24 @@ class RayConfig(BaseModel):
     )
     ignore_after_question_s: float = Field(
         0.0, ge=0.0, description="Seconds after a question during which rays are ignored."
+    )
+    evidence: Literal["frames", "effective"] = Field(
+        "frames",
+        description="frames: every ray is independent evidence (the thesis); effective: rays within "
+        "correlation_s of each other count as one (frames down-weighted by their effective sample size).",
+    )
+    correlation_s: float = Field(
+        2.0,
+        gt=0.0,
+        le=MAX_CORRELATION_S,
+        description="effective: how long a ray's error lasts, seconds, at most a day (a held gesture: "
+        "the simulated person's hold, docs/simulation.md).",
+    )
+    frame_hz: float = Field(
+        30.0,
+        gt=0.0,
+        le=MAX_FRAME_HZ,
+        description="effective: the tracker's rays per second, at most 10,000 (Kinect: 30).",
     )
 
     @field_validator("sigma", "threshold")
@@ -92,6 +122,28 @@ class GazeConfig(RayConfig):
     ignore_after_question_s: float = Field(
         1.0, ge=0.0, description="Gaze is ignored this long after a question (7.3.2)."
     )
+    correlation_s: float = Field(
+        0.275,
+        gt=0.0,
+        le=MAX_CORRELATION_S,
+        description="effective: how long a gaze ray's error lasts, seconds: one fixation (Rayner 1998, "
+        "table 1: 275 ms in visual search).",
+    )
+    frame_hz: float = Field(
+        30.0,
+        gt=0.0,
+        le=MAX_FRAME_HZ,
+        description="effective: the eye tracker's rays per second (HoloLens 2: about 30).",
+    )
+
+
+def evidence_weights(config: RayConfig, rate_hz: float) -> tuple[float, float]:
+    """The weights of one frame's log-likelihood and of the planners' one ray per step: 1 for
+    ``frames``; for ``effective``, at most one independent ray per ``correlation_s``."""
+    if config.evidence == "frames":
+        return 1.0, 1.0
+    per_frame = min(1.0, 1.0 / config.frame_hz / config.correlation_s)
+    return per_frame, min(1.0, 1.0 / rate_hz / config.correlation_s)
 
 
 def ray_origin(world: World, origin: str) -> np.ndarray:
@@ -155,6 +207,8 @@ class CompiledRay(CompiledModality):
         self._far_cos = float(np.cos(config.threshold)) if config.threshold < np.pi else -np.inf
         self._none = frozen(np.full(world.n, np.log1p(-config.p_g) if config.p_g < 1 else -np.inf))
         self._ignore = frozen(np.zeros(world.n))
+        # the weight of a frame's log-likelihood, and of the planners' one ray per step (1: independent)
+        self.frame_weight, self.step_weight = evidence_weights(config, world.domain.rate_hz)
 
     def _ignored(self, ctx: StepContext) -> bool:
         return ctx.since_question < self.config.ignore_after_question_s
@@ -170,12 +224,13 @@ class CompiledRay(CompiledModality):
         if not observations:
             return self._none
         if len(observations) > 2:  # a held gesture: many rays a step, one matrix product
-            return self._log_many(observations)
-        total = None
-        for observation in observations:  # several rays (two arms) multiply, eq. 3.2
-            log = self._log_ray(observation.data["origin"], observation.data["direction"])
-            total = log if total is None else total + log
-        return total
+            total = self._log_many(observations)
+        else:
+            total = None
+            for observation in observations:  # several rays (two arms) multiply, eq. 3.2
+                log = self._log_ray(observation.data["origin"], observation.data["direction"])
+                total = log if total is None else total + log
+        return total if self.frame_weight == 1.0 else total * self.frame_weight
 
     def _log_many(self, observations: Sequence[Observation]) -> np.ndarray:
         """The sum of ``_log_ray`` over the rays, those from the person's joints in one product."""
@@ -255,9 +310,10 @@ class CompiledRay(CompiledModality):
         c = self.config
         directions = perturb(self.unit_to_items[items], c.sigma, rng)  # unit vectors
         angles = np.arccos(np.clip(directions @ self.unit_to_items.T, -1.0, 1.0))  # all rays share the origin
-        rows = np.exp(self._log_rays(angles))
+        log = self._log_rays(angles)
+        rows = np.exp(log if self.step_weight == 1.0 else log * self.step_weight)
         pointed = rng.random(len(items)) < c.p_g
-        return np.where(pointed[:, None], rows, 1.0 - c.p_g)
+        return np.where(pointed[:, None], rows, (1.0 - c.p_g) ** self.step_weight)
 
 
 def _leading_numbers(args: Sequence[str]) -> list[float]:
