@@ -88,9 +88,11 @@ response_words:
   positive: [yes, yeah, sure, yup]
   negative: [no, nope, other, not]
 
-# Rewards from the table of 4.3.1; durations are our assumptions (docs/domains.md).
+# Rewards from the table of 4.3.1. The point's duration (docs/domains.md): Baxter's arm moves
+# above the item (4.3.1), 3.6 s (assumption: a quarter of 3.4.3's 14.6 s hand-over), then asks
+# "this one?" (two words at 2.5 words/s, 0.8 s).
 feedback:
-  point: {enabled: true, reward: -6.0, duration_s: 2.5}
+  point: {enabled: true, reward: -6.0, duration_s: 4.4}
 actions:
   wait: {reward: -1.0, duration_s: 0.5}
   pick: {reward_correct: 10.0, reward_wrong: -12.5, duration_s: 0.0}
@@ -99,7 +101,8 @@ transition: {name: static}  # i_d is fixed within a trial
 policy: {name: sparse-sampling, depth: 2, width: 10}  # d = 2, n = 10 (4.3.3)
 
 # The simulated person of `deixis simulate` and `deixis study fetch` (docs/simulation.md lists
-# every parameter, its default and its source). Only what FETCH's study fixes differs here.
+# every parameter, its default and its source; the realistic person, the default, keeps the
+# defaults of simulation.realistic). Only what FETCH's study fixes differs here.
 simulation:
   speech: {word_error_rate: 0.15}  # CMU Pocketsphinx (4.3.2); the thesis gives no rate (assumption)
   gesture: {origin: head}  # the Kinect's head-to-wrist ray (4.3.2)

@@ -68,14 +68,17 @@ modalities:
   gaze: {sigma: 0.02, p_g: 0.8, origin: head, ignore_after_question_s: 1.0}  # eq. 7.10, p_e = 0.8
 
 # 7.3.1 orders the costs point > look > highlight > wait; the values of look,
-# highlight and speak, and every duration, are ours (MODEL.md, docs/domains.md).
-# The study's conditions: control `--feedback none`, physical `--feedback point,look`,
-# mixed reality `--feedback highlight` (the default here).
+# highlight and speak are ours (MODEL.md). Durations (docs/domains.md): every question ends
+# with "this one?" in the headphones (7.4.1), 0.8 s at 2.5 words/s; a point first moves the
+# arm, 3.6 s (assumption, as FETCH's), a look turns the head, 1.0 s (assumption: "only the
+# face and screen move", 7.3); a highlight's sphere appears at once ("no robot motion", 7.3);
+# speak says "the duck?", two words. The study's conditions: control `--feedback none`,
+# physical `--feedback point,look`, mixed reality `--feedback highlight` (the default here).
 feedback:
-  point: {enabled: false, reward: -6.0, duration_s: 2.5}
-  look: {enabled: false, reward: -3.0, duration_s: 1.5, w0: 6.0, w1: 6.0}  # eq. 7.5, 7.6
-  highlight: {enabled: true, reward: -2.0, duration_s: 1.0}
-  speak: {enabled: false, reward: -3.0, duration_s: 1.5}
+  point: {enabled: false, reward: -6.0, duration_s: 4.4}
+  look: {enabled: false, reward: -3.0, duration_s: 1.8, w0: 6.0, w1: 6.0}  # eq. 7.5, 7.6
+  highlight: {enabled: true, reward: -2.0, duration_s: 0.8}
+  speak: {enabled: false, reward: -3.0, duration_s: 0.8}
 # 7.3.1 calls the pick rewards only "large"; these are FETCH's (4.3.1).
 actions:
   wait: {reward: -1.0, duration_s: 0.5}
@@ -87,7 +90,8 @@ transition: {name: static}  # i_d is fixed within a trial (7.3.1)
 policy: {name: sparse-sampling, depth: 2, width: 10}
 
 # The simulated person of `deixis simulate` and `deixis study pvd` (docs/simulation.md lists
-# every parameter, its default and its source). Only what PVD's study fixes differs here.
+# every parameter, its default and its source; the realistic person, the default, keeps the
+# defaults of simulation.realistic). Only what PVD's study fixes differs here.
 simulation:
   speech: {word_error_rate: 0.05}  # Google Cloud Speech (7.3.3); the thesis gives no rate (assumption)
   gesture: {origin: hand}  # rays from the hand (7.3.2)

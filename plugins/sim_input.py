@@ -1,7 +1,8 @@
 """The ``sim`` input source: a simulated person in a live session, in real time.
 
-``--input sim`` (or ``sim:SEED``) runs the same ``SimulatedPerson`` as ``deixis simulate``
-against the session's clock: each trial the person wants the next item of a shuffled
+``--input sim`` (or ``sim:SEED``, ``sim:PERSON`` or ``sim:PERSON:SEED``, PERSON ``simple``, the
+default here, or ``realistic``: ``dialog.sim.people``) runs the same person as ``deixis simulate``
+against the session's clock, one simulated participant for the session: each trial the person wants the next item of a shuffled
 cycle (every item once per cycle, as the studies gave every item equally often), asks
 for it, points and looks as the domain's ``simulation`` section says, and answers the
 robot's questions by its own reading of them (docs/simulation.md). It streams every kind it
@@ -18,10 +19,11 @@ import numpy as np
 
 from dialog import hookimpl
 from dialog.actions import Action
+from dialog.errors import UserError
 from dialog.inputs import ANY_KIND, Delivery, InputError, InputSource, RunningSource, SourceContext
 from dialog.observation import Observation
 from dialog.sim.config import SimulationConfig
-from dialog.sim.person import SimulatedPerson
+from dialog.sim.people import PEOPLE, make_person
 
 STREAMS_ALL = MappingProxyType({ANY_KIND: Delivery(streamed=True)})
 
@@ -31,11 +33,11 @@ class RunningPerson(RunningSource):
     polled = True
     delivers = STREAMS_ALL
 
-    def __init__(self, context: SourceContext, seed: int):
+    def __init__(self, context: SourceContext, seed: int, person: str = "simple"):
         self.context = context
         config = SimulationConfig.model_validate(context.model.domain.simulation)
         self.rng = np.random.default_rng(seed)
-        self.person = SimulatedPerson(context.model, config, self.rng)
+        self.person = make_person(person, context.model, config, self.rng)
         self.order: list[int] = []
 
     def next_item(self) -> int:
@@ -59,11 +61,21 @@ class SimInput(InputSource):
     delivers = STREAMS_ALL
 
     def open(self, argument: str | None, context: SourceContext) -> RunningSource:
+        parts = argument.split(":") if argument else []
+        person = parts.pop(0) if parts and parts[0] in PEOPLE else "simple"
         try:
-            seed = int(argument) if argument else int(context.options.get("seed", 0))
+            if len(parts) > 1:
+                raise ValueError
+            seed = int(parts[0]) if parts else int(context.options.get("seed", 0))
         except ValueError:
-            raise InputError(f"sim:{argument}: the argument is a random seed, a whole number") from None
-        return RunningPerson(context, seed)
+            raise InputError(
+                f"sim:{argument}: the argument is a random seed (a whole number), a person "
+                f"({', '.join(PEOPLE)}), or PERSON:SEED"
+            ) from None
+        try:
+            return RunningPerson(context, seed, person)
+        except UserError as exc:
+            raise InputError(f"sim:{argument}: {exc}") from None
 
 
 @hookimpl

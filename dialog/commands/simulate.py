@@ -2,8 +2,8 @@
 
 Trials cycle through the desired items evenly, as the user studies did; each trial's
 randomness comes from the seed and its index alone, so the same seed gives the same
-numbers whatever ``--workers``. The person's parameters are the domain's ``simulation``
-section (docs/simulation.md).
+numbers whatever ``--workers``. The person (``--person``, realistic by default) and its
+parameters are the domain's ``simulation`` section (docs/simulation.md).
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ from dialog.sim.cli import add_run_arguments, progress_bar, report_faults, worke
 from dialog.sim.report import participant_size, participants, plot_participants, summarise
 from dialog.sim.runner import MAX_TRIALS, RunSpec, run_trials, worker_for
 from dialog.sim.tables import SUMMARY_HEADER, rich_table, summary_cells
+from dialog.sim.traces import plot_one_trial, traces_path
 
 NAME = "simulate"
 HELP = "run trials against a simulated person; print accuracy, time and questions"
@@ -42,7 +43,9 @@ def _tuple(text: str | None) -> tuple[str, ...] | None:
 
 def run(args) -> int:
     domain = load_domain(args.domain)
-    spec = RunSpec(domain, args.layout, _tuple(args.feedback), _tuple(args.modalities), args.policy, args.seed)
+    spec = RunSpec(
+        domain, args.layout, _tuple(args.feedback), _tuple(args.modalities), args.policy, args.seed, args.person
+    )
     model = worker_for(spec).model
     with progress_bar(args.trials, markup(f"simulate {domain.name}")) as advance:
         trials = run_trials(spec, args.trials, workers_from(args), args.executor, args.address, advance)
@@ -52,21 +55,24 @@ def run(args) -> int:
         label = f"{policy}, {model.world.layout_name}" if model.world.layout_name else policy
         groups = {label: participants(trials, participant_size(model.world.n))}
         plot_participants(groups, args.plot, safe(f"{domain.name}: accuracy and time per simulated participant"))
+        plot_one_trial(spec, trials, args.plot, safe(f"{domain.name}, {label}"))
     status = report_faults(trials.faults)
     if args.json:
         described = model.describe()
         faults = {"plugin_faults": dict(trials.faults)} if trials.faults else {}
-        print(json.dumps({**summary.to_json(), **described, "policy": policy, "seed": args.seed, **faults}))
+        settings = {"policy": policy, "seed": args.seed, "person": args.person}
+        print(json.dumps({**summary.to_json(), **described, **settings, **faults}))
         return status
     console = Console(highlight=False)
     kinds = ", ".join(model.feedback_kinds) or "none"
     console.print(
         styled(
             (domain.name, "bold"),
-            f" · layout {model.world.layout_name or '—'} · policy {policy} · feedback {kinds} · seed {args.seed}",
+            f" · layout {model.world.layout_name or '—'} · policy {policy} · feedback {kinds} · seed {args.seed}"
+            f" · the {args.person} person",
         )
     )
     console.print(rich_table(SUMMARY_HEADER, [summary_cells(summary)]))
     if args.plot:
-        console.print(text(f"wrote {args.plot}"))
+        console.print(text(f"wrote {args.plot} and {traces_path(args.plot)}"))
     return status

@@ -5,7 +5,8 @@ unambiguous layouts. ``pvd`` (chapter 7.4): control (no questions), physical (po
 and look) and mixed reality (highlight). ``--trials`` sets the trials per condition
 (default: the study's own, 144 per FETCH condition, 18 per PVD participant); trials
 are grouped into simulated participants of 18, as the studies did. The differences the
-thesis reports are checked against ours, each with its 95 % interval.
+thesis reports are checked against ours, each with its 95 % interval, and so are its
+orderings. ``--person`` chooses the simulated person (realistic by default).
 """
 
 from __future__ import annotations
@@ -21,21 +22,27 @@ from dialog.sim.cli import add_run_arguments, progress_bar, report_faults, worke
 from dialog.sim.report import plot_participants
 from dialog.sim.runner import MAX_TRIALS
 from dialog.sim.study import (
+    ORDERING_RULE,
+    VERDICT_RULE,
     check_claims,
     condition_trials,
     get_study,
     participant_groups,
+    run_description,
     run_study,
     select,
 )
 from dialog.sim.tables import (
     CLAIM_HEADER,
+    ORDERING_HEADER,
     STUDY_HEADER,
     claim_rows,
+    ordering_rows,
     rich_table,
     study_markdown,
     study_rows,
 )
+from dialog.sim.traces import plot_one_trial, traces_path
 
 NAME = "study"
 HELP = "run a thesis study's conditions (fetch, pvd, kitchen) in simulation beside the thesis's figures"
@@ -73,6 +80,7 @@ def run(args) -> int:
             args.executor,
             args.address,
             advance,
+            person=args.person,
         )
     checks = check_claims(study, results)
     status = report_faults({k: v for r in results for k, v in r.trials.faults.items()})
@@ -82,6 +90,13 @@ def run(args) -> int:
             args.plot,
             f"{study.name.upper()} study, simulated: accuracy and time per participant",
         )
+        shown = max(results, key=lambda r: r.summary.mean_questions)  # the condition that asks most
+        label = (
+            shown.condition.name
+            if shown.condition.layout is None
+            else f"{shown.condition.name}, {shown.condition.layout}"
+        )
+        plot_one_trial(shown.spec, shown.trials, args.plot, f"{study.name.upper()} study, {label}")
     if args.json:
         print(json.dumps([condition_json(r) for r in results], indent=2))
         return status
@@ -90,11 +105,18 @@ def run(args) -> int:
         return status
     console = Console(highlight=False)
     console.print(rich_table(STUDY_HEADER, study_rows(results), title=f"{study.description}: simulated and thesis"))
+    console.print(text(run_description(study, results)))
     if checks:
         console.print()
         console.print(rich_table(CLAIM_HEADER, claim_rows(checks), title="differences the thesis reports"))
+        console.print(text(VERDICT_RULE.replace("*", "")))
+    orderings = ordering_rows(study, results)
+    if orderings:
+        console.print()
+        console.print(rich_table(ORDERING_HEADER, orderings, title="orderings the thesis reports"))
+        console.print(text(ORDERING_RULE))
     if args.plot:
-        console.print(text(f"wrote {args.plot}"))
+        console.print(text(f"wrote {args.plot} and {traces_path(args.plot)}"))
     return status
 
 
@@ -109,6 +131,8 @@ def condition_json(result) -> dict:
         "policy": c.policy or spec.domain.policy.name,
         "feedback": list(c.feedback) if c.feedback is not None else None,
         "seed": spec.seed,
+        "person": spec.person,
+        "clock": spec.clock,
         "thesis_accuracy": thesis.accuracy,
         "thesis_time_s": thesis.time_s,
         "thesis_derived": thesis.derived,

@@ -18,6 +18,7 @@ from rich.progress import (
 
 from dialog.commands import options
 from dialog.display import safe
+from dialog.sim.people import DEFAULT_PERSON, PEOPLE
 from dialog.sim.runner import EXECUTORS, default_workers, local_workers
 
 
@@ -35,8 +36,19 @@ def add_run_arguments(parser) -> None:
         help="where trials run: a local process pool (default) or a Ray cluster",
     )
     parser.add_argument("--address", metavar="ADDR", help="the Ray cluster to join (default: start a local one)")
+    parser.add_argument(
+        "--person",
+        choices=tuple(PEOPLE),
+        default=DEFAULT_PERSON,
+        help=f"the simulated person (default {DEFAULT_PERSON}; simple: the first one, for comparison)",
+    )
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
-    parser.add_argument("--plot", metavar="FILE.png", help="draw accuracy against time per simulated participant")
+    parser.add_argument(
+        "--plot",
+        metavar="FILE.png",
+        help="draw accuracy against time per simulated participant, and one trial's gaze and pointing "
+        "(FILE-traces.png)",
+    )
 
 
 def workers_from(args) -> int | None:

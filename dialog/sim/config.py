@@ -211,6 +211,121 @@ class AnswerConfig(Section):
     )
 
 
+DEGREE = 0.017453292519943295  # radians
+
+
+class RealisticGazeConfig(Section):
+    """The realistic person's eyes and eye tracker: fixations, saccades, a calibration per person."""
+
+    frame_hz: float = Field(
+        30.0,
+        gt=0.0,
+        description="Eye-tracker rays per second. HoloLens 2 documents gaze data at about 30 Hz (Microsoft, "
+        "'Eye tracking on HoloLens 2'); PVD's Magic Leap One gives no rate in the thesis (7.3.3).",
+    )
+    calibration_sd: float = Field(
+        1.5 * DEGREE,
+        ge=0.0,
+        description="RMS angle (rad) of a person's calibration offset, drawn once per person and held for the "
+        "session: HoloLens 2's documented accuracy, 'approximately within 1.5 degrees' around the target "
+        "(Microsoft, 'Eye tracking on HoloLens 2'), read as the RMS of the offset (assumption).",
+    )
+    precision_sd: float = Field(
+        0.5 * DEGREE,
+        ge=0.0,
+        description="RMS angle (rad) of the tracker's noise from frame to frame. Assumption: a third of the "
+        "accuracy; the HoloLens 2 page gives no precision.",
+    )
+    landing_sd: float = Field(
+        0.01,
+        ge=0.0,
+        description="RMS angle (rad) of where a fixation lands on an object around its centre, drawn per "
+        "fixation. Assumption: the objects are 2-8 cm wide at about 2 m (0.01-0.04 rad).",
+    )
+    fixation_mean_s: float = Field(
+        0.275,
+        gt=0.0,
+        description="Mean fixation duration. Rayner (1998), table 1: 275 ms in visual search, 330 ms in scene "
+        "perception, 225-250 ms in silent reading.",
+    )
+    fixation_sd_s: float = Field(
+        0.1,
+        gt=0.0,
+        description="SD of fixation durations (gamma distributed). Assumption: Rayner (1998) reports fixations "
+        "from under 100 ms to over 500 ms.",
+    )
+    saccade_base_s: float = Field(
+        0.021,
+        ge=0.0,
+        description="Saccade duration at zero amplitude: the main sequence, about 2.2 ms a degree plus 21 ms "
+        "(Carpenter 1988, Movements of the Eyes); Rayner (1998): a 2-degree saccade takes about 30 ms.",
+    )
+    saccade_per_degree_s: float = Field(
+        0.0022, ge=0.0, description="Saccade duration per degree of amplitude (Carpenter 1988)."
+    )
+    latency_s: float = Field(
+        0.2,
+        ge=0.0,
+        description="From something to look at appearing (the robot's question) to the saccade towards it: "
+        "saccadic reaction times of about 200 ms (Carpenter 1988).",
+    )
+    eye_voice_s: float = Field(
+        0.9,
+        ge=0.0,
+        description="Speakers fixate an object about 900 ms before they begin its name (Griffin & Bock 2000, "
+        "'What the eyes say about speaking', Psychological Science 11: 274-279).",
+    )
+    p_compare: float = Field(
+        0.8,
+        ge=0.0,
+        le=1.0,
+        description="Probability that, before naming the item, the person looks at each other item of its kind "
+        "(what the description must tell it from: Brown-Schmidt & Tanenhaus 2006, J. Memory and Language 54: "
+        "592-609, speakers fixate the contrast object before a modifier). The rate is an assumption.",
+    )
+
+
+class RealisticGestureConfig(Section):
+    """The realistic person's pointing and the skeleton tracker: errors that last a person, a gesture, a moment."""
+
+    frame_hz: float = Field(
+        30.0,
+        gt=0.0,
+        description="Skeleton-tracker rays per second: the Kinect's 30 frames a second (Kinect v1 in 4.3.2 and "
+        "v2 in 7.3.3 both stream depth at 30 Hz).",
+    )
+    person_sd: float = Field(
+        0.05,
+        ge=0.0,
+        description="RMS angle (rad) of a person's own pointing bias, drawn once per person. Pointers aim along "
+        "the line from the eye through the fingertip (Henriques & Crawford 2002, J. Neurophysiology 87: "
+        "1677-1685), which a ray from the head through the wrist, or from the hand, misses by degrees, and "
+        "observers misread pointing systematically (Herbort & Kunde 2016, JEP:HPP 42: 78-89). 0.05 rad "
+        "(about 3 degrees) is an assumption of that order.",
+    )
+    tracker_sd: float = Field(
+        0.03,
+        ge=0.0,
+        description="RMS angle (rad) of the skeleton tracker's error for a person's body, held for the session "
+        "(3.4.3: the skeleton drawn 'slightly above the actual location on the body'). Assumption: a 2 cm joint "
+        "error over a 0.6 m head-to-wrist baseline.",
+    )
+    drift_sd: float = Field(
+        0.015,
+        ge=0.0,
+        description="RMS angle (rad) of the slow drift of a held gesture around its aim (an Ornstein-Uhlenbeck "
+        "process). Assumption.",
+    )
+    drift_s: float = Field(0.5, gt=0.0, description="Time constant (s) of the drift. Assumption.")
+
+
+class RealisticConfig(Section):
+    """What only the realistic person uses; it shares every other section with the simple one."""
+
+    gaze: RealisticGazeConfig = Field(default_factory=RealisticGazeConfig)
+    gesture: RealisticGestureConfig = Field(default_factory=RealisticGestureConfig)
+
+
 class SimulationConfig(Section):
     """The simulated person of a domain (docs/simulation.md)."""
 
@@ -219,6 +334,7 @@ class SimulationConfig(Section):
     gesture: GestureConfig = Field(default_factory=GestureConfig)
     gaze: GazeConfig = Field(default_factory=GazeConfig)
     answer: AnswerConfig = Field(default_factory=AnswerConfig)
+    realistic: RealisticConfig = Field(default_factory=RealisticConfig)
     repeat_after_s: float = Field(
         3.0,
         gt=0.0,

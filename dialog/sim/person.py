@@ -31,11 +31,15 @@ from dialog.actions import PICK, Action
 from dialog.model import DialogModel
 from dialog.observation import Observation, speech
 from dialog.sim.config import SimulationConfig
-from dialog.sim.rays import RayMaker, Segment
+from dialog.sim.rays import RayMaker, RayStream
 from dialog.sim.speech import Speaker, Spoken
 
 
 class SimulatedPerson:
+    """The ``simple`` person: every participant alike, gaze an oracle at the item (docs/simulation.md)."""
+
+    name = "simple"
+
     def __init__(self, model: DialogModel, config: SimulationConfig, rng: np.random.Generator):
         self.model, self.config, self.rng = model, config, rng
         world = model.world
@@ -48,13 +52,16 @@ class SimulatedPerson:
         self.desired = -1
         self.done = True
 
-    # the trial ------------------------------------------------------------------
+    # the participant and the trial -----------------------------------------------
+    def meet(self, rng: np.random.Generator) -> None:
+        """A new participant, whose own parameters come from ``rng``; the simple person has none."""
+
     def start_trial(self, desired: int, time: float) -> None:
         self.desired, self.done = desired, False
         self.transcript, self.readings = [], []
         self._heard: list[tuple[float, int, Observation]] = []  # (time, order, observation) heap
         self._order = 0
-        self._rays: list[Segment] = []  # gestures and fixations, running or to come
+        self._rays: list[RayStream] = []  # gestures and fixations, running or to come
         self._speech_end = time
         self._question_end = -math.inf
         self._item_words = 0
@@ -72,8 +79,7 @@ class SimulatedPerson:
         feedback = self.model.feedback[action.kind]
         reading = int(self._choice(feedback.interpretation[action.item]))
         self.readings.append((action, reading))
-        if self.looking is not None:
-            self._look(reading, time, self.config.gaze.drawn_s)
+        self._attend(reading, time)
         end = time + feedback.duration_s
         self._question_end = max(self._question_end, end)
         a = self.config.answer
@@ -125,6 +131,12 @@ class SimulatedPerson:
             self._rays.append(self.pointing.segment(self.desired, stroke, g.hold_s, self.rng))
         if self.looking is not None:
             self._look(self.desired, start, self.config.gaze.request_s)
+
+    def _attend(self, reading: int, time: float) -> None:
+        """The robot began a question at ``time`` that the person read as about ``reading``: gaze is
+        drawn to that item (7.3.2)."""
+        if self.looking is not None:
+            self._look(reading, time, self.config.gaze.drawn_s)
 
     def _look(self, item: int, start: float, duration: float) -> None:
         """Fixate ``item`` from ``start``; any fixation still going on then ends there."""

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
@@ -42,6 +43,17 @@ def offset_directions(direction: np.ndarray, basis: tuple[np.ndarray, np.ndarray
     return np.cos(angle) * direction + np.sin(angle) * sideways
 
 
+class RayStream(Protocol):
+    """Rays of one kind made over time (a gesture, a fixation, an eye tracker): ``frames`` gives those
+    made up to a time and not given before; ``next_time`` is the next one's, ``end`` when they stop."""
+
+    kind: str
+    next_time: float
+    end: float
+
+    def frames(self, until: float, rng: np.random.Generator) -> list[Observation]: ...
+
+
 @dataclass
 class Segment:
     """One gesture or fixation: frames every ``period`` seconds in ``[next_time, end)``."""
@@ -64,11 +76,14 @@ class Segment:
         if count <= 0:
             return []
         times = self.next_time + self.period * np.arange(count)
-        offsets = self.aim + rng.normal(0.0, self.jitter_sd / np.sqrt(2.0), (count, 2))
-        directions = offset_directions(self.direction, self.basis, offsets)
+        directions = offset_directions(self.direction, self.basis, self.offsets(count, rng))
         self.next_time = float(times[-1] + self.period)
         origin = self.origin.tolist()
         return [ray(self.kind, origin, d, float(t), "sim") for t, d in zip(times, directions.tolist(), strict=True)]
+
+    def offsets(self, count: int, rng: np.random.Generator) -> np.ndarray:
+        """The angular offsets (count, 2) of the next ``count`` frames: the held aim plus jitter."""
+        return self.aim + rng.normal(0.0, self.jitter_sd / np.sqrt(2.0), (count, 2))
 
 
 class RayMaker:

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from dialog.errors import UserError
-from dialog.sim.runner import Trials
+from dialog.sim.runner import Trials, participant_size
 
 Z95 = 1.959963984540054  # the 97.5 % point of the standard normal
 
@@ -27,10 +27,6 @@ def wilson(successes: int, n: int, z: float = Z95) -> tuple[float, float]:
     centre = (p + z * z / (2 * n)) / (1 + z * z / n)
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
     return (max(0.0, centre - half), min(1.0, centre + half))
-
-
-def participant_size(items: int) -> int:
-    return 3 * items
 
 
 def participants(trials: Trials, size: int) -> tuple[np.ndarray, np.ndarray]:

@@ -3,7 +3,10 @@
 Trial ``k`` wants item ``k mod n`` (the studies gave every item equally often, 4.4.2 and
 7.4.2) and draws all its randomness, the person's and the planner's, from
 ``SeedSequence(seed, spawn_key=(k, ...))``, never from the worker that runs it: the same
-seed gives the same numbers whatever the number of workers or the executor. Each worker
+seed gives the same numbers whatever the number of workers or the executor. Trials come in
+simulated participants (``participant_size`` consecutive trials, every item three times);
+a participant's own parameters (the realistic person's offsets) come from
+``SeedSequence(seed, spawn_key=(p, 2))`` for participant ``p``, also whatever the workers. Each worker
 compiles the model and resolves the policy once per run and reuses them across trials.
 A plugin that fails in a worker is disabled there for the rest of the run
 (``dialog.guard``); the faults come back with the rows and ``Trials.faults`` names them.
@@ -29,8 +32,8 @@ from dialog.errors import UserError
 from dialog.model import DialogModel, compile_model
 from dialog.pomdp import compile_pomdp
 from dialog.sim.config import SimulationConfig
-from dialog.sim.person import SimulatedPerson
-from dialog.sim.trial import TrialRunner
+from dialog.sim.people import DEFAULT_PERSON, make_person
+from dialog.sim.trial import CLOCKS, TrialRunner
 
 EXECUTORS = ("local", "ray")
 FIELDS = ("desired", "picked", "time_s", "questions")
@@ -49,6 +52,8 @@ class RunSpec:
     modalities: tuple[str, ...] | None = None
     policy: str | None = None
     seed: int = 0
+    person: str = DEFAULT_PERSON  # dialog.sim.people
+    clock: str = "start"  # dialog.sim.trial.CLOCKS: what a trial's time counts from
 
     def key(self) -> str:
         return repr(
@@ -59,6 +64,8 @@ class RunSpec:
                 self.modalities,
                 self.policy,
                 self.seed,
+                self.person,
+                self.clock,
             )
         )
 
@@ -108,6 +115,16 @@ def trial_rngs(seed: int, index: int) -> tuple[np.random.Generator, np.random.Ge
     return np.random.default_rng(person), np.random.default_rng(planner)
 
 
+def participant_rng(seed: int, participant: int) -> np.random.Generator:
+    """The generator of simulated participant ``participant``'s own parameters."""
+    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(participant, 2)))
+
+
+def participant_size(items: int) -> int:
+    """Trials per simulated participant: every item three times (18 for six items, 4.4.2 and 7.4.2)."""
+    return 3 * items
+
+
 class Worker:
     """A compiled model, policy and trial runner for one ``RunSpec``."""
 
@@ -118,19 +135,30 @@ class Worker:
         self.model: DialogModel = compile_model(spec.domain, spec.layout, spec.feedback, modalities=spec.modalities)
         self.policy = resolve_policy(self.model, spec.policy, seed=spec.seed)
         self.runner = TrialRunner(self.model, compile_pomdp(self.model), self.policy, self.config.timeout_s)
-        self.person = SimulatedPerson(self.model, self.config, np.random.default_rng(spec.seed))
+        if spec.clock not in CLOCKS:
+            raise UserError(f"unknown trial clock {spec.clock!r} (known: {', '.join(CLOCKS)})")
+        self.clock = spec.clock
+        self.person = make_person(spec.person, self.model, self.config, np.random.default_rng(spec.seed))
         self.seed = spec.seed
+        self.participant = -1  # the participant the person is now
+
+    def prepare(self, k: int) -> int:
+        """Set trial ``k`` up: its generators and its participant. Returns the item it wants."""
+        person_rng, planner_rng = trial_rngs(self.seed, k)
+        self.policy.reseed(planner_rng)
+        participant = k // participant_size(self.model.world.n)
+        if participant != self.participant:
+            self.person.meet(participant_rng(self.seed, participant))
+            self.participant = participant
+        self.person.rng = person_rng  # the person draws everything else from its ``rng``
+        return k % self.model.world.n
 
     def run(self, indices: range) -> tuple[np.ndarray, dict[str, str]]:
         """The rows of trials ``indices``, and the faults found while running them (each once)."""
         rows = np.empty((len(indices), len(FIELDS)))
-        n = self.model.world.n
         faults: dict[str, str] = {}
         for r, k in enumerate(indices):
-            person_rng, planner_rng = trial_rngs(self.seed, int(k))
-            self.policy.reseed(planner_rng)
-            self.person.rng = person_rng  # the person draws everything from its ``rng``
-            result = self.runner.run(self.person, int(k) % n)
+            result = self.runner.run(self.person, self.prepare(int(k)), self.clock)
             rows[r] = (result.desired, result.picked, result.time_s, result.questions)
             for source, message in result.errors:
                 faults.setdefault(source, f"{message} (from trial {k + 1})")

@@ -21,6 +21,7 @@ import numpy as np
 
 from dialog.domain import Domain, load_domain
 from dialog.errors import UserError
+from dialog.sim.people import DEFAULT_PERSON
 from dialog.sim.report import Summary, participant_size, summarise
 from dialog.sim.runner import RunSpec, Trials, run_trials
 
@@ -84,6 +85,8 @@ class Study:
     trials_per_participant: int
     claims: tuple[Claim, ...]
     description: str
+    clock: str  # what a trial's time counts from (dialog.sim.trial): the thesis's own measure
+    orderings: tuple[Ordering, ...] = ()
 
 
 def derived_fetch() -> dict[tuple[str, str], Figure]:
@@ -200,6 +203,34 @@ def _fetch() -> Study:
         18,
         claims,
         "FETCH (thesis 4.4): 16 people, 8 per layout, 18 trials per policy each",
+        "start",
+        (
+            Ordering(
+                "ambiguous: the POMDP is more accurate than no feedback",
+                (Part("accuracy", (("ambiguous", "pomdp"),), (("ambiguous", "no-feedback"),), +1, True),),
+                "4.4 H2; 4.4.4 (p = 0.003)",
+            ),
+            Ordering(
+                "ambiguous: the POMDP is as accurate as always-ask",
+                (Part("accuracy", (("ambiguous", "pomdp"),), (("ambiguous", "always-ask"),), +1, False),),
+                "4.4 H2; 4.4.4 (n.s., p = 0.14)",
+            ),
+            Ordering(
+                "ambiguous: the POMDP is faster than always-ask",
+                (Part("time", (("ambiguous", "pomdp"),), (("ambiguous", "always-ask"),), -1, True),),
+                "4.4 H2; 4.4.4 (p = 0.03)",
+            ),
+            Ordering(
+                "unambiguous: the POMDP is faster than always-ask",
+                (Part("time", (("unambiguous", "pomdp"),), (("unambiguous", "always-ask"),), -1, True),),
+                "4.4 H1; 4.4.4 (p = 3.6e-22)",
+            ),
+            Ordering(
+                "unambiguous: the POMDP is as fast as no feedback",
+                (Part("time", (("unambiguous", "pomdp"),), (("unambiguous", "no-feedback"),), -1, False),),
+                "4.4 H1; 4.4.4 (n.s., p = 0.89)",
+            ),
+        ),
     )
 
 
@@ -231,6 +262,19 @@ def _pvd() -> Study:
         18,
         claims,
         "PVD (thesis 7.4): 80 people between subjects (27 control, 26 physical, 27 MR), 18 trials each",
+        "heard",
+        (
+            Ordering(
+                "accuracy: control < physical < mixed reality",
+                (Part("accuracy", p, c, +1, True), Part("accuracy", m, p, +1, True)),
+                "Table 7.1; 7.5.1",
+            ),
+            Ordering(
+                "time: mixed reality is the fastest",
+                (Part("time", m, p, -1, True), Part("time", m, c, -1, True)),
+                "Table 7.1; 7.5.1 (MR − physical: F = 13.91, p < .001)",
+            ),
+        ),
     )
 
 
@@ -277,6 +321,7 @@ def run_study(
     address: str | None = None,
     progress: Callable[[int], None] | None = None,
     changes: dict | None = None,
+    person: str = DEFAULT_PERSON,
 ) -> list[ConditionResult]:
     """Run the conditions; ``changes`` are laid over the domain first (a what-if run, see ``merged``)."""
     domain = load_domain(study.domain)
@@ -284,7 +329,7 @@ def run_study(
         domain = Domain.model_validate(merged(domain.model_dump(), changes))
     results = []
     for condition in conditions:
-        spec = RunSpec(domain, condition.layout, condition.feedback, None, condition.policy, seed)
+        spec = RunSpec(domain, condition.layout, condition.feedback, None, condition.policy, seed, person, study.clock)
         n = condition_trials(study, condition, trials)
         table = run_trials(spec, n, workers, executor, address, progress)
         results.append(ConditionResult(condition, spec, table, summarise(table, len(domain.items))))
@@ -322,18 +367,112 @@ class ClaimCheck:
         return "same direction, clearer" if same_sign else "disagrees"
 
 
+VERDICT_RULE = (
+    "Verdicts: *agrees*: the same sign as the thesis's difference and a 95 % interval that excludes zero "
+    "where the thesis found a significant difference, or an interval that includes zero where it found none; "
+    "*same sign, not significant*: a significant difference in the thesis, ours of the same sign but with an "
+    "interval that includes zero; *same direction, clearer*: no significant difference in the thesis, ours of "
+    "its sign and clear; *disagrees*: otherwise. Intervals treat the conditions as independent samples."
+)
+
+Keys = tuple[tuple[str | None, str], ...]
+
+
+def difference(
+    measure: str, left: Keys, right: Keys, by_key: dict[tuple[str | None, str], ConditionResult]
+) -> tuple[float, tuple[float, float]] | None:
+    """mean(left) − mean(right) with its 95 % interval, or None if a condition was not run."""
+    if not all(k in by_key for k in left + right):
+        return None
+    mean_l, var_l = _side(measure, [by_key[k].trials for k in left])
+    mean_r, var_r = _side(measure, [by_key[k].trials for k in right])
+    diff, half = mean_l - mean_r, 1.959963984540054 * math.sqrt(var_l + var_r)
+    return diff, (diff - half, diff + half)
+
+
 def check_claims(study: Study, results: list[ConditionResult]) -> list[ClaimCheck]:
     """Each claim the simulated conditions can speak to, with our difference and its 95 % interval."""
     by_key = {r.condition.key: r for r in results}
     checks = []
     for claim in study.claims:
-        if not all(k in by_key for k in claim.left + claim.right):
-            continue
-        mean_l, var_l = _side(claim.measure, [by_key[k].trials for k in claim.left])
-        mean_r, var_r = _side(claim.measure, [by_key[k].trials for k in claim.right])
-        diff, half = mean_l - mean_r, 1.959963984540054 * math.sqrt(var_l + var_r)
-        checks.append(ClaimCheck(claim, diff, (diff - half, diff + half)))
+        found = difference(claim.measure, claim.left, claim.right, by_key)
+        if found is not None:
+            checks.append(ClaimCheck(claim, *found))
     return checks
+
+
+@dataclass(frozen=True)
+class Part:
+    """One difference of an ordering: mean(left) − mean(right) of ``measure`` must be of ``sign``
+    (+1 or −1), clearly (``strict``: its 95 % interval excludes zero) or at least not clearly the other."""
+
+    measure: str
+    left: Keys
+    right: Keys
+    sign: int
+    strict: bool
+
+
+@dataclass(frozen=True)
+class Ordering:
+    """An ordering of conditions the thesis reports (chapter 4's hypotheses, chapter 7's table 7.1)."""
+
+    text: str
+    parts: tuple[Part, ...]
+    source: str
+
+
+ORDERING_RULE = (
+    "Rule: an ordering is reproduced when each of its differences has the sign it states with a 95 % interval "
+    "that excludes zero ('more', 'faster', 'fastest'), or, for 'as accurate' and 'as fast', an interval that "
+    "reaches zero or the better side (not clearly worse)."
+)
+
+
+def check_ordering(ordering: Ordering, results: list[ConditionResult]) -> tuple[str, str] | None:
+    """The ordering's differences as text, and 'reproduced' or 'not reproduced' (None: not run)."""
+    by_key = {r.condition.key: r for r in results}
+    shown, held = [], True
+    for part in ordering.parts:
+        found = difference(part.measure, part.left, part.right, by_key)
+        if found is None:
+            return None
+        diff, (low, high) = found
+        unit = " pts" if part.measure == "accuracy" else " s"
+        shown.append(f"{_describe(part.left)} − {_describe(part.right)}: {diff:+.2f}{unit} [{low:+.2f}, {high:+.2f}]")
+        if part.strict:
+            held &= low > 0 if part.sign > 0 else high < 0
+        else:
+            held &= high >= 0 if part.sign > 0 else low <= 0
+    return "; ".join(shown), "reproduced" if held else "not reproduced"
+
+
+def run_description(study: Study, results: list[ConditionResult]) -> str:
+    """What was run: the trials of each condition as simulated participants, the person, the seed, the clock."""
+    size = study.trials_per_participant
+    counts = dict.fromkeys(r.summary.trials for r in results)
+    per = "policy and layout" if study.name == "fetch" else "condition"
+
+    def people(trials: int) -> str:
+        full, rest = divmod(trials, size)
+        text = f"{full} simulated {'person' if full == 1 else 'people'} of {size} trials" if full else ""
+        if rest:
+            text += f"{' and one' if full else 'one simulated person'} of {rest}"
+        return text
+
+    if len(counts) == 1:
+        (trials,) = counts
+        what = f"{trials} trials per {per} ({people(trials)})"
+    else:
+        what = ", ".join(f"{r.condition.name} {r.summary.trials} ({people(r.summary.trials)})" for r in results)
+        what = f"trials per {per}: {what}"
+    first = results[0].spec if results else None
+    clock = {
+        "start": "times from the end of the countdown",
+        "heard": "times from the first word the robot hears, which opens the trial",
+    }[study.clock]
+    person = f"the {first.person} person, seed {first.seed}" if first else ""
+    return f"Simulated: {what}; {person}; {clock}."
 
 
 def _side(measure: str, tables: list[Trials]) -> tuple[float, float]:

@@ -5,7 +5,16 @@ from __future__ import annotations
 from rich.table import Table
 
 from dialog.sim.report import Summary, accuracy_text, percent, time_text
-from dialog.sim.study import ClaimCheck, ConditionResult, Figure, Study
+from dialog.sim.study import (
+    ORDERING_RULE,
+    VERDICT_RULE,
+    ClaimCheck,
+    ConditionResult,
+    Figure,
+    Study,
+    check_ordering,
+    run_description,
+)
 
 SUMMARY_HEADER = ("trials", "accuracy [95 % CI]", "time (mean ± SD)", "questions", "timeouts")
 STUDY_HEADER = (
@@ -17,8 +26,10 @@ STUDY_HEADER = (
     "questions",
     "thesis accuracy",
     "thesis time",
+    "time ÷ thesis",
 )
 CLAIM_HEADER = ("difference", "thesis", "ours [95 % CI]", "verdict", "source")
+ORDERING_HEADER = ("ordering (thesis)", "ours [95 % CI]", "verdict", "source")
 
 
 def summary_cells(s: Summary) -> tuple[str, ...]:
@@ -42,12 +53,29 @@ def thesis_cells(f: Figure) -> tuple[str, str]:
     return accuracy, time
 
 
+def time_ratio(s: Summary, f: Figure) -> str:
+    """Our mean time over the thesis's, flagged when it is not within a factor of two."""
+    if not f.time_s:
+        return "—"
+    ratio = s.mean_time_s / f.time_s
+    return f"{ratio:.2f}" + ("" if 0.5 <= ratio <= 2.0 else " (beyond ×2)")
+
+
 def study_rows(results: list[ConditionResult]) -> list[tuple[str, ...]]:
     rows: list[tuple[str, ...]] = []
     for r in results:
-        s = r.summary
+        s, thesis = r.summary, r.condition.thesis
         cells = (str(s.trials), accuracy_text(s), time_text(s), f"{s.mean_questions:.2f}")
-        rows.append((r.condition.layout or "—", r.condition.name, *cells, *thesis_cells(r.condition.thesis)))
+        rows.append((r.condition.layout or "—", r.condition.name, *cells, *thesis_cells(thesis), time_ratio(s, thesis)))
+    return rows
+
+
+def ordering_rows(study: Study, results: list[ConditionResult]) -> list[tuple[str, ...]]:
+    rows: list[tuple[str, ...]] = []
+    for ordering in study.orderings:
+        checked = check_ordering(ordering, results)
+        if checked is not None:
+            rows.append((ordering.text, *checked, ordering.source))
     return rows
 
 
@@ -74,12 +102,12 @@ def markdown_table(header: tuple[str, ...], rows: list[tuple[str, ...]]) -> str:
     return "\n".join(lines)
 
 
-def study_markdown(study: Study, results: list[ConditionResult], checks: list[ClaimCheck]) -> str:
-    trials = sum(r.summary.trials for r in results)
+def study_markdown(study: Study, results: list[ConditionResult], checks: list[ClaimCheck], title: str = "") -> str:
+    """The study's tables as Markdown: what was run, the conditions, the differences, the orderings."""
     parts = [
-        f"### {study.description}",
+        f"### {title or study.description}",
         "",
-        f"{trials} simulated trials, seed {results[0].spec.seed if results else 0}."
+        run_description(study, results)
         + (
             " Thesis values marked ≈ are solved from the differences chapter 4 reports."
             if study.name == "fetch"
@@ -89,5 +117,10 @@ def study_markdown(study: Study, results: list[ConditionResult], checks: list[Cl
         markdown_table(STUDY_HEADER, study_rows(results)),
         "",
         markdown_table(CLAIM_HEADER, claim_rows(checks)),
+        "",
+        VERDICT_RULE,
     ]
+    orderings = ordering_rows(study, results)
+    if orderings:
+        parts += ["", markdown_table(ORDERING_HEADER, orderings), "", ORDERING_RULE]
     return "\n".join(parts) + "\n"
