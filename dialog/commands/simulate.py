@@ -68,11 +68,12 @@ def run(args) -> int:
     console.print(
         styled(
             (domain.name, "bold"),
-            f" · layout {model.world.layout_name or '—'} · policy {policy} · feedback {kinds} · seed {args.seed}"
-            f" · the {args.person} person",
+            f" · layout {model.world.layout_name or '—'} · policy {policy} · feedback {kinds} · seed {args.seed}",
         )
     )
     console.print(rich_table(SUMMARY_HEADER, [summary_cells(summary)]))
+    console.print(text(f"the {args.person} person (docs/simulation.md); times from the end of the countdown"))
     if args.plot:
-        console.print(text(f"wrote {args.plot} and {traces_path(args.plot)}"))
+        console.print(text(f"wrote {traces_path(args.plot)}"))
+        console.print(text(f"wrote {args.plot}"))
     return status

@@ -116,7 +116,8 @@ def run(args) -> int:
         console.print(rich_table(ORDERING_HEADER, orderings, title="orderings the thesis reports"))
         console.print(text(ORDERING_RULE))
     if args.plot:
-        console.print(text(f"wrote {args.plot} and {traces_path(args.plot)}"))
+        console.print(text(f"wrote {traces_path(args.plot)}"))
+        console.print(text(f"wrote {args.plot}"))
     return status
 
 
