@@ -16,7 +16,7 @@ import argparse
 from pathlib import Path
 
 from dialog.sim.study import check_claims, get_study, run_study
-from dialog.sim.tables import STUDY_HEADER, markdown_table, study_markdown, study_rows
+from dialog.sim.tables import ORDERING_HEADER, STUDY_HEADER, markdown_table, ordering_rows, study_markdown, study_rows
 
 DOC = Path(__file__).resolve().parent.parent / "docs" / "studies.md"
 BEGIN, END = (
@@ -42,6 +42,11 @@ WHAT_IF = {
         (
             "the robot does not listen for the answer (feedback.point.answer_wait_s = 0)",
             {"feedback": {"point": {"answer_wait_s": 0.0}}},
+            "realistic",
+        ),
+        (
+            "the robot listens 0.6 s, just past the person's 0.5 s reaction (feedback.point.answer_wait_s = 0.6)",
+            {"feedback": {"point": {"answer_wait_s": 0.6}}},
             "realistic",
         ),
         (
@@ -86,6 +91,7 @@ def generated(trials: int, seed: int) -> str:
         for label, changes, person in WHAT_IF[name]:
             variant = run_study(study, study.conditions, trials, seed, changes=changes, person=person)
             parts += [f"#### What if: {label}", "", markdown_table(STUDY_HEADER, study_rows(variant)), ""]
+            parts += [markdown_table(ORDERING_HEADER, ordering_rows(study, variant)), ""]
     for name in ("fetch", "pvd"):
         study = get_study(name)
         results = run_study(study, study.conditions, trials, seed, person="simple")
