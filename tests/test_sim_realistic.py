@@ -299,3 +299,17 @@ def test_plot_writes_the_participants_and_one_trials_traces(capsys, tmp_path):
     trace = record_trial(spec, k)
     assert (trace.result.picked, trace.result.time_s) == (trials.picked[k], trials.time_s[k])
     assert "gaze" in {o.kind for o in trace.made} and trace.acted[-1][1].kind == "pick"
+
+
+def test_the_live_source_takes_a_person_and_a_seed(pvd):
+    from dialog.inputs import InputError, SourceContext
+    from dialog.sim.person import SimulatedPerson
+    from plugins.sim_input import SimInput
+
+    context = SourceContext(pvd, lambda: 0.0)
+    assert isinstance(SimInput().open("realistic:5", context).person, RealisticPerson)
+    simple = SimInput().open("7", context).person
+    assert type(simple) is SimulatedPerson
+    for bad in ("bogus", "realistic:5:6", "simple:x"):
+        with pytest.raises(InputError, match="a random seed"):
+            SimInput().open(bad, context)
