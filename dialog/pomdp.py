@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
+from typing import NamedTuple
 
 import numpy as np
 
@@ -27,6 +28,8 @@ from dialog.sensors import Sensors
 # the most joint outcomes of one step a planner enumerates: a chat's answer has 3, speech from a
 # microphone with the shipped domains 12-15; a large vocabulary's hundreds are cheaper sampled
 MAX_EXACT_OUTCOMES = 64
+# the most roots (question, its age) a planner keeps its next level for; one session meets a few hundred
+ROOT_CACHE = 4096
 
 
 @dataclass(eq=False)
@@ -88,6 +91,15 @@ class Pomdp:
         return self.nonterminal if self.waiting_pays else self.nonterminal[1:]
 
     @cached_property
+    def expanded_columns(self) -> slice | np.ndarray:
+        """``expanded`` as a slice when its actions are contiguous (the questions, without wait),
+        which indexes a row of Q without copying."""
+        e = self.expanded
+        if len(e) and np.array_equal(e, np.arange(e[0], e[0] + len(e))):
+            return slice(int(e[0]), int(e[0]) + len(e))
+        return e
+
+    @cached_property
     def constant_rewards(self) -> np.ndarray:
         """R(s, a) for actions whose reward does not depend on i_d (wait and the questions)."""
         r = np.zeros(len(self.actions))
@@ -119,7 +131,7 @@ class Pomdp:
 
     def rewards(self, probs: np.ndarray) -> np.ndarray:
         """Expected immediate reward R(b, a) for each belief row (m, n) and action: (m, A)."""
-        r = np.broadcast_to(self.constant_rewards, (len(probs), len(self.actions))).copy()
+        r = self.constant_rewards[None, :].repeat(len(probs), axis=0)
         r[:, self.picks] = probs * (self.reward_correct - self.reward_wrong) + self.reward_wrong
         return r
 
@@ -141,24 +153,46 @@ class Pomdp:
         kind = np.array(kinds)
         return kind, np.array(items), kind >= 0
 
+    def root_batch(self, ctx: StepContext) -> BatchContext:
+        """``ctx`` as a batch of one row, the root of a planning tree (cached: it recurs)."""
+        batch = self._roots.get(ctx)
+        if batch is None:
+            if len(self._roots) > ROOT_CACHE:
+                self._roots.clear()
+            batch = self._roots[ctx] = BatchContext.repeat(ctx, 1, self.kinds)
+        return batch
+
+    @cached_property
+    def _roots(self) -> dict[StepContext, BatchContext]:
+        return {}
+
     def child_contexts(self, parent: BatchContext, width: int) -> BatchContext:
         """Contexts after each expanded action, ``width`` rows each, for every parent row.
 
-        Row order: parent-major, then action, then sample (m, A_nt, width). A single
-        parent (the root of a planning tree) is cached: it recurs at every decision.
+        Row order: parent-major, then action, then sample (m, A_nt, width).
         """
-        if len(parent) == 1:
-            key = (int(parent.kind[0]), int(parent.item[0]), float(parent.since[0]), width)
-            cached = self._root_children.get(key)
-            if cached is None:
-                cached = self._root_children[key] = self._child_contexts(parent, width)
-                if len(self._root_children) > 4096:
-                    self._root_children.clear()
-            return cached
-        return self._child_contexts(parent, width)
+        return self._level(parent, width).contexts
+
+    def _level(self, parent: BatchContext, width: int) -> _Level:
+        """The next level's rows after ``parent``: their contexts, and which of them are a reply.
+        A single parent (the root of a planning tree) is cached: it recurs at every decision."""
+        if len(parent) != 1:
+            return _Level(self._child_contexts(parent, width), len(parent), width)
+        key = (int(parent.kind[0]), int(parent.item[0]), float(parent.since[0]), width)
+        level = self._root_levels.get(key)
+        if level is None:
+            if len(self._root_levels) > ROOT_CACHE:
+                self._root_levels.clear()
+                self._root_outcomes.clear()
+            level = self._root_levels[key] = _Level(self._child_contexts(parent, width), 1, width)
+        return level
 
     @cached_property
-    def _root_children(self) -> dict[tuple, BatchContext]:
+    def _root_levels(self) -> dict[tuple, _Level]:
+        return {}
+
+    @cached_property
+    def _root_outcomes(self) -> dict[tuple, tuple[np.ndarray, np.ndarray]]:
         return {}
 
     @cached_property
@@ -206,17 +240,21 @@ class Pomdp:
         """The rows of ``batch`` that are the step right after a question (its reply)."""
         return (batch.kind >= 0) & (batch.since == 0.0)
 
-    def _sampled(self, name: str, modality: CompiledModality, items, batch: BatchContext, rng) -> np.ndarray | None:
+    def _sampled(
+        self, name: str, modality: CompiledModality, items, batch: BatchContext, rng, check=None
+    ) -> np.ndarray | None:
         """A modality's ``sample_likelihoods`` rows, guarded as the filter guards its likelihoods:
         None (and the modality disabled for the session) when it raises, overruns or returns
-        rows of the wrong shape, NaN, infinite or negative."""
+        rows of the wrong shape, NaN, infinite or negative. ``check`` (default ``_bad_rows``)
+        says what is wrong with the rows; the planner's own levels check the sign here and the
+        rest on their totals (``_checked_totals``)."""
         faults = self.model.faults
         try:
             rows = faults.call(name, modality.sample_likelihoods, items, batch, rng)
         except PluginFault as fault:
             faults.disable(name, f"sampling for the planner {fault}")
             return None
-        problem = _bad_rows(rows, (len(items), self.n))
+        problem = (check or _bad_rows)(rows, (len(items), self.n))
         if problem:
             faults.disable(name, f"sampled likelihoods {problem}")
             return None
@@ -292,32 +330,57 @@ class Pomdp:
         does not depend on the question; the others are sampled per action. Returns the
         normalised posteriors (m * A_x * width, n), parent-major, and their contexts.
         """
+        level = self.sampled_level(probs, batch, width, rng)
+        return level.posteriors(), level.contexts
+
+    def sampled_level(self, probs: np.ndarray, batch: BatchContext, width: int, rng: np.random.Generator) -> Children:
+        """``sample_children`` before normalising (what a planner that needs only each row's
+        largest posterior reads)."""
         m, a_x, n = len(probs), len(self.expanded), self.n
         items = sample_items(probs, width, rng)  # (m * width,)
-        children = self.child_contexts(batch, width)
-        per_action_items = np.broadcast_to(items.reshape(m, 1, width), (m, a_x, width)).reshape(-1)
+        level = self._level(batch, width)
         shared_ctx = self._shared_contexts.get(m * width)
         if shared_ctx is None:
             shared_ctx = self._shared_contexts[m * width] = BatchContext.repeat(StepContext(), m * width, self.kinds)
-        likelihood = np.ones((m, a_x, width, n))
-        replies = None
+        factors: list[_Factor] = []  # in the planned order, which the product keeps
         for name, modality, always in self.planned:
             if not always:  # an answer in turns: only in the reply to a question
-                replies = self.replies(children) if replies is None else replies
-                if replies.any():
-                    rows = self._sampled(name, modality, per_action_items[replies], children.take(replies), rng)
+                if level.any_reply:
+                    rows = self._sampled(name, modality, items[level.reply_draw], level.reply_contexts, rng, _bad_sign)
                     if rows is not None:
-                        likelihood.reshape(-1, n)[replies] *= rows
+                        factors.append(_Factor(name, rows, level.replies))
             elif modality.depends_on_context:
-                rows = self._sampled(name, modality, per_action_items, children, rng)
+                rows = self._sampled(name, modality, items[level.draw], level.contexts, rng, _bad_sign)
                 if rows is not None:
-                    likelihood *= rows.reshape(m, a_x, width, n)
+                    factors.append(_Factor(name, rows.reshape(m, a_x, width, n)))
             else:
-                rows = self._sampled(name, modality, items, shared_ctx, rng)
+                rows = self._sampled(name, modality, items, shared_ctx, rng, _bad_sign)
                 if rows is not None:
-                    likelihood *= rows.reshape(m, 1, width, n)
-        posterior = (probs[:, None, None, :] * likelihood).reshape(-1, n)
-        return _normalised(posterior, probs, a_x * width), children
+                    factors.append(_Factor(name, rows.reshape(m, 1, width, n)))
+        shape = (m, a_x, width, n)
+        posterior, total = self._checked_product(factors, shape, probs[:, None, None, :], "sampled likelihoods")
+        return Children(posterior, total, probs, a_x * width, level.contexts)
+
+    def _checked_product(
+        self, factors: list[_Factor], shape: tuple[int, ...], prior: np.ndarray, what: str
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``prior`` times the factors' product, as rows (shape[:-1] flattened, n), and each row's
+        total. The factors' signs were checked as they came; an infinite or NaN factor shows in
+        the totals, and then the factors are checked in full, the bad ones disabled and left out."""
+        posterior = _product(factors, shape, prior)
+        total = np.add.reduce(posterior, axis=1)  # ``sum(axis=1)`` without its Python wrapper
+        if not np.isfinite(total).all():
+            good = []
+            for factor in factors:
+                problem = _bad_rows(factor.rows, factor.rows.shape)
+                if problem:
+                    self.model.faults.disable(factor.name, f"{what} {problem}")
+                else:
+                    good.append(factor)
+            if len(good) < len(factors):
+                posterior = _product(good, shape, prior)
+                total = np.add.reduce(posterior, axis=1)
+        return posterior, total
 
     def enumerate_children(self, probs: np.ndarray, batch: BatchContext) -> tuple[np.ndarray, np.ndarray, BatchContext]:
         """Every posterior after every expanded action, with its probability: the exact
@@ -329,30 +392,170 @@ class Pomdp:
         not expected (not the reply to a question) its only outcome is "nothing". A modality
         that fails while listing is left out (and disabled), as in sampling.
         """
+        level, weights = self.listed_level(probs, batch)
+        return level.posteriors(), weights, level.contexts
+
+    def listed_level(self, probs: np.ndarray, batch: BatchContext) -> tuple[Children, np.ndarray]:
+        """``enumerate_children`` before normalising, with the weights."""
         m, a_x, n = len(probs), len(self.expanded), self.n
-        rows = self.child_contexts(batch, 1)  # (m * A_x) rows, one per action
-        probability = np.ones((m * a_x, 1, n))
-        likelihood = np.ones((m * a_x, 1, n))
+        probability, likelihood = self._joint_outcomes(batch)
+        k = probability.shape[1]
+        if m == 1:  # the root: the same numbers as below, bit for bit, without repeating the belief
+            weights = np.einsum("rki,i->rk", probability, probs[0])
+            posterior = (likelihood * probs[0]).reshape(-1, n)
+        else:
+            parent = np.repeat(probs, a_x, axis=0)  # (m * A_x, n)
+            weights = np.einsum("rki,ri->rk", probability, parent)
+            posterior = (parent[:, None, :] * likelihood).reshape(-1, n)
+        children = self._level(batch, k).contexts
+        return Children(posterior, np.add.reduce(posterior, axis=1), probs, a_x * k, children), weights
+
+    def _joint_outcomes(self, batch: BatchContext) -> tuple[np.ndarray, np.ndarray]:
+        """The planned modalities' outcomes after each expanded action, joined: probabilities and
+        likelihoods (m * A_x, K, n). A root's are listed once per set of disabled modalities
+        (a modality lists what it can observe in a context: the same for the same context)."""
+        if len(batch) != 1:
+            return self._join_outcomes(self._level(batch, 1))
+        key = (int(batch.kind[0]), int(batch.item[0]), float(batch.since[0]), frozenset(self.model.faults.disabled))
+        joint = self._root_outcomes.get(key)
+        if joint is None:
+            joint = self._join_outcomes(self._level(batch, 1))
+            if key[-1] == frozenset(self.model.faults.disabled):  # nothing failed while listing
+                self._root_outcomes[key] = joint
+        return joint
+
+    def _join_outcomes(self, level: _Level) -> tuple[np.ndarray, np.ndarray]:
+        rows = level.contexts  # one per parent and action
+        r, n = len(rows), self.n
+        probability = np.ones((r, 1, n))
+        likelihood = np.ones((r, 1, n))
         for name, modality, always in self.planned:
             outcomes = self._outcomes(name, modality, rows)
             if outcomes is None:
                 continue
-            p = np.broadcast_to(outcomes.probability, (m * a_x, *np.shape(outcomes.probability)[1:]))
+            p = np.broadcast_to(outcomes.probability, (r, *np.shape(outcomes.probability)[1:]))
             lik = np.broadcast_to(outcomes.likelihood, p.shape)
             if not always:  # in the rows that are not a reply: one outcome, nothing, certain
-                quiet = ~self.replies(rows)
+                quiet = ~level.replies
                 if quiet.any():
                     p, lik = p.copy(), lik.copy()
                     p[quiet], lik[quiet] = 0.0, 1.0
                     p[quiet, 0] = 1.0
-            probability = (probability[:, :, None, :] * p[:, None, :, :]).reshape(m * a_x, -1, n)
-            likelihood = (likelihood[:, :, None, :] * lik[:, None, :, :]).reshape(m * a_x, -1, n)
-        k = probability.shape[1]
-        parent = np.repeat(probs, a_x, axis=0)  # (m * A_x, n)
-        weights = np.einsum("rki,ri->rk", probability, parent)
-        posterior = (parent[:, None, :] * likelihood).reshape(-1, n)
-        children = self.child_contexts(batch, k)
-        return _normalised(posterior, probs, a_x * k), weights, children
+            probability = (probability[:, :, None, :] * p[:, None, :, :]).reshape(r, -1, n)
+            likelihood = (likelihood[:, :, None, :] * lik[:, None, :, :]).reshape(r, -1, n)
+        return probability, likelihood
+
+
+class _Level:
+    """The rows of a tree level below ``m`` parents, ``width`` per expanded action: their
+    contexts, which of them are the reply to a question, and for each row (and each reply row)
+    the index of its desired item among the parents' ``m * width`` draws (shared by the actions)."""
+
+    def __init__(self, contexts: BatchContext, m: int, width: int):
+        self.contexts, self.m, self.width = contexts, m, width
+        self.replies = Pomdp.replies(contexts)
+        self.any_reply = bool(self.replies.any())
+
+    @cached_property
+    def reply_contexts(self) -> BatchContext:
+        return self.contexts.take(self.replies)
+
+    @cached_property
+    def draw(self) -> np.ndarray:
+        """Row (parent, action, sample) draws ``parent * width + sample``."""
+        m, width = self.m, self.width
+        actions = len(self.contexts) // max(m * width, 1)
+        draws = np.arange(m * width).reshape(m, 1, width)
+        return np.broadcast_to(draws, (m, actions, width)).reshape(-1)
+
+    @cached_property
+    def reply_draw(self) -> np.ndarray:
+        return self.draw[self.replies]
+
+
+class _Factor(NamedTuple):
+    """One modality's likelihood rows in a level's product: broadcastable to (m, A_x, width, n),
+    or, with ``mask``, rows for the masked rows only (a reply in turns)."""
+
+    name: str
+    rows: np.ndarray
+    mask: np.ndarray | None = None
+
+
+def _product(factors: list[_Factor], shape: tuple[int, ...], prior: np.ndarray) -> np.ndarray:
+    """``prior × Π factors``, multiplied in the factors' order (so that the result is, bit for
+    bit, that of multiplying a ones array by each in turn), as (prod(shape[:-1]), n) rows."""
+    n = shape[-1]
+    out: np.ndarray | None = None
+    first: np.ndarray | None = None
+    for factor in factors:
+        if out is None:
+            if factor.mask is None and first is None:
+                first = factor.rows
+                continue
+            if first is not None and factor.mask is None:
+                both = first if shape in (first.shape, factor.rows.shape) else np.broadcast_to(first, shape)
+                out = np.multiply(both, factor.rows)
+                continue
+            out = np.ones(shape) if first is None else np.array(np.broadcast_to(first, shape))
+        if factor.mask is None:
+            out *= factor.rows
+        else:
+            out.reshape(-1, n)[factor.mask] *= factor.rows
+    if out is None:
+        out = np.ones(shape) if first is None else np.array(np.broadcast_to(first, shape))
+    out *= prior
+    return out.reshape(-1, n)
+
+
+@dataclass(eq=False)
+class Children:
+    """A tree level's unnormalised posteriors (rows, n), each row's total, the parents' beliefs
+    (row r's parent is ``r // per_parent``) and the rows' contexts."""
+
+    unnormalised: np.ndarray
+    total: np.ndarray
+    parents: np.ndarray
+    per_parent: int
+    contexts: BatchContext
+
+    def _impossible(self) -> np.ndarray | None:
+        """Rows impossible under their parent (underflow, or an outcome of probability zero)."""
+        if len(self.total) and np.minimum.reduce(self.total) > 0:
+            return None
+        impossible = self.total <= 0
+        return impossible if impossible.any() else None
+
+    def posteriors(self) -> np.ndarray:
+        """The rows normalised in place; an impossible row is left as its parent belief."""
+        posterior, total = self.unnormalised, self.total
+        impossible = self._impossible()
+        if impossible is not None:
+            posterior[impossible] = self.parents[np.flatnonzero(impossible) // self.per_parent]
+            total = np.where(impossible, 1.0, total)
+        posterior /= total[:, None]
+        return posterior
+
+    def top(self) -> np.ndarray:
+        """Each row's largest normalised posterior, without normalising the rows: ``max_i u_i / Σ u``
+        is, bit for bit, ``max_i (u_i / Σ u)`` (division by a positive number keeps the order)."""
+        top, total = np.maximum.reduce(self.unnormalised, axis=1), self.total
+        impossible = self._impossible()
+        if impossible is not None:
+            top[impossible] = self.parents.max(axis=1)[np.flatnonzero(impossible) // self.per_parent]
+            total = np.where(impossible, 1.0, total)
+        return top / total
+
+
+def _bad_sign(rows: object, shape: tuple[int, int]) -> str | None:
+    """``_bad_rows`` but for an infinity, which a planner's level finds in its totals: one pass."""
+    if not isinstance(rows, np.ndarray):
+        return f"were a {type(rows).__name__}, not an array of shape {shape}"
+    if rows.shape != shape:
+        return f"had shape {rows.shape}, expected {shape}"
+    if rows.size and not np.minimum.reduce(rows, axis=None) >= 0:  # NaN compares false
+        return "were NaN, infinite or negative"
+    return None
 
 
 def _bad_rows(rows: object, shape: tuple[int, int]) -> str | None:
@@ -382,18 +585,6 @@ def _bad_outcomes(outcomes: object, m: int, n: int) -> str | None:
     if not np.allclose(p.sum(axis=1), 1.0, atol=1e-6):
         return "had probabilities that do not sum to 1"
     return None
-
-
-def _normalised(posterior: np.ndarray, probs: np.ndarray, per_parent: int) -> np.ndarray:
-    """Posterior rows normalised in place; a row impossible under its belief (underflow, or an
-    outcome of probability zero) is left as its parent belief (row r's parent: r // per_parent)."""
-    total = posterior.sum(axis=1, keepdims=True)
-    impossible = total[:, 0] <= 0
-    if impossible.any():
-        posterior[impossible] = probs[np.flatnonzero(impossible) // per_parent]
-        total[impossible] = 1.0
-    posterior /= total
-    return posterior
 
 
 def compile_pomdp(model: DialogModel, sensors: Sensors | None = None) -> Pomdp:

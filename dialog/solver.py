@@ -12,6 +12,7 @@ policies ``to_payload() -> dict`` and itself ``load_policy(pomdp, payload) -> Po
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, ClassVar
@@ -89,13 +90,15 @@ def best_index(q: np.ndarray) -> int:
     """The first action whose value is within rounding of the best. Actions of equal value (a
     question about either of two identical glasses) then go to the first in the action order,
     on every machine, instead of to the last bit of floating-point noise."""
-    top = float(q.max())
-    return int(np.flatnonzero(q >= top - TIE * max(1.0, abs(top)))[0])
+    values = q.tolist()  # a handful to a few thousand actions: plain floats beat array calls here
+    top = max(values)
+    floor = top - TIE * max(1.0, abs(top))
+    return next(i for i, v in enumerate(values) if v >= floor)
 
 
 def values_dict(pomdp: Pomdp, q: np.ndarray) -> dict[str, float]:
     """Every action's value by its label; actions a policy left out (value -inf) are not listed."""
-    return {label: float(v) for label, v in zip(pomdp.labels, q, strict=True) if v > -np.inf}
+    return {label: v for label, v in zip(pomdp.labels, q.tolist(), strict=True) if v > -math.inf}
 
 
 def load_policy_file(path: str, model, sensors=None) -> Policy:

@@ -30,7 +30,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from dialog.belief import Belief
 from dialog.context import BatchContext, StepContext
 from dialog.errors import UserError
-from dialog.pomdp import Pomdp
+from dialog.pomdp import Children, Pomdp
 from dialog.sampling import sample_items as sample_items  # re-exported: it was defined here
 from dialog.solver import Decision, Policy, Solver, best_index, values_dict
 
@@ -79,6 +79,10 @@ def _size(count: int) -> str:
 class SparseSamplingPolicy(Policy):
     def __init__(self, pomdp: Pomdp, depth: int, width: int, rng: np.random.Generator):
         self.pomdp, self.depth, self.width, self.rng = pomdp, depth, width, rng
+        # what every node's value reads: the picks' gain and the other actions' constant rewards
+        self._gain, self._wrong = pomdp.reward_correct - pomdp.reward_wrong, pomdp.reward_wrong
+        self._rest = pomdp.constant_rewards[pomdp.expanded]
+        self._rest_max = self._rest.max() if len(self._rest) else None
 
     def reseed(self, rng: np.random.Generator) -> None:
         self.rng = rng
@@ -89,7 +93,7 @@ class SparseSamplingPolicy(Policy):
         p = self.pomdp
         q = p.rewards(probs)
         if depth > 1 and len(p.expanded):
-            q[:, p.expanded] += p.discount * self._expected_child_values(probs, batch, depth)
+            q[:, p.expanded_columns] += p.discount * self._expected_child_values(probs, batch, depth)
         if not p.waiting_pays:
             q[:, 0] = -np.inf
         return q
@@ -100,15 +104,23 @@ class SparseSamplingPolicy(Policy):
         The picks' rewards are ``b_i (R_correct - R_wrong) + R_wrong``, every other
         action's is a constant, so the best pick is the top belief's.
         """
-        p = self.pomdp
-        best_pick = probs.max(axis=1) * (p.reward_correct - p.reward_wrong) + p.reward_wrong
-        rest = p.constant_rewards[p.expanded]
-        if not len(rest):  # nothing but picks: no question kind, and waiting does not pay
-            return best_pick
-        if depth <= 1:
-            return np.maximum(best_pick, rest.max())
-        future = rest[None, :] + p.discount * self._expected_child_values(probs, batch, depth)
+        if depth <= 1 or self._rest_max is None:
+            return self._stop_values(np.maximum.reduce(probs, axis=1))
+        best_pick = np.maximum.reduce(probs, axis=1) * self._gain + self._wrong
+        future = self._rest[None, :] + self.pomdp.discount * self._expected_child_values(probs, batch, depth)
         return np.maximum(best_pick, future.max(axis=1))
+
+    def _stop_values(self, top: np.ndarray) -> np.ndarray:
+        """V_1 of beliefs whose largest probabilities are ``top``: the best pick, or the best
+        constant reward (nothing but picks: no question kind, and waiting does not pay)."""
+        best_pick = top * self._gain + self._wrong
+        return best_pick if self._rest_max is None else np.maximum(best_pick, self._rest_max)
+
+    def _level_values(self, level: Children, depth: int) -> np.ndarray:
+        """V_depth of a level's posteriors; at depth 1 from each row's top alone (not normalised)."""
+        if depth <= 1 or self._rest_max is None:
+            return self._stop_values(level.top())
+        return self.values(level.posteriors(), level.contexts, depth)
 
     def _expected_child_values(self, probs: np.ndarray, batch: BatchContext, depth: int) -> np.ndarray:
         """For each belief row and expanded action, the expected V_{depth-1} of its posteriors:
@@ -117,15 +129,15 @@ class SparseSamplingPolicy(Policy):
         p = self.pomdp
         m, a_x = len(probs), len(p.expanded)
         if p.exact:
-            posterior, weights, children = p.enumerate_children(probs, batch)
-            values = self.values(posterior, children, depth - 1).reshape(weights.shape)
-            return (values * weights).sum(axis=1).reshape(m, a_x)
-        posterior, children = p.sample_children(probs, batch, self.width, self.rng)
-        return self.values(posterior, children, depth - 1).reshape(m, a_x, self.width).mean(axis=2)
+            level, weights = p.listed_level(probs, batch)
+            values = self._level_values(level, depth - 1).reshape(weights.shape)
+            return np.add.reduce(values * weights, axis=1).reshape(m, a_x)
+        level = p.sampled_level(probs, batch, self.width, self.rng)
+        # the mean over the samples, as ``mean(axis=2)`` computes it (a sum, then one division)
+        return np.add.reduce(self._level_values(level, depth - 1).reshape(m, a_x, self.width), axis=2) / self.width
 
     def decide(self, belief: Belief, ctx: StepContext) -> Decision:
-        batch = BatchContext.repeat(ctx, 1, self.pomdp.kinds)
-        q = self.q_values(belief.probs[None, :], batch, self.depth)[0]
+        q = self.q_values(belief.probs[None, :], self.pomdp.root_batch(ctx), self.depth)[0]
         best = best_index(q)
         return Decision(self.pomdp.actions[best], values_dict(self.pomdp, q))
 
