@@ -1,6 +1,6 @@
 """Belief updates per second: one ``BeliefFilter.step`` with all four modalities.
 
-    python benchmarks/bench_belief.py [--sizes 6 70 1000] [--seconds 0.3] [--json]
+    python benchmarks/bench_belief.py [--sizes 6 70 1000] [--quick] [--json]
 
 Each step carries a speech observation ("the red marker yes"), a pointing ray, a gaze
 ray and, a question having been asked a few seconds earlier, a yes/no answer, on
@@ -8,24 +8,22 @@ synthetic spatial domains of 6, 70 and 1,000 items. The baseline, measured in th
 process, is the same math written by hand in tight plain numpy (the log-likelihood sum
 and the normalisation), with the domain's tables made beforehand and the observations
 already arrays: the ratio is what the framework's generality costs. The process is pinned to
-one core while it runs. Targets (issue 2): 100,000 updates/s at 6 items, 50,000 at 1,000.
+one core while it runs. Targets (issue 14): 500,000 updates/s at 6 items, 100,000 at 1,000.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
 import math
-import os
 import sys
-import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-if __package__ in (None, ""):  # run as a script from a checkout
+if __package__ in (None, ""):  # run as a script from a checkout, or by `deixis bench`
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import numpy as np
+from harness import FULL, Budget, cli, interleaved, one_core, row
 
 from dialog.context import Question
 from dialog.domain.schema import Domain
@@ -35,7 +33,7 @@ from dialog.modality import CompileContext
 from dialog.model import DialogModel, compile_model
 from dialog.observation import Observation, ray, speech
 
-TARGETS = {6: 100_000, 1000: 50_000}
+TARGETS = {6: 500_000, 1000: 100_000}
 COLOURS = ("red", "green", "blue", "black", "silver", "yellow", "white", "orange")
 TYPES = ("marker", "bowl", "spoon", "cup", "glass", "duck", "plate", "knife", "fork")
 POOL = 64  # distinct observation sets, cycled through
@@ -161,8 +159,8 @@ def baseline_updates(model: DialogModel, pool: list[list[Observation]]) -> Calla
         for i in range(steps):
             rows, yes, gd, ed = prepared[i % POOL]
             total = first_words[rows[0]]
-            for row in rows[1:]:
-                total = total + log_words[row]
+            for word in rows[1:]:
+                total = total + log_words[word]
             total = total + answer_rows[yes]
             total = total + ray_log(units_g, gd, peak_g, none_g, sigma_g)
             total = total + ray_log(units_e, ed, peak_e, none_e, sigma_e)
@@ -173,81 +171,54 @@ def baseline_updates(model: DialogModel, pool: list[list[Observation]]) -> Calla
     return run
 
 
-def rates(runs: Sequence[Callable[[int], None]], seconds: float, repeats: int = 7) -> list[float]:
-    """Updates per second of each run: the best of ``repeats`` timings of about ``seconds`` each,
-    the runs taking turns so that a busy machine slows them alike."""
-    sizes = []
-    for run in runs:
-        run(50)  # warm up
-        steps, elapsed = 100, 0.0
-        while elapsed < seconds / 4:
-            steps *= 2
-            start = time.perf_counter()
-            run(steps)
-            elapsed = time.perf_counter() - start
-        sizes.append(max(100, int(steps * seconds / elapsed)))
-    best = [math.inf] * len(runs)
-    for _ in range(repeats):
-        for k, (run, steps) in enumerate(zip(runs, sizes, strict=True)):
-            start = time.perf_counter()
-            run(steps)
-            best[k] = min(best[k], (time.perf_counter() - start) / steps)
-    return [1.0 / b for b in best]
-
-
-def one_core() -> Callable[[], None]:
-    """Pin the process to one CPU; returns a function that restores the old affinity."""
-    if not hasattr(os, "sched_getaffinity"):
-        return lambda: None
-    before = os.sched_getaffinity(0)
-    os.sched_setaffinity(0, {min(before)})
-    return lambda: os.sched_setaffinity(0, before)
-
-
-def measure(sizes: Sequence[int] = (6, 70, 1000), seconds: float = 0.3, seed: int = 0) -> list[dict]:
+def results(budget: Budget = FULL, sizes: Sequence[int] = (6, 70, 1000), seed: int = 0) -> list[dict]:
     restore = one_core()
     try:
-        results = []
+        rows = []
         for n in sizes:
             model = build_model(n)
             pool = observation_pool(model, np.random.default_rng(seed))
-            ours, base = rates([deixis_updates(model, pool), baseline_updates(model, pool)], seconds)
-            results.append(
-                {
-                    "items": n,
-                    "deixis_per_s": ours,
-                    "baseline_per_s": base,
-                    "target_per_s": TARGETS.get(n),
-                }
+            ours, base = interleaved([deixis_updates(model, pool), baseline_updates(model, pool)], budget, warm=50)
+            rows.append(
+                row(
+                    "belief update, all four modalities",
+                    n,
+                    "belief update",
+                    ours,
+                    "hand-written numpy",
+                    base,
+                    target_per_s=TARGETS.get(n),
+                    vary="items",
+                    x=n,
+                    series="belief update",
+                )
             )
-        return results
+        return rows
     finally:
         restore()
 
 
-def table(results: list[dict]) -> str:
+def table(rows: list[dict]) -> str:
     lines = [
         f"{'items':>6}  {'deixis/s':>10}  {'µs/update':>9}  {'numpy/s':>10}  {'µs/update':>9}  {'ratio':>6}  {'target/s':>9}",
     ]
-    for r in results:
+    for r in rows:
         target = f"{r['target_per_s']:,}" if r["target_per_s"] else "-"
+        ours, base = r["median_s"], r["baseline_median_s"]
         lines.append(
-            f"{r['items']:>6}  {r['deixis_per_s']:>10,.0f}  {1e6 / r['deixis_per_s']:>9.1f}  {r['baseline_per_s']:>10,.0f}"
-            f"  {1e6 / r['baseline_per_s']:>9.1f}  {r['deixis_per_s'] / r['baseline_per_s']:>6.2f}  {target:>9}"
+            f"{r['n_items']:>6}  {1 / ours:>10,.0f}  {ours * 1e6:>9.1f}  {1 / base:>10,.0f}"
+            f"  {base * 1e6:>9.1f}  {base / ours:>6.2f}  {target:>9}"
         )
     lines.append("ratio: deixis updates/s over the plain-numpy baseline's (1.00: as fast as hand-written numpy)")
     return "\n".join(lines)
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="bench_belief", description=__doc__.split("\n\n")[0])
+def add_arguments(parser) -> None:
     parser.add_argument("--sizes", type=int, nargs="+", default=[6, 70, 1000], help="numbers of items")
-    parser.add_argument("--seconds", type=float, default=0.3, help="about how long each timed run lasts")
-    parser.add_argument("--json", action="store_true", help="print the results as JSON")
-    args = parser.parse_args(argv)
-    results = measure(args.sizes, args.seconds)
-    print(json.dumps(results, indent=2) if args.json else table(results))
-    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    return cli(__doc__, results, table, argv, add_arguments)
 
 
 if __name__ == "__main__":

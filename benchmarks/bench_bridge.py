@@ -1,6 +1,6 @@
 """The bridge under load: many clients streaming gaze on loopback while the loop keeps its rate.
 
-    python benchmarks/bench_bridge.py [--clients 50] [--rate 30] [--seconds 20]    (deixis bench bridge)
+    python benchmarks/bench_bridge.py [--clients 50] [--rate 30] [--seconds 20] [--quick] [--json]    (deixis bench bridge)
 
 A PVD session at its 14 Hz runs in this process behind the bridge (``ServedSession``). The
 clients run in another process (this file with ``--drive``), one connection each: a client
@@ -16,7 +16,6 @@ what the bridge still had queued at the end.
 
 from __future__ import annotations
 
-import argparse
 import asyncio
 import json
 import os
@@ -24,6 +23,13 @@ import subprocess
 import sys
 import threading
 import time
+from pathlib import Path
+
+if __package__ in (None, ""):  # run as a script from a checkout, or by `deixis bench`
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from harness import FULL, Budget, cli, row
 
 
 # the clients (another process: only the standard library and websockets) ------------------
@@ -172,6 +178,8 @@ def measure(clients: int = 50, rate: float = 30.0, seconds: float = 20.0, rest_s
         "period_ms": 1000 / 14,
         "max_gap_ms": max(gaps) * 1000,
         "latency_mean_ms": sum(latencies) / len(latencies) * 1000,
+        "latency_min_ms": latencies[0] * 1000,
+        "latency_median_ms": latencies[len(latencies) // 2] * 1000,
         "latency_p99_ms": latencies[int(0.99 * (len(latencies) - 1))] * 1000,
         "latency_max_ms": latencies[-1] * 1000,
         "rss_before_mb": before,
@@ -181,42 +189,76 @@ def measure(clients: int = 50, rate: float = 30.0, seconds: float = 20.0, rest_s
     }
 
 
-def report(r: dict) -> None:
-    print(f"{r['clients']} clients × {r['rate']:g} rays/s × {r['seconds']:g} s on loopback, PVD at 14 Hz\n")
-    print("| what | measured |")
-    print("|---|---|")
-    print(
+def results(
+    budget: Budget = FULL, clients: int | None = None, rate: float = 30.0, seconds: float | None = None
+) -> list[dict]:
+    clients = clients or int(budget.scaled(50, 10))
+    seconds = seconds or budget.scaled(20.0, 2.0)
+    r = measure(clients, rate, seconds, rest_s=budget.scaled(2.0, 0.5))
+    load = f"{clients} clients × {rate:g} rays/s"
+    facts = {key: value for key, value in r.items() if key not in ("statuses", "seconds")}
+    latency = [r["latency_min_ms"] / 1000, r["latency_median_ms"] / 1000, r["latency_max_ms"] / 1000]
+    return [
+        row(
+            f"bridge: ray sent → the step that took it in, {load}",
+            6,
+            "ray",
+            latency,
+            repeats=r["received"],
+            load_s=r["seconds"],
+            **facts,
+        ),
+        row(
+            f"bridge: the loop's step under load, {load}",
+            6,
+            "loop step",
+            [1 / r["steps_per_s"]],
+            "the loop at rest",
+            [1 / r["rest_steps_per_s"]],
+            idle=r["idle"],
+            rest_idle=r["rest_idle"],
+        ),
+    ]
+
+
+def table(rows: list[dict]) -> str:
+    r = rows[0]
+    lines = [f"{r['clients']} clients × {r['rate']:g} rays/s × {r['load_s']:g} s on loopback, PVD at 14 Hz", ""]
+    lines += ["| what | measured |", "|---|---|"]
+    lines.append(
         f"| rays sent / taken in by the session | {r['sent']:,} / {r['received']:,} ({r['sources']} clients, out of order {r['out_of_order']}) |"
     )
-    print(f"| beliefs received by the clients | {r['beliefs']:,} (steps missing: {r['missing_steps']}) |")
-    print(
+    lines.append(f"| beliefs received by the clients | {r['beliefs']:,} (steps missing: {r['missing_steps']}) |")
+    lines.append(
         f"| loop: steps/s at rest / under load | {r['rest_steps_per_s']:.2f} / {r['steps_per_s']:.2f} (ratio {r['steps_per_s'] / r['rest_steps_per_s']:.3f}) |"
     )
-    print(f"| loop: idle at rest / under load | {r['rest_idle']:.1%} / {r['idle']:.1%} |")
-    print(f"| loop: longest gap between steps under load | {r['max_gap_ms']:.0f} ms (period {r['period_ms']:.0f} ms) |")
-    print(
+    lines.append(f"| loop: idle at rest / under load | {r['rest_idle']:.1%} / {r['idle']:.1%} |")
+    lines.append(
+        f"| loop: longest gap between steps under load | {r['max_gap_ms']:.0f} ms (period {r['period_ms']:.0f} ms) |"
+    )
+    lines.append(
         f"| ray sent → step that took it in: mean / p99 / max | {r['latency_mean_ms']:.0f} / {r['latency_p99_ms']:.0f} / {r['latency_max_ms']:.0f} ms |"
     )
-    print(
+    lines.append(
         f"| memory (RSS): before / peak / after | {r['rss_before_mb']:.0f} / {r['rss_peak_mb']:.0f} / {r['rss_after_mb']:.0f} MB (queued at the end: {r['queued_bytes']} bytes) |"
     )
+    return "\n".join(lines)
 
 
-def main(argv=None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--clients", type=int, default=50)
-    parser.add_argument("--rate", type=float, default=30.0)
-    parser.add_argument("--seconds", type=float, default=20.0)
-    parser.add_argument(
-        "--drive", nargs=5, metavar=("URL", "CLIENTS", "RATE", "SECONDS", "SCENE"), help=argparse.SUPPRESS
-    )
-    args = parser.parse_args(argv)
-    if args.drive:
-        url, clients, rate, seconds, scene = args.drive
+def add_arguments(parser) -> None:
+    parser.add_argument("--clients", type=int, default=None, help="clients (default 50, quick 10)")
+    parser.add_argument("--rate", type=float, default=30.0, help="rays a second per client")
+    parser.add_argument("--seconds", type=float, default=None, help="seconds of load (default 20, quick 2)")
+
+
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ["--drive"]:  # the clients' process
+        url, clients, rate, seconds, scene = argv[1:6]
         print(json.dumps(asyncio.run(_drive(url, int(clients), float(rate), float(seconds), json.loads(scene)))))
-        return
-    report(measure(args.clients, args.rate, args.seconds))
+        return 0
+    return cli(__doc__, results, table, argv, add_arguments)
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

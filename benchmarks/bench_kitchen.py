@@ -1,6 +1,6 @@
 """Belief updates per second on the 70-item kitchen, with the bigram prior (chapter 3's context).
 
-    python benchmarks/bench_kitchen.py [--seconds 0.3] [--json]
+    python benchmarks/bench_kitchen.py [--quick] [--json]
 
 Two rates, each against a baseline measured in the same process:
 
@@ -17,8 +17,6 @@ framework's generality costs. The process is pinned to one core while it runs.
 
 from __future__ import annotations
 
-import argparse
-import json
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -28,7 +26,7 @@ if __package__ in (None, ""):  # run as a script from a checkout, or by `deixis 
     sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import numpy as np
-from bench_belief import one_core, rates
+from harness import FULL, Budget, cli, interleaved, one_core, row
 
 from dialog.domain import load_domain
 from dialog.filter import BeliefFilter
@@ -119,52 +117,45 @@ def baseline(model: DialogModel, pool, with_prior: bool) -> Callable[[int], None
     return run
 
 
-def measure(seconds: float = 0.3, seed: int = 0) -> list[dict]:
+def results(budget: Budget = FULL, seed: int = 0) -> list[dict]:
     model = compile_model(load_domain("kitchen"))
     pool = request_pool(model, np.random.default_rng(seed))
     restore = one_core()
     try:
-        step, step_base, request, request_base = rates(
+        step, step_base, request, request_base = interleaved(
             [
                 deixis_steps(model, pool),
                 baseline(model, pool, with_prior=False),
                 deixis_requests(model, pool),
                 baseline(model, pool, with_prior=True),
             ],
-            seconds,
+            budget,
+            warm=50,
         )
     finally:
         restore()
+    n = model.world.n
     return [
-        {"what": "step", "items": model.world.n, "deixis_per_s": step, "baseline_per_s": step_base},
-        {
-            "what": "request (bigram prior + step)",
-            "items": model.world.n,
-            "deixis_per_s": request,
-            "baseline_per_s": request_base,
-        },
+        row("kitchen: belief update (a word, a ray)", n, "belief update", step, "hand-written numpy", step_base),
+        row(
+            "kitchen: request (bigram prior + belief update)", n, "request", request, "hand-written numpy", request_base
+        ),
     ]
 
 
-def table(results: list[dict]) -> str:
+def table(rows: list[dict]) -> str:
     lines = [f"{'kitchen, 70 items':<30}  {'deixis/s':>10}  {'µs':>6}  {'numpy/s':>10}  {'µs':>6}  {'ratio':>6}"]
-    for r in results:
-        ours, base = r["deixis_per_s"], r["baseline_per_s"]
+    for r, what in zip(rows, ("step", "request (bigram prior + step)"), strict=True):
+        ours, base = r["median_s"], r["baseline_median_s"]
         lines.append(
-            f"{r['what']:<30}  {ours:>10,.0f}  {1e6 / ours:>6.1f}  {base:>10,.0f}  {1e6 / base:>6.1f}  {ours / base:>6.2f}"
+            f"{what:<30}  {1 / ours:>10,.0f}  {ours * 1e6:>6.1f}  {1 / base:>10,.0f}  {base * 1e6:>6.1f}  {base / ours:>6.2f}"
         )
     lines.append("ratio: deixis over the plain-numpy baseline's rate (1.00: as fast as hand-written numpy)")
     return "\n".join(lines)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="bench_kitchen", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--seconds", type=float, default=0.3, help="about how long each timed run lasts")
-    parser.add_argument("--json", action="store_true", help="print the results as JSON")
-    args = parser.parse_args(argv)
-    results = measure(args.seconds)
-    print(json.dumps(results, indent=2) if args.json else table(results))
-    return 0
+    return cli(__doc__, results, table, argv)
 
 
 if __name__ == "__main__":

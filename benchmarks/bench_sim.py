@@ -1,20 +1,29 @@
 """Simulated trials per second for FETCH with sparse sampling (d = 2, n = 10), one core and all cores.
 
-    python benchmarks/bench_sim.py [--trials N] [--profile]
+    python benchmarks/bench_sim.py [--trials N] [--profile] [--quick] [--json]
 
 Prints, per layout: trials/s on one core (in this process), trials/s on every core (the
 local process pool, start-up included), the decisions per trial, and two ratios: all
 cores to one core, and one core to what the policy's decisions alone would allow (the
-cost of ``decide`` measured in this process on the trials' own beliefs). ``--profile``
-adds where one core's time goes. The target is at least 1,000 trials/s on one core.
+cost of ``decide`` measured in this process on the trials' own beliefs); then how the rate
+grows with the trials in a run (the pool's start-up spread over more trials). ``--profile``
+adds where one core's time goes. The target (issue 14) is at least 10,000 trials/s on one core.
 """
 
 from __future__ import annotations
 
-import argparse
 import cProfile
 import pstats
+import sys
 import time
+from collections.abc import Sequence
+from pathlib import Path
+
+if __package__ in (None, ""):  # run as a script from a checkout, or by `deixis bench`
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from harness import FULL, Budget, cli, row
 
 from dialog.domain import load_domain
 from dialog.sim.runner import RunSpec, default_workers, run_trials, worker_for
@@ -43,54 +52,126 @@ class Timed:
             super().__setattr__(name, value)
 
 
-def one_core(spec: RunSpec, trials: int) -> tuple[float, float, float]:
-    """Trials/s in this process, decisions per trial, and seconds per decision."""
+def one_core(spec: RunSpec, trials: int, repeats: int) -> tuple[list[float], list[float], float]:
+    """Seconds per trial in this process (one figure per repeat), the seconds per trial its
+    decisions alone took, and the decisions per trial."""
     worker = worker_for(spec)
     worker.run(range(50))  # warm up: the planner's observation banks, caches
     timed = Timed(worker.policy)
     worker.runner.policy = worker.policy = timed
-    began = time.perf_counter()
-    worker.run(range(trials))
-    elapsed = time.perf_counter() - began
+    per_trial, deciding = [], []
+    start = 50
+    for _ in range(repeats):
+        seconds = timed.seconds
+        began = time.perf_counter()
+        worker.run(range(start, start + trials))
+        per_trial.append((time.perf_counter() - began) / trials)
+        deciding.append((timed.seconds - seconds) / trials)
+        start += trials
     worker.runner.policy = worker.policy = timed.policy
-    return trials / elapsed, timed.calls / trials, timed.seconds / timed.calls
+    return per_trial, deciding, timed.calls / (repeats * trials)
 
 
-def all_cores(spec: RunSpec, trials: int, workers: int) -> float:
-    began = time.perf_counter()
-    run_trials(spec, trials, workers=workers)
-    return trials / (time.perf_counter() - began)
+def all_cores(spec: RunSpec, trials: int, workers: int, repeats: int) -> list[float]:
+    """Seconds per trial of ``run_trials`` on every core (the process pool's start-up included)."""
+    times = []
+    for _ in range(repeats):
+        began = time.perf_counter()
+        run_trials(spec, trials, workers=workers)
+        times.append((time.perf_counter() - began) / trials)
+    return times
 
 
-def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--trials", type=int, default=3000)
-    parser.add_argument("--profile", action="store_true")
-    args = parser.parse_args(argv)
+SWEEP = (10, 100, 1000)
+
+
+def results(budget: Budget = FULL, trials: int | None = None, profile: bool = False) -> list[dict]:
+    trials = trials or int(budget.scaled(3000, 300))
+    repeats = budget.repeats if not budget.quick else 2
     workers = default_workers()
     domain = load_domain("fetch")
-    print(f"FETCH, sparse sampling d=2 n=10, {args.trials} trials per measurement, {workers} cores\n")
-    print(
-        "| layout | 1 core trials/s | all cores trials/s | all/1 | decisions/trial | decide ms | decisions alone trials/s | 1 core / decisions alone |"
-    )
-    print("|---|---|---|---|---|---|---|---|")
+    rows = []
     for layout in ("unambiguous", "ambiguous"):
         spec = RunSpec(domain, layout, seed=0)
-        rate, per_trial, per_decision = one_core(spec, args.trials)
-        parallel = all_cores(spec, args.trials, workers)
-        alone = 1.0 / (per_trial * per_decision)
-        print(
-            f"| {layout} | {rate:,.0f} | {parallel:,.0f} | {parallel / rate:.2f} | {per_trial:.1f} | "
-            f"{1000 * per_decision:.3f} | {alone:,.0f} | {rate / alone:.2f} |"
+        per_trial, deciding, decisions = one_core(spec, max(1, trials // repeats), repeats)
+        label = f"FETCH {layout}, sparse sampling d=2 n=10"
+        rows.append(
+            row(
+                f"simulated trials, 1 core, {label}",
+                6,
+                "simulated trial",
+                per_trial,
+                "its decisions alone",
+                deciding,
+                layout=layout,
+                cores=1,
+                decisions_per_trial=decisions,
+            )
         )
-    if args.profile:
-        spec = RunSpec(domain, "ambiguous", seed=0)
+        parallel = all_cores(spec, trials, workers, 1 if budget.quick else 3)
+        rows.append(
+            row(
+                f"simulated trials, {workers} cores, {label}",
+                6,
+                "simulated trial",
+                parallel,
+                "1 core",
+                per_trial,
+                layout=layout,
+                cores=workers,
+            )
+        )
+    spec = RunSpec(domain, "ambiguous", seed=0)
+    for count in SWEEP:
+        times = all_cores(spec, count, workers, 1 if budget.quick else 2)
+        rows.append(
+            row(
+                f"simulated trials, {workers} cores, FETCH ambiguous, {count} trials (start-up included)",
+                6,
+                "simulated trial",
+                times,
+                vary="trials",
+                x=count,
+                series=f"simulated trial, {workers} cores",
+                layout="ambiguous",
+                cores=workers,
+            )
+        )
+    if profile:
         worker = worker_for(spec)
         profiler = cProfile.Profile()
-        profiler.runcall(worker.run, range(args.trials))
-        print()
+        profiler.runcall(worker.run, range(trials))
         pstats.Stats(profiler).sort_stats("tottime").print_stats(18)
+    return rows
+
+
+def table(rows: list[dict]) -> str:
+    lines = [
+        "| layout | 1 core trials/s | all cores trials/s | all/1 | decisions/trial | decide ms | decisions alone trials/s | 1 core / decisions alone |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    single = [r for r in rows if r.get("cores") == 1]
+    for one in single:
+        parallel = next(r for r in rows if r["layout"] == one["layout"] and r.get("cores") != 1 and "vary" not in r)
+        per_decision = one["baseline_median_s"] / one["decisions_per_trial"]
+        lines.append(
+            f"| {one['layout']} | {1 / one['median_s']:,.0f} | {1 / parallel['median_s']:,.0f} | "
+            f"{one['median_s'] / parallel['median_s']:.2f} | {one['decisions_per_trial']:.1f} | "
+            f"{1000 * per_decision:.3f} | {1 / one['baseline_median_s']:,.0f} | {one['baseline_median_s'] / one['median_s']:.2f} |"
+        )
+    lines += ["", "| trials in the run (all cores, start-up included) | trials/s |", "|---|---|"]
+    lines += [f"| {r['x']:,} | {1 / r['median_s']:,.0f} |" for r in rows if r.get("vary") == "trials"]
+    return "\n".join(lines)
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("--trials", type=int, default=None, help="trials per measurement (default 3000, quick 300)")
+    parser.add_argument("--profile", action="store_true", help="also print where one core's time goes")
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    return cli(__doc__, results, table, argv, add_arguments)
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -1,17 +1,25 @@
 """Run the benchmarks in ``benchmarks/`` (a checkout's), each printing its figures as ratios
 against a baseline measured in the same process. Name some to run only those.
+
+``--quick`` runs each with fewer and shorter repeats (the same rows; all of them in under a
+minute), ``--json`` prints every row as one JSON list instead of the tables (``benchmarks/harness.py``
+says what a row holds), and ``--plot FILE`` draws how each cost grows with the items, the depth,
+the width and the trials (matplotlib, the ``plot`` extra).
 """
 
 from __future__ import annotations
 
 import importlib.util
+import json
+import sys
 from pathlib import Path
+from types import ModuleType
 
 from dialog.display import safe
 from dialog.errors import UserError
 
 NAME = "bench"
-HELP = "run the benchmarks (belief updates, decisions, simulation, the live loop)"
+HELP = "run the benchmarks (belief updates, decisions, simulation, the live loop, the peer, cold start)"
 
 DIRECTORY = Path(__file__).resolve().parents[2] / "benchmarks"
 
@@ -23,6 +31,28 @@ def available() -> dict[str, Path]:
 def add_arguments(parser) -> None:
     parser.add_argument("names", nargs="*", metavar="NAME", help="benchmarks to run (default: all)")
     parser.add_argument("--list", action="store_true", help="list the benchmarks")
+    parser.add_argument(
+        "--quick", action="store_true", help="fewer, shorter repeats: every benchmark in under a minute"
+    )
+    parser.add_argument("--json", action="store_true", help="print every row as one JSON list instead of the tables")
+    parser.add_argument("--plot", metavar="FILE", help="draw how each cost grows (items, depth, width, trials) to FILE")
+
+
+def load(name: str, path: Path) -> ModuleType:
+    """A benchmark module by its path (benchmarks/ is a directory of scripts, not a package)."""
+    spec = importlib.util.spec_from_file_location(f"deixis_bench_{name}", path)
+    # a path ending in .py always gets a spec with a source loader
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def load_harness() -> ModuleType:
+    """``benchmarks/harness.py``, imported as the benchmarks import it (``from harness import``)."""
+    if str(DIRECTORY) not in sys.path:
+        sys.path.insert(0, str(DIRECTORY))
+    return importlib.import_module("harness")
 
 
 def run(args) -> int:
@@ -36,12 +66,34 @@ def run(args) -> int:
     unknown = [n for n in args.names if n not in benches]
     if unknown:
         raise UserError(f"unknown benchmark {unknown[0]!r} (known: {', '.join(benches)})")
+    if args.plot:
+        plot_check(args.plot)
+    harness = load_harness()
+    rows: list[dict] = []
     for name in args.names or list(benches):
-        print(f"\n## {safe(name)}\n", flush=True)
-        spec = importlib.util.spec_from_file_location(f"deixis_bench_{name}", benches[name])
-        # a path ending in .py always gets a spec with a source loader
-        assert spec is not None and spec.loader is not None
-        module = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(module)
-        module.main([])
+        module = load(name, benches[name])
+        found = module.results(harness.Budget(args.quick))
+        for found_row in found:
+            found_row["benchmark"] = name
+        rows += found
+        if not args.json:
+            print(f"\n## {safe(name)}\n", flush=True)
+            for line in module.table(found).splitlines():
+                print(safe(line))
+            sys.stdout.flush()
+    if args.json:
+        print(json.dumps(rows, indent=2))
+    if args.plot:
+        harness.plot(rows, args.plot)
+        print(safe(f"plot: {args.plot}"), file=sys.stderr)
     return 0
+
+
+def plot_check(path: str) -> None:
+    """Refuse ``--plot`` before minutes of measuring when matplotlib cannot be had."""
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        raise UserError("--plot needs matplotlib: pip install -e '.[plot]'") from None
+    if not Path(path).resolve().parent.is_dir():
+        raise UserError(f"--plot {path}: no such directory")

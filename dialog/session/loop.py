@@ -4,7 +4,14 @@ turn (``dialog.turns``) say it may.
 
 Sources run in threads of their own and hand observations over through a queue, so a
 slow source never stalls a step; a source that can be polled (the simulated person) is
-asked in the step instead, so that its observations land in the step they belong to. The
+asked in the step instead, so that its observations land in the step they belong to.
+
+There is one step per tick period (1 / ``rate_hz``), and so one time update per period
+whatever arrives: a sticky transition drifts as the clock says. When every source runs in a
+thread, a period's step runs as soon as its first observation arrives instead of at the
+period's end, so a recognised word reaches the belief at once; what arrives after that
+step waits for the next period's (which may run at its start). With a polled source the
+steps stay on the tick grid, as the simulator's do (docs/session.md). The
 robot plans with the sensors its sources have (``dialog.sensors``): in a chat it waits for
 the person's turns, with a streaming source it decides at its decision epochs.
 
@@ -95,6 +102,7 @@ class Session:
         self.settings = settings or {}
         self.filter = BeliefFilter(model, sensors=self.sensors)
         self.inbox: queue.SimpleQueue[Observation] = queue.SimpleQueue()
+        self._arrived = threading.Event()  # set by every observation a source hands over
         self.stop_event = threading.Event()
         self.stats = LoopStats()
         self.trial = 0
@@ -137,6 +145,7 @@ class Session:
     def stop(self) -> None:
         """End the session at the next step (thread-safe)."""
         self.stop_event.set()
+        self._arrived.set()  # a loop waiting for an observation wakes up to stop
 
     # events -------------------------------------------------------------------
     def emit(self, record: dict[str, Any]) -> None:
@@ -160,9 +169,14 @@ class Session:
         self.emit(event("error", source=source, message=message, t=round(self.clock(), 6)))
 
     # sources --------------------------------------------------------------------
+    def _hand_over(self, observation: Observation) -> None:
+        """What a source's thread calls with each observation: queue it and wake the loop."""
+        self.inbox.put(observation)
+        self._arrived.set()
+
     def _run_source(self, source: RunningSource) -> None:
         try:
-            source.run(self.inbox.put, self.stop_event)
+            source.run(self._hand_over, self.stop_event)
         except Exception as exc:  # a source's failure is reported; the others go on
             self.error(source.name or type(source).__name__, f"stopped: {exc}")
 
@@ -321,6 +335,25 @@ class Session:
         return not self.floor.addressed or (self.floor.picked is None and self.floor.responded(now))
 
     # the loop -------------------------------------------------------------------
+    def _wait_for_step(self, period_start: float, period_end: float, early: bool) -> None:
+        """Wait for the next period's step: until ``period_end``, or, when ``early``, until an
+        observation is queued at or after ``period_start`` (one step per period: a step that ran
+        early in the last period leaves what came after it to this one)."""
+        clock = self.clock
+        if not early:
+            time.sleep(max(0.0, period_end - clock()))
+            return
+        delay = period_start - clock()
+        if delay > 0:  # the last step ran early: this period has not begun
+            time.sleep(delay)
+        while self.inbox.empty() and not self.stop_event.is_set():
+            left = period_end - clock()
+            if left <= 0:
+                return
+            self._arrived.clear()
+            if self.inbox.empty():  # nothing came between the check and the clear
+                self._arrived.wait(left)
+
     def run(self) -> LoopStats:
         period = 1.0 / self.rate_hz
         self.emit(event("session", t=0.0, **self.settings))
@@ -329,6 +362,7 @@ class Session:
         self._start_trial(self.clock())
         self._start_sources()
         next_tick = self.clock()
+        early = not any(s.polled for s in self.sources)  # a period's step may run at its first arrival
         reason = "stopped"
         try:
             while not self.stop_event.is_set():
@@ -342,12 +376,11 @@ class Session:
                 if self._input_over(now):
                     reason = self.end_reason = "end of input"
                     break
-                next_tick += period
-                delay = next_tick - self.clock()
-                if delay > 0:
-                    time.sleep(delay)
-                else:
+                period_start, next_tick = next_tick, next_tick + period
+                if self.clock() >= next_tick:
                     next_tick = self.clock()  # fell behind: do not try to catch up in a burst
+                    continue
+                self._wait_for_step(period_start, next_tick, early)
         except KeyboardInterrupt:
             reason = self.end_reason = "interrupted"
         finally:
