@@ -15,9 +15,7 @@ module name: ``deixis-nod``, ``plugins.speech_vosk``), to find which one breaks 
 
 from __future__ import annotations
 
-import difflib
 import importlib
-import multiprocessing
 import os
 import reprlib
 import sys
@@ -304,6 +302,8 @@ def _register(registry: Registry, plugin: Any, name: str, version: str) -> None:
 
 def _check_hook_names(manager: pluggy.PluginManager) -> None:
     """``check_pending`` with one clear line per misspelled hook (and a suggestion)."""
+    import difflib  # only to suggest a name for a misspelled hook
+
     known = hook_names()
     problems = []
     for hook_name, caller in vars(manager.hook).items():
@@ -372,7 +372,9 @@ def default_registry() -> Registry:
     global _default
     if _default is None:
         _default = build_registry()
-        if multiprocessing.parent_process() is None:
+        # a simulator's worker has multiprocessing loaded (it started it); the main process need not load it
+        workers = sys.modules.get("multiprocessing")
+        if workers is None or workers.parent_process() is None:
             for failure in _default.failures:
                 print(safe(f"deixis: warning: {failure}"), file=sys.stderr)
             if _default.blocked:

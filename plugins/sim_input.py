@@ -20,8 +20,6 @@ from dialog import hookimpl
 from dialog.actions import Action
 from dialog.inputs import ANY_KIND, Delivery, InputError, InputSource, RunningSource, SourceContext
 from dialog.observation import Observation
-from dialog.sim.config import SimulationConfig
-from dialog.sim.person import SimulatedPerson
 
 STREAMS_ALL = MappingProxyType({ANY_KIND: Delivery(streamed=True)})
 
@@ -32,6 +30,9 @@ class RunningPerson(RunningSource):
     delivers = STREAMS_ALL
 
     def __init__(self, context: SourceContext, seed: int):
+        from dialog.sim.config import SimulationConfig  # the simulator, loaded once a session opens it
+        from dialog.sim.person import SimulatedPerson
+
         self.context = context
         config = SimulationConfig.model_validate(context.model.domain.simulation)
         self.rng = np.random.default_rng(seed)

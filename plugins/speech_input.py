@@ -12,17 +12,20 @@ from __future__ import annotations
 import threading
 from collections.abc import Iterator
 from types import MappingProxyType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from dialog import hookimpl
 from dialog.inputs import STREAMED, Emit, InputError, InputSource, RunningSource, SourceContext
 from dialog.observation import Observation
-from dialog.speech.asr import DEFAULT_ENGINE, SAMPLE_RATE, RecognizedWord, Recognizer, get_engine
-from dialog.speech.audio import CHUNK_S, SAMPLE_WIDTH, check_wav, open_microphone, wav_chunks
-from dialog.speech.grammar import domain_words
+
+if TYPE_CHECKING:  # the speech modules are loaded when a speech source is opened, not at every start
+    from dialog.speech.asr import RecognizedWord, Recognizer
 
 
 def open_recognizer(context: SourceContext) -> Recognizer:
+    from dialog.speech.asr import DEFAULT_ENGINE, get_engine
+    from dialog.speech.grammar import domain_words
+
     options = context.options
     engine = get_engine(options.get("asr") or DEFAULT_ENGINE, context.model.registry)
     vocabulary, responses = domain_words(context.model.domain)
@@ -47,6 +50,9 @@ class SpeechSource(RunningSource):
         self.name, self.realtime = name, realtime
 
     def run(self, emit: Emit, stop: threading.Event) -> None:
+        from dialog.speech.asr import SAMPLE_RATE
+        from dialog.speech.audio import SAMPLE_WIDTH
+
         clock = self.context.clock
         start = clock()
         played = 0.0
@@ -69,6 +75,8 @@ class Wav(InputSource):
     delivers = MappingProxyType({"speech": STREAMED})  # word by word, as it is recognised
 
     def open(self, argument: str | None, context: SourceContext) -> RunningSource:
+        from dialog.speech.audio import CHUNK_S, check_wav, wav_chunks
+
         if not argument:
             raise InputError("the wav input needs a file: --input wav:FILE.wav")
         check_wav(argument)
@@ -94,6 +102,8 @@ class Mic(InputSource):
     delivers = MappingProxyType({"speech": STREAMED})  # word by word, as it is recognised
 
     def open(self, argument: str | None, context: SourceContext) -> RunningSource:
+        from dialog.speech.audio import open_microphone
+
         device = int(argument) if argument and argument.isdigit() else argument
         recognizer = open_recognizer(context)
         return MicrophoneSource(open_microphone(device), recognizer, context)

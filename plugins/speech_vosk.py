@@ -22,7 +22,6 @@ from pathlib import Path
 from typing import Any
 
 from dialog import hookimpl
-from dialog.config import config_path, setting
 from dialog.errors import UserError
 from dialog.speech.asr import (
     SAMPLE_RATE,
@@ -56,6 +55,8 @@ def model_directory(option: str | None) -> tuple[Path, str]:
     for value, origin in named:
         if value:
             return Path(value).expanduser(), origin
+    from dialog.config import config_path, setting  # the settings (tomllib), read only when a model is needed
+
     # the settings file is read only now, so that a broken one does not stop --vosk-model
     configured = setting("vosk", "model")
     if configured:

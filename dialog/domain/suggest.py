@@ -8,7 +8,6 @@ following the model's field types along the key path of the problem.
 
 from __future__ import annotations
 
-import difflib
 import types
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Annotated, Any, Union, get_args, get_origin
@@ -30,6 +29,8 @@ def listing(names: Iterable[str]) -> str:
 
 def did_you_mean(word: Any, choices: Iterable[str]) -> str:
     """``"; did you mean 'X'?"`` for the closest choice, or ``""`` when none is close."""
+    import difflib  # loaded for a mistake, not at every start
+
     close = difflib.get_close_matches(str(word), list(choices), n=1, cutoff=0.75)
     return f"; did you mean {close[0]!r}?" if close else ""
 
