@@ -22,8 +22,6 @@ from dialog.actions import Action
 from dialog.errors import UserError
 from dialog.inputs import ANY_KIND, Delivery, InputError, InputSource, RunningSource, SourceContext
 from dialog.observation import Observation
-from dialog.sim.config import SimulationConfig
-from dialog.sim.people import PEOPLE, make_person
 
 STREAMS_ALL = MappingProxyType({ANY_KIND: Delivery(streamed=True)})
 
@@ -34,6 +32,9 @@ class RunningPerson(RunningSource):
     delivers = STREAMS_ALL
 
     def __init__(self, context: SourceContext, seed: int, person: str = "simple"):
+        from dialog.sim.config import SimulationConfig  # the simulator, loaded once a session opens it
+        from dialog.sim.people import make_person
+
         self.context = context
         config = SimulationConfig.model_validate(context.model.domain.simulation)
         self.rng = np.random.default_rng(seed)
@@ -61,6 +62,8 @@ class SimInput(InputSource):
     delivers = STREAMS_ALL
 
     def open(self, argument: str | None, context: SourceContext) -> RunningSource:
+        from dialog.sim.people import PEOPLE
+
         parts = argument.split(":") if argument else []
         person = parts.pop(0) if parts and parts[0] in PEOPLE else "simple"
         try:

@@ -357,12 +357,12 @@ def test_a_voice_only_domain_has_no_map_and_no_gestures():
 
 
 def test_microphone_key_reports_a_missing_device_in_one_line(monkeypatch):
-    import plugins.speech_input
+    import dialog.speech.audio
 
     def no_microphone(device=None):
         raise EngineUnavailable("no microphone: the default input device is not available")
 
-    monkeypatch.setattr(plugins.speech_input, "open_microphone", no_microphone)
+    monkeypatch.setattr(dialog.speech.audio, "open_microphone", no_microphone)
 
     async def scenario(pilot):
         app = pilot.app
