@@ -28,24 +28,28 @@ from dialog.world import World
 
 class PointConfig(FeedbackConfig):
     reward: float = Field(-6.0, description="FETCH: -6.")
-    duration_s: float = Field(2.5, ge=0.0, description="Seconds the arm takes to point and ask (our assumption).")
+    duration_s: float = Field(
+        4.4, ge=0.0, description='Seconds to move the arm (3.6) and ask "this one?" (0.8): docs/domains.md.'
+    )
 
 
 class LookConfig(FeedbackConfig):
     reward: float = Field(-3.0, description="Between point and highlight (7.3.1 gives only the order).")
-    duration_s: float = Field(1.5, ge=0.0, description="Seconds to turn the head and ask (our assumption).")
+    duration_s: float = Field(1.8, ge=0.0, description="Seconds to turn the head (1.0) and ask (0.8): docs/domains.md.")
     w0: float = Field(6.0, ge=0.0, allow_inf_nan=False, description="Angular noise scale (eq. 7.6), finite.")
     w1: float = Field(6.0, ge=0.0, allow_inf_nan=False, description="Angular noise exponent (eq. 7.6), finite.")
 
 
 class HighlightConfig(FeedbackConfig):
     reward: float = Field(-2.0, description="Cheaper than look (7.3.1).")
-    duration_s: float = Field(1.0, ge=0.0, description="Seconds to show the sphere and ask (our assumption).")
+    duration_s: float = Field(
+        0.8, ge=0.0, description="The sphere appears at once; asking takes 0.8 s: docs/domains.md."
+    )
 
 
 class SpeakConfig(FeedbackConfig):
     reward: float = Field(-3.0, description="docs/model.md decision: as look.")
-    duration_s: float = Field(1.5, ge=0.0, description="Seconds to say the question (our assumption).")
+    duration_s: float = Field(0.8, ge=0.0, description='Seconds to say "the duck?", two words: docs/domains.md.')
     voice: str = Field("en", description="espeak-ng voice used to say the question aloud.")
 
 
