@@ -431,7 +431,9 @@ def damaged_logs(draw, lines: list[str]):
         except ValueError:
             unreadable = True
         what = f"line {i + 1} byte {at} flipped"
-        return [*lines[:i], text, *lines[i + 1 :]], i + 1 if unreadable else None, middle and unreadable, what
+        # a new line break at the start leaves a blank line (skipped) and the damage on the next
+        first = i + 2 if raw[at] in b"\n\r" and not raw[:at].strip() else i + 1
+        return [*lines[:i], text, *lines[i + 1 :]], first if unreadable else None, middle and unreadable, what
     if how == "delete":
         record = json.loads(lines[i])
         gone = kinds[i] in MUST_STAY or (kinds[i] == "action" and record["action"]["kind"] != "wait")
