@@ -432,7 +432,7 @@ def damaged_logs(draw, lines: list[str]):
             unreadable = True
         what = f"line {i + 1} byte {at} flipped"
         # a new line break at the start leaves a blank line (skipped) and the damage on the next
-        first = i + 2 if raw[at] in b"\n\r" and not raw[:at].strip() else i + 1
+        first = i + 2 if raw[at] == ord("\n") and not raw[:at].strip() else i + 1
         return [*lines[:i], text, *lines[i + 1 :]], first if unreadable else None, middle and unreadable, what
     if how == "delete":
         record = json.loads(lines[i])
