@@ -14,7 +14,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Self
 
 if TYPE_CHECKING:
     from dialog.domain.schema import Domain
@@ -91,7 +91,14 @@ class ModelSpec:
         """The spec a logged session ran with (its domain parsed from the log's own text)."""
         return cls(domain, record.layout, record.feedback, record.modalities, record.policy, record.seed)
 
-    def with_(self, **changes: Any) -> ModelSpec:
+    @classmethod
+    def of(cls, spec: ModelSpec, **extra: Any) -> Self:
+        """``spec``'s fields with the fields a subclass adds (``RunSpec``'s person, a session's inputs) as keywords."""
+        import dataclasses
+
+        return cls(**{f.name: getattr(spec, f.name) for f in dataclasses.fields(ModelSpec)}, **extra)
+
+    def with_(self, **changes: Any) -> Self:
         """A copy with some fields changed (the TUI's switches)."""
         import dataclasses
 

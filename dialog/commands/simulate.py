@@ -14,9 +14,8 @@ from rich.console import Console
 
 from dialog.bounds import MAX_TRIALS
 from dialog.commands import options
-from dialog.commands.common import add_model_arguments, add_policy_arguments
+from dialog.commands.common import add_model_arguments, add_policy_arguments, spec_from
 from dialog.display import markup, safe, styled, text
-from dialog.domain import load_domain
 from dialog.sim.cli import add_run_arguments, progress_bar, report_faults, workers_from
 from dialog.sim.report import participant_size, participants, plot_participants, summarise
 from dialog.sim.runner import RunSpec, run_trials, worker_for
@@ -36,17 +35,9 @@ def add_arguments(parser) -> None:
     add_run_arguments(parser)
 
 
-def _tuple(text: str | None) -> tuple[str, ...] | None:
-    names = options.parse_list_option(text)
-    return None if names is None else tuple(names)
-
-
 def run(args) -> int:
-    domain = load_domain(args.domain)
-    spec = RunSpec(
-        domain, args.layout, _tuple(args.feedback), _tuple(args.modalities), args.policy, args.seed, args.person
-    )
-    model = worker_for(spec).model
+    spec = RunSpec.of(spec_from(args), person=args.person)
+    model, domain = worker_for(spec).model, spec.domain
     with progress_bar(args.trials, markup(f"simulate {domain.name}")) as advance:
         trials = run_trials(spec, args.trials, workers_from(args), args.executor, args.address, advance)
     summary = summarise(trials, model.world.n)

@@ -122,13 +122,13 @@ def run(args) -> int:
 
 def condition_json(result) -> dict:
     c, spec = result.condition, result.spec
-    thesis = c.thesis
+    domain, thesis = spec.loaded, c.thesis
     return {
         **result.summary.to_json(),
         "condition": c.name,
-        "layout": c.layout or spec.domain.layout_name(),
-        "domain": spec.domain.name,
-        "policy": c.policy or spec.domain.policy.name,
+        "layout": c.layout or domain.layout_name(),
+        "domain": domain.name,
+        "policy": c.policy or domain.policy.name,
         "feedback": list(c.feedback) if c.feedback is not None else None,
         "seed": spec.seed,
         "person": spec.person,

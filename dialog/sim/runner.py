@@ -24,17 +24,19 @@ from collections.abc import Callable, Generator, Iterator, Mapping
 from contextlib import closing
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 
 from dialog.bounds import MAX_TRIALS
 from dialog.domain.schema import Domain
 from dialog.errors import UserError
-from dialog.model import DialogModel, compile_model
+from dialog.model import DialogModel
 from dialog.pomdp import compile_pomdp
 from dialog.sim.config import SimulationConfig
 from dialog.sim.people import DEFAULT_PERSON, make_person
 from dialog.sim.trial import CLOCKS, TrialRunner
+from dialog.spec import ModelSpec
 
 EXECUTORS = ("local", "ray")
 FIELDS = ("desired", "picked", "time_s", "questions")
@@ -43,30 +45,31 @@ IN_FLIGHT = 2  # chunks handed to each worker at a time: one running, one waitin
 
 
 @dataclass(frozen=True)
-class RunSpec:
-    """Everything a worker needs to run trials: picklable, and the same on every worker."""
+class RunSpec(ModelSpec):
+    """Which model and policy (``dialog.spec.ModelSpec``: domain, layout, feedback, modalities,
+    policy, seed), and the simulated person and the trial clock. Picklable, the same on every worker.
+
+    A domain named by its file is read and validated when the spec is made (its mistakes show before
+    any worker starts), so ``domain`` is always the loaded ``Domain``; the file's name and text stay
+    the spec's ``source``, for the log's record."""
 
     domain: Domain
-    layout: str | None = None
-    feedback: tuple[str, ...] | None = None
-    modalities: tuple[str, ...] | None = None
-    policy: str | None = None
-    seed: int = 0
     person: str = DEFAULT_PERSON  # dialog.sim.people
     clock: str = "start"  # dialog.sim.trial.CLOCKS: what a trial's time counts from
 
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if isinstance(self.domain, str):
+            object.__setattr__(self, "domain", self.loaded)  # ``source`` keeps the file's name and text
+
+    def record(self, model: DialogModel) -> dict[str, Any]:
+        """``ModelSpec.record`` and the person and clock: what a log of simulated trials records."""
+        return {**super().record(model), "person": self.person, "clock": self.clock}
+
     def key(self) -> str:
+        """Equal for runs a worker may serve with one compiled model (the domain by its text)."""
         return repr(
-            (
-                self.domain.model_dump_json(),
-                self.layout,
-                self.feedback,
-                self.modalities,
-                self.policy,
-                self.seed,
-                self.person,
-                self.clock,
-            )
+            (self.source, self.layout, self.feedback, self.modalities, self.policy, self.seed, self.person, self.clock)
         )
 
 
@@ -92,8 +95,9 @@ class Trials:
         return self.picked < 0
 
 
-def simulation_config(domain: Domain) -> SimulationConfig:
-    return SimulationConfig.model_validate(domain.simulation)
+def simulation_config(spec: ModelSpec) -> SimulationConfig:
+    """The simulated person's parameters: the domain's ``simulation`` section."""
+    return SimulationConfig.model_validate(spec.loaded.simulation)
 
 
 def check_trials(trials: int) -> None:
@@ -129,11 +133,9 @@ class Worker:
     """A compiled model, policy and trial runner for one ``RunSpec``."""
 
     def __init__(self, spec: RunSpec):
-        from dialog.policy import resolve_policy
-
-        self.config = simulation_config(spec.domain)
-        self.model: DialogModel = compile_model(spec.domain, spec.layout, spec.feedback, modalities=spec.modalities)
-        self.policy = resolve_policy(self.model, spec.policy, seed=spec.seed)
+        self.config = simulation_config(spec)
+        self.model: DialogModel = spec.compile()
+        self.policy = spec.policy_for(self.model)  # planning for every modality streamed, as the thesis's robots did
         self.runner = TrialRunner(self.model, compile_pomdp(self.model), self.policy, self.config.timeout_s)
         if spec.clock not in CLOCKS:
             raise UserError(f"unknown trial clock {spec.clock!r} (known: {', '.join(CLOCKS)})")

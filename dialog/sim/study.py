@@ -329,7 +329,15 @@ def run_study(
         domain = Domain.model_validate(merged(domain.model_dump(), changes))
     results = []
     for condition in conditions:
-        spec = RunSpec(domain, condition.layout, condition.feedback, None, condition.policy, seed, person, study.clock)
+        spec = RunSpec(
+            domain,
+            condition.layout,
+            condition.feedback,
+            policy=condition.policy,
+            seed=seed,
+            person=person,
+            clock=study.clock,
+        )
         n = condition_trials(study, condition, trials)
         table = run_trials(spec, n, workers, executor, address, progress)
         results.append(ConditionResult(condition, spec, table, summarise(table, len(domain.items))))
@@ -493,6 +501,6 @@ def participant_groups(results: list[ConditionResult]) -> dict[str, tuple[np.nda
     groups = {}
     for r in results:
         label = r.condition.name if r.condition.layout is None else f"{r.condition.name}, {r.condition.layout}"
-        items = len(r.spec.domain.items)
+        items = len(r.spec.loaded.items)
         groups[label] = participants(r.trials, participant_size(items))
     return groups
