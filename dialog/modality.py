@@ -10,23 +10,31 @@ the planners and the simulated person need. A modality may own chat commands
 Third-party modalities implement ``likelihood`` (linear, non-negative) and
 ``sample``; the built-in ones also implement ``log_likelihood`` (so that sharp
 Gaussians never underflow) and a vectorised ``sample_likelihoods``.
+
+The simulated people (``dialog.sim``) make speech, pointing and gaze themselves; for any
+other modality they ask ``Modality.behaviour`` how a person makes its observations over a
+trial (a ``Behaviour``), which by default draws from the modality's own ``sample``.
 """
 
 from __future__ import annotations
 
+import heapq
+import math
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict
 
-from dialog.context import BatchContext, StepContext
+from dialog.context import BatchContext, Question, StepContext
 from dialog.observation import Observation
 
 if TYPE_CHECKING:
+    from dialog.actions import Action
     from dialog.domain.schema import Domain
     from dialog.feedback import CompiledFeedback
+    from dialog.model import DialogModel
     from dialog.world import World
 
 
@@ -153,3 +161,83 @@ class Modality:
         """Checks of a domain file beyond ``Config`` (phase two of ``deixis validate``): yield
         ``(key_path, message)`` pairs, the key path below this plugin's section. None by default."""
         return ()
+
+    def behaviour(self, compiled: CompiledModality, model: DialogModel) -> Behaviour:
+        """How a simulated person makes this modality's observations (``deixis simulate``, ``deixis
+        study``, ``--input sim``): by default ``compiled.sample`` at every tick of the domain's rate."""
+        return SampledBehaviour(compiled, model.domain.rate_hz)
+
+
+# --- the simulated person's side of a modality --------------------------------------------
+
+
+class Behaviour:
+    """How a simulated person makes one modality's observations through a trial. Subclass it.
+
+    The person calls ``start_trial`` when it begins asking for ``desired`` (with a generator of
+    that trial's own, so that trials do not depend on each other or on the workers),
+    ``robot_acted`` when the robot begins an action (``reading``: the item the person took a
+    question to be about, drawn from the feedback kind's interpretation; None for a wait), and
+    ``observations(until)`` for what it has made up to ``until`` and not given yet, each stamped
+    with the time it was made; ``next_time()`` says when the next one comes (inf: none planned),
+    so a simulation can skip the ticks in between.
+
+    This class keeps a plan: ``plan(observation)`` schedules an observation at its ``time``, and
+    ``observations`` and ``next_time`` give what is planned. A behaviour that answers questions
+    plans in ``robot_acted``; one that streams overrides ``observations`` and ``next_time``.
+    """
+
+    desired: int = -1
+    rng: np.random.Generator
+
+    def start_trial(self, desired: int, time: float, rng: np.random.Generator) -> None:
+        """A new trial: the person wants ``desired`` from ``time``; what was planned is dropped."""
+        self.desired, self.rng = desired, rng
+        self._planned: list[tuple[float, int, Observation]] = []
+
+    def robot_acted(self, action: Action, time: float, reading: int | None) -> None:
+        """The robot began ``action`` at ``time``; nothing by default."""
+
+    def plan(self, observation: Observation) -> None:
+        """Make ``observation`` at its ``time`` (it is given once ``observations(until)`` reaches it)."""
+        heapq.heappush(self._planned, (observation.time, len(self._planned), observation))
+
+    def observations(self, until: float) -> list[Observation]:
+        out = []
+        while self._planned and self._planned[0][0] <= until:
+            out.append(heapq.heappop(self._planned)[2])
+        return out
+
+    def next_time(self) -> float:
+        return self._planned[0][0] if self._planned else math.inf
+
+
+class SampledBehaviour(Behaviour):
+    """The default: at each tick of the domain's rate, ``sample(desired, ctx, rng)`` for that tick's
+    context (the robot's last question and its age), stamped with the tick's time. This is the
+    person the modality's own model describes, step by step, as the planners imagine it."""
+
+    def __init__(self, compiled: CompiledModality, rate_hz: float):
+        self.compiled, self.rate_hz = compiled, rate_hz
+
+    def start_trial(self, desired: int, time: float, rng: np.random.Generator) -> None:
+        super().start_trial(desired, time, rng)
+        self.tick = math.ceil(time * self.rate_hz - 1e-9)
+        self.question: Question | None = None
+        self.asked = 0.0
+
+    def robot_acted(self, action: Action, time: float, reading: int | None) -> None:
+        if action.is_question and action.item is not None:
+            self.question, self.asked = Question(action.kind, action.item), time
+
+    def observations(self, until: float) -> list[Observation]:
+        out: list[Observation] = []
+        while self.tick / self.rate_hz <= until + 1e-9:
+            now = self.tick / self.rate_hz
+            ctx = StepContext() if self.question is None else StepContext(self.question, now - self.asked)
+            out += [replace(o, time=now, source="sim") for o in self.compiled.sample(self.desired, ctx, self.rng)]
+            self.tick += 1
+        return out
+
+    def next_time(self) -> float:
+        return self.tick / self.rate_hz

@@ -18,6 +18,7 @@ from rich.console import Console
 from dialog.bounds import MAX_TRIALS
 from dialog.commands import options
 from dialog.display import text
+from dialog.errors import UserError
 from dialog.sim.cli import add_run_arguments, progress_bar, report_faults, workers_from
 from dialog.sim.report import plot_participants
 from dialog.sim.study import (
@@ -57,6 +58,12 @@ def add_arguments(parser) -> None:
     )
     parser.add_argument("--seed", type=options.seed, default=0, help="random seed, 0 to 2**63-1 (default 0)")
     parser.add_argument("--conditions", metavar="NAMES", help="run only these conditions, a comma list")
+    parser.add_argument(
+        "--modalities",
+        metavar="NAMES",
+        help="the robot's modalities in every condition, a comma list; an installed one the domain lacks is "
+        "added (default: the domain's)",
+    )
     parser.add_argument("--markdown", action="store_true", help="print the tables as Markdown (docs/studies.md)")
     add_run_arguments(parser)
 
@@ -65,6 +72,8 @@ def run(args) -> int:
     if args.study == "kitchen":
         from dialog.sim.kitchen_report import run_command
 
+        if args.modalities is not None:
+            raise UserError("the kitchen study has no --modalities: its cells fix language and gesture")
         return run_command(args)
     study = get_study(args.study)
     conditions = select(study, options.parse_list_option(args.conditions))
@@ -80,6 +89,7 @@ def run(args) -> int:
             args.address,
             advance,
             person=args.person,
+            modalities=options.parse_list_option(args.modalities),
         )
     checks = check_claims(study, results)
     status = report_faults({k: v for r in results for k, v in r.trials.faults.items()})
@@ -130,6 +140,7 @@ def condition_json(result) -> dict:
         "domain": domain.name,
         "policy": c.policy or domain.policy.name,
         "feedback": list(c.feedback) if c.feedback is not None else None,
+        "modalities": list(spec.modalities if spec.modalities is not None else domain.modalities),
         "seed": spec.seed,
         "person": spec.person,
         "clock": spec.clock,

@@ -14,6 +14,10 @@ The live ``sim`` input source and the offline trial runner drive the same object
 - ``next_time()``: when the next observation will be made (the live source sleeps
   until then).
 
+The person makes speech, pointing and gaze itself; every other modality the model enables
+makes its observations through its plugin's ``Behaviour`` (``dialog.sim.behaviours``), told of
+the same trial, actions and readings.
+
 After ``repeat_after_s`` of silence (since their last word or the robot's last
 question) the person repeats the request, refined with one more item word, and points
 again (4.5: with no feedback "the interaction would come to a standstill"), until the
@@ -30,6 +34,7 @@ import numpy as np
 from dialog.actions import PICK, Action
 from dialog.model import DialogModel
 from dialog.observation import Observation, speech
+from dialog.sim.behaviours import Behaviours
 from dialog.sim.config import SimulationConfig
 from dialog.sim.rays import RayMaker, RayStream
 from dialog.sim.speech import Speaker, Spoken
@@ -47,6 +52,7 @@ class SimulatedPerson:
         spatial = world.spatial
         self.pointing = RayMaker(world, config.gesture, "gesture") if spatial and config.gesture.enabled else None
         self.looking = RayMaker(world, config.gaze, "gaze") if spatial and config.gaze.enabled else None
+        self.others = Behaviours(model)  # the modalities it does not make itself (a plugin's nod)
         self.transcript: list[Spoken] = []
         self.readings: list[tuple[Action, int]] = []  # each question and the item the person read it as
         self.desired = -1
@@ -67,6 +73,8 @@ class SimulatedPerson:
         self._item_words = 0
         self._gives_up = time + self.config.timeout_s  # no repeats once the trial has timed out (7.4.3)
         self._request(time, first=True)
+        if self.others:
+            self.others.start_trial(desired, time, self.rng)
 
     def robot_acted(self, action: Action, time: float) -> None:
         if self.done:
@@ -75,10 +83,12 @@ class SimulatedPerson:
             self.done = True
             return
         if not action.is_question:
+            self.others.robot_acted(action, time, None)
             return
         feedback = self.model.feedback[action.kind]
         reading = int(self._choice(feedback.interpretation[action.item]))
         self.readings.append((action, reading))
+        self.others.robot_acted(action, time, reading)
         self._attend(reading, time)
         end = time + feedback.duration_s
         self._question_end = max(self._question_end, end)
@@ -103,6 +113,7 @@ class SimulatedPerson:
         for segment in self._rays:
             out.extend(segment.frames(until, self.rng))
         self._rays = [s for s in self._rays if s.next_time < s.end]
+        out.extend(self.others.observations(until))
         out.sort(key=lambda o: o.time)
         return out
 
@@ -115,6 +126,7 @@ class SimulatedPerson:
         if self._heard:
             times.append(self._heard[0][0])
         times += [s.next_time for s in self._rays if s.next_time < s.end]
+        times.append(self.others.next_time())
         return min(times)
 
     # the person's acts ----------------------------------------------------------

@@ -14,7 +14,7 @@ mean; ``FETCH_FIGURES`` solves those differences for the means (see ``derived_fe
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -322,8 +322,10 @@ def run_study(
     progress: Callable[[int], None] | None = None,
     changes: dict | None = None,
     person: str = DEFAULT_PERSON,
+    modalities: Sequence[str] | None = None,
 ) -> list[ConditionResult]:
-    """Run the conditions; ``changes`` are laid over the domain first (a what-if run, see ``merged``)."""
+    """Run the conditions; ``changes`` are laid over the domain first (a what-if run, see ``merged``);
+    ``modalities`` (None: the domain's) are the robot's in every condition (``--modalities``)."""
     domain = load_domain(study.domain)
     if changes:
         domain = Domain.model_validate(merged(domain.model_dump(), changes))
@@ -333,6 +335,7 @@ def run_study(
             domain,
             condition.layout,
             condition.feedback,
+            modalities,
             policy=condition.policy,
             seed=seed,
             person=person,
@@ -480,6 +483,8 @@ def run_description(study: Study, results: list[ConditionResult]) -> str:
         "heard": "times from the first word the robot hears, which opens the trial",
     }[study.clock]
     person = f"the {first.person} person, seed {first.seed}" if first else ""
+    if first is not None and first.modalities is not None:
+        person += f"; modalities {', '.join(first.modalities) or 'none'}"
     return f"Simulated: {what}; {person}; {clock}."
 
 

@@ -46,16 +46,30 @@ Assumptions worth knowing
   few steps after a question: lower ``p_nod`` or set ``window_s``.
 - A detector that confuses nods and shakes lowers ``reliability``; one that
   misses gestures lowers ``p_nod`` (missed gestures cost nothing but time).
+
+The simulated person
+--------------------
+``deixis simulate`` and ``deixis study`` ask each modality how a simulated person makes
+its observations (``Modality.behaviour``). A person does not nod in 30 % of the steps
+after a question, as the per-step model above would have it: ``NodAnswers`` nods once per
+question, as an answer. With ``person.p_answer`` it answers a question with a head gesture,
+``person.reaction_s`` after the question is over; the gesture is a nod when the person
+read the question as being about the item it wants (the same reading its spoken answer
+uses) and a shake otherwise, right with ``person.p_right``. These are the person's
+parameters, not the robot's model, and they are assumptions (the thesis has no head
+gestures); the README's study shows what they give.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from dialog import (
+    Action,
     BatchContext,
     ChatCommand,
     CompileContext,
@@ -67,11 +81,33 @@ from dialog import (
     World,
     hookimpl,
 )
+from dialog.modality import Behaviour
+
+if TYPE_CHECKING:
+    from dialog.model import DialogModel
 
 __version__ = "0.1.0"
 
 KIND = "nod"
 DIRECTIONS = ("yes", "no")
+
+
+class NodPersonConfig(BaseModel):
+    """How the simulated person nods (``deixis simulate``; the robot's model does not read it)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    p_answer: float = Field(
+        0.8, ge=0.0, le=1.0, description="Probability that the person answers a question with a head gesture."
+    )
+    reaction_s: float = Field(
+        0.5, ge=0.0, description="Seconds from the end of the question to the gesture (as a spoken answer's)."
+    )
+    p_right: float = Field(
+        0.95,
+        ge=0.0,
+        le=1.0,
+        description="Probability that the gesture is right for the person's reading (as the detector sees it).",
+    )
 
 
 class NodConfig(BaseModel):
@@ -99,6 +135,7 @@ class NodConfig(BaseModel):
     window_s: float | None = Field(
         None, gt=0.0, description="Seconds a question stays pending; None: until the next question."
     )
+    person: NodPersonConfig = Field(default_factory=NodPersonConfig, description="The simulated person's nods.")
 
 
 def nod(direction: str, time: float = 0.0, source: str = "") -> Observation:
@@ -193,6 +230,21 @@ class CompiledNod(CompiledModality):
         return Outcomes(rows, rows)
 
 
+class NodAnswers(Behaviour):
+    """The simulated person's nods: one head gesture per question, as its answer (``NodPersonConfig``)."""
+
+    def __init__(self, config: NodPersonConfig, durations: dict[str, float]):
+        self.config, self.durations = config, durations  # each question kind's duration_s
+
+    def robot_acted(self, action: Action, time: float, reading: int | None) -> None:
+        c = self.config
+        if reading is None or self.rng.random() >= c.p_answer:
+            return
+        yes = (reading == self.desired) == (self.rng.random() < c.p_right)
+        at = time + self.durations[action.kind] + c.reaction_s
+        self.plan(nod("yes" if yes else "no", at, "sim"))
+
+
 def _command(name: str, direction: str, help: str) -> ChatCommand:
     def parse(args: Sequence[str], world: World) -> tuple[Observation, int]:
         return nod(direction), 0  # takes no arguments; what follows is speech or another command
@@ -215,6 +267,10 @@ class Nod(Modality):
 
     def compile(self, config: NodConfig, context: CompileContext) -> CompiledModality:
         return CompiledNod(config, context)
+
+    def behaviour(self, compiled: CompiledModality, model: DialogModel) -> Behaviour:
+        assert isinstance(compiled, CompiledNod)
+        return NodAnswers(compiled.config.person, {kind: f.duration_s for kind, f in model.feedback.items()})
 
 
 @hookimpl
