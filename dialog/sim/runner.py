@@ -162,7 +162,7 @@ class Worker:
         for r, k in enumerate(indices):
             result = self.runner.run(self.person, self.prepare(int(k)), self.clock)
             rows[r] = (result.desired, result.picked, result.time_s, result.questions)
-            for source, message in result.errors:
+            for source, message in (*result.errors, *self.model.faults.drain()):  # the person's too
                 faults.setdefault(source, f"{message} (from trial {k + 1})")
         return rows, faults
 
