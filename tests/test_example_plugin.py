@@ -9,6 +9,7 @@ values derived by hand from the formulas in its docstring.
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 import importlib.util
 import json
@@ -343,3 +344,60 @@ def test_an_installed_modality_with_required_options_says_which(build):
         ModelError, match=r"modality 'needy' needs options \(level\): give it a modalities.needy section"
     ):
         default_config(Needs(), "needy")
+
+
+# --- the simulated person's nods ---------------------------------------------------------------
+
+
+def nod_answers(deixis_nod, nod_model, **person):
+    """``Nod.behaviour`` for VOICE_ONLY's model with the person's options changed, started on item 1."""
+    model, _ = nod_model
+    config = deixis_nod.NodConfig.model_validate({"person": person})
+    compiled = deixis_nod.CompiledNod(config, CompileContext(model.world, {"look": look_like(LOOKISH)}))
+    model = dataclasses.replace(model, feedback={"look": look_like(LOOKISH)})  # its look lasts 1.0 s
+    behaviour = model.registry.get("modality", "nod").behaviour(compiled, model)
+    behaviour.start_trial(1, 0.0, np.random.default_rng(0))
+    return behaviour
+
+
+def test_the_person_nods_once_per_question_for_its_reading(deixis_nod, nod_model):
+    from dialog.actions import Action
+
+    person = nod_answers(deixis_nod, nod_model, p_answer=1.0, p_right=1.0, reaction_s=0.25)
+    person.robot_acted(Action("look", 0), 2.0, 1)  # asked about a, read as about b: the item it wants
+    person.robot_acted(Action("wait"), 3.0, None)  # nothing to answer
+    person.robot_acted(Action("look", 1), 4.0, 2)  # read as about c
+    assert person.next_time() == pytest.approx(3.25)  # 2.0 + the question's 1.0 s + 0.25 s
+    made = person.observations(10.0)
+    assert [(o.time, o.data["direction"], o.source) for o in made] == [(3.25, "yes", "sim"), (5.25, "no", "sim")]
+    assert person.observations(20.0) == [] and person.next_time() == float("inf")
+
+
+def test_the_persons_nods_are_right_and_given_as_often_as_its_options_say(deixis_nod, nod_model):
+    from dialog.actions import Action
+
+    n, p_answer, p_right = 4000, 0.7, 0.8
+    person = nod_answers(deixis_nod, nod_model, p_answer=p_answer, p_right=p_right)
+    for k in range(n):
+        person.robot_acted(Action("look", 1), float(k), 1)  # read as about the item it wants
+    made = person.observations(float(n + 2))
+    yes = sum(o.data["direction"] == "yes" for o in made)
+    for count, total, p in ((len(made), n, p_answer), (yes, len(made), p_right)):
+        assert abs(count - total * p) <= 4 * np.sqrt(total * p * (1 - p))  # four binomial SDs
+
+
+def test_nods_as_answers_in_a_study_on_a_shipped_domain(site):
+    """``deixis study fetch --modalities``: with nods the only answers the robot hears, always-ask's
+    questions are answered, so it is right more often than when it hears no answer at all."""
+
+    def study(modalities: str) -> dict:
+        args = ("study", "fetch", "--conditions", "always-ask", "--trials", "36", "--modalities", modalities, "--json")
+        result = deixis(*args, site=site)
+        assert result.returncode == 0, result.stderr
+        rows = json.loads(result.stdout)
+        assert {row["modalities"] == modalities.split(",") for row in rows} == {True}
+        return {row["layout"]: row for row in rows}
+
+    nods, deaf = study("language,gesture,nod"), study("language,gesture")
+    assert nods["ambiguous"]["accuracy"] > deaf["ambiguous"]["accuracy"]
+    assert nods["ambiguous"]["mean_questions"] < deaf["ambiguous"]["mean_questions"]  # a shake moves it on

@@ -78,6 +78,28 @@ def test_the_tap_modality_on_a_shipped_domain_in_a_script(site):
     assert bad.returncode == 1 and "unknown item 'cup'" in bad.stdout
 
 
+def test_the_tap_modality_in_simulation_as_the_docs_show_it(site):
+    """The docs' two ``deixis simulate`` runs print the rows docs/plugins.md shows; the person taps."""
+    block = DOCS.split("$ deixis simulate pvd --modalities language,response,tap --trials 36\n", 1)[1]
+    with_rows, without = block.split("```", 1)[0].split(
+        "$ deixis simulate pvd --modalities language,response --trials 36\n"
+    )
+    shown = [with_rows.splitlines()[1], without.splitlines()[0]]  # the row under each header
+    runs = {}
+    for modalities, row in zip(("language,response,tap", "language,response"), shown, strict=True):
+        done = deixis("simulate", "pvd", "--modalities", modalities, "--trials", "36", site=site)
+        assert done.returncode == 0, done.stderr
+        assert row.split() in [line.split() for line in done.stdout.splitlines()], done.stdout
+        as_json = deixis("simulate", "pvd", "--modalities", modalities, "--trials", "36", "--json", site=site)
+        runs[modalities] = json.loads(as_json.stdout)
+    tapping, talking = runs["language,response,tap"], runs["language,response"]
+    assert tapping["modalities"] == ["language", "response", "tap"]
+    # a tap in 30 % of the 14 Hz steps, 0.9 on the wanted item: picked within a second, before
+    # the person's first word is heard (its length and the recogniser's 1.0 s)
+    assert tapping["mean_time_s"] < 1.0 < talking["mean_time_s"]
+    assert tapping["accuracy"] > talking["accuracy"]
+
+
 def test_the_tablet_source_streams_taps_into_a_headless_run(site, tmp_path):
     taps = tmp_path / "taps.txt"
     taps.write_text("0.1 marker_2\n0.2 marker_2\n")

@@ -240,9 +240,8 @@ class NodAnswers(Behaviour):
         c = self.config
         if reading is None or self.rng.random() >= c.p_answer:
             return
-        yes = (reading == self.desired) == (self.rng.random() < c.p_right)
-        at = time + self.durations[action.kind] + c.reaction_s
-        self.plan(nod("yes" if yes else "no", at, "sim"))
+        yes = (reading == self.desired) == (self.rng.random() < c.p_right)  # right for its reading, or not
+        self.plan(nod("yes" if yes else "no", time + self.durations[action.kind] + c.reaction_s, "sim"))
 
 
 def _command(name: str, direction: str, help: str) -> ChatCommand:
@@ -270,7 +269,7 @@ class Nod(Modality):
 
     def behaviour(self, compiled: CompiledModality, model: DialogModel) -> Behaviour:
         assert isinstance(compiled, CompiledNod)
-        return NodAnswers(compiled.config.person, {kind: f.duration_s for kind, f in model.feedback.items()})
+        return NodAnswers(compiled.config.person, {k: f.duration_s for k, f in model.feedback.items()})
 
 
 @hookimpl
