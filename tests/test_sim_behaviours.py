@@ -18,6 +18,7 @@ from dialog import hookimpl
 from dialog.actions import WAIT, Action
 from dialog.commands import main
 from dialog.context import Question, StepContext
+from dialog.errors import UserError
 from dialog.modality import Behaviour, CompiledModality, Modality, SampledBehaviour
 from dialog.observation import Observation
 from dialog.sim.config import SimulationConfig
@@ -257,3 +258,46 @@ def test_study_takes_modalities_and_the_kitchen_study_refuses_them(capsys):
     assert row["modalities"] == ["language", "response"]
     assert main(["study", "kitchen", "--modalities", "language"]) == 1
     assert "the kitchen study has no --modalities" in capsys.readouterr().err
+
+
+class Exits(Behaviour):
+    def observations(self, until):
+        raise SystemExit(3)
+
+
+class ExitingTap(AlwaysTap):
+    def likelihood(self, observations, ctx):
+        if observations:
+            raise SystemExit(4)
+        return np.ones(self.n)
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_a_plugin_that_calls_exit_neither_ends_nor_hangs_the_run(workers, installed):
+    """A behaviour's exit is its fault alone; anything else's ends the run with one line, even in a pool
+    (whose worker would otherwise die with the chunk it owes, and the run wait for it forever)."""
+    plugin = tap_plugin("exits", behaviour=lambda compiled, model: Exits())
+    installed(plugin)
+    spec = RunSpec(
+        model_with("language", "tap", plugin=plugin).domain, modalities=("language", "tap"), seed=20 + workers
+    )
+    faults = run_trials(spec, 8, workers=workers).faults
+    assert (
+        list(faults) == ["exits: simulated tap"]
+        and "observations raised SystemExit(3)" in faults["exits: simulated tap"]
+    )
+
+    class Tap(Modality):
+        name, reads = "tap", ("tap",)
+
+        def compile(self, config, context):
+            return ExitingTap(context.world.n)
+
+    module = types.ModuleType("exiting")
+    module.register_modalities = hookimpl(lambda register: register(Tap()))
+    installed(module)
+    spec = RunSpec(
+        model_with("language", "tap", plugin=module).domain, modalities=("language", "tap"), seed=30 + workers
+    )
+    with pytest.raises(UserError, match=r"a plugin called exit \(SystemExit\(4\)\) in trials? \d+"):
+        run_trials(spec, 8, workers=workers)

@@ -77,7 +77,9 @@ class Behaviours:
             return self.faults.call(where, fn, *args)
         except PluginFault as fault:
             self._drop(where, f"{method} {fault}")
-            return None
+        except SystemExit as exc:  # a plugin does not end the run (in a pool's worker it would hang it)
+            self._drop(where, f"{method} raised {exc!r}")
+        return None
 
     def _drop(self, where: str, problem: str) -> None:
         self.faults.disable(where, problem, what="its simulated observations")  # reported once

@@ -181,7 +181,11 @@ def worker_for(spec: RunSpec) -> Worker:
 def run_chunk(spec: RunSpec, start: int, stop: int) -> tuple[int, np.ndarray, dict[str, str]]:
     """Trials ``start`` to ``stop`` of ``spec``: ``start``, rows of (desired, picked, time_s,
     questions), and the plugin faults found on the way."""
-    rows, faults = worker_for(spec).run(range(start, stop))
+    try:
+        rows, faults = worker_for(spec).run(range(start, stop))
+    except SystemExit as exc:  # a plugin's sys.exit: in a pool's worker it would kill the worker and hang the run
+        which = f"trial {start + 1}" if stop - start == 1 else f"trials {start + 1} to {stop}"
+        raise UserError(f"a plugin called exit ({exc!r}) in {which}; the run stopped") from None
     return start, rows, faults
 
 
