@@ -68,7 +68,8 @@ def register_modalities(register: RegisterModality) -> None:
 
     Each has ``name``, ``reads`` (the observation kinds it consumes), ``Config`` (a
     pydantic model for its domain section), ``compile(config, context)`` returning a
-    ``CompiledModality``, and optionally ``commands()`` (chat commands such as ``/point``).
+    ``CompiledModality``, and optionally ``commands()`` (chat commands such as ``/point``) and
+    ``behaviour(compiled, model)`` (how a simulated person makes its observations).
     """
 
 
