@@ -14,7 +14,7 @@ mean; ``FETCH_FIGURES`` solves those differences for the means (see ``derived_fe
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -322,14 +322,25 @@ def run_study(
     progress: Callable[[int], None] | None = None,
     changes: dict | None = None,
     person: str = DEFAULT_PERSON,
+    modalities: Sequence[str] | None = None,
 ) -> list[ConditionResult]:
-    """Run the conditions; ``changes`` are laid over the domain first (a what-if run, see ``merged``)."""
+    """Run the conditions; ``changes`` are laid over the domain first (a what-if run, see ``merged``);
+    ``modalities`` (None: the domain's) are the robot's in every condition (``--modalities``)."""
     domain = load_domain(study.domain)
     if changes:
         domain = Domain.model_validate(merged(domain.model_dump(), changes))
     results = []
     for condition in conditions:
-        spec = RunSpec(domain, condition.layout, condition.feedback, None, condition.policy, seed, person, study.clock)
+        spec = RunSpec(
+            domain,
+            condition.layout,
+            condition.feedback,
+            modalities,
+            policy=condition.policy,
+            seed=seed,
+            person=person,
+            clock=study.clock,
+        )
         n = condition_trials(study, condition, trials)
         table = run_trials(spec, n, workers, executor, address, progress)
         results.append(ConditionResult(condition, spec, table, summarise(table, len(domain.items))))
@@ -472,6 +483,8 @@ def run_description(study: Study, results: list[ConditionResult]) -> str:
         "heard": "times from the first word the robot hears, which opens the trial",
     }[study.clock]
     person = f"the {first.person} person, seed {first.seed}" if first else ""
+    if first is not None and first.modalities is not None:
+        person += f"; modalities {', '.join(first.modalities) or 'none'}"
     return f"Simulated: {what}; {person}; {clock}."
 
 
@@ -493,6 +506,6 @@ def participant_groups(results: list[ConditionResult]) -> dict[str, tuple[np.nda
     groups = {}
     for r in results:
         label = r.condition.name if r.condition.layout is None else f"{r.condition.name}, {r.condition.layout}"
-        items = len(r.spec.domain.items)
+        items = len(r.spec.loaded.items)
         groups[label] = participants(r.trials, participant_size(items))
     return groups
