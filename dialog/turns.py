@@ -67,6 +67,9 @@ class TurnRules:
     turn_based: bool
     timeout_s: float | None = None
     streamed: tuple[str, ...] = ()  # the modalities that stream, for ``Floor.waiting_for``
+    # kinds that are an answer in themselves (a head nod: a modality that answers questions and
+    # reads no speech); a spoken answer is one of the response words (``answered``)
+    answer_kinds: frozenset[str] = frozenset()
 
     @classmethod
     def of(cls, model: DialogModel, sensors: Sensors, timeout_s: float | None = None) -> TurnRules:
@@ -79,6 +82,13 @@ class TurnRules:
             sensors.turn_based,
             timeout_s,
             tuple(name for name in model.modalities if sensors.planned_always(name)),
+            frozenset(
+                kind
+                for name, compiled in model.modalities.items()
+                if compiled.answers_questions
+                for kind in model.reads[name]
+                if kind != "speech"
+            ),
         )
 
 
@@ -113,7 +123,9 @@ class Floor:
         if self.awaiting_turn:  # the person's turn has come: decide once the action is over
             self.awaiting_turn = False
             self.busy_until = self.action_end
-        if self.listening and answered(observations, world):  # the answer ends the listening
+        if self.listening and (  # the answer ends the listening
+            answered(observations, world) or any(o.kind in self.rules.answer_kinds for o in observations)
+        ):
             self.listening = False
             self.busy_until = max(now, self.action_end)
 

@@ -401,3 +401,22 @@ def test_nods_as_answers_in_a_study_on_a_shipped_domain(site):
     nods, deaf = study("language,gesture,nod"), study("language,gesture")
     assert nods["ambiguous"]["accuracy"] > deaf["ambiguous"]["accuracy"]
     assert nods["ambiguous"]["mean_questions"] < deaf["ambiguous"]["mean_questions"]  # a shake moves it on
+
+
+def test_a_nod_ends_the_listening_window_as_a_spoken_answer_does(nod_model):
+    """A question's listening window closes at its answer: a nod is one (its kind answers questions)."""
+    from dialog.actions import Action
+    from dialog.observation import Observation
+    from dialog.sensors import Sensors
+    from dialog.turns import Floor, TurnRules
+
+    model, _ = nod_model
+    rules = TurnRules.of(model, Sensors.streaming(model))
+    assert rules.answer_kinds == {"nod"}
+    # the domain has no question kind: a look-like one of 1 s with a 2 s window, by hand
+    rules = dataclasses.replace(rules, question_s={"look": 1.0}, listen_s={"look": 2.0})
+    floor = Floor(rules, started=0.0, timed_from_start=True)
+    floor.acted(Action("look", 1), 0.0)
+    assert floor.listening and floor.busy_until == pytest.approx(3.0)
+    floor.heard([Observation("nod", {"direction": "yes"}, time=1.5)], 1.5, model.world)
+    assert not floor.listening and floor.busy_until == pytest.approx(1.5)

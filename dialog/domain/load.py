@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import stat
 from collections.abc import Iterator
 from pathlib import Path
@@ -57,9 +58,15 @@ def problems_from_validation(
     return problems
 
 
+_TYPE_NAME = re.compile(r"[A-Za-z_][\w.]*\[.*\]")  # 'tuple[float, float, float]', 'list[str]'
+
+
 def _is_union_tag(part: Any) -> bool:
-    # pydantic inserts the union member's type name (e.g. 'tuple[float, float, float]') into loc
-    return isinstance(part, str) and ("[" in part or part in {"function-after", "function-before"})
+    """Whether a ``loc`` part is pydantic's name of a union member, not a key of the file (a key such
+    as ``n[ame`` is the file's: it is reported, not dropped)."""
+    return isinstance(part, str) and (
+        _TYPE_NAME.fullmatch(part) is not None or part in {"function-after", "function-before"}
+    )
 
 
 def non_finite(value: Any, loc: tuple[Any, ...] = ()) -> Iterator[tuple[tuple[Any, ...], float]]:
