@@ -40,6 +40,8 @@ _API = {
     "ChatCommandError": "dialog.modality",
     "NoOptions": "dialog.modality",
     "frozen": "dialog.modality",
+    "Behaviour": "dialog.modality",
+    "SampledBehaviour": "dialog.modality",
     # feedback kinds
     "FeedbackKind": "dialog.feedback",
     "FeedbackConfig": "dialog.feedback",
@@ -93,6 +95,8 @@ __all__ = [
     "ChatCommandError",
     "NoOptions",
     "frozen",
+    "Behaviour",
+    "SampledBehaviour",
     "FeedbackKind",
     "FeedbackConfig",
     "CompiledFeedback",
@@ -146,6 +150,7 @@ if TYPE_CHECKING:  # what the names are, for type checkers and editors
         SourceContext,
     )
     from dialog.modality import (
+        Behaviour,
         ChatCommand,
         ChatCommandError,
         CompileContext,
@@ -153,6 +158,7 @@ if TYPE_CHECKING:  # what the names are, for type checkers and editors
         Modality,
         NoOptions,
         Outcomes,
+        SampledBehaviour,
         frozen,
     )
     from dialog.observation import Observation

@@ -10,7 +10,6 @@ sensors, the policy spec and the seed.
 
 from __future__ import annotations
 
-import dataclasses
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -44,11 +43,6 @@ class SessionSettings(ModelSpec):
     # DEFAULT: the simulation section's timeout_s (30 s, the studies') with a ``sim`` input, else never
     timeout_s: float | None | Literal["default"] = DEFAULT
     options: dict[str, Any] = field(default_factory=dict)  # asr, vosk_model, ...
-
-    @classmethod
-    def of(cls, spec: ModelSpec, **session: Any) -> SessionSettings:
-        """Settings for a session of ``spec`` (the session's own fields as keywords)."""
-        return cls(**{f.name: getattr(spec, f.name) for f in dataclasses.fields(ModelSpec)}, **session)
 
 
 def trial_timeout(settings: SessionSettings, model: DialogModel) -> float | None:

@@ -211,7 +211,7 @@ def _words(ax, trace: Trace) -> None:
 
 def plot_one_trial(spec: RunSpec, trials: Trials, path: str, label: str) -> None:
     """``--plot``'s second figure: one trial of the first simulated participant (``traced_trial``)."""
-    items = len(spec.domain.items)
+    items = len(spec.loaded.items)
     k = traced_trial(trials, items)
     trace = record_trial(spec, k)
     wants = trace.model.item_ids[trace.desired]
