@@ -42,6 +42,7 @@ _API = {
     "frozen": "dialog.modality",
     "Behaviour": "dialog.modality",
     "SampledBehaviour": "dialog.modality",
+    "SimulatedModality": "dialog.modality",
     # feedback kinds
     "FeedbackKind": "dialog.feedback",
     "FeedbackConfig": "dialog.feedback",
@@ -97,6 +98,7 @@ __all__ = [
     "frozen",
     "Behaviour",
     "SampledBehaviour",
+    "SimulatedModality",
     "FeedbackKind",
     "FeedbackConfig",
     "CompiledFeedback",
@@ -159,6 +161,7 @@ if TYPE_CHECKING:  # what the names are, for type checkers and editors
         NoOptions,
         Outcomes,
         SampledBehaviour,
+        SimulatedModality,
         frozen,
     )
     from dialog.observation import Observation

@@ -20,7 +20,7 @@ if TYPE_CHECKING:
     from dialog.command import Command
     from dialog.feedback import FeedbackKind
     from dialog.inputs import InputSource
-    from dialog.modality import Modality
+    from dialog.modality import Modality, SimulatedModality
     from dialog.model import DialogModel
     from dialog.observation import Observation
     from dialog.sensors import Sensors
@@ -39,6 +39,7 @@ RegisterInput = Callable[["InputSource"], None]
 RegisterTransition = Callable[["Transition"], None]
 RegisterAsrEngine = Callable[["AsrEngine"], None]
 RegisterCommand = Callable[["Command"], None]
+RegisterBehaviour = Callable[["SimulatedModality"], None]
 
 
 class SessionInfo(Protocol):
@@ -107,6 +108,13 @@ def register_commands(register: RegisterCommand) -> None:
     """Register ``deixis`` commands: ``dialog.command.Command`` instances (``name``, ``help``,
     ``add_arguments(parser)``, ``run(args) -> int``). ``deixis NAME`` runs one; a name a
     built-in command has is refused."""
+
+
+@hookspec
+def register_behaviours(register: RegisterBehaviour) -> None:
+    """Register simulated people's ways of making a modality's observations: ``dialog.modality.SimulatedModality``
+    instances (``name``: the modality's, ``behaviour(compiled, model) -> Behaviour``). One registered for a
+    modality replaces that modality's own ``Modality.behaviour`` in simulation."""
 
 
 @hookspec

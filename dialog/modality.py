@@ -241,3 +241,16 @@ class SampledBehaviour(Behaviour):
 
     def next_time(self) -> float:
         return self.tick / self.rate_hz
+
+
+class SimulatedModality:
+    """A simulated person's way of making another plugin's modality (kind ``behaviour``,
+    ``register_behaviours``): ``name`` is the modality's name. Registered, it replaces that
+    modality's own ``Modality.behaviour`` in ``deixis simulate``, ``deixis study`` and ``--input
+    sim``, so a person model can be written for a modality its author did not simulate."""
+
+    name: ClassVar[str]  # the modality it makes observations for
+    description: ClassVar[str] = ""
+
+    def behaviour(self, compiled: CompiledModality, model: DialogModel) -> Behaviour:
+        raise NotImplementedError

@@ -44,6 +44,7 @@ KIND_HOOKS: dict[str, str] = {
     "transition": "register_transitions",
     "asr": "register_asr_engines",
     "command": "register_commands",
+    "behaviour": "register_behaviours",
 }
 LIFECYCLE_HOOKS: tuple[str, ...] = ("session_started", "step_completed")
 # kind -> the class every component of that kind is an instance of (module, name)
@@ -55,6 +56,7 @@ KIND_BASES: dict[str, tuple[str, str]] = {
     "transition": ("dialog.transition", "Transition"),
     "asr": ("dialog.speech.asr", "AsrEngine"),
     "command": ("dialog.command", "Command"),
+    "behaviour": ("dialog.modality", "SimulatedModality"),
 }
 
 

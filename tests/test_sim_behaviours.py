@@ -135,12 +135,12 @@ def model_with(*modalities: str, plugin=None):
 
 @pytest.fixture
 def installed(monkeypatch):
-    """Make ``plugin`` the process's registry's, as if installed; returns its registry."""
+    """Make ``plugins`` the process's registry's, as if installed; returns its registry."""
 
-    def install(plugin):
+    def install(*plugins):
         from dialog import registry as registry_module
 
-        registry = make_registry(plugin)
+        registry = make_registry(*plugins)
         monkeypatch.setattr(registry_module, "default_registry", lambda: registry)
         monkeypatch.setattr("dialog.model.default_registry", lambda: registry)
         monkeypatch.setattr("dialog.domain.crossref.default_registry", lambda: registry, raising=False)
@@ -301,3 +301,60 @@ def test_a_plugin_that_calls_exit_neither_ends_nor_hangs_the_run(workers, instal
     )
     with pytest.raises(UserError, match=r"a plugin called exit \(SystemExit\(4\)\) in trials? \d+"):
         run_trials(spec, 8, workers=workers)
+
+
+# --- a person for another plugin's modality ---------------------------------------------------
+
+
+def person_plugin(name: str, behaviour) -> types.ModuleType:
+    """A separate plugin that registers a simulated person's taps (kind ``behaviour``, ``tap``)."""
+    from dialog.modality import SimulatedModality
+
+    class TapPerson(SimulatedModality):
+        description = "taps as a hesitant person makes them"
+
+        def behaviour(self, compiled, model):
+            return behaviour(compiled, model)
+
+    TapPerson.name = "tap"
+    module = types.ModuleType(name)
+    module.register_behaviours = hookimpl(lambda register: register(TapPerson()))
+    return module
+
+
+class OneWrongTap(Behaviour):
+    """One tap, on the item after the wanted one, 0.2 s into each trial; the trials it began are kept."""
+
+    began: list[int] = []
+
+    def start_trial(self, desired, time, rng):
+        super().start_trial(desired, time, rng)
+        OneWrongTap.began.append(desired)
+        self.plan(Observation("tap", {"item": (desired + 1) % 3}, time + 0.2))
+
+
+def test_hook_register_behaviours(installed):
+    """A separate plugin's person for the tap modality replaces the modality's own (a tap every
+    tick on the wanted item): its one wrong tap is what the robot gets, in every trial."""
+    from dialog.commands.plugins import rows
+
+    OneWrongTap.began.clear()
+    registry = installed(tap_plugin(), person_plugin("tap-person", lambda compiled, model: OneWrongTap()))
+    assert any(r["kind"] == "behaviour" and r["name"] == "tap" and r["plugin"] == "tap-person" for r in rows(registry))
+    model = compile_yaml(DOMAIN, registry=registry, modalities=["tap"])
+    spec = RunSpec(model.domain, modalities=("tap",), person="simple", seed=11)
+    trials = run_trials(spec, 6, workers=1)
+    assert len(OneWrongTap.began) == 6 and not trials.faults
+    # the only evidence is the wrong tap (9 : 1 for the item after the wanted one): every pick is wrong
+    assert not trials.correct.any()
+
+
+def test_a_separate_persons_fault_is_reported_under_its_own_plugin(installed):
+    def broken(compiled, model):
+        raise ValueError("cannot tap")
+
+    registry = installed(tap_plugin(), person_plugin("tap-person", broken))
+    spec = RunSpec(compile_yaml(DOMAIN, registry=registry).domain, modalities=("language", "tap"), seed=12)
+    trials = run_trials(spec, 3, workers=1)
+    [(name, message)] = trials.faults.items()
+    assert name == "tap-person: simulated tap" and "behaviour raised ValueError('cannot tap')" in message

@@ -2,8 +2,8 @@
 
 The people of ``dialog.sim.person`` make speech, pointing and gaze. For every other modality
 the model enables (a domain's, or one ``--modalities`` adds), they ask the modality's plugin
-for a ``dialog.modality.Behaviour`` (``Modality.behaviour``; by default its own ``sample`` at
-every tick) and pass each one the trial, the robot's actions and the clock.
+for a ``dialog.modality.Behaviour`` (a ``behaviour`` another plugin registered for it, else
+``Modality.behaviour``; by default its own ``sample`` at every tick) and pass each one the trial, the robot's actions and the clock.
 
 Every call into a behaviour is guarded as the filter guards a modality (``dialog.guard``,
 through the model's ``faults``): one that raises, or returns something that is not a list of
@@ -40,9 +40,10 @@ class Simulated:
     behaviour: Any
 
 
-def fault_name(model: DialogModel, modality: str) -> str:
-    """``PLUGIN: simulated MODALITY``: the plugin that provides the modality, and what failed."""
-    component = model.registry.components.get(("modality", modality))
+def fault_name(model: DialogModel, modality: str, kind: str = "modality") -> str:
+    """``PLUGIN: simulated MODALITY``: the plugin that provides the modality's person (the modality's own
+    plugin, or the one that registered a ``behaviour`` for it), and what failed."""
+    component = model.registry.components.get((kind, modality))
     plugin = component.plugin if component is not None else modality
     return f"{plugin}: simulated {modality}"
 
@@ -57,9 +58,9 @@ class Behaviours:
             reads = frozenset(model.reads[name])
             if reads <= MADE_BY_THE_PERSON:
                 continue
-            where = fault_name(model, name)
-            plugin = model.registry.get("modality", name)
-            made = self._call(where, "behaviour", plugin.behaviour, compiled, model)
+            kind = "behaviour" if model.registry.has("behaviour", name) else "modality"  # another plugin's person first
+            where = fault_name(model, name, kind)
+            made = self._call(where, "behaviour", model.registry.get(kind, name).behaviour, compiled, model)
             if made is not None and not isinstance(made, Behaviour):
                 problem = f"behaviour() returned {made!r:.60}, not a dialog.modality.Behaviour"
                 self.faults.disable(where, problem, what="its simulated observations")
