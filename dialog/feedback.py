@@ -7,7 +7,7 @@ about item ``k`` (docs/model.md §3.3). The response modality uses that matrix.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, ClassVar
 
@@ -16,6 +16,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 if TYPE_CHECKING:
     from dialog.domain.schema import Domain
+    from dialog.fit.terms import FitParameter
     from dialog.world import World
 
 
@@ -66,3 +67,17 @@ class FeedbackKind:
         """Checks of a domain file beyond ``Config`` (phase two of ``deixis validate``): yield
         ``(key_path, message)`` pairs, the key path below this plugin's section. None by default."""
         return ()
+
+    # Fitting (``deixis fit``, docs/fitting.md): optional, as for modalities. The answers to a
+    # question are read through the kind's interpretation, so its options are fitted with the
+    # modalities that read answers.
+
+    def fit_parameters(self, config: Any) -> Sequence[FitParameter]:
+        """The options of this kind's section that ``deixis fit`` may estimate; none by default."""
+        return ()
+
+    def fitted_interpretation(self, config: Any, world: World, values: Mapping[str, float]) -> np.ndarray:
+        """``Pr(k | j)`` with ``values`` in place of those options (by default: compiled again)."""
+        from dialog.fit.terms import with_values
+
+        return self.compile(with_values(config, values), world).interpretation

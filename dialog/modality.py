@@ -27,6 +27,7 @@ from dialog.observation import Observation
 if TYPE_CHECKING:
     from dialog.domain.schema import Domain
     from dialog.feedback import CompiledFeedback
+    from dialog.fit.terms import FitParameter, Records, Terms
     from dialog.world import World
 
 
@@ -153,3 +154,17 @@ class Modality:
         """Checks of a domain file beyond ``Config`` (phase two of ``deixis validate``): yield
         ``(key_path, message)`` pairs, the key path below this plugin's section. None by default."""
         return ()
+
+    # Fitting (``deixis fit``, docs/fitting.md): optional. A modality that lists no parameters is
+    # left as the domain has it; one that lists some but keeps the default ``fit_terms`` is fitted
+    # by recompiling it for every set of values the optimiser tries (correct, only slower).
+
+    def fit_parameters(self, config: Any) -> Sequence[FitParameter]:
+        """The options of this modality's section that ``deixis fit`` may estimate; none by default."""
+        return ()
+
+    def fit_terms(self, config: Any, context: CompileContext, records: Records) -> Terms:
+        """The log-likelihood of the logged evidence as a function of the ``fit_parameters``."""
+        from dialog.fit.terms import Recompiled
+
+        return Recompiled(self, config, context, records)

@@ -15,6 +15,7 @@ Each is a question about an item j; the person reads it as being about item k wi
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from itertools import combinations
 
 import numpy as np
@@ -22,6 +23,7 @@ from pydantic import Field
 
 from dialog import hookimpl
 from dialog.feedback import CompiledFeedback, FeedbackConfig, FeedbackKind
+from dialog.fit.terms import FitParameter
 from dialog.speech.out import say
 from dialog.world import World
 
@@ -158,6 +160,13 @@ class Look(FeedbackKind):
     def compile(self, config: LookConfig, world: World) -> CompiledFeedback:
         matrix = look_interpretation(world, config.w0, config.w1)
         return compiled(self.name, config, matrix, _phrases(world, "looks at"))
+
+    def fit_parameters(self, config: LookConfig) -> Sequence[FitParameter]:
+        """w0 and w1 of eq. 7.6, fitted from the answers to looks (bounds: ours, wide)."""
+        return (FitParameter("w0", 0.0, 1000.0), FitParameter("w1", 0.0, 100.0))
+
+    def fitted_interpretation(self, config: LookConfig, world: World, values: Mapping[str, float]) -> np.ndarray:
+        return look_interpretation(world, values["w0"], values["w1"])
 
     def check_domain(self, domain, config: LookConfig):
         """A face exactly on an item: no direction to look in (the layout's problem, found at validation)."""

@@ -22,6 +22,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validat
 
 from dialog import hookimpl
 from dialog.context import BatchContext, StepContext
+from dialog.fit.terms import FitParameter, Records, arrival_log_likelihood
 from dialog.modality import CompileContext, CompiledModality, Modality, Outcomes, frozen
 from dialog.observation import Observation, speech
 from dialog.world import World
@@ -285,6 +286,75 @@ def classes_of(world: World, words: ItemWords) -> WordClasses:
     return word_classes([r.tolist() for r in rows], len(world.vocabulary))
 
 
+class LanguageTerms:
+    """``deixis fit``'s terms for the base utterance. Per trial: the steps with no base utterance,
+    and for each utterance ``l_b(i)``, how many of its words refer to each item (the base words
+    the filter keeps, ``_rows_of``).
+
+    - unigram (eq. 4.4, 4.5): ``log Pr = U log p_l + E log(1 − p_l) + H_i log(1 + α) + (K − H_i) log α
+      − K log(|vocab(i)| + α|words|)`` with U utterances (E steps without one) of K words in all,
+      H_i of them in vocab(i);
+    - pragmatic (eq. 7.2, 7.3): each utterance's ``log p_l + θ (Pr_lex(i | l_b) − peak_i) − log_rest_i``,
+      the normaliser over U counted again for each α and θ tried (``plugins/utterances.py``).
+
+    The arrival factors (``p_l``, ``1 − p_l``) are the same for every item; p_l is estimated as the
+    planner uses it (docs/model.md §5c), from the waits that did and did not bring a base utterance
+    (``arrival_log_likelihood``), so the ``U log p_l + E log(1 − p_l)`` above is replaced by that.
+    """
+
+    uses_feedback = False
+
+    def __init__(self, config: LanguageConfig, world: World, records: Records):
+        self.config, self.count, self.n = config, len(records), world.n
+        words = ItemWords.of(world)
+        self.size = np.diff(words.item_ptr).astype(float)  # |vocab(i)|
+        self.vocabulary = len(world.vocabulary)
+        self.classes = classes_of(world, words) if config.model == "pragmatic" else None
+        rows_of, refers = base_word_rows(world), {}
+        trial, counts, lengths = [], [], []
+        for t, groups in enumerate(records.trials):
+            for _, observations in groups:
+                rows = _rows_of(observations, rows_of)
+                if not rows:
+                    continue
+                hits = np.zeros(world.n)
+                for row in rows:
+                    if row not in refers:
+                        refers[row] = words.referents([row])
+                    hits[refers[row]] += 1
+                trial.append(t)
+                counts.append(hits)
+                lengths.append(len(rows))
+        self.trial = np.array(trial, dtype=int)
+        self.counts = np.array(counts).reshape(len(trial), world.n)  # l_b(i) per utterance
+        self.lengths = np.array(lengths, dtype=float)
+        self.words = np.bincount(self.trial, weights=self.lengths, minlength=self.count)
+        self.hits = np.zeros((self.count, world.n))
+        np.add.at(self.hits, self.trial, self.counts)
+        self.waits, self.spoke = records.epochs_with(
+            lambda ctx, observations: bool(_rows_of(observations, rows_of)), lambda kind: kind == "wait"
+        )
+
+    def _arrivals(self, p_l: float) -> np.ndarray:
+        return arrival_log_likelihood(self.waits, self.spoke, p_l)
+
+    def log_likelihood(self, values, interpretations) -> np.ndarray:
+        alpha, p_l = values["alpha"], values["p_l"]
+        if self.config.model == "unigram":
+            denominator = np.log(self.size + alpha * self.vocabulary)  # (n,)
+            log_in, log_out = np.log1p(alpha) - denominator, np.log(alpha) - denominator
+            words = self.hits * log_in + (self.words[:, None] - self.hits) * log_out
+            return words + self._arrivals(p_l)[:, None]
+        assert self.classes is not None
+        theta = values["theta"]
+        norm = normaliser(self.classes, self.config.max_words, alpha, theta)
+        lex = listener(self.counts, self.lengths[:, None], self.n, alpha)
+        rows = theta * (lex - norm.peak[None, :]) - norm.log_rest[None, :]
+        total = np.zeros((self.count, self.n))
+        np.add.at(total, self.trial, rows)
+        return total + self._arrivals(p_l)[:, None]
+
+
 class Language(Modality):
     name = "language"
     reads = ("speech",)
@@ -295,6 +365,15 @@ class Language(Modality):
         if config.model == "unigram":
             return UnigramLanguage(config, context.world)
         return PragmaticLanguage(config, context.world)
+
+    def fit_parameters(self, config: LanguageConfig) -> Sequence[FitParameter]:
+        """α and p_l (and θ for the pragmatic speaker); the bounds are the options' own, θ's ours."""
+        alpha = FitParameter("alpha", 1e-6, 1.0 if config.model == "pragmatic" else 100.0)
+        theta = (FitParameter("theta", 0.0, 100.0),) if config.model == "pragmatic" else ()
+        return (alpha, *theta, FitParameter("p_l", 0.0, 1.0))
+
+    def fit_terms(self, config: LanguageConfig, context: CompileContext, records: Records) -> LanguageTerms:
+        return LanguageTerms(config, context.world, records)
 
     def check_domain(self, domain, config: LanguageConfig):
         """A pragmatic domain whose utterance set is too large to count within budget is refused here."""

@@ -35,6 +35,7 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator
 
 from dialog import hookimpl
 from dialog.context import BatchContext, StepContext
+from dialog.fit.terms import FitParameter, Records, arrival_log_likelihood
 from dialog.modality import (
     ChatCommand,
     ChatCommandError,
@@ -315,6 +316,68 @@ class CompiledRay(CompiledModality):
         return np.where(pointed[:, None], rows, (1.0 - c.p_g) ** self.step_weight)
 
 
+class RayTerms:
+    """``deixis fit``'s terms for a ray modality (eq. 4.7, 7.9, 7.10): per trial, the rays near some
+    item and their squared angles to every item, so that ``w·[−near·(log σ + ½ log 2π) − Σθ²/(2σ²)]``
+    is the σ-dependent part of the filter's sum over the trial's steps (``w`` the frame weight of
+    ``effective`` evidence). p_g is the planner's chance that a wait brings a ray (docs/model.md
+    §5c): estimated from the waits that did and did not bring one near an item
+    (``arrival_log_likelihood``), a factor common to every item. ``threshold``, ``origin`` and the
+    ignore window stay as configured."""
+
+    uses_feedback = False
+
+    def __init__(self, config: RayConfig, world: World, records: Records):
+        count = len(records)
+        self.frame_weight = evidence_weights(config, world.domain.rate_hz)[0]
+        self.near, self.squares = np.zeros(count), np.zeros((count, world.n))
+        where, origins, directions = [], [], []  # (trial, group) of every ray not ignored
+        for t, groups in enumerate(records.trials):
+            for g, (ctx, observations) in enumerate(groups):
+                if ctx.since_question >= config.ignore_after_question_s:
+                    for observation in observations:
+                        where.append((t, g))
+                        origins.append(observation.data["origin"])
+                        directions.append(observation.data["direction"])
+        near = self._angles(config, world, np.array(where, dtype=int).reshape(-1, 2), origins, directions)
+        waits = [{e for e, kind in enumerate(openers) if kind == "wait"} for openers in records.openers]
+        brought: list[set[int]] = [set() for _ in range(count)]
+        for t, g in near:
+            brought[t].add(records.epochs[t][g])
+        self.waits = np.array([len(w) for w in waits], dtype=float)
+        self.arrived = np.array([len(b & w) for b, w in zip(brought, waits, strict=True)], dtype=float)
+
+    def _angles(self, config: RayConfig, world: World, where: np.ndarray, origins, directions) -> set:
+        """Add up the squared angles of the usable rays near some item, by trial; return their (trial, group)s."""
+        if not len(where):
+            return set()
+        origin, direction = np.asarray(origins, dtype=float), np.asarray(directions, dtype=float)
+        length = np.linalg.norm(direction, axis=1)
+        usable = np.isfinite(length) & (length > 0) & np.all(np.isfinite(origin), axis=1)  # else no ray
+        where, origin, direction = where[usable], origin[usable], direction[usable] / length[usable, None]
+        near_at = []
+        for start in range(0, len(where), 65_536):  # (rays, n, 3) in slices
+            part = slice(start, start + 65_536)
+            to_items = world.positions[None, :, :] - origin[part, None, :]
+            reach = np.linalg.norm(to_items, axis=2)[..., None]
+            units = np.divide(to_items, reach, out=np.zeros_like(to_items), where=reach > 0)
+            theta = np.arccos(np.clip(np.einsum("rnk,rk->rn", units, direction[part]), -1.0, 1.0))
+            near = ~np.all(theta > config.threshold, axis=1)  # beyond it from every item: no ray (4.3.2)
+            trial = where[part][near, 0]
+            np.add.at(self.near, trial, 1.0)
+            np.add.at(self.squares, trial, theta[near] ** 2)
+            near_at.append(where[part][near])
+        return {(int(t), int(g)) for t, g in np.concatenate(near_at)}
+
+    def log_likelihood(self, values, interpretations) -> np.ndarray:
+        sigma = values["sigma"]
+        rays = -self.near[:, None] * (np.log(sigma) + LOG_SQRT_2PI) - self.squares / (2.0 * sigma**2)
+        return rays * self.frame_weight + arrival_log_likelihood(self.waits, self.arrived, values["p_g"])[:, None]
+
+
+RAY_PARAMETERS = (FitParameter("sigma", FINEST_ANGLE, np.pi), FitParameter("p_g", 0.0, 1.0))
+
+
 def _leading_numbers(args: Sequence[str]) -> list[float]:
     numbers = []
     for arg in args:
@@ -388,6 +451,12 @@ class Gesture(Modality):
     def check_domain(self, domain, config: RayConfig):
         return origin_problems(domain, config)
 
+    def fit_parameters(self, config: RayConfig) -> Sequence[FitParameter]:
+        return RAY_PARAMETERS
+
+    def fit_terms(self, config: RayConfig, context: CompileContext, records: Records) -> RayTerms:
+        return RayTerms(config, context.world, records)
+
 
 class Gaze(Modality):
     name = "gaze"
@@ -404,6 +473,12 @@ class Gaze(Modality):
 
     def check_domain(self, domain, config: GazeConfig):
         return origin_problems(domain, config)
+
+    def fit_parameters(self, config: GazeConfig) -> Sequence[FitParameter]:
+        return RAY_PARAMETERS
+
+    def fit_terms(self, config: GazeConfig, context: CompileContext, records: Records) -> RayTerms:
+        return RayTerms(config, context.world, records)
 
 
 @hookimpl

@@ -23,8 +23,10 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from dialog import hookimpl
 from dialog.context import BatchContext, StepContext
+from dialog.fit.terms import FitParameter, Records, arrival_log_likelihood, sum_by_trial
 from dialog.modality import CompileContext, CompiledModality, Modality, Outcomes, frozen
 from dialog.observation import Observation, speech, words_of
+from dialog.world import World
 
 
 class ResponseConfig(BaseModel):
@@ -183,6 +185,85 @@ class CompiledResponse(CompiledModality):
         return cached
 
 
+class ResponseTerms:
+    """``deixis fit``'s terms for the response (eq. 4.6; 7.7, 7.8 with Pr(k | j) of 7.4-7.6).
+
+    Each answered step's question (kind, item) and answer words, as the filter reads them (PVD: a
+    step's last answer word; FETCH: every one), give the item-dependent factors: PVD
+    ``p_rc`` or ``1 − p_rc`` for the person's reading of the question, FETCH ``p_right`` or
+    ``p_wrong`` per word. The interpretations are those of the feedback kinds' values being
+    tried, so a look's w0 and w1 are fitted from the answers to looks.
+
+    **Decision** (docs/fitting.md): the arrival probability (PVD p_r, FETCH p_l) is estimated per
+    question, ``Y log p + (A − Y) log(1 − p)`` for A questions of which Y were answered before the
+    robot decided again, not per step: the planner uses it as the chance that the reply to a
+    question brings an answer (§5c), and the filter's "no answer" factor, common to every item,
+    carries no evidence about the item. Counting every silent step as a question unanswered would
+    teach the robot that asking never pays. Answers with no question pending favour no item and
+    are left out.
+    """
+
+    uses_feedback = True
+
+    def __init__(self, config: ResponseConfig, world: World, kinds: Sequence[str], records: Records):
+        self.model, self.count, self.n = config.model, len(records), world.n
+        self.kinds = tuple(kinds)
+        trial, kind, about, yes, no = [], [], [], [], []  # one row per step answering a question
+        for t, groups in enumerate(records.trials):
+            for ctx, observations in groups:
+                answers = self._polarities(world, observations)
+                q = ctx.question
+                if not answers or q is None or q.kind not in self.kinds:
+                    continue
+                if config.model == "pvd":
+                    answers = answers[-1:]
+                trial.append(t)
+                kind.append(self.kinds.index(q.kind))
+                about.append(q.item)
+                yes.append(sum(answers))
+                no.append(len(answers) - sum(answers))
+        self.trial, self.kind, self.about = np.array(trial, int), np.array(kind, int), np.array(about, int)
+        self.yes, self.no = np.array(yes, float), np.array(no, float)
+        kinds_asked = set(self.kinds)
+        self.asked, self.answered = records.epochs_with(
+            lambda ctx, observations: ctx.question is not None and bool(self._polarities(world, observations)),
+            lambda kind: kind in kinds_asked,
+        )
+
+    @staticmethod
+    def _polarities(world: World, observations) -> list[bool]:
+        positive, negative = world.positive_words, world.negative_words
+        return [w in positive for w in words_of(observations) if w in positive or w in negative]
+
+    def _reading(self, interpretations) -> np.ndarray:
+        """``Pr(i_d | j)`` for every answered step's question (rows, n)."""
+        rows = np.zeros((len(self.trial), self.n))
+        for k, name in enumerate(self.kinds):
+            mine = self.kind == k
+            if mine.any():
+                rows[mine] = interpretations[name][self.about[mine]]
+        return rows
+
+    def _arrivals(self, p: float) -> np.ndarray:
+        return arrival_log_likelihood(self.asked, self.answered, p)
+
+    def log_likelihood(self, values, interpretations) -> np.ndarray:
+        r = self._reading(interpretations)
+        with np.errstate(divide="ignore"):
+            if self.model == "pvd":
+                p_rc = values["p_rc"]
+                right = np.where(self.yes[:, None] > 0, p_rc, 1 - p_rc)  # Pr(the answer | read as i_d)
+                answered = np.log(r * right + (1 - r) * (1 - right))
+                arrivals = self._arrivals(values["p_r"])
+            else:
+                p_right, p_wrong = values["p_right"], values["p_wrong"]
+                p_pos = r * p_right + (1 - r) * p_wrong
+                yes = np.where(self.yes[:, None] > 0, self.yes[:, None] * np.log(p_pos), 0.0)
+                answered = yes + np.where(self.no[:, None] > 0, self.no[:, None] * np.log1p(-p_pos), 0.0)
+                arrivals = self._arrivals(values["p_l"])
+        return sum_by_trial(self.trial, answered, self.count) + arrivals[:, None]
+
+
 class Response(Modality):
     name = "response"
     reads = ("speech",)
@@ -191,6 +272,13 @@ class Response(Modality):
 
     def compile(self, config: ResponseConfig, context: CompileContext) -> CompiledModality:
         return CompiledResponse(config, context)
+
+    def fit_parameters(self, config: ResponseConfig) -> Sequence[FitParameter]:
+        names = ("p_r", "p_rc") if config.model == "pvd" else ("p_l", "p_right", "p_wrong")
+        return tuple(FitParameter(name, 0.0, 1.0) for name in names)
+
+    def fit_terms(self, config: ResponseConfig, context: CompileContext, records: Records) -> ResponseTerms:
+        return ResponseTerms(config, context.world, tuple(context.feedback), records)
 
 
 @hookimpl

@@ -34,6 +34,11 @@ def add_arguments(parser) -> None:
         "--trials", type=options.trials, required=True, metavar="N", help=f"how many trials (at most {MAX_TRIALS:,})"
     )
     add_run_arguments(parser)
+    parser.add_argument(
+        "--log",
+        metavar="FILE",
+        help="append every trial to FILE as a session log (replay and fit read it; trials run in this process)",
+    )
 
 
 def _tuple(text: str | None) -> tuple[str, ...] | None:
@@ -48,7 +53,13 @@ def run(args) -> int:
     )
     model = worker_for(spec).model
     with progress_bar(args.trials, markup(f"simulate {domain.name}")) as advance:
-        trials = run_trials(spec, args.trials, workers_from(args), args.executor, args.address, advance)
+        if args.log:
+            from dialog.sim.log import run_logged
+            from dialog.spec import ModelSpec
+
+            trials = run_logged(spec, args.trials, args.log, ModelSpec(args.domain).source, advance)
+        else:
+            trials = run_trials(spec, args.trials, workers_from(args), args.executor, args.address, advance)
     summary = summarise(trials, model.world.n)
     policy = args.policy or domain.policy.name
     if args.plot:

@@ -1,0 +1,158 @@
+"""Estimate a domain's observation model from session logs and write the fitted domain file.
+
+Every logged observation is read as the filter read it; each trial's desired item is its known
+outcome (a simulated or instructed trial's ``desired``, or a pick the person did not correct),
+and EM runs over the belief where it is unknown. Prints each parameter before and after with its
+95 % interval (trial-clustered), and the held-out log-likelihood and pick accuracy before and
+after; writes the input domain with the fitted values in place (docs/fitting.md).
+
+Exit status: 0 when the fit was made from clean logs (a torn last line, which a killed session
+leaves, is noted); 1 for a mistake that stops it, nothing written (a log of another domain or
+layout, no session or no trial, an unknown ``--params`` name, a plugin failing); 3 when it was
+made and written but lines of the logs had to be skipped (each counted, the first named).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+
+from dialog.commands import options
+from dialog.display import safe
+from dialog.errors import UserError
+from dialog.fit.fitting import OUTCOMES, FitResult, fit_logs
+from dialog.fit.output import fitted_text
+
+NAME = "fit"
+HELP = "learn the observation model's parameters from session logs; write the fitted domain"
+SKIPPED = 3
+fraction = options.Number(0.0, 0.9)
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("logs", nargs="+", metavar="LOG", help="session logs (deixis run --log, deixis simulate --log)")
+    parser.add_argument("--domain", metavar="D", help="the domain to fit (default: the one the first log holds)")
+    parser.add_argument("--layout", metavar="NAME", help="the layout (default: the first log's, or the domain's)")
+    parser.add_argument(
+        "--params", metavar="NAMES", help="a comma list of parameters to fit, e.g. gesture.sigma,look.w0 (default: all)"
+    )
+    parser.add_argument(
+        "--holdout", type=fraction, default=0.2, metavar="FRACTION", help="trials held out, 0 to 0.9 (default 0.2)"
+    )
+    parser.add_argument(
+        "--outcomes",
+        choices=OUTCOMES,
+        default="logged",
+        help="logged: use the outcomes the logs know (default); em: treat every trial's item as unknown",
+    )
+    parser.add_argument("--seed", type=options.seed, default=0, help="the seed of the held-out split (default 0)")
+    parser.add_argument("-o", "--output", required=True, metavar="FITTED.yaml", help="the fitted domain file to write")
+    parser.add_argument("--json", action="store_true", help="print the result as one JSON object")
+
+
+def _same_file(a: str, b: str) -> bool:
+    try:
+        return os.path.samefile(a, b)
+    except OSError:
+        return False
+
+
+def run(args) -> int:
+    for log in args.logs:
+        if _same_file(log, args.output):
+            raise UserError(f"-o {args.output} is one of the logs: the fit never changes its input")
+    params = options.parse_list_option(args.params)
+    result = fit_logs(args.logs, args.domain, args.layout, params, args.holdout, args.outcomes, args.seed)
+    header = [
+        f"Fitted by deixis fit from {len(result.evidence.trials)} trials of {result.evidence.sessions} sessions in:",
+        *(f"  {os.path.abspath(log)}" for log in args.logs),
+        f"domain {result.evidence.domain.name}, layout {result.evidence.layout}; fitted: "
+        + (
+            ", ".join(f"{s.name} = {_value(result, s.plugin, s.parameter.name):.6g}" for s in result.estimate.slots)
+            or "nothing"
+        ),
+    ]
+    text = fitted_text(result.evidence.text, _fitted(result), header, args.output)
+    try:
+        with open(args.output, "w", encoding="utf-8") as handle:
+            handle.write(text)
+    except OSError as exc:
+        raise UserError(f"cannot write {args.output}: {exc.strerror}") from None
+    ev = result.evidence
+    for note in [*result.problem.notes, *(f"{t}; skipped" for t in ev.torn)]:
+        print(safe(f"deixis fit: {note}"), file=sys.stderr)
+    if ev.skipped:
+        print(safe(f"deixis fit: {len(ev.skipped):,} lines skipped (first: {ev.skipped[0]})"), file=sys.stderr)
+    print(json.dumps(_json(result, args.output)) if args.json else _table(result, args.output))
+    return SKIPPED if ev.skipped else 0
+
+
+def _value(result: FitResult, plugin: str, name: str) -> float:
+    return result.estimate.values[plugin][name]
+
+
+def _fitted(result: FitResult) -> dict[tuple[str, str, str], float]:
+    return {s.key: _value(result, s.plugin, s.parameter.name) for s in result.estimate.slots}
+
+
+def _json(result: FitResult, output: str) -> dict:
+    ev = result.evidence
+    return {
+        "domain": ev.domain.name,
+        "layout": ev.layout,
+        "sessions": ev.sessions,
+        "trials": len(ev.trials),
+        "known_outcomes": ev.known,
+        "fitted_trials": result.fitted_trials,
+        "parameters": {
+            s.name: {
+                "before": result.problem.start[s.plugin][s.parameter.name],
+                "after": _value(result, s.plugin, s.parameter.name),
+                "ci95": result.intervals.get(s.name),
+            }
+            for s in result.estimate.slots
+        },
+        "no_evidence": [s.name for s in result.estimate.unmoved],
+        "em_rounds": result.estimate.rounds,
+        "heldout": {
+            "trials": result.after.trials,
+            "known": result.after.known,
+            "log_likelihood": [result.before.log_likelihood, result.after.log_likelihood],
+            "accuracy": [result.before.accuracy, result.after.accuracy],
+        },
+        "skipped_lines": len(ev.skipped),
+        "torn_lines": len(ev.torn),
+        "output": output,
+    }
+
+
+def _percent(value: float | None) -> str:
+    return "n/a" if value is None else f"{100 * value:.1f} %"
+
+
+def _table(result: FitResult, output: str) -> str:
+    ev = result.evidence
+    held = result.after.trials
+    lines = [
+        f"fit of {ev.domain.name} (layout {ev.layout or '—'}): {len(ev.trials):,} trials in {ev.sessions:,} sessions, "
+        f"{ev.known:,} with a known outcome; {result.fitted_trials:,} fitted, {held:,} held out; "
+        f"EM rounds {result.estimate.rounds}",
+        f"  {'parameter':<22} {'before':>10} {'after':>10}   95 % interval",
+    ]
+    for s in result.estimate.slots:
+        ci = result.intervals.get(s.name)
+        shown = "—" if ci is None else f"[{ci[0]:.4g}, {ci[1]:.4g}]"
+        before, after = result.problem.start[s.plugin][s.parameter.name], _value(result, s.plugin, s.parameter.name)
+        lines.append(f"  {s.name:<22} {before:>10.4g} {after:>10.4g}   {shown}")
+    if result.estimate.unmoved:
+        names = ", ".join(s.name for s in result.estimate.unmoved)
+        lines.append(f"  no evidence in the logs (kept): {names}")
+    if held:
+        b, a = result.before, result.after
+        lines.append(
+            f"held out ({held:,} trials, {a.known:,} known): log-likelihood a trial {b.log_likelihood:.3f} → "
+            f"{a.log_likelihood:.3f}; pick accuracy {_percent(b.accuracy)} → {_percent(a.accuracy)}"
+        )
+    lines.append(f"wrote {output}")
+    return "\n".join(safe(line) for line in lines)

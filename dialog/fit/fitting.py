@@ -1,0 +1,89 @@
+"""``deixis fit`` end to end: the logs' evidence, the estimate, its intervals, the held-out scores."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from dialog.errors import UserError
+from dialog.fit import heldout
+from dialog.fit.estimate import Estimate, fit
+from dialog.fit.intervals import intervals
+from dialog.fit.problem import FitFault, Problem, build
+from dialog.fit.records import Evidence, ForeignLog, header_domain, read_evidence
+from dialog.model import compile_model
+from dialog.session.log import read_lines
+from dialog.spec import ModelSpec
+
+OUTCOMES = ("logged", "em")  # use the outcomes the logs know, or treat every trial as unknown
+
+
+@dataclass
+class FitResult:
+    evidence: Evidence
+    problem: Problem
+    estimate: Estimate
+    intervals: dict[str, tuple[float, float] | None]
+    before: heldout.Score
+    after: heldout.Score
+    fitted_trials: int
+
+
+def _first_header(path: str) -> tuple[dict, str]:
+    for line in read_lines(path):
+        if line.kind == "session":
+            assert line.record is not None
+            return line.record, f"{path}:{line.number}"
+    raise ForeignLog(f"{path}: no session in the log (not a session log, or empty)")
+
+
+def evidence_of(paths: Sequence[str], domain: str | None, layout: str | None) -> tuple[Evidence, object]:
+    """The evidence of every log, for ``domain`` (a file or shipped name; None: the first log's own)."""
+    record, where = _first_header(paths[0])
+    header, logged = header_domain(record, where)
+    if domain is not None:
+        spec = ModelSpec(domain, layout)
+        base, (file, text) = spec.loaded, spec.source
+        layout = base.layout_name(layout)
+    else:
+        base, file, text = logged, header.domain_file or where, header.domain_text
+        layout = header.layout if layout is None else layout
+    registry_kinds = [*header.feedback, *base.feedback]
+    evidence = Evidence(base, text, file, layout, list(dict.fromkeys(registry_kinds)), list(header.modalities))
+    model = compile_model(base, layout, _installed(evidence.feedback), modalities=evidence.modalities)
+    read_evidence(list(paths), model, evidence)
+    return evidence, model
+
+
+def _installed(kinds: list[str]) -> list[str]:
+    from dialog.registry import default_registry
+
+    registry = default_registry()
+    return [k for k in kinds if registry.has("feedback", k)]
+
+
+def fit_logs(
+    paths: Sequence[str],
+    domain: str | None = None,
+    layout: str | None = None,
+    params: Sequence[str] | None = None,
+    holdout: float = 0.2,
+    outcomes: str = "logged",
+    seed: int = 0,
+) -> FitResult:
+    evidence, model = evidence_of(paths, domain, layout)
+    if not evidence.trials:
+        raise UserError(f"{paths[0]}: no trial with observations in the logs: nothing to fit")
+    problem = build(model, evidence, params)  # type: ignore[arg-type]
+    desired = np.array([-1 if t.desired is None or outcomes == "em" else t.desired for t in evidence.trials])
+    rows, held = heldout.split(len(evidence.trials), holdout, seed)
+    try:
+        estimate = fit(problem, desired, rows)
+        found = intervals(problem, estimate, desired, rows)
+        before = heldout.score(problem.total(problem.start)[held], desired[held])
+        after = heldout.score(problem.total(estimate.values)[held], desired[held])
+    except FitFault as fault:
+        raise UserError(f"plugin {fault.plugin}: {fault} while fitting; nothing written") from None
+    return FitResult(evidence, problem, estimate, found, before, after, len(rows))
