@@ -46,6 +46,9 @@ def add_arguments(parser) -> None:
         default="logged",
         help="logged: use the outcomes the logs know (default); em: treat every trial's item as unknown",
     )
+    parser.add_argument(
+        "--level", type=options.Number(0.5, 0.999), default=0.95, help="the intervals' confidence level (default 0.95)"
+    )
     parser.add_argument("--seed", type=options.seed, default=0, help="the seed of the held-out split (default 0)")
     parser.add_argument("-o", "--output", required=True, metavar="FITTED.yaml", help="the fitted domain file to write")
     parser.add_argument("--json", action="store_true", help="print the result as one JSON object")
@@ -63,7 +66,7 @@ def run(args) -> int:
         if _same_file(log, args.output):
             raise UserError(f"-o {args.output} is one of the logs: the fit never changes its input")
     params = options.parse_list_option(args.params)
-    result = fit_logs(args.logs, args.domain, args.layout, params, args.holdout, args.outcomes, args.seed)
+    result = fit_logs(args.logs, args.domain, args.layout, params, args.holdout, args.outcomes, args.seed, args.level)
     header = [
         f"Fitted by deixis fit from {len(result.evidence.trials)} trials of {result.evidence.sessions} sessions in:",
         *(f"  {os.path.abspath(log)}" for log in args.logs),
@@ -109,10 +112,11 @@ def _json(result: FitResult, output: str) -> dict:
             s.name: {
                 "before": result.problem.start[s.plugin][s.parameter.name],
                 "after": _value(result, s.plugin, s.parameter.name),
-                "ci95": result.intervals.get(s.name),
+                "interval": result.intervals.get(s.name),
             }
             for s in result.estimate.slots
         },
+        "level": result.level,
         "no_evidence": [s.name for s in result.estimate.unmoved],
         "em_rounds": result.estimate.rounds,
         "heldout": {
@@ -138,7 +142,7 @@ def _table(result: FitResult, output: str) -> str:
         f"fit of {ev.domain.name} (layout {ev.layout or '—'}): {len(ev.trials):,} trials in {ev.sessions:,} sessions, "
         f"{ev.known:,} with a known outcome; {result.fitted_trials:,} fitted, {held:,} held out; "
         f"EM rounds {result.estimate.rounds}",
-        f"  {'parameter':<22} {'before':>10} {'after':>10}   95 % interval",
+        f"  {'parameter':<22} {'before':>10} {'after':>10}   {100 * result.level:g} % interval",
     ]
     for s in result.estimate.slots:
         ci = result.intervals.get(s.name)

@@ -29,6 +29,7 @@ class FitResult:
     before: heldout.Score
     after: heldout.Score
     fitted_trials: int
+    level: float
 
 
 def _first_header(path: str) -> tuple[dict, str]:
@@ -72,6 +73,7 @@ def fit_logs(
     holdout: float = 0.2,
     outcomes: str = "logged",
     seed: int = 0,
+    level: float = 0.95,
 ) -> FitResult:
     evidence, model = evidence_of(paths, domain, layout)
     if not evidence.trials:
@@ -81,9 +83,9 @@ def fit_logs(
     rows, held = heldout.split(len(evidence.trials), holdout, seed)
     try:
         estimate = fit(problem, desired, rows)
-        found = intervals(problem, estimate, desired, rows)
+        found = intervals(problem, estimate, desired, rows, level)
         before = heldout.score(problem.total(problem.start)[held], desired[held])
         after = heldout.score(problem.total(estimate.values)[held], desired[held])
     except FitFault as fault:
         raise UserError(f"plugin {fault.plugin}: {fault} while fitting; nothing written") from None
-    return FitResult(evidence, problem, estimate, found, before, after, len(rows))
+    return FitResult(evidence, problem, estimate, found, before, after, len(rows), level)

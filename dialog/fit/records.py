@@ -81,6 +81,7 @@ class Evidence:
     skipped: list[str] = field(default_factory=list)  # "LOG:LINE: why", lines that could not be read
     torn: list[str] = field(default_factory=list)  # torn last lines (killed sessions)
     sessions: int = 0
+    texts: set[str] = field(default_factory=set)  # logged domain texts found to be the fit's domain
 
     @property
     def known(self) -> int:
@@ -115,13 +116,18 @@ class _Reader:
         self.negative = model.world.negative_words
 
     def session(self, record: dict[str, Any], where: str) -> None:
-        header, domain = header_domain(record, where)
         ev = self.evidence
-        if domain.model_dump() != ev.domain.model_dump() or header.layout != ev.layout:
-            raise ForeignLog(
-                f"{where}: a session of domain {header.domain!r}, layout {header.layout!r}; this fit is of "
-                f"domain {ev.domain.name!r}, layout {ev.layout!r} (fit one domain and layout at a time)"
-            )
+        if record.get("format") != FORMAT or record.get("version") != VERSION:
+            raise ForeignLog(f"{where}: not a {FORMAT} log of version {VERSION}")
+        known = record.get("domain_text") in ev.texts and record.get("layout") == ev.layout
+        if not known:  # parsed once per text: a simulated log repeats its domain in every trial's header
+            header, domain = header_domain(record, where)
+            if domain.model_dump() != ev.domain.model_dump() or header.layout != ev.layout:
+                raise ForeignLog(
+                    f"{where}: a session of domain {header.domain!r}, layout {header.layout!r}; this fit is of "
+                    f"domain {ev.domain.name!r}, layout {ev.layout!r} (fit one domain and layout at a time)"
+                )
+            ev.texts.add(header.domain_text)
         self.flush()
         sensors = record_sensors(record, self.model)
         self.streams = frozenset(name for name in self.model.modalities if sensors.planned_always(name))

@@ -130,11 +130,15 @@ class Recording:
         return self.person.next_time()
 
 
-def run_logged(spec: Any, trials: int, path: str, source: tuple[str, str], progress=None) -> Trials:
+def run_logged(spec: Any, trials: int, path: str, source: tuple[str, str], progress=None, person: Any = None) -> Trials:
     """Run ``trials`` trials of ``spec`` in this process, appending each to the log at ``path`` as a
-    session; ``source`` is the domain's (file, text), recorded so that the log stands alone."""
+    session; ``source`` is the domain's (file, text), recorded so that the log stands alone.
+    ``person`` replaces the spec's simulated person (one with ``meet`` and an ``rng``, as
+    ``dialog.sim.person``'s: a test's person of known parameters)."""
     check_trials(trials)
     worker = worker_for(spec)
+    if person is not None:
+        worker.person = person
     model = worker.model
     file, text = source
     base = {
