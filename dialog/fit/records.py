@@ -124,7 +124,7 @@ class _Reader:
             header, domain = header_domain(record, where)
             if domain.model_dump() != ev.domain.model_dump() or header.layout != ev.layout:
                 raise ForeignLog(
-                    f"{where}: a session of domain {header.domain!r}, layout {header.layout!r}; this fit is of "
+                    f"{where}: a session of domain {domain.name!r}, layout {header.layout!r}; this fit is of "
                     f"domain {ev.domain.name!r}, layout {ev.layout!r} (fit one domain and layout at a time)"
                 )
             ev.texts.add(header.domain_text)

@@ -1,0 +1,270 @@
+"""``deixis fit`` on hand-made logs whose maximum-likelihood values are worked out on paper, and
+on bad input: each mistake one clear line and its exit status; the input log never changes."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+
+import pytest
+
+from dialog.commands import main
+from dialog.domain import load_domain
+from dialog.fit.fitting import fit_logs
+from dialog.session.replay import replay
+
+# two items around the hand (the origin): a at angle 0, b at 0.5 rad, so a ray in the table's
+# plane at angle psi is |psi| from a and |psi - 0.5| from b
+DOMAIN = f"""\
+name: pair
+items:
+  - {{id: a, words: [left]}}
+  - {{id: b, words: [right]}}
+layouts:
+  table:
+    items:
+      a: [1.0, 0.0, 0.0]
+      b: [{math.cos(0.5)}, {math.sin(0.5)}, 0.0]
+    person: {{head: [0.0, 0.0, 0.0], hand: [0.0, 0.0, 0.0]}}
+    robot: {{face: [3.0, 0.0, 0.5]}}
+modalities:
+  language: {{model: unigram}}
+  response: {{model: pvd}}
+  gesture: {{sigma: 0.06, p_g: 0.3, origin: hand, threshold: 0.6}}
+feedback:
+  highlight: {{enabled: true}}
+"""
+SENSORS = {"language": "streamed", "response": "streamed", "gesture": "streamed"}
+
+
+def header(text: str = DOMAIN, layout: str = "table") -> dict:
+    return {
+        "event": "session",
+        "t": 0.0,
+        "format": "deixis-session",
+        "version": 1,
+        "domain": "pair",
+        "domain_text": text,
+        "layout": layout,
+        "feedback": ["highlight"],
+        "modalities": ["language", "response", "gesture"],
+        "policy": "sparse-sampling",
+        "seed": 0,
+        "rate_hz": 14.0,
+        "timeout_s": None,
+        "inputs": ["sim"],
+        "sensors": SENSORS,
+    }
+
+
+class Trial:
+    """The events of one trial, step by step."""
+
+    def __init__(self, number: int, events: list):
+        self.number, self.events, self.step = number, events, 0
+        events.append({"event": "trial", "trial": number, "status": "started", "t": 0.0})
+
+    def at(self, t: float, *observations: dict, action: dict) -> None:
+        self.step += 1
+        for o in observations:
+            self.events.append({"event": "observation", "step": self.step, "t": t, "observation": o})
+        self.events.append(
+            {"event": "belief", "step": self.step, "trial": self.number, "t": t, "belief": {"a": 0.5, "b": 0.5}}
+        )
+        self.events.append({"event": "action", "step": self.step, "trial": self.number, "t": t, "action": action})
+
+    def picked(self, item: str, t: float, desired: str | None = None) -> None:
+        more = {} if desired is None else {"desired": desired}
+        self.events.append({"event": "trial", "trial": self.number, "status": "picked", "item": item, "t": t, **more})
+
+
+def ray(psi: float) -> dict:
+    return {"kind": "gesture", "data": {"origin": [0, 0, 0], "direction": [math.cos(psi), math.sin(psi), 0]}, "time": 0}
+
+
+def said(*words: str) -> dict:
+    return {"kind": "speech", "data": {"words": list(words)}, "time": 0}
+
+
+WAIT = {"kind": "wait"}
+
+
+def ask(item: str) -> dict:
+    return {"kind": "highlight", "item": item}
+
+
+def pick(item: str) -> dict:
+    return {"kind": "pick", "item": item}
+
+
+def session_events(desired: str | None = "a") -> list:
+    """Trial 1: rays 0.1 and 0.2 rad from a; three questions, the first two answered "yes" (one right
+    for a, one wrong), the third not; picks a. Trial 2: one ray 0.3 rad from a; picks a."""
+    events = [header()]
+    one = Trial(1, events)
+    one.at(0.0, ray(0.1), action=WAIT)  # wait epoch 1 ...
+    one.at(0.5, ray(-0.2), action=ask("a"))  # ... brought a ray; question epoch 2 ...
+    one.at(1.3, said("yes"), action=ask("b"))  # ... answered (right); question epoch 3 ...
+    one.at(2.1, said("yes"), action=ask("b"))  # ... answered (wrong for a); question epoch 4 ...
+    one.at(4.9, action=WAIT)  # ... not answered; wait epoch 5 ...
+    one.at(5.4, action=pick("a"))  # ... brought nothing
+    one.picked("a", 5.4, desired)
+    two = Trial(2, events)
+    two.at(0.0, ray(0.3), action=pick("a"))
+    two.picked("a", 0.0, desired)
+    events.append({"event": "end", "reason": "trials", "t": 5.4, "steps": 7})
+    return events
+
+
+def write(path, events) -> str:
+    path.write_text("".join(json.dumps(e) + "\n" for e in events))
+    return str(path)
+
+
+PARAMS = ["gesture.sigma", "gesture.p_g", "response.p_r", "response.p_rc"]
+
+
+def values(result) -> dict:
+    return {s.name: result.estimate.values[s.plugin][s.parameter.name] for s in result.estimate.slots}
+
+
+def test_maximum_likelihood_matches_the_values_worked_out_by_hand(tmp_path):
+    """σ² is the mean squared angle of the rays to the desired item (eq. 4.7): (0.1² + 0.2² + 0.3²)/3;
+    p_g the share of waits that brought a ray: 1 of 2; p_r the share of questions answered: 2 of 3;
+    p_rc maximises p_rc·(1 − p_rc) (one answer right, one wrong, eq. 7.7, 7.8): 1/2."""
+    result = fit_logs([write(tmp_path / "log.jsonl", session_events())], params=PARAMS, holdout=0.0)
+    found = values(result)
+    assert found["gesture.sigma"] == pytest.approx(math.sqrt((0.01 + 0.04 + 0.09) / 3), abs=1e-6)
+    assert found["gesture.p_g"] == pytest.approx(0.5, abs=1e-6)
+    assert found["response.p_r"] == pytest.approx(2 / 3, abs=1e-6)
+    assert found["response.p_rc"] == pytest.approx(0.5, abs=1e-6)
+    assert result.evidence.known == 2
+
+
+def test_an_uncorrected_pick_is_the_outcome_and_a_quick_no_corrects_it(tmp_path):
+    """Without ``desired``, the pick is the outcome; a "no" within 3 s of it, in the next trial
+    before any question, makes it unknown."""
+    events = session_events(desired=None)
+    assert fit_logs([write(tmp_path / "picks.jsonl", events)], params=PARAMS, holdout=0.0).evidence.known == 2
+    end = events.pop()
+    three = Trial(3, events)  # the trial after trial 2's pick (at 0.0 s)
+    three.at(1.0, said("no"), action=pick("b"))
+    three.picked("b", 1.0)
+    events.append({**end, "steps": 8})
+    result = fit_logs([write(tmp_path / "corrected.jsonl", events)], params=PARAMS, holdout=0.0)
+    assert [t.desired for t in result.evidence.trials] == [0, None, 1]  # trial 2's pick of a was wrong
+
+
+def test_em_over_unknown_outcomes_reaches_its_fixed_point(tmp_path):
+    """With every outcome unknown, EM's fixed point for σ is σ² = Σ_t Σ_i q_t(i) Σθ_i² / 3, with
+    q_t(i) ∝ exp(−Σθ_i² / 2σ²) (the answers favour neither item: one "yes" about each). Trial 1's
+    squared angles sum to 0.05 (a) and 0.4² + 0.7² = 0.65 (b); trial 2's to 0.09 (a) and 0.04 (b)."""
+    sums = [(0.05, 0.65), (0.09, 0.04)]
+    sigma2 = 0.06**2
+    for _ in range(1000):
+        total = 0.0
+        for a, b in sums:
+            q_a = 1 / (1 + math.exp((a - b) / (2 * sigma2)))
+            total += q_a * a + (1 - q_a) * b
+        sigma2 = total / 3
+    log = write(tmp_path / "log.jsonl", session_events())
+    result = fit_logs([log], params=["gesture.sigma"], holdout=0.0, outcomes="em")
+    assert values(result)["gesture.sigma"] == pytest.approx(math.sqrt(sigma2), abs=1e-4)
+    assert result.estimate.rounds > 1
+
+
+def run_fit(*argv: str) -> int:
+    return main(["fit", *argv])
+
+
+def digest(path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def test_the_fitted_file_validates_and_names_its_logs(tmp_path):
+    log = tmp_path / "log.jsonl"
+    write(log, session_events())
+    before = digest(log)
+    out = tmp_path / "fitted.yaml"
+    assert run_fit(str(log), "--params", ",".join(PARAMS), "--holdout", "0", "-o", str(out)) == 0
+    assert digest(log) == before
+    text = out.read_text()
+    assert str(log) in text.splitlines()[1]
+    fitted = load_domain(out)
+    assert fitted.modalities["gesture"]["sigma"] == pytest.approx(math.sqrt(0.14 / 3), abs=1e-5)
+    assert fitted.modalities["gesture"]["threshold"] == 0.6  # the rest as it was
+
+
+def one_error_line(capsys) -> str:
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    return err[0]
+
+
+def test_a_log_of_another_domain_is_refused(tmp_path, capsys):
+    ours = write(tmp_path / "ours.jsonl", session_events())
+    other = session_events()
+    other[0] = header(DOMAIN.replace("name: pair", "name: other"))
+    theirs = write(tmp_path / "theirs.jsonl", other)
+    out = tmp_path / "fitted.yaml"
+    assert run_fit(ours, theirs, "-o", str(out)) == 1
+    line = one_error_line(capsys)
+    assert line.startswith(f"deixis: error: {theirs}:1: a session of domain 'other', layout 'table'; this fit is of")
+    assert line.endswith("(fit one domain and layout at a time)")
+    assert not out.exists()
+    assert run_fit(ours, "--domain", "pvd", "-o", str(out)) == 1
+    assert "this fit is of domain 'pvd'" in one_error_line(capsys)
+
+
+def test_torn_lines_are_skipped_with_a_count_and_exit_3(tmp_path, capsys):
+    events = session_events()
+    lines = [json.dumps(e) for e in events]
+    lines.insert(5, '{"event": "observation", "step": 2')  # torn in the middle
+    lines.insert(9, "not json at all")
+    log = tmp_path / "torn.jsonl"
+    log.write_text("\n".join(lines) + "\n")
+    out = tmp_path / "fitted.yaml"
+    assert run_fit(str(log), "--params", "gesture.sigma", "--holdout", "0", "-o", str(out)) == 3
+    err = capsys.readouterr().err
+    assert f"2 lines skipped (first: {log}:6:" in err
+    assert out.exists()
+
+
+def test_a_torn_last_line_is_a_note_not_a_failure(tmp_path, capsys):
+    log = tmp_path / "killed.jsonl"
+    log.write_text("".join(json.dumps(e) + "\n" for e in session_events()) + '{"event": "trial", "tri')
+    assert run_fit(str(log), "--params", "gesture.sigma", "--holdout", "0", "-o", str(tmp_path / "f.yaml")) == 0
+    assert "torn last line" in capsys.readouterr().err
+
+
+def test_an_empty_log_and_an_unknown_parameter_are_one_line_each(tmp_path, capsys):
+    empty = tmp_path / "empty.jsonl"
+    empty.write_text("")
+    assert run_fit(str(empty), "-o", str(tmp_path / "f.yaml")) == 1
+    assert one_error_line(capsys) == f"deixis: error: {empty}: no session in the log (not a session log, or empty)"
+    log = write(tmp_path / "log.jsonl", session_events())
+    assert run_fit(log, "--params", "gesture.sgima", "-o", str(tmp_path / "f.yaml")) == 1
+    line = one_error_line(capsys)
+    assert line.startswith("deixis: error: --params: unknown parameter 'gesture.sgima' (this model can fit: ")
+    assert "gesture.sigma" in line
+
+
+def test_the_output_may_not_be_an_input(tmp_path, capsys):
+    log = tmp_path / "log.jsonl"
+    write(log, session_events())
+    before = digest(log)
+    assert run_fit(str(log), "-o", str(log)) == 1
+    assert "is one of the logs" in one_error_line(capsys)
+    assert digest(log) == before
+
+
+def test_simulate_log_replays_and_fits(tmp_path, capsys):
+    log = tmp_path / "sim.jsonl"
+    assert main(["simulate", "fetch", "--trials", "12", "--person", "simple", "--log", str(log)]) == 0
+    capsys.readouterr()
+    replayed = replay(str(log))
+    assert replayed.ok and len(replayed.sessions) == 12
+    out = tmp_path / "fitted.yaml"
+    assert run_fit(str(log), "--params", "gesture.sigma", "-o", str(out)) == 0
+    assert load_domain(out).name == "fetch"
