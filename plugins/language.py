@@ -346,7 +346,7 @@ class LanguageTerms:
             words = self.hits * log_in + (self.words[:, None] - self.hits) * log_out
             return words + self._arrivals(p_l)[:, None]
         assert self.classes is not None
-        theta = values["theta"]
+        theta = self.config.theta
         norm = normaliser(self.classes, self.config.max_words, alpha, theta)
         lex = listener(self.counts, self.lengths[:, None], self.n, alpha)
         rows = theta * (lex - norm.peak[None, :]) - norm.log_rest[None, :]
@@ -367,10 +367,13 @@ class Language(Modality):
         return PragmaticLanguage(config, context.world)
 
     def fit_parameters(self, config: LanguageConfig) -> Sequence[FitParameter]:
-        """α and p_l (and θ for the pragmatic speaker); the bounds are the options' own, θ's ours."""
-        alpha = FitParameter("alpha", 1e-6, 1.0 if config.model == "pragmatic" else 100.0)
-        theta = (FitParameter("theta", 0.0, 100.0),) if config.model == "pragmatic" else ()
-        return (alpha, *theta, FitParameter("p_l", 0.0, 1.0))
+        """α and p_l, within the options' own bounds (α of the literal listener at most 1). The
+        pragmatic speaker's θ is left as configured: with α it is weakly identified by the few
+        words a trial has (both run to their bounds on the logs we tried), and the thesis set it."""
+        return (
+            FitParameter("alpha", 1e-6, 1.0 if config.model == "pragmatic" else 100.0),
+            FitParameter("p_l", 0.0, 1.0),
+        )
 
     def fit_terms(self, config: LanguageConfig, context: CompileContext, records: Records) -> LanguageTerms:
         return LanguageTerms(config, context.world, records)

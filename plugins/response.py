@@ -196,9 +196,9 @@ class ResponseTerms:
 
     **Decision** (docs/fitting.md): the arrival probability (PVD p_r, FETCH p_l) is estimated per
     question, ``Y log p + (A − Y) log(1 − p)`` for A questions of which Y were answered before the
-    robot decided again, not per step: the planner uses it as the chance that the reply to a
-    question brings an answer (§5c), and the filter's "no answer" factor, common to every item,
-    carries no evidence about the item. Counting every silent step as a question unanswered would
+    robot asked again, not per step: it is the chance that a question gets an answer ("a response
+    comes with probability p_r", 7.3.2), and the filter's "no answer" factor, common to every
+    item, carries no evidence about the item. Counting every silent step as a question unanswered would
     teach the robot that asking never pays. Answers with no question pending favour no item and
     are left out.
     """
@@ -224,11 +224,26 @@ class ResponseTerms:
                 no.append(len(answers) - sum(answers))
         self.trial, self.kind, self.about = np.array(trial, int), np.array(kind, int), np.array(about, int)
         self.yes, self.no = np.array(yes, float), np.array(no, float)
-        kinds_asked = set(self.kinds)
-        self.asked, self.answered = records.epochs_with(
-            lambda ctx, observations: ctx.question is not None and bool(self._polarities(world, observations)),
-            lambda kind: kind in kinds_asked,
-        )
+        self.asked, self.answered = self._questions(records, world)
+
+    def _questions(self, records: Records, world: World) -> tuple[np.ndarray, np.ndarray]:
+        """Per trial: the questions asked (epochs a question opened, ended by a decision), and how
+        many of them were answered before the robot asked again (an answer in any later epoch, as
+        the filter reads it with its question, docs/model.md §5d)."""
+        asked, answered = np.zeros(self.count), np.zeros(self.count)
+        for t, (groups, epochs, openers) in enumerate(
+            zip(records.trials, records.epochs, records.openers, strict=True)
+        ):
+            questions = [e for e, kind in enumerate(openers) if kind in self.kinds]
+            asked[t] = len(questions)
+            got = set()
+            for (ctx, observations), e in zip(groups, epochs, strict=True):
+                if e >= 0 and ctx.question is not None and self._polarities(world, observations):
+                    before = [q for q in questions if q <= e]
+                    if before:
+                        got.add(before[-1])
+            answered[t] = len(got)
+        return asked, answered
 
     @staticmethod
     def _polarities(world: World, observations) -> list[bool]:

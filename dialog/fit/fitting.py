@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -13,7 +14,7 @@ from dialog.fit.estimate import Estimate, fit
 from dialog.fit.intervals import intervals
 from dialog.fit.problem import FitFault, Problem, build
 from dialog.fit.records import Evidence, ForeignLog, header_domain, read_evidence
-from dialog.model import compile_model
+from dialog.model import DialogModel, compile_model
 from dialog.session.log import read_lines
 from dialog.spec import ModelSpec
 
@@ -40,10 +41,12 @@ def _first_header(path: str) -> tuple[dict, str]:
     raise ForeignLog(f"{path}: no session in the log (not a session log, or empty)")
 
 
-def evidence_of(paths: Sequence[str], domain: str | None, layout: str | None) -> tuple[Evidence, object]:
+def evidence_of(
+    paths: Sequence[str], domain: str | None, layout: str | None, registry: Any = None
+) -> tuple[Evidence, DialogModel]:
     """The evidence of every log, for ``domain`` (a file or shipped name; None: the first log's own)."""
     record, where = _first_header(paths[0])
-    header, logged = header_domain(record, where)
+    header, logged = header_domain(record, where, registry)
     if domain is not None:
         spec = ModelSpec(domain, layout)
         base, (file, text) = spec.loaded, spec.source
@@ -53,15 +56,15 @@ def evidence_of(paths: Sequence[str], domain: str | None, layout: str | None) ->
         layout = header.layout if layout is None else layout
     registry_kinds = [*header.feedback, *base.feedback]
     evidence = Evidence(base, text, file, layout, list(dict.fromkeys(registry_kinds)), list(header.modalities))
-    model = compile_model(base, layout, _installed(evidence.feedback), modalities=evidence.modalities)
+    model = compile_model(base, layout, _installed(evidence.feedback, registry), registry, evidence.modalities)
     read_evidence(list(paths), model, evidence)
     return evidence, model
 
 
-def _installed(kinds: list[str]) -> list[str]:
+def _installed(kinds: list[str], registry: Any) -> list[str]:
     from dialog.registry import default_registry
 
-    registry = default_registry()
+    registry = registry or default_registry()
     return [k for k in kinds if registry.has("feedback", k)]
 
 
@@ -74,11 +77,13 @@ def fit_logs(
     outcomes: str = "logged",
     seed: int = 0,
     level: float = 0.95,
+    registry: Any = None,
 ) -> FitResult:
-    evidence, model = evidence_of(paths, domain, layout)
+    """Fit ``params`` (None: every parameter the model's plugins declare) to the logs at ``paths``."""
+    evidence, model = evidence_of(paths, domain, layout, registry)
     if not evidence.trials:
         raise UserError(f"{paths[0]}: no trial with observations in the logs: nothing to fit")
-    problem = build(model, evidence, params)  # type: ignore[arg-type]
+    problem = build(model, evidence, params)
     desired = np.array([-1 if t.desired is None or outcomes == "em" else t.desired for t in evidence.trials])
     rows, held = heldout.split(len(evidence.trials), holdout, seed)
     try:

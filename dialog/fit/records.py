@@ -88,7 +88,7 @@ class Evidence:
         return sum(t.desired is not None for t in self.trials)
 
 
-def header_domain(record: dict[str, Any], where: str) -> tuple[SessionHeader, Domain]:
+def header_domain(record: dict[str, Any], where: str, registry: Any = None) -> tuple[SessionHeader, Domain]:
     """The session header and its logged domain; ``ForeignLog`` for a log of another format."""
     if record.get("format") != FORMAT or record.get("version") != VERSION:
         raise ForeignLog(f"{where}: not a {FORMAT} log of version {VERSION}")
@@ -97,7 +97,7 @@ def header_domain(record: dict[str, Any], where: str) -> tuple[SessionHeader, Do
     except ValidationError as exc:
         raise ForeignLog(f"{where}: the 'session' event is malformed: {first_validation_error(exc)}") from None
     try:
-        return header, parse_domain(header.domain_text, f"{where} (logged domain)")
+        return header, parse_domain(header.domain_text, f"{where} (logged domain)", registry)
     except DomainError as exc:
         raise ForeignLog(str(exc.problems[0])) from None
 
@@ -121,7 +121,7 @@ class _Reader:
             raise ForeignLog(f"{where}: not a {FORMAT} log of version {VERSION}")
         known = record.get("domain_text") in ev.texts and record.get("layout") == ev.layout
         if not known:  # parsed once per text: a simulated log repeats its domain in every trial's header
-            header, domain = header_domain(record, where)
+            header, domain = header_domain(record, where, self.model.registry)
             if domain.model_dump() != ev.domain.model_dump() or header.layout != ev.layout:
                 raise ForeignLog(
                     f"{where}: a session of domain {domain.name!r}, layout {header.layout!r}; this fit is of "
