@@ -15,7 +15,7 @@ from dialog.errors import UserError
 from dialog.fit.fitting import fit_logs
 from dialog.fit.terms import FitParameter
 from tests.conftest import make_registry
-from tests.test_fit import Trial, WAIT, header, pick, write
+from tests.test_fit import WAIT, Trial, header, pick, write
 
 DOMAIN = """\
 name: taps

@@ -46,9 +46,10 @@ def main(argv: list[str] | None = None) -> None:
             log = str(Path(folder) / f"fit{size}.jsonl")
             run_logged(RunSpec(domain, args.layout, seed=args.seed, person=args.person), size, log, (file, text))
             result = fit_logs([log], params=args.params.split(",") if args.params else None, holdout=0.0)
-            values = {s.key: result.estimate.values[s.plugin][s.parameter.name] for s in result.estimate.slots}
+            slots = result.estimate.slots
+            values = {s.key: result.estimate.values[s.plugin][s.parameter.name] for s in slots}
             conditions[f"fitted on {size}"] = parse_domain(fitted_text(text, values, [], file), file)
-            fitted_values[f"fitted on {size}"] = {s.name: v for s, v in zip(result.estimate.slots, values.values())}
+            fitted_values[f"fitted on {size}"] = {s.name: values[s.key] for s in slots}
     groups = {}
     print("| robot's model | accuracy [95 % CI] | time (s) | questions | fitted values |")
     print("|---|---|---|---|---|")
