@@ -323,7 +323,9 @@ class RayTerms:
     ``effective`` evidence). p_g is the planner's chance that a wait brings a ray (docs/model.md
     §5c): estimated from the waits that did and did not bring one near an item
     (``arrival_log_likelihood``), a factor common to every item. ``threshold``, ``origin`` and the
-    ignore window stay as configured."""
+    ignore window stay as configured. A ray exactly at an item's centre (within ``IDEAL``) is a
+    typed ``/point ITEM``, the model's ideal ray: it says nothing about how a person points, and
+    is left out (the belief still takes it in)."""
 
     uses_feedback = False
 
@@ -363,6 +365,7 @@ class RayTerms:
             units = np.divide(to_items, reach, out=np.zeros_like(to_items), where=reach > 0)
             theta = np.arccos(np.clip(np.einsum("rnk,rk->rn", units, direction[part]), -1.0, 1.0))
             near = ~np.all(theta > config.threshold, axis=1)  # beyond it from every item: no ray (4.3.2)
+            near &= theta.min(axis=1) > IDEAL  # a typed /point ITEM: the model's own ray, no evidence of σ
             trial = where[part][near, 0]
             np.add.at(self.near, trial, 1.0)
             np.add.at(self.squares, trial, theta[near] ** 2)
@@ -375,6 +378,7 @@ class RayTerms:
         return rays * self.frame_weight + arrival_log_likelihood(self.waits, self.arrived, values["p_g"])[:, None]
 
 
+IDEAL = 1e-7  # rad: a ray this close to an item's centre was typed at it (the chat's /point ITEM, /gaze ITEM)
 RAY_PARAMETERS = (FitParameter("sigma", FINEST_ANGLE, np.pi), FitParameter("p_g", 0.0, 1.0))
 
 

@@ -2,8 +2,10 @@
 observation model says a person does, with values of its own (``truth``), so that what a fit
 should recover is known. At each decision epoch (the start of a trial, every wait, every question)
 each modality samples one step's observations with its ``sample`` (an arrival with its p, a ray
-with angle |N(0, σ²)|, one word, an answer read through the question's interpretation), due when
-the epoch's action is over: the arrival probabilities are per epoch, as the fit estimates them."""
+with angle |N(0, σ²)|, one word), due when the epoch's action is over: the arrival probabilities
+are per epoch, as the fit estimates them. A modality that answers questions speaks only in the
+reply to one (an answer with p_r, read through the question's interpretation): each question is
+answered at most once, as the fit's p_r counts them (docs/fitting.md)."""
 
 from __future__ import annotations
 
@@ -28,10 +30,11 @@ class ModelPerson:
     def meet(self, rng: np.random.Generator) -> None:
         """Every participant is alike."""
 
-    def _draw(self, time: float, ctx: StepContext) -> None:
+    def _draw(self, time: float, ctx: StepContext, reply: bool = False) -> None:
         made = []
         for modality in self.truth.modalities.values():
-            made += modality.sample(self.desired, ctx, self.rng)
+            if reply or not modality.answers_questions:
+                made += modality.sample(self.desired, ctx, self.rng)
         self.due, self.at = made, time
 
     def start_trial(self, desired: int, time: float) -> None:
@@ -48,7 +51,7 @@ class ModelPerson:
         domain = self.truth.domain
         if action.kind == PICK:
             self.due, self.at = [], math.inf
-        elif action.kind == WAIT:  # the last question is still q (docs/model.md §2): answers go on being about it
+        elif action.kind == WAIT:  # the last question is still q (docs/model.md §2)
             at = time + domain.actions.wait.duration_s
             asked = self.question
             self._draw(at, StepContext() if asked is None else StepContext(asked[0], at - asked[1]))
@@ -56,7 +59,7 @@ class ModelPerson:
             assert action.item is not None
             self.question = (Question(action.kind, action.item), time)
             duration = self.truth.feedback[action.kind].duration_s
-            self._draw(time + duration, StepContext(self.question[0], duration))
+            self._draw(time + duration, StepContext(self.question[0], duration), reply=True)
 
     def next_time(self) -> float:
         return self.at

@@ -13,7 +13,9 @@ where it is not, EM (Dempster, Laird & Rubin 1977) alternates
 each step raising the observed-data log-likelihood ``Σ_t log Σ_i π(i) exp(L[t, i])``, until it
 rises by less than ``TOLERANCE`` a trial. Each M step searches the parameters mapped to the real line (``_scale``: a
 logistic map for a probability, a log axis for a scale such as σ), so a probability never
-leaves [0, 1]: one-dimensional bounded searches first, then L-BFGS-B jointly. A parameter whose terms do not move when it changes has
+leaves [0, 1]: one-dimensional bounded searches first, then L-BFGS-B jointly. A probability whose
+maximum is 0 or 1 is written as 0.001 or 0.999: a model that calls an observation impossible makes
+the filter refuse it when it comes. A parameter whose terms do not move when it changes has
 no evidence in the logs: it is left at the domain's value and reported so.
 """
 
@@ -21,7 +23,7 @@ from __future__ import annotations
 
 import copy
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import minimize, minimize_scalar
@@ -33,16 +35,17 @@ TOLERANCE = 1e-7  # nats a trial
 MAX_ROUNDS = 200
 EDGE = 1e-9  # how close to a bound the unit interval goes
 Z_LIMIT = 25.0
+PROBABILITY_MARGIN = 1e-3  # a fitted probability stays this far (of its range) from 0 and 1
 
 
 def _scale(slot: Slot) -> str:
-    """How a parameter maps to the real line: ``logit`` for a probability-like [low, high] of width
-    at most 1, ``log`` (shifted to start at ``low``) for a scale, ``none`` for an unbounded one.
+    """How a parameter maps to the real line: ``logit`` for a probability-like [0, 1], ``log`` for a
+    scale (a positive low; or shifted to start at ``low``, as w0's 0), ``none`` for an unbounded one.
     A scale is searched on a log axis, where the likelihood of a σ is far from flat on either side."""
     p = slot.parameter
     if math.isinf(p.low):
         return "none"
-    if not math.isinf(p.high) and p.high - p.low <= 1.0:
+    if p.low <= 0 and not math.isinf(p.high) and p.high - p.low <= 1.0:
         return "logit"
     return "log"
 
@@ -83,6 +86,18 @@ def free_bounds(slot: Slot) -> tuple[float | None, float | None]:
     p = slot.parameter
     high = None if math.isinf(p.high) else to_free(slot, p.high)
     return (to_free(slot, p.low), high)
+
+
+def _near_bound(slot: Slot, value: float) -> bool:
+    """Whether ``value`` is at an end of the parameter's range (within 1e-6 of its width, or of a
+    scale's factor)."""
+    p = slot.parameter
+    if _scale(slot) == "logit":
+        u = (value - p.low) / (p.high - p.low)
+        return u < 1e-6 or u > 1 - 1e-6
+    low, high = free_bounds(slot)
+    z = to_free(slot, value)
+    return (low is not None and z - low < 1e-6) or (high is not None and high - z < 1e-6)
 
 
 def values_at(problem: Problem, base: Values, slots: list[Slot], z: np.ndarray) -> Values:
@@ -136,6 +151,7 @@ class Estimate:
     unmoved: list[Slot]  # chosen, but the logs hold no evidence about them
     rounds: int
     log_likelihood: float  # observed-data, over the trials fitted
+    at_bound: set[str] = field(default_factory=set)  # parameters whose maximum is at an end of their range
 
 
 def _weighted(problem: Problem, group: Group, base: Values, q: np.ndarray, rows: np.ndarray):
@@ -215,4 +231,12 @@ def fit(problem: Problem, desired: np.ndarray, rows: np.ndarray) -> Estimate:
         last = now
         q = responsibilities(total, d)
     slots = [s for g in groups for s in g.slots]
-    return Estimate(values, slots, unmoved, rounds, last)
+    at_bound = set()
+    for slot in slots:
+        p, value = slot.parameter, values[slot.plugin][slot.parameter.name]
+        if _near_bound(slot, value):
+            at_bound.add(slot.name)
+        if _scale(slot) == "logit":  # never 0 or 1: the filter refuses what a model calls impossible
+            margin = PROBABILITY_MARGIN * (p.high - p.low)
+            values[slot.plugin][p.name] = min(max(value, p.low + margin), p.high - margin)
+    return Estimate(values, slots, unmoved, rounds, last, at_bound)

@@ -20,12 +20,11 @@ from __future__ import annotations
 import numpy as np
 from scipy.stats import chi2, norm
 
-from dialog.fit.estimate import Estimate, free_bounds, from_free, observed, to_free, values_at
+from dialog.fit.estimate import Estimate, from_free, observed, to_free, values_at
 from dialog.fit.problem import Problem, Slot
 
 STEP = 1e-4
 MIN_TRIALS = 5  # fewer trials informing a parameter give no interval (B would rest on too few clusters)
-AT_BOUND = 18.0  # on the real-line scale: within about 1e-8 of a bound's width from it
 
 
 def intervals(
@@ -36,7 +35,7 @@ def intervals(
     None where the curvature says nothing."""
     out: dict[str, tuple[float, float] | None] = {s.name: None for s in estimate.slots}
     z_all = np.array([to_free(s, estimate.values[s.plugin][s.parameter.name]) for s in estimate.slots])
-    inside = [j for j, s in enumerate(estimate.slots) if not _at_bound(s, z_all[j])]
+    inside = [j for j, s in enumerate(estimate.slots) if s.name not in estimate.at_bound]
     for j, slot in enumerate(estimate.slots):
         if j not in inside:
             out[slot.name] = _one_sided(problem, estimate, slot, desired, rows, level)
@@ -99,9 +98,3 @@ def _one_sided(problem: Problem, estimate: Estimate, slot: Slot, desired: np.nda
         middle = (near + far) / 2
         near, far = (middle, far) if drop(middle) <= 0 else (near, middle)
     return (min(here, near), max(here, near))
-
-
-def _at_bound(slot: Slot, z: float) -> bool:
-    low, high = free_bounds(slot)
-    margin = 10 * STEP
-    return (low is not None and z - low < margin) or (high is not None and high - z < margin) or abs(z) > AT_BOUND
