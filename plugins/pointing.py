@@ -316,6 +316,9 @@ class CompiledRay(CompiledModality):
         return np.where(pointed[:, None], rows, (1.0 - c.p_g) ** self.step_weight)
 
 
+IDEAL = 1e-7  # rad: a ray this close to an item's centre was typed at it (the chat's /point ITEM, /gaze ITEM)
+
+
 class RayTerms:
     """``deixis fit``'s terms for a ray modality (eq. 4.7, 7.9, 7.10): per trial, the rays near some
     item and their squared angles to every item, so that ``w·[−near·(log σ + ½ log 2π) − Σθ²/(2σ²)]``
@@ -378,7 +381,6 @@ class RayTerms:
         return rays * self.frame_weight + arrival_log_likelihood(self.waits, self.arrived, values["p_g"])[:, None]
 
 
-IDEAL = 1e-7  # rad: a ray this close to an item's centre was typed at it (the chat's /point ITEM, /gaze ITEM)
 RAY_PARAMETERS = (FitParameter("sigma", FINEST_ANGLE, np.pi), FitParameter("p_g", 0.0, 1.0))
 
 

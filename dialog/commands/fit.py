@@ -15,6 +15,7 @@ made and written but lines of the logs had to be skipped (each counted, the firs
 from __future__ import annotations
 
 import json
+import math
 import os
 import sys
 
@@ -122,13 +123,18 @@ def _json(result: FitResult, output: str) -> dict:
         "heldout": {
             "trials": result.after.trials,
             "known": result.after.known,
-            "log_likelihood": [result.before.log_likelihood, result.after.log_likelihood],
+            "log_likelihood": [_finite(result.before.log_likelihood), _finite(result.after.log_likelihood)],
             "accuracy": [result.before.accuracy, result.after.accuracy],
         },
         "skipped_lines": len(ev.skipped),
         "torn_lines": len(ev.torn),
         "output": output,
     }
+
+
+def _finite(value: float) -> float | None:
+    """JSON has no NaN: a score of no trials is null."""
+    return value if math.isfinite(value) else None
 
 
 def _percent(value: float | None) -> str:
@@ -140,7 +146,8 @@ def _table(result: FitResult, output: str) -> str:
     held = result.after.trials
     lines = [
         f"fit of {ev.domain.name} (layout {ev.layout or '—'}): {len(ev.trials):,} trials in {ev.sessions:,} sessions, "
-        f"{ev.known:,} with a known outcome; {result.fitted_trials:,} fitted, {held:,} held out; "
+        f"{ev.known:,} with a known outcome{' (not used: --outcomes em)' if result.outcomes == 'em' else ''}; "
+        f"{result.fitted_trials:,} fitted, {held:,} held out; "
         f"EM rounds {result.estimate.rounds}",
         f"  {'parameter':<22} {'before':>10} {'after':>10}   {100 * result.level:g} % interval",
     ]

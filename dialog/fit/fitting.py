@@ -31,6 +31,7 @@ class FitResult:
     after: heldout.Score
     fitted_trials: int
     level: float
+    outcomes: str
 
 
 def _first_header(path: str) -> tuple[dict, str]:
@@ -80,6 +81,8 @@ def fit_logs(
     registry: Any = None,
 ) -> FitResult:
     """Fit ``params`` (None: every parameter the model's plugins declare) to the logs at ``paths``."""
+    if outcomes not in OUTCOMES:
+        raise UserError(f"unknown outcomes {outcomes!r} (known: {', '.join(OUTCOMES)})")
     evidence, model = evidence_of(paths, domain, layout, registry)
     if not evidence.trials:
         raise UserError(f"{paths[0]}: no trial with observations in the logs: nothing to fit")
@@ -93,4 +96,4 @@ def fit_logs(
         after = heldout.score(problem.total(estimate.values)[held], desired[held])
     except FitFault as fault:
         raise UserError(f"plugin {fault.plugin}: {fault} while fitting; nothing written") from None
-    return FitResult(evidence, problem, estimate, found, before, after, len(rows), level)
+    return FitResult(evidence, problem, estimate, found, before, after, len(rows), level, outcomes)

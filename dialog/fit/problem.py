@@ -3,9 +3,11 @@ log-likelihood ``L[t, i] = log Pr(trial t's observations | i_d = i)`` at any val
 the parts of an observation are independent given the state, so the modalities' terms add).
 
 Every call into a plugin (``fit_parameters``, ``fit_terms``, ``fitted_interpretation``, a terms'
-``log_likelihood``) is guarded as the filter guards its calls (``dialog.guard``): a plugin that
-raises or returns something unusable is named once, its parameters are left as the domain has
-them, and the fit goes on without it.
+``log_likelihood``) is guarded as the filter guards its calls (``dialog.guard``). A plugin whose
+``fit_parameters`` or ``fit_terms`` raises is named once (``Problem.notes``) and left out, and the
+fit goes on without it; one that raises or returns something unusable (the wrong shape, NaN)
+while the fit evaluates it stops the fit with one line naming it (``FitFault``): a fit that
+quietly dropped a modality halfway would be of another model.
 """
 
 from __future__ import annotations

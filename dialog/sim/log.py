@@ -15,8 +15,8 @@ runner skips it).
 policy drawing from ``planner_seed(seed, k)`` (``SeedSequence(seed, spawn_key=(k, 1))``'s first
 63 bits), recorded in its header, instead of the generator a run without ``--log`` gives it: the
 person's draws are the same, the planner's samples differ, and the figures differ by that
-sampling noise only. Trials run one after another in this process (``--workers`` is not used),
-which at about a thousand trials a second is seconds for thousands. A policy solved from the seed
+sampling noise only. Trials run one after another in this process (``--workers`` is not used):
+1,000 PVD trials in about 3 s, 1,000 of FETCH's ambiguous layout (110,000 lines) in about 10 s. A policy solved from the seed
 (``--policy perseus`` by name) is solved again by replay with each trial's seed: give a solved
 policy file instead if such a log is to replay.
 
