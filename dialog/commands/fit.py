@@ -21,6 +21,7 @@ import sys
 
 from dialog.commands import options
 from dialog.display import safe
+from dialog.domain import DomainError, load_domain
 from dialog.errors import UserError
 from dialog.fit.fitting import OUTCOMES, FitResult, fit_logs
 from dialog.fit.output import fitted_text
@@ -77,12 +78,16 @@ def run(args) -> int:
             or "nothing"
         ),
     ]
-    text = fitted_text(result.evidence.text, _fitted(result), header, args.output)
+    try:
+        text = fitted_text(result.evidence.text, _fitted(result), header, args.output)
+    except DomainError as exc:
+        raise UserError(_unresolved(exc, result.evidence.file)) from None
     try:
         with open(args.output, "w", encoding="utf-8") as handle:
             handle.write(text)
     except OSError as exc:
         raise UserError(f"cannot write {args.output}: {exc.strerror}") from None
+    _check_where_written(args.output, result.evidence.file)
     ev = result.evidence
     for note in [*result.problem.notes, *(f"{t}; skipped" for t in ev.torn)]:
         print(safe(f"deixis fit: {note}"), file=sys.stderr)
@@ -90,6 +95,23 @@ def run(args) -> int:
         print(safe(f"deixis fit: {len(ev.skipped):,} lines skipped (first: {ev.skipped[0]})"), file=sys.stderr)
     print(json.dumps(_json(result, args.output)) if args.json else _table(result, args.output))
     return SKIPPED if ev.skipped else 0
+
+
+def _check_where_written(output: str, original: str) -> None:
+    """The file as ``deixis validate`` reads it, from where it was written: a path relative to the
+    domain's folder (a context model's counts) may not resolve there; then it is removed again."""
+    try:
+        load_domain(output)
+    except DomainError as exc:
+        os.remove(output)
+        raise UserError(_unresolved(exc, original)) from None
+
+
+def _unresolved(exc: DomainError, original: str) -> str:
+    return (
+        f"{exc.problems[0]}: the fitted domain's relative paths start at its own folder; write it beside "
+        f"{original} (or copy what it refers to); nothing written"
+    )
 
 
 def _value(result: FitResult, plugin: str, name: str) -> float:

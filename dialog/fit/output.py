@@ -78,5 +78,5 @@ def fitted_text(text: str, values: Mapping[Key, float], header: Iterable[str], f
         for start, end, replacement in sorted(edits, reverse=True):
             body = body[:start] + replacement + body[end:]
     result = "".join(f"# {line}\n" for line in notes) + body
-    parse_domain(result, file)  # a DomainError here is the fit's bug, not the user's
+    parse_domain(result, file)  # a DomainError: a path relative to the domain's folder does not resolve at ``file``
     return result

@@ -33,6 +33,7 @@ import numpy as np
 
 from dialog.acting import carry_out
 from dialog.actions import PICK, Action
+from dialog.errors import UserError
 from dialog.filter import BeliefFilter
 from dialog.model import DialogModel
 from dialog.observation import Observation
@@ -41,6 +42,7 @@ from dialog.session.events import FORMAT, VERSION, event
 from dialog.session.log import LogWriter
 from dialog.sim.runner import FIELDS, Trials, check_trials, worker_for
 from dialog.sim.trial import Person, TrialResult
+from dialog.turns import Handovers
 
 Listener = Callable[[dict[str, Any]], None]
 
@@ -139,6 +141,11 @@ def run_logged(spec: Any, trials: int, path: str, source: tuple[str, str], progr
     worker = worker_for(spec)
     if person is not None:
         worker.person = person
+    if Handovers(worker.model).prior()[1] != "uniform":
+        raise UserError(
+            f"--log: domain {worker.model.domain.name!r} starts a trial from its transition's prior (a context "
+            "model), the simulator from a uniform belief: a replay of the log would not match; not logged"
+        )
     model = worker.model
     file, text = source
     base = {
