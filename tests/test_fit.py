@@ -268,3 +268,10 @@ def test_simulate_log_replays_and_fits(tmp_path, capsys):
     out = tmp_path / "fitted.yaml"
     assert run_fit(str(log), "--params", "gesture.sigma", "-o", str(out)) == 0
     assert load_domain(out).name == "fetch"
+
+
+def test_simulate_will_not_log_a_domain_whose_trials_start_from_a_context_prior(tmp_path, capsys):
+    log = tmp_path / "kitchen.jsonl"
+    assert main(["simulate", "kitchen", "--trials", "2", "--log", str(log)]) == 1
+    assert "starts a trial from its transition's prior" in one_error_line(capsys)
+    assert not log.exists()
