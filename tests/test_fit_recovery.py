@@ -1,5 +1,5 @@
 """Recovery: logs of a simulated person whose parameters are known and unlike the robot's defaults
-(a noisier pointer, a person who rarely answers) give fitted values whose 95 % intervals hold the
+(a noisier pointer, a person who rarely answers) give fitted values whose 99 % intervals hold the
 truth in at least 19 of 20 seeds, for every parameter. The person behaves exactly as the model
 says (``ModelPerson``), so the truth is the model's own parameter; the robot plans with its
 defaults throughout."""
