@@ -9,6 +9,7 @@ parameters are the domain's ``simulation`` section (docs/simulation.md).
 from __future__ import annotations
 
 import json
+import sys
 
 from rich.console import Console
 
@@ -57,6 +58,8 @@ def run(args) -> int:
             from dialog.sim.log import run_logged
             from dialog.spec import ModelSpec
 
+            if args.workers not in (None, 1) or args.executor != "local":
+                print("deixis: warning: --log runs the trials in this process, one after another", file=sys.stderr)
             trials = run_logged(spec, args.trials, args.log, ModelSpec(args.domain).source, advance)
         else:
             trials = run_trials(spec, args.trials, workers_from(args), args.executor, args.address, advance)
