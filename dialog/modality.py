@@ -34,6 +34,7 @@ if TYPE_CHECKING:
     from dialog.actions import Action
     from dialog.domain.schema import Domain
     from dialog.feedback import CompiledFeedback
+    from dialog.fit.terms import FitParameter, Records, Terms
     from dialog.model import DialogModel
     from dialog.world import World
 
@@ -166,6 +167,20 @@ class Modality:
         """How a simulated person makes this modality's observations (``deixis simulate``, ``deixis
         study``, ``--input sim``): by default ``compiled.sample`` at every tick of the domain's rate."""
         return SampledBehaviour(compiled, model.domain.rate_hz)
+
+    # Fitting (``deixis fit``, docs/fitting.md): optional. A modality that lists no parameters is
+    # left as the domain has it; one that lists some but keeps the default ``fit_terms`` is fitted
+    # by recompiling it for every set of values the optimiser tries (correct, only slower).
+
+    def fit_parameters(self, config: Any) -> Sequence[FitParameter]:
+        """The options of this modality's section that ``deixis fit`` may estimate; none by default."""
+        return ()
+
+    def fit_terms(self, config: Any, context: CompileContext, records: Records) -> Terms:
+        """The log-likelihood of the logged evidence as a function of the ``fit_parameters``."""
+        from dialog.fit.terms import Recompiled
+
+        return Recompiled(self, config, context, records)
 
 
 # --- the simulated person's side of a modality --------------------------------------------

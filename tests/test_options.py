@@ -25,6 +25,7 @@ BASE = {
     "solve": ["pvd", "-o", "policy.json"],
     "context": ["fit", "corpus.jsonl", "--domain", "kitchen", "-o", "counts.json"],
     "serve": ["pvd"],
+    "fit": ["log.jsonl", "-o", "fitted.yaml"],
 }
 
 

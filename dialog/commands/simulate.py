@@ -9,6 +9,7 @@ parameters are the domain's ``simulation`` section (docs/simulation.md).
 from __future__ import annotations
 
 import json
+import sys
 
 from rich.console import Console
 
@@ -33,13 +34,26 @@ def add_arguments(parser) -> None:
         "--trials", type=options.trials, required=True, metavar="N", help=f"how many trials (at most {MAX_TRIALS:,})"
     )
     add_run_arguments(parser)
+    parser.add_argument(
+        "--log",
+        metavar="FILE",
+        help="append every trial to FILE as a session log (replay and fit read it; trials run in this process)",
+    )
 
 
 def run(args) -> int:
     spec = RunSpec.of(spec_from(args), person=args.person)
     model, domain = worker_for(spec).model, spec.domain
     with progress_bar(args.trials, markup(f"simulate {domain.name}")) as advance:
-        trials = run_trials(spec, args.trials, workers_from(args), args.executor, args.address, advance)
+        if args.log:
+            from dialog.sim.log import run_logged
+            from dialog.spec import ModelSpec
+
+            if args.workers not in (None, 1) or args.executor != "local":
+                print("deixis: warning: --log runs the trials in this process, one after another", file=sys.stderr)
+            trials = run_logged(spec, args.trials, args.log, ModelSpec(args.domain).source, advance)
+        else:
+            trials = run_trials(spec, args.trials, workers_from(args), args.executor, args.address, advance)
     summary = summarise(trials, model.world.n)
     policy = args.policy or domain.policy.name
     if args.plot:
