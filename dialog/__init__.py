@@ -43,6 +43,10 @@ _API = {
     "Behaviour": "dialog.modality",
     "SampledBehaviour": "dialog.modality",
     "SimulatedModality": "dialog.modality",
+    # fitting (deixis fit)
+    "FitParameter": "dialog.fit.terms",
+    "Records": "dialog.fit.terms",
+    "Terms": "dialog.fit.terms",
     # feedback kinds
     "FeedbackKind": "dialog.feedback",
     "FeedbackConfig": "dialog.feedback",
@@ -99,6 +103,9 @@ __all__ = [
     "Behaviour",
     "SampledBehaviour",
     "SimulatedModality",
+    "FitParameter",
+    "Records",
+    "Terms",
     "FeedbackKind",
     "FeedbackConfig",
     "CompiledFeedback",
@@ -140,6 +147,7 @@ if TYPE_CHECKING:  # what the names are, for type checkers and editors
     from dialog.context import BatchContext, Question, StepContext
     from dialog.errors import UserError
     from dialog.feedback import CompiledFeedback, FeedbackConfig, FeedbackKind
+    from dialog.fit.terms import FitParameter, Records, Terms
     from dialog.hookspecs import SessionInfo, StepRecord
     from dialog.inputs import (
         ANY_KIND,
