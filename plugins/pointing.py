@@ -245,13 +245,21 @@ class CompiledRay(CompiledModality):
             else:
                 total += self._log_ray(origin, direction)
         for origin, directions in by_origin.items():
-            cos = np.clip(np.asarray(directions) @ self._units[origin].T, -1.0, 1.0)  # (k, n)
-            far = cos.max(axis=1) < self._far_cos
-            theta = np.arccos(cos[~far])
+            rows, far = self.joint_ray_rows(origin, np.asarray(directions))
             if far.any():  # 0 · log(1 - p_g) would be NaN at p_g = 1
                 total += far.sum() * self._none
-            total += (self._log_peak - theta * theta * self._half_precision).sum(axis=0)
+            total += rows[~far].sum(axis=0)
         return total
+
+    def joint_ray_rows(self, origin: tuple[float, ...], directions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Per-ray log-likelihood rows (k, n) of unit ``directions`` (k, 3) from one of the person's
+        joints (``origin``, a key of the compiled unit vectors), before ``frame_weight``, and which
+        rays are no gesture (``far``: their rows are left as computed; the caller counts ``_none``).
+        ``_log_many`` sums them; the lockstep simulator (``dialog.sim.lockstep``) reads them per ray."""
+        cos = np.clip(directions @ self._units[origin].T, -1.0, 1.0)  # (k, n)
+        far = cos.max(axis=1) < self._far_cos
+        theta = np.arccos(cos)
+        return self._log_peak - theta * theta * self._half_precision, far
 
     def _log_ray(self, origin: Sequence[float], direction: Sequence[float]) -> np.ndarray:
         """One ray's log-likelihood row. A ray with no usable direction or origin (zero, NaN) is no ray."""

@@ -33,6 +33,7 @@ from dialog.errors import UserError
 from dialog.model import DialogModel, compile_model
 from dialog.pomdp import compile_pomdp
 from dialog.sim.config import SimulationConfig
+from dialog.sim.lockstep import BLOCK, lockstep_for
 from dialog.sim.people import DEFAULT_PERSON, make_person
 from dialog.sim.trial import CLOCKS, TrialRunner
 
@@ -141,6 +142,7 @@ class Worker:
         self.person = make_person(spec.person, self.model, self.config, np.random.default_rng(spec.seed))
         self.seed = spec.seed
         self.participant = -1  # the participant the person is now
+        self.lockstep = lockstep_for(self.model, self.policy, self.config, self.runner.rules, spec.person, spec.clock)
 
     def prepare(self, k: int) -> int:
         """Set trial ``k`` up: its generators and its participant. Returns the item it wants."""
@@ -155,6 +157,8 @@ class Worker:
 
     def run(self, indices: range) -> tuple[np.ndarray, dict[str, str]]:
         """The rows of trials ``indices``, and the faults found while running them (each once)."""
+        if self.lockstep is not None:  # many trials at once, as arrays (dialog.sim.lockstep)
+            return self.lockstep.rows(indices, self.seed), {}
         rows = np.empty((len(indices), len(FIELDS)))
         faults: dict[str, str] = {}
         for r, k in enumerate(indices):
@@ -186,9 +190,10 @@ def run_chunk(spec: RunSpec, start: int, stop: int) -> tuple[int, np.ndarray, di
 Chunk = tuple[int, int]  # trials start to stop
 
 
-def chunks(trials: int, workers: int) -> Iterator[Chunk]:
-    """Trials in chunks small enough for a live progress bar and an even spread, made as they are needed."""
-    size = max(1, min(250, math.ceil(trials / (workers * 8))))
+def chunks(trials: int, workers: int, size: int | None = None) -> Iterator[Chunk]:
+    """Trials in chunks small enough for a live progress bar and an even spread, made as they are
+    needed; ``size`` fixes their size (lockstep blocks, whose numbers depend on their bounds)."""
+    size = size or max(1, min(250, math.ceil(trials / (workers * 8))))
     for start in range(0, trials, size):
         yield start, min(start + size, trials)
 
@@ -236,12 +241,12 @@ def run_trials(
     workers = default_workers() if workers is None else workers
     if workers < 1:
         raise UserError(f"--workers must be at least 1 (got {workers})")
-    worker_for(spec)  # compile here first: mistakes show at once, and forked workers inherit it
+    size = BLOCK if worker_for(spec).lockstep else None  # compile here first: mistakes show at once
     if executor == "ray":
-        done = _ray(spec, chunks(trials, workers), workers, address)
+        done = _ray(spec, chunks(trials, workers, size), workers, address)
     elif executor == "local":
         workers = min(local_workers(workers), trials)
-        done = _local(spec, chunks(trials, workers), workers)
+        done = _local(spec, chunks(trials, workers, size), workers)
     else:
         raise UserError(f"unknown executor {executor!r} (known: {', '.join(EXECUTORS)})")
     table = TrialTable(trials)

@@ -1,0 +1,638 @@
+"""Many simulated trials in lockstep: the same trials as ``dialog.sim.trial``, as arrays.
+
+``TrialRunner`` runs one trial at a time through Python objects (the person's heap of
+words, ``Observation`` objects, ``BeliefFilter.step``, ``Floor``, one planning tree per
+decision). Here a block of trials runs tick by tick at once: beliefs are a trials × items
+matrix of logs, the simple person (``dialog.sim.person``) is a set of arrays (its words in a
+queue per trial, its held gestures, its answers), the rules of a turn (``dialog.turns.Floor``)
+are arrays too, and the planner decides for every trial that may decide at a tick in one
+call (sparse sampling's tree is already vectorised over a level's rows: the trials are more
+rows, ``SparseSamplingPolicy.q_values``).
+
+It is the same process, step for step: the same tick grid, the same order within a tick
+(the person's observations, the filter, the turn, the decision, the person told of it, the
+end), the same draws from the same distributions. Only the random streams differ: one
+generator per block (``SeedSequence(seed, spawn_key=(block, 3))``) instead of one per
+trial, so a trial's numbers are not the per-trial runner's, but their distribution is
+(``tests/test_lockstep.py`` compares the two). Blocks have a fixed size and are aligned
+(``BLOCK``), so the same seed gives the same numbers whatever the workers.
+
+The belief update uses that the built-in modalities FETCH uses are sums of one term per
+observation (eq. 4.3: the words' unigram factors, eq. 4.5; the answers' factors, eq. 4.6;
+the rays' Gaussians, eq. 4.7), and that the terms common to every item (``p_l``, ``1 - p_g``)
+cancel when the belief is normalised (docs/model.md §5c): each word's and answer's row is
+looked up in a table made once from the modality's own ``log_likelihood``, each ray's row
+comes from the modality's ``joint_ray_rows``. ``lockstep_problem`` says why a run cannot
+go in lockstep (a third-party modality, PVD's pragmatic speaker or last-word responses,
+the realistic person, gaze the person makes, a solver other than sparse sampling and the
+baselines, a transition that moves the belief): such a run uses ``TrialRunner``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from dialog.context import BatchContext, Question, StepContext
+from dialog.model import DialogModel
+from dialog.observation import speech
+from dialog.sim.config import SimulationConfig
+from dialog.sim.rays import RayMaker
+from dialog.sim.speech import Speaker
+from dialog.sim.trial import silence_is_neutral
+from dialog.solver import TIE
+from dialog.turns import EPSILON, TurnRules
+
+BLOCK = 2048  # trials per lockstep block: large enough that a tick's array calls are cheap per trial
+SEGMENTS = 4  # held gestures a trial may have running at once (one, with the shipped timings)
+EMPTY = -1  # no word
+
+
+def lockstep_problem(model: DialogModel, policy, person: str, clock: str) -> str | None:
+    """Why trials of this model, policy and person cannot run in lockstep, or None when they can."""
+    from plugins.language import UnigramLanguage
+    from plugins.pointing import CompiledRay
+    from plugins.response import CompiledResponse
+    from plugins.solvers.baselines import ThresholdPolicy
+    from plugins.solvers.sparse_sampling import SparseSamplingPolicy
+
+    if person != "simple":
+        return f"the {person} person"
+    if type(policy) not in (SparseSamplingPolicy, ThresholdPolicy):
+        return f"the policy {type(policy).__name__}"
+    if not silence_is_neutral(model):
+        return "a step with no observation moves the belief"
+    for name, modality in model.modalities.items():
+        kind = type(modality)
+        if kind is UnigramLanguage or (kind is CompiledResponse and modality.config.model == "fetch"):
+            continue
+        if kind is CompiledRay and modality.kind == "gesture":
+            continue
+        return f"the modality {name!r} ({kind.__name__})"
+    config = SimulationConfig.model_validate(model.domain.simulation)
+    if config.gaze.enabled and model.world.spatial:
+        return "the person's gaze"
+    if clock not in ("start", "heard"):
+        return f"the clock {clock!r}"
+    return None
+
+
+def lockstep_for(model: DialogModel, policy, config: SimulationConfig, rules: TurnRules, person: str, clock: str):
+    """A ``Lockstep`` for these trials, or None when they must run one by one (``lockstep_problem``)."""
+    if lockstep_problem(model, policy, person, clock) is not None:
+        return None
+    return Lockstep(model, policy, config, rules, clock)
+
+
+@dataclass(frozen=True)
+class Rows:
+    """One row per trial of a block, as ``dialog.sim.runner.Trials`` holds them."""
+
+    desired: np.ndarray
+    picked: np.ndarray
+    time_s: np.ndarray
+    questions: np.ndarray
+
+
+class WordTable:
+    """Every word the person can say or the recogniser report, by code: the domain's words first
+    (sorted, as ``Speaker.domain_words``), then the carrier phrases' and out-of-vocabulary words.
+    Per code, its row in each speech modality (made with the modality's ``log_likelihood``,
+    relative to item 0: what every item shares cancels) and its polarity as an answer."""
+
+    def __init__(self, model: DialogModel, speaker: Speaker, config: SimulationConfig):
+        from plugins.language import UnigramLanguage
+        from plugins.response import CompiledResponse
+
+        request = config.request
+        extra = [*request.carrier.split(), *request.deictic.split(), *request.relational.split()]
+        extra += list(speaker.out_of_vocabulary)
+        words = list(speaker.domain_words)
+        words += [w for w in dict.fromkeys(extra) if w not in set(words)]
+        self.words = words
+        self.code = {w: k for k, w in enumerate(words)}
+        self.domain = len(speaker.domain_words)
+        self.oov = np.array([self.code[w] for w in speaker.out_of_vocabulary])
+        n = model.world.n
+        world = model.world
+        self.polarity = np.array([1 if w in world.positive_words else -1 if w in world.negative_words else 0 for w in words])
+        self.language = np.zeros((len(words), n))
+        self.kinds = model.feedback_kinds
+        # answer rows per (kind, item asked about): [kind, item, 0] a positive word's, [..., 1] a negative's
+        self.answers = np.zeros((len(self.kinds), n, 2, n))
+        positive = world.domain.response_words.positive[0]
+        negative = world.domain.response_words.negative[0]
+        for modality in model.modalities.values():
+            if type(modality) is UnigramLanguage:
+                for k, w in enumerate(words):
+                    self.language[k] += _relative(modality.log_likelihood([speech([w])], StepContext()))
+            elif type(modality) is CompiledResponse:
+                for a, kind in enumerate(self.kinds):
+                    for j in range(n):
+                        ctx = StepContext(Question(kind, j), 0.0)
+                        self.answers[a, j, 0] += _relative(modality.log_likelihood([speech([positive])], ctx))
+                        self.answers[a, j, 1] += _relative(modality.log_likelihood([speech([negative])], ctx))
+
+
+def _relative(row: np.ndarray) -> np.ndarray:
+    """A log-likelihood row less its first entry (a constant, which normalising removes)."""
+    row = np.asarray(row, dtype=float)
+    return row - row[0] if np.isfinite(row[0]) else row
+
+
+class Lockstep:
+    """Runs blocks of trials of one model and policy with the simple person (``lockstep_problem`` is None)."""
+
+    def __init__(self, model: DialogModel, policy, config: SimulationConfig, rules: TurnRules, clock: str):
+        from plugins.pointing import CompiledRay
+        from plugins.solvers.sparse_sampling import SparseSamplingPolicy
+
+        self.model, self.policy, self.config, self.rules, self.clock = model, policy, config, rules, clock
+        world = self.world = model.world
+        self.n = world.n
+        self.rate_hz = model.domain.rate_hz
+        self.timeout_s = config.timeout_s
+        self.speaker = Speaker(world, config)
+        self.words = WordTable(model, self.speaker, config)
+        self.sparse = isinstance(policy, SparseSamplingPolicy)
+        self.pomdp = policy.pomdp if self.sparse else None
+        self.kinds = self.words.kinds  # ``model.feedback_kinds``, the planner's order
+        self.gesture = next((m for m in model.modalities.values() if type(m) is CompiledRay), None)
+        g = config.gesture
+        self.pointing = RayMaker(world, g, "gesture") if world.spatial and g.enabled else None
+        if self.pointing is not None and self.gesture is not None:
+            self.ray_origin = tuple(map(float, self.pointing.origin))
+        if self.pointing is not None:
+            self.horizontal = np.array([basis[0] for basis in self.pointing.bases])
+            self.up = np.array([basis[1] for basis in self.pointing.bases])
+        self._item_tables()
+
+    def _item_tables(self) -> None:
+        """The person's vocabulary per item as codes, with Zipf weights, and each item's landmark."""
+        sp, code = self.speaker, self.words.code
+        width = max(len(v) for v in sp.vocabularies)
+        self.vocab = np.zeros((self.n, width), dtype=np.int64)
+        self.weights = np.zeros((self.n, width))
+        self.vocab_len = np.array([len(v) for v in sp.vocabularies])
+        for i, v in enumerate(sp.vocabularies):
+            self.vocab[i, : len(v)] = [code[w] for w in v]
+            self.weights[i, : len(v)] = sp.weights[i]
+        self.landmark = np.array(
+            [EMPTY if k is None else code[sp.vocabularies[k][0]] for k in sp.landmarks], dtype=np.int64
+        )
+        r = self.config.request
+        self.carrier = np.array([code[w] for w in r.carrier.split()])
+        self.deictic = np.array([code[w] for w in r.deictic.split()])
+        self.relational = np.array([code[w] for w in r.relational.split()])
+        self.word_counts = np.cumsum(r.word_counts)
+        self.interpretation = np.stack([self.model.feedback[k].interpretation for k in self.kinds]) if self.kinds else None
+
+    def tick_of(self, time: float) -> int:
+        return math.ceil(time * self.rate_hz - EPSILON * self.rate_hz)
+
+    def run(self, start: int, stop: int, seed: int) -> Rows:
+        """Trials ``start`` to ``stop`` in one block: trial k wants item ``k mod n``; the block's
+        numbers come from ``SeedSequence(seed, spawn_key=(start, stop, 3))``."""
+        rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(start, stop, 3)))
+        if self.sparse:
+            self.policy.reseed(rng)
+        desired = np.arange(start, stop) % self.n
+        return _Block(self, desired, rng).run()
+
+    def rows(self, indices: range, seed: int) -> np.ndarray:
+        """The rows (desired, picked, time_s, questions) of trials ``indices``, in blocks of at most
+        ``BLOCK`` aligned to multiples of it (``dialog.sim.runner.chunks`` hands out such blocks)."""
+        out = np.empty((len(indices), 4))
+        start, stop = indices.start, indices.stop
+        at = start
+        while at < stop:
+            end = min(stop, (at // BLOCK + 1) * BLOCK)
+            block = self.run(at, end, seed)
+            r = slice(at - start, end - start)
+            out[r, 0], out[r, 1], out[r, 2], out[r, 3] = block.desired, block.picked, block.time_s, block.questions
+            at = end
+        return out
+
+
+class _Block:
+    """The state of one block of trials, and the tick loop that advances it."""
+
+    def __init__(self, ls: Lockstep, desired: np.ndarray, rng: np.random.Generator):
+        self.ls, self.rng = ls, rng
+        b, n = len(desired), ls.n
+        self.b = b
+        self.desired = desired
+        self.log = np.full((b, n), -np.log(n))
+        # the person
+        self.speech_end = np.zeros(b)
+        self.question_end = np.full(b, -np.inf)
+        self.item_words = np.zeros(b, dtype=np.int64)
+        self.person_done = np.zeros(b, dtype=bool)
+        capacity = 32
+        self.q_time = np.full((b, capacity), np.inf)  # the words' arrivals, in order, per trial
+        self.q_word = np.zeros((b, capacity), dtype=np.int64)
+        self.q_made = np.zeros((b, capacity))
+        self.head = np.zeros(b, dtype=np.int64)
+        self.tail = np.zeros(b, dtype=np.int64)
+        self.next_word = np.full(b, np.inf)
+        self.g_next = np.full((b, SEGMENTS), np.inf)
+        self.g_end = np.full((b, SEGMENTS), -np.inf)
+        self.g_aim = np.zeros((b, SEGMENTS, 2))
+        # the questions asked: times, kinds, items (the context an answer was made in, §5d)
+        self.a_time = np.full((b, 8), np.inf)
+        self.a_kind = np.zeros((b, 8), dtype=np.int64)
+        self.a_item = np.zeros((b, 8), dtype=np.int64)
+        self.asked = np.zeros(b, dtype=np.int64)
+        # the floor (dialog.turns.Floor, streamed sensors: never turn-based)
+        self.addressed = np.zeros(b, dtype=bool)
+        self.action_end = np.zeros(b)
+        self.busy_until = np.zeros(b)
+        self.listening = np.zeros(b, dtype=bool)
+        self.picked = np.full(b, EMPTY, dtype=np.int64)
+        self.opened = np.zeros(b) if ls.clock == "start" else np.full(b, np.nan)
+        # results
+        self.live = np.ones(b, dtype=bool)
+        self.result_picked = np.full(b, EMPTY, dtype=np.int64)
+        self.result_time = np.zeros(b)
+        self.questions = np.zeros(b, dtype=np.int64)
+        # one tick's evidence, per modality, and what it held
+        self.lang = np.zeros((b, n))
+        self.resp = np.zeros((b, n))
+        self.gest = np.zeros((b, n))
+        self.request(np.arange(b), np.zeros(b), first=True)
+
+    # the person ---------------------------------------------------------------------
+    def request(self, rows: np.ndarray, start: np.ndarray, first: bool) -> None:
+        """``Speaker.request`` and ``SimulatedPerson._request`` for the trials ``rows``."""
+        ls, rng, m = self.ls, self.rng, len(rows)
+        if m == 0:
+            return
+        c = ls.config.request
+        items = self.desired[rows]
+        u = rng.random((m, 6))
+        deictic = (u[:, 0] < c.p_deictic_only) if first else np.zeros(m, dtype=bool)
+        if first:
+            count = 1 + np.searchsorted(ls.word_counts, u[:, 1], side="right")
+        else:
+            count = self.item_words[rows] + 1
+        count = np.minimum(np.minimum(count, 3), ls.vocab_len[items])
+        count[deictic] = 0
+        # item words without replacement, each ∝ its Zipf weight among those left (Speaker.item_words)
+        weights = ls.weights[items].copy()
+        chosen = np.full((m, 3), EMPTY, dtype=np.int64)
+        for d in range(3):
+            cumulative = np.cumsum(weights, axis=1)
+            x = u[:, 2 + d] * cumulative[:, -1]
+            k = np.minimum((cumulative <= x[:, None]).sum(axis=1), ls.vocab_len[items] - 1)
+            take = count > d
+            chosen[take, d] = ls.vocab[items[take], k[take]]
+            weights[np.flatnonzero(take), k[take]] = 0.0
+        relational = (ls.landmark[items] != EMPTY) & (u[:, 5] < c.p_relational) & ~deictic
+        carrier, rel = len(ls.carrier), len(ls.relational)
+        length = np.where(deictic, len(ls.deictic), carrier + count + relational * (rel + 1))
+        width = max(len(ls.deictic), carrier + 3 + rel + 1)
+        words = np.full((m, width), EMPTY, dtype=np.int64)
+        words[:, :carrier] = ls.carrier
+        words[deictic, : len(ls.deictic)] = ls.deictic
+        cols = np.arange(3)
+        place = (cols[None, :] < count[:, None]) & ~deictic[:, None]
+        r_idx, c_idx = np.nonzero(place)
+        words[r_idx, carrier + c_idx] = chosen[r_idx, c_idx]
+        for r in np.flatnonzero(relational):  # a few trials a request: the landmark phrase
+            at = carrier + count[r]
+            words[r, at : at + rel] = ls.relational
+            words[r, at + rel] = ls.landmark[items[r]]
+        self.item_words[rows] = count
+        self.say(rows, words, length, start)
+        referring = np.where(deictic, len(ls.deictic) - 1, carrier)
+        g = ls.config.gesture
+        if ls.pointing is not None:
+            points = rng.random(m) < g.p_point
+            stroke = start + referring / ls.config.speech.words_per_s + g.onset_s
+            self.point(rows[points], stroke[points], g.hold_s)
+
+    def say(self, rows: np.ndarray, words: np.ndarray, length: np.ndarray, start: np.ndarray) -> None:
+        """``Speaker.say``: each word after the last, through the recogniser, queued to arrive."""
+        ls = self.ls
+        s = ls.config.speech
+        width = words.shape[1]
+        spoken = np.arange(width)[None, :] < length[:, None]
+        heard = self.recognise(words)
+        duration = 1.0 / s.words_per_s
+        starts = start[:, None] + np.arange(width)[None, :] * duration
+        ends = start[:, None] + (np.arange(width)[None, :] + 1) * duration
+        keep = spoken & (heard != EMPTY)
+        self.push(rows, keep, heard, ends + s.asr_delay_s, starts)
+        last_end = start + length * duration
+        self.speech_end[rows] = np.maximum(self.speech_end[rows], last_end)
+
+    def recognise(self, words: np.ndarray) -> np.ndarray:
+        """``Speaker.recognise`` for every word: itself, dropped (EMPTY), or another word."""
+        s = self.ls.config.speech
+        table = self.ls.words
+        u = self.rng.random((4, *words.shape))
+        wrong = u[0] < s.word_error_rate
+        dropped = wrong & (u[1] < s.deletion_share)
+        inside = words < table.domain  # a domain word: every other domain word may replace it
+        others = np.where(inside, table.domain - 1, table.domain)
+        replaced = wrong & ~dropped & (u[2] < s.in_vocabulary_share) & (others > 0)
+        r = np.minimum((u[3] * others).astype(np.int64), np.maximum(others - 1, 0))
+        replacement = np.where(inside & (r >= words), r + 1, r)
+        oov = table.oov[np.minimum((u[3] * len(table.oov)).astype(np.int64), len(table.oov) - 1)]
+        heard = np.where(replaced, replacement, np.where(wrong, oov, words))
+        heard[dropped] = EMPTY
+        return np.where(words == EMPTY, EMPTY, heard)
+
+    def push(self, rows, keep, words, arrivals, made) -> None:
+        """Queue each row's kept words (in order) behind the trial's others."""
+        counts = keep.sum(axis=1)
+        need = int((self.tail[rows] + counts).max()) if len(rows) else 0
+        if need > self.q_time.shape[1]:
+            self._grow(need)
+        r_idx, c_idx = np.nonzero(keep)
+        slot = self.tail[rows][r_idx] + (np.cumsum(keep, axis=1) - 1)[r_idx, c_idx]
+        trial = rows[r_idx]
+        self.q_time[trial, slot] = arrivals[r_idx, c_idx]
+        self.q_word[trial, slot] = words[r_idx, c_idx]
+        self.q_made[trial, slot] = made[r_idx, c_idx]
+        self.tail[rows] += counts
+        self.next_word[rows] = self.q_time[rows, np.minimum(self.head[rows], self.q_time.shape[1] - 1)]
+
+    def _grow(self, need: int) -> None:
+        size = max(need, 2 * self.q_time.shape[1])
+        pad = size - self.q_time.shape[1]
+        self.q_time = np.pad(self.q_time, ((0, 0), (0, pad)), constant_values=np.inf)
+        self.q_word = np.pad(self.q_word, ((0, 0), (0, pad)))
+        self.q_made = np.pad(self.q_made, ((0, 0), (0, pad)))
+
+    def point(self, rows: np.ndarray, stroke: np.ndarray, hold: float) -> None:
+        """``RayMaker.segment``: a held gesture at the desired item from ``stroke``, in a free slot."""
+        if not len(rows):
+            return
+        free = self.g_next[rows] >= self.g_end[rows]
+        if not free.any(axis=1).all():
+            raise RuntimeError(f"a simulated trial held more than {SEGMENTS} gestures at once")
+        slot = free.argmax(axis=1)
+        aim_sd = self.ls.config.gesture.aim_sd
+        self.g_aim[rows, slot] = self.rng.normal(0.0, aim_sd / np.sqrt(2.0), (len(rows), 2))
+        self.g_next[rows, slot] = stroke
+        self.g_end[rows, slot] = stroke + hold
+
+    def robot_acted(self, rows: np.ndarray, kind: np.ndarray, item: np.ndarray, now: float) -> None:
+        """``SimulatedPerson.robot_acted`` for questions: read, answer for the reading, maybe refine."""
+        ls, rng = self.ls, self.rng
+        m = len(rows)
+        if not m:
+            return
+        u = rng.random((m, 4))
+        probs = ls.interpretation[kind, item]  # (m, n)
+        cumulative = np.cumsum(probs, axis=1)
+        reading = np.minimum((cumulative <= (u[:, 0] * cumulative[:, -1])[:, None]).sum(axis=1), ls.n - 1)
+        durations = np.array([ls.rules.question_s[k] for k in ls.kinds])[kind]
+        end = now + durations
+        self.question_end[rows] = np.maximum(self.question_end[rows], end)
+        a = ls.config.answer
+        respond = u[:, 1] < a.p_respond
+        truthful = u[:, 2] < a.p_truthful
+        yes = (reading == self.desired[rows]) == truthful
+        rows, yes, end, refine = rows[respond], yes[respond], end[respond], u[respond, 3]
+        if not len(rows):
+            return
+        start = np.maximum(end + a.reaction_s, self.speech_end[rows])
+        word = np.where(yes, ls.words.code[ls.speaker.positive], ls.words.code[ls.speaker.negative])
+        self.say(rows, word[:, None], np.ones(len(rows), dtype=np.int64), start)
+        again = ~yes & (refine < a.p_refine_after_no)
+        self.request(rows[again], start[again] + 1.0 / ls.config.speech.words_per_s, first=False)
+
+    # one tick ---------------------------------------------------------------------
+    def run(self) -> Rows:
+        ls = self.ls
+        k = 0
+        timeout_tick = ls.tick_of(ls.timeout_s)
+        while self.live.any():
+            self.tick(k / ls.rate_hz)
+            k += 1
+            if k > timeout_tick + 1:  # every trial has ended by its timeout's tick
+                raise RuntimeError("lockstep trials ran past their timeout")
+        return Rows(self.desired.copy(), self.result_picked, self.result_time, self.questions)
+
+    def tick(self, now: float) -> None:
+        ls = self.ls
+        awake = self.live & ~self.person_done
+        self.repeats(now, awake)
+        touched = np.zeros(self.b, dtype=bool)
+        speech_seen = np.zeros(self.b, dtype=bool)
+        answer_seen = np.zeros(self.b, dtype=bool)
+        self.take_words(now, awake, touched, speech_seen, answer_seen)
+        gesture_seen = self.take_rays(now, awake, touched)
+        if ls.clock == "heard":
+            opening = np.isnan(self.opened) & speech_seen
+            self.opened[opening] = now
+            closed = np.isnan(self.opened) & touched
+            if closed.any():  # the robot takes nothing in before the first word it hears (7.4.3)
+                touched &= ~closed
+                self.lang[closed] = self.resp[closed] = self.gest[closed] = 0.0
+        rows = np.flatnonzero(touched)
+        if len(rows):
+            self.update(rows, now, speech_seen[rows], answer_seen[rows], gesture_seen[rows])
+        may = self.live & self.addressed & (self.picked == EMPTY) & (now >= self.busy_until - EPSILON)
+        deciding = np.flatnonzero(may)
+        if len(deciding):
+            self.decide(deciding, now)
+        self.end(now)
+
+    def repeats(self, now: float, awake: np.ndarray) -> None:
+        """After ``repeat_after_s`` of silence the person repeats the request, one item word more."""
+        c = self.ls.config
+        while True:
+            repeat = np.maximum(self.speech_end, self.question_end) + c.repeat_after_s
+            rows = np.flatnonzero(awake & (repeat <= min(now, c.timeout_s)))
+            if not len(rows):
+                return
+            self.request(rows, repeat[rows], first=False)
+
+    def take_words(self, now, awake, touched, speech_seen, answer_seen) -> None:
+        """Every word heard by ``now``: its rows in the speech modalities' evidence of this tick."""
+        table = self.ls.words
+        while True:
+            rows = np.flatnonzero(awake & (self.next_word <= now))
+            if not len(rows):
+                return
+            slot = self.head[rows]
+            word = self.q_word[rows, slot]
+            made = self.q_made[rows, slot]
+            self.head[rows] += 1
+            self.next_word[rows] = self.q_time[rows, np.minimum(self.head[rows], self.q_time.shape[1] - 1)]
+            touched[rows] = speech_seen[rows] = True
+            self.lang[rows] += table.language[word]
+            polarity = table.polarity[word]
+            answer = polarity != 0
+            answer_seen[rows[answer]] = True
+            if answer.any() and len(table.kinds):
+                a_rows = rows[answer]
+                # the question pending when the word was made (docs/model.md §5d): asked at or before it
+                before = (self.a_time[a_rows] <= made[answer][:, None]).sum(axis=1)
+                asked = before > 0
+                q = np.maximum(before - 1, 0)
+                kind, item = self.a_kind[a_rows, q], self.a_item[a_rows, q]
+                sign = (polarity[answer] < 0).astype(np.int64)
+                contribution = table.answers[kind, item, sign]
+                contribution[~asked] = 0.0  # no question pending: the same for every item
+                self.resp[a_rows] += contribution
+
+    def take_rays(self, now: float, awake: np.ndarray, touched: np.ndarray) -> np.ndarray:
+        """Every gesture frame made by ``now`` (``Segment.frames``), as rows of the gesture's evidence."""
+        seen = np.zeros(self.b, dtype=bool)
+        ls = self.ls
+        if ls.pointing is None:
+            return seen
+        period = 1.0 / ls.config.gesture.frame_hz
+        running = awake[:, None] & (self.g_next < self.g_end) & (self.g_next <= now + 1e-9 * period)
+        if not running.any():
+            return seen
+        r_idx, s_idx = np.nonzero(running)
+        nxt, end = self.g_next[r_idx, s_idx], self.g_end[r_idx, s_idx]
+        before_end = np.ceil((end - nxt) / period - 1e-9)
+        up_to = np.floor((now - nxt) / period + 1e-9) + 1
+        count = np.minimum(before_end, up_to).astype(np.int64)
+        ok = count > 0
+        r_idx, s_idx, nxt, count = r_idx[ok], s_idx[ok], nxt[ok], count[ok]
+        if not len(r_idx):
+            return seen
+        self.g_next[r_idx, s_idx] = nxt + period * count
+        frames = np.repeat(np.arange(len(r_idx)), count)
+        trial = r_idx[frames]
+        item = self.desired[trial]
+        maker = ls.pointing
+        jitter = ls.config.gesture.jitter_sd_per_m * maker.distances[item]
+        offsets = self.g_aim[trial, s_idx[frames]] + self.rng.normal(0.0, 1.0, (len(frames), 2)) * (
+            jitter / np.sqrt(2.0)
+        )[:, None]
+        directions = _offset_directions(maker.directions[item], ls.horizontal[item], ls.up[item], offsets)
+        touched[trial] = True
+        modality = ls.gesture
+        if modality is None:  # the person points, but nothing reads it
+            return seen
+        ignore = modality.config.ignore_after_question_s
+        if ignore > 0:
+            last = np.where(self.asked[trial] > 0, self.a_time[trial, np.maximum(self.asked[trial] - 1, 0)], -np.inf)
+            heeded = now - last >= ignore
+            trial, directions = trial[heeded], directions[heeded]
+        rows, far = modality.joint_ray_rows(ls.ray_origin, directions)
+        rows -= rows[:, :1]
+        rows[far] = 0.0
+        if modality.frame_weight != 1.0:
+            rows *= modality.frame_weight
+        np.add.at(self.gest, trial, rows)
+        seen[trial] = True
+        return seen
+
+    # the filter, the turn, the decision ------------------------------------------------
+    def update(self, rows, now, speech_seen, answer_seen, gesture_seen) -> None:
+        """``BeliefFilter.step`` and ``Floor.heard`` for the trials that took something in."""
+        lang, resp, gest = self.lang[rows], self.resp[rows], self.gest[rows]
+        self.lang[rows] = self.resp[rows] = self.gest[rows] = 0.0
+        total = lang + resp + gest
+        log = self.log[rows] + total
+        top = log.max(axis=1)
+        possible = np.isfinite(top)  # every item impossible: the belief is kept (ImpossibleEvidence)
+        log -= np.where(possible, top, 0.0)[:, None]
+        log -= np.log(np.exp(log).sum(axis=1))[:, None]
+        self.log[rows[possible]] = log[possible]
+        speech_informative = speech_seen & (_moves(lang) | _moves(resp))
+        evidence = speech_informative | (gesture_seen & _moves(gest))
+        heard = rows[evidence]
+        self.addressed[heard] = True
+        stops = heard[self.listening[heard] & answer_seen[evidence] & speech_informative[evidence]]
+        self.listening[stops] = False
+        self.busy_until[stops] = np.maximum(now, self.action_end[stops])
+
+    def decide(self, rows: np.ndarray, now: float) -> None:
+        """The policy's decisions for ``rows`` at once, carried out (``decide_and_act``)."""
+        ls = self.ls
+        probs = np.exp(self.log[rows])
+        n = ls.n
+        asked = self.asked[rows]
+        has = asked > 0
+        last = np.maximum(asked - 1, 0)
+        kind = np.where(has, self.a_kind[rows, last], -1)
+        item = np.where(has, self.a_item[rows, last], 0)
+        since = np.where(has, now - self.a_time[rows, last], np.inf)
+        if ls.sparse:
+            batch = BatchContext(ls.pomdp.kinds, kind, item, since)
+            q = ls.policy.q_values(probs, batch, ls.policy.depth)
+            top = q.max(axis=1)
+            action = (q >= (top - TIE * np.maximum(1.0, np.abs(top)))[:, None]).argmax(axis=1)
+            wait = action == 0
+            pick = (action >= 1) & (action <= n)
+            ask = action > n
+            a_kind = (action - 1 - n) // n
+            a_item = np.where(pick, action - 1, (action - 1 - n) % n)
+        else:
+            best = self.log[rows].argmax(axis=1)
+            pick = probs[np.arange(len(rows)), best] >= ls.policy.threshold
+            ask_kind = ls.policy.ask_kind
+            ask = ~pick & (ask_kind is not None)
+            wait = ~pick & ~ask
+            a_kind = np.full(len(rows), ls.kinds.index(ask_kind) if ask_kind is not None else 0)
+            a_item = best
+        rules = ls.rules
+        self.listening[rows] = False
+        w = rows[wait]
+        self.action_end[w] = self.busy_until[w] = now + rules.wait_s
+        p = rows[pick]
+        self.picked[p] = a_item[pick]
+        self.action_end[p] = now + rules.pick_s
+        self.busy_until[p] = np.inf
+        self.person_done[p] = True
+        q_rows, q_kind, q_item = rows[ask], a_kind[ask], a_item[ask]
+        if len(q_rows):
+            if int(self.asked[q_rows].max()) >= self.a_time.shape[1]:
+                self._grow_questions()
+            slot = self.asked[q_rows]
+            self.a_time[q_rows, slot] = now
+            self.a_kind[q_rows, slot] = q_kind
+            self.a_item[q_rows, slot] = q_item
+            self.asked[q_rows] += 1
+            self.questions[q_rows] += 1
+            durations = np.array([rules.question_s[k] for k in ls.kinds])
+            listen = np.array([rules.listen_s[k] for k in ls.kinds])
+            self.action_end[q_rows] = now + durations[q_kind]
+            self.listening[q_rows] = True
+            self.busy_until[q_rows] = self.action_end[q_rows] + listen[q_kind]
+            awake = ~self.person_done[q_rows]
+            self.robot_acted(q_rows[awake], q_kind[awake], q_item[awake], now)
+
+    def _grow_questions(self) -> None:
+        pad = self.a_time.shape[1]
+        self.a_time = np.pad(self.a_time, ((0, 0), (0, pad)), constant_values=np.inf)
+        self.a_kind = np.pad(self.a_kind, ((0, 0), (0, pad)))
+        self.a_item = np.pad(self.a_item, ((0, 0), (0, pad)))
+
+    def end(self, now: float) -> None:
+        """``Floor.ended``: a pick once it is carried out, a timeout past ``timeout_s``."""
+        ls = self.ls
+        done = self.live & (self.picked != EMPTY) & (now >= self.action_end - EPSILON)
+        rows = np.flatnonzero(done)
+        self.result_picked[rows] = self.picked[rows]
+        self.result_time[rows] = np.minimum(self.action_end[rows], ls.timeout_s) - self.opened[rows]
+        self.live[rows] = False
+        timeout = np.flatnonzero(self.live & (self.picked == EMPTY) & (now >= ls.timeout_s - EPSILON))
+        self.result_picked[timeout] = EMPTY
+        self.result_time[timeout] = ls.timeout_s
+        self.live[timeout] = False
+
+
+def _moves(rows: np.ndarray) -> np.ndarray:
+    """Per row, whether it favours some item over another (``dialog.filter._flat``, negated)."""
+    return (rows.max(axis=1) - rows.min(axis=1)) >= 1e-12
+
+
+def _offset_directions(direction, horizontal, up, offsets) -> np.ndarray:
+    """``dialog.sim.rays.offset_directions`` with one direction and basis per row."""
+    angle = np.linalg.norm(offsets, axis=1, keepdims=True)
+    safe = np.where(angle > 0, angle, 1.0)
+    sideways = (offsets[:, :1] * horizontal + offsets[:, 1:] * up) / safe
+    return np.cos(angle) * direction + np.sin(angle) * sideways
