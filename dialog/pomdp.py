@@ -22,6 +22,7 @@ from dialog.context import BatchContext, StepContext
 from dialog.guard import PluginFault
 from dialog.modality import CompiledModality, Outcomes
 from dialog.model import DialogModel
+from dialog.rowwise import row_max, row_sum
 from dialog.sampling import sample_items
 from dialog.sensors import Sensors
 
@@ -368,7 +369,7 @@ class Pomdp:
         total. The factors' signs were checked as they came; an infinite or NaN factor shows in
         the totals, and then the factors are checked in full, the bad ones disabled and left out."""
         posterior = _product(factors, shape, prior)
-        total = np.add.reduce(posterior, axis=1)  # ``sum(axis=1)`` without its Python wrapper
+        total = row_sum(posterior)  # ``sum(axis=1)``, bit for bit, faster on few items
         if not np.isfinite(total).all():
             good = []
             for factor in factors:
@@ -379,7 +380,7 @@ class Pomdp:
                     good.append(factor)
             if len(good) < len(factors):
                 posterior = _product(good, shape, prior)
-                total = np.add.reduce(posterior, axis=1)
+                total = row_sum(posterior)
         return posterior, total
 
     def enumerate_children(self, probs: np.ndarray, batch: BatchContext) -> tuple[np.ndarray, np.ndarray, BatchContext]:
@@ -408,7 +409,7 @@ class Pomdp:
             weights = np.einsum("rki,ri->rk", probability, parent)
             posterior = (parent[:, None, :] * likelihood).reshape(-1, n)
         children = self._level(batch, k).contexts
-        return Children(posterior, np.add.reduce(posterior, axis=1), probs, a_x * k, children), weights
+        return Children(posterior, row_sum(posterior), probs, a_x * k, children), weights
 
     def _joint_outcomes(self, batch: BatchContext) -> tuple[np.ndarray, np.ndarray]:
         """The planned modalities' outcomes after each expanded action, joined: probabilities and
@@ -539,7 +540,7 @@ class Children:
     def top(self) -> np.ndarray:
         """Each row's largest normalised posterior, without normalising the rows: ``max_i u_i / Σ u``
         is, bit for bit, ``max_i (u_i / Σ u)`` (division by a positive number keeps the order)."""
-        top, total = np.maximum.reduce(self.unnormalised, axis=1), self.total
+        top, total = row_max(self.unnormalised), self.total
         impossible = self._impossible()
         if impossible is not None:
             top[impossible] = self.parents.max(axis=1)[np.flatnonzero(impossible) // self.per_parent]

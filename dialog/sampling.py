@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from dialog.rowwise import row_sum
+
 
 def sample_cumulative(
     cumulative: np.ndarray, repeats: int, rng: np.random.Generator, normalised: bool = False
@@ -16,7 +18,7 @@ def sample_cumulative(
     u = rng.random((len(cumulative), repeats))
     if not normalised:
         u = u * cumulative[:, -1:]
-    draws = (cumulative[:, None, :] < u[:, :, None]).sum(axis=2)
+    draws = row_sum(cumulative[:, None, :] < u[:, :, None])
     return np.minimum(draws, cumulative.shape[1] - 1).reshape(-1)
 
 

@@ -44,6 +44,7 @@ from dialog.modality import (
     frozen,
 )
 from dialog.observation import Observation, ray
+from dialog.rowwise import row_max
 from dialog.world import World
 
 LOG_SQRT_2PI = 0.5 * np.log(2 * np.pi)
@@ -257,7 +258,7 @@ class CompiledRay(CompiledModality):
         rays are no gesture (``far``: their rows are left as computed; the caller counts ``_none``).
         ``_log_many`` sums them; the lockstep simulator (``dialog.sim.lockstep``) reads them per ray."""
         cos = np.clip(directions @ self._units[origin].T, -1.0, 1.0)  # (k, n)
-        far = cos.max(axis=1) < self._far_cos
+        far = row_max(cos) < self._far_cos
         theta = np.arccos(cos)
         return self._log_peak - theta * theta * self._half_precision, far
 
@@ -299,15 +300,18 @@ class CompiledRay(CompiledModality):
         planners call this in their inner loop); with many, rays are drawn afresh, since
         a bank would hold n × BANK × n numbers.
         """
-        rows = np.ones((len(items), self.world.n))
         seen = batch.since >= self.config.ignore_after_question_s
         if self.world.n <= self.BANK_MAX_ITEMS:
             if self._bank is None:
                 bank_items = np.repeat(np.arange(self.world.n), self.BANK)
                 self._bank = self._draw(bank_items, np.random.default_rng(0)).reshape(self.world.n, self.BANK, -1)
+            if seen.all():  # no ray ignored (always, without an ignore window): one gather
+                return self._bank.reshape(-1, self.world.n).take(items * self.BANK + rng.integers(0, self.BANK, len(items)), axis=0)
+            rows = np.ones((len(items), self.world.n))
             rows[seen] = self._bank[items[seen], rng.integers(0, self.BANK, int(seen.sum()))]
-        else:
-            rows[seen] = self._draw(items[seen], rng)
+            return rows
+        rows = np.ones((len(items), self.world.n))
+        rows[seen] = self._draw(items[seen], rng)
         return rows
 
     BANK = 512

@@ -27,6 +27,10 @@ from dialog.modality import CompileContext, CompiledModality, Modality, Outcomes
 from dialog.observation import Observation, speech, words_of
 
 
+# up to this many cells (kinds × n × n) the sampler keeps a table of every answer's row (3 × that)
+OUTCOME_TABLE_CELLS = 1 << 18
+
+
 class ResponseConfig(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
     model: Literal["fetch", "pvd"] = Field("fetch", description="FETCH's table 4.1 or PVD's reading model.")
@@ -58,6 +62,7 @@ class CompiledResponse(CompiledModality):
             else:
                 self.yes[kind] = config.p_r * (r * config.p_rc + (1 - r) * (1 - config.p_rc))
         self._tables: dict[tuple[str, ...], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._flat: dict[tuple[str, ...], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         # for log_likelihood: the log rows of the answers to each question asked, made on first
         # use (a full table would be n × n per kind and per answer), and read-only constants
         self._answer_rows: dict[tuple[str | None, int], _AnswerRows] = {}
@@ -140,12 +145,21 @@ class CompiledResponse(CompiledModality):
         """One-word responses (4.3.3): each row is the likelihood of yes, no or nothing.
 
         With no question pending an answer says nothing about the item, so those rows are constants
-        (no n × n table for them, which a 10,000-item domain could not hold).
+        (no n × n table for them, which a 10,000-item domain could not hold). With few items every
+        row comes from one table of the rows of each answer to each question (and to none).
         """
         u = rng.random(len(items))
-        (yes,), (no,), (none,) = self._outcome_rows(np.array([self._unasked()]))
-        rows = np.empty((len(items), self.world.n))
         asked = batch.kind >= 0
+        n = self.world.n
+        if len(batch.kinds) * n * n <= OUTCOME_TABLE_CELLS:  # one table for every question and none
+            positive, either, outcomes = self._flat_tables(batch.kinds)
+            question = np.where(asked, batch.kind * n + batch.item, len(positive) // n - 1)
+            cell = question * n + items
+            # the outcome, 0 yes, 1 no, 2 none (u < Pr(yes), else u < Pr(yes or no)), then its row
+            outcome = (u >= positive.take(cell)).view(np.int8) + (u >= either.take(cell))
+            return outcomes.take(question * 3 + outcome, axis=0)
+        (yes,), (no,), (none,) = self._outcome_rows(np.array([self._unasked()]))
+        rows = np.empty((len(items), n))
         if not asked.all():
             said = u[~asked]
             rows[~asked] = np.where(said < yes, yes, np.where(said < yes + no, no, none))[:, None]
@@ -158,6 +172,21 @@ class CompiledResponse(CompiledModality):
             said_no = (u[asked] < both[r, wanted])[:, None]
             rows[asked] = np.where(said_yes, pos, np.where(said_no, negative[kind, about], none))
         return rows
+
+    def _flat_tables(self, kinds: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``_batch_tables`` with the unasked question appended as the last, flattened: Pr(yes) and
+        Pr(yes or no) per (question, item) cell, and the rows of a yes, a no and none per question."""
+        tables = self._flat.get(kinds)
+        if tables is None:
+            positive, either, negative = self._batch_tables(kinds)
+            n = self.world.n
+            (yes,), (no,), (none,) = self._outcome_rows(np.array([self._unasked()]))
+            pos = np.concatenate([positive.reshape(-1, n), np.full((1, n), yes)])
+            both = np.concatenate([either.reshape(-1, n), np.full((1, n), yes + no)])
+            neg = np.concatenate([negative.reshape(-1, n), np.full((1, n), no)])
+            rows = np.stack([pos, neg, np.full_like(pos, none)], axis=1).reshape(-1, n)
+            tables = self._flat[kinds] = (pos.reshape(-1), both.reshape(-1), rows)
+        return tables
 
     def discrete_outcomes(self, batch: BatchContext) -> Outcomes:
         """No answer, a yes or a no (one-word responses, 4.3.3) in every context row: exact."""

@@ -38,6 +38,7 @@ import numpy as np
 from dialog.context import BatchContext, Question, StepContext
 from dialog.model import DialogModel
 from dialog.observation import speech
+from dialog.rowwise import row_max, row_min, row_sum
 from dialog.sim.config import SimulationConfig
 from dialog.sim.rays import RayMaker
 from dialog.sim.speech import Speaker
@@ -45,8 +46,7 @@ from dialog.sim.trial import silence_is_neutral
 from dialog.solver import TIE
 from dialog.turns import EPSILON, TurnRules
 
-BLOCK = 2048  # trials per lockstep block: large enough that a tick's array calls are cheap per trial
-SEGMENTS = 4  # held gestures a trial may have running at once (one, with the shipped timings)
+BLOCK = 16384  # trials per lockstep block: large enough that a tick's array calls are cheap per trial
 EMPTY = -1  # no word
 
 
@@ -187,7 +187,12 @@ class Lockstep:
         self.deictic = np.array([code[w] for w in r.deictic.split()])
         self.relational = np.array([code[w] for w in r.relational.split()])
         self.word_counts = np.cumsum(r.word_counts)
-        self.interpretation = np.stack([self.model.feedback[k].interpretation for k in self.kinds]) if self.kinds else None
+        feedback = self.model.feedback
+        self.interpretation = np.stack([feedback[k].interpretation for k in self.kinds]) if self.kinds else None
+        self.question_s = np.array([self.rules.question_s[k] for k in self.kinds])
+        self.listen_s = np.array([self.rules.listen_s[k] for k in self.kinds])
+        if self.pointing is not None:
+            self.jitter = self.config.gesture.jitter_sd_per_m * self.pointing.distances
 
     def tick_of(self, time: float) -> int:
         return math.ceil(time * self.rate_hz - EPSILON * self.rate_hz)
@@ -217,7 +222,14 @@ class Lockstep:
 
 
 class _Block:
-    """The state of one block of trials, and the tick loop that advances it."""
+    """The state of one block of trials, and the tick loop that advances it.
+
+    Each kind of event has an array of when it is next due per trial (inf: not before something
+    else happens), so that a tick costs a few comparisons over the block and then work only for
+    the trials something happens to: ``repeat_at`` (the person repeats the request),
+    ``next_word`` (a recognised word arrives), ``g_next`` (a gesture frame is made), ``decide_at``
+    (the robot may decide: ``Floor.may_decide``) and ``end_at`` (a pick is carried out).
+    """
 
     def __init__(self, ls: Lockstep, desired: np.ndarray, rng: np.random.Generator):
         self.ls, self.rng = ls, rng
@@ -228,8 +240,8 @@ class _Block:
         # the person
         self.speech_end = np.zeros(b)
         self.question_end = np.full(b, -np.inf)
+        self.repeat_at = np.full(b, np.inf)
         self.item_words = np.zeros(b, dtype=np.int64)
-        self.person_done = np.zeros(b, dtype=bool)
         capacity = 32
         self.q_time = np.full((b, capacity), np.inf)  # the words' arrivals, in order, per trial
         self.q_word = np.zeros((b, capacity), dtype=np.int64)
@@ -237,9 +249,9 @@ class _Block:
         self.head = np.zeros(b, dtype=np.int64)
         self.tail = np.zeros(b, dtype=np.int64)
         self.next_word = np.full(b, np.inf)
-        self.g_next = np.full((b, SEGMENTS), np.inf)
-        self.g_end = np.full((b, SEGMENTS), -np.inf)
-        self.g_aim = np.zeros((b, SEGMENTS, 2))
+        self.g_next = np.full((b, 1), np.inf)  # held gestures, a column each (more when they overlap)
+        self.g_end = np.full((b, 1), -np.inf)
+        self.g_aim = np.zeros((b, 1, 2))
         # the questions asked: times, kinds, items (the context an answer was made in, §5d)
         self.a_time = np.full((b, 8), np.inf)
         self.a_kind = np.zeros((b, 8), dtype=np.int64)
@@ -249,6 +261,8 @@ class _Block:
         self.addressed = np.zeros(b, dtype=bool)
         self.action_end = np.zeros(b)
         self.busy_until = np.zeros(b)
+        self.decide_at = np.full(b, np.inf)
+        self.end_at = np.full(b, np.inf)
         self.listening = np.zeros(b, dtype=bool)
         self.picked = np.full(b, EMPTY, dtype=np.int64)
         self.opened = np.zeros(b) if ls.clock == "start" else np.full(b, np.nan)
@@ -257,10 +271,14 @@ class _Block:
         self.result_picked = np.full(b, EMPTY, dtype=np.int64)
         self.result_time = np.zeros(b)
         self.questions = np.zeros(b, dtype=np.int64)
-        # one tick's evidence, per modality, and what it held
+        # one tick's evidence per modality, and what it held (cleared at the rows it touched)
         self.lang = np.zeros((b, n))
         self.resp = np.zeros((b, n))
         self.gest = np.zeros((b, n))
+        self.touched = np.zeros(b, dtype=bool)
+        self.speech_seen = np.zeros(b, dtype=bool)
+        self.answer_seen = np.zeros(b, dtype=bool)
+        self.gesture_seen = np.zeros(b, dtype=bool)
         self.request(np.arange(b), np.zeros(b), first=True)
 
     # the person ---------------------------------------------------------------------
@@ -271,34 +289,32 @@ class _Block:
             return
         c = ls.config.request
         items = self.desired[rows]
-        u = rng.random((m, 6))
-        deictic = (u[:, 0] < c.p_deictic_only) if first else np.zeros(m, dtype=bool)
+        u = rng.random((6, m))
+        deictic = (u[0] < c.p_deictic_only) if first else np.zeros(m, dtype=bool)
         if first:
-            count = 1 + np.searchsorted(ls.word_counts, u[:, 1], side="right")
+            count = 1 + np.searchsorted(ls.word_counts, u[1], side="right")
         else:
             count = self.item_words[rows] + 1
         count = np.minimum(np.minimum(count, 3), ls.vocab_len[items])
         count[deictic] = 0
         # item words without replacement, each ∝ its Zipf weight among those left (Speaker.item_words)
-        weights = ls.weights[items].copy()
+        weights = ls.weights[items]
         chosen = np.full((m, 3), EMPTY, dtype=np.int64)
-        for d in range(3):
+        for d in range(int(count.max(initial=0))):
             cumulative = np.cumsum(weights, axis=1)
-            x = u[:, 2 + d] * cumulative[:, -1]
-            k = np.minimum((cumulative <= x[:, None]).sum(axis=1), ls.vocab_len[items] - 1)
+            x = u[2 + d] * cumulative[:, -1]
+            k = np.minimum(row_sum(cumulative <= x[:, None]), ls.vocab_len[items] - 1)
             take = count > d
             chosen[take, d] = ls.vocab[items[take], k[take]]
             weights[np.flatnonzero(take), k[take]] = 0.0
-        relational = (ls.landmark[items] != EMPTY) & (u[:, 5] < c.p_relational) & ~deictic
+        relational = (ls.landmark[items] != EMPTY) & (u[5] < c.p_relational) & ~deictic
         carrier, rel = len(ls.carrier), len(ls.relational)
         length = np.where(deictic, len(ls.deictic), carrier + count + relational * (rel + 1))
         width = max(len(ls.deictic), carrier + 3 + rel + 1)
         words = np.full((m, width), EMPTY, dtype=np.int64)
         words[:, :carrier] = ls.carrier
         words[deictic, : len(ls.deictic)] = ls.deictic
-        cols = np.arange(3)
-        place = (cols[None, :] < count[:, None]) & ~deictic[:, None]
-        r_idx, c_idx = np.nonzero(place)
+        r_idx, c_idx = np.nonzero((np.arange(3)[None, :] < count[:, None]) & ~deictic[:, None])
         words[r_idx, carrier + c_idx] = chosen[r_idx, c_idx]
         for r in np.flatnonzero(relational):  # a few trials a request: the landmark phrase
             at = carrier + count[r]
@@ -306,27 +322,29 @@ class _Block:
             words[r, at + rel] = ls.landmark[items[r]]
         self.item_words[rows] = count
         self.say(rows, words, length, start)
-        referring = np.where(deictic, len(ls.deictic) - 1, carrier)
-        g = ls.config.gesture
         if ls.pointing is not None:
+            g = ls.config.gesture
+            referring = np.where(deictic, len(ls.deictic) - 1, carrier)
             points = rng.random(m) < g.p_point
             stroke = start + referring / ls.config.speech.words_per_s + g.onset_s
             self.point(rows[points], stroke[points], g.hold_s)
 
     def say(self, rows: np.ndarray, words: np.ndarray, length: np.ndarray, start: np.ndarray) -> None:
         """``Speaker.say``: each word after the last, through the recogniser, queued to arrive."""
-        ls = self.ls
-        s = ls.config.speech
+        s = self.ls.config.speech
         width = words.shape[1]
-        spoken = np.arange(width)[None, :] < length[:, None]
         heard = self.recognise(words)
         duration = 1.0 / s.words_per_s
         starts = start[:, None] + np.arange(width)[None, :] * duration
         ends = start[:, None] + (np.arange(width)[None, :] + 1) * duration
-        keep = spoken & (heard != EMPTY)
+        keep = (np.arange(width)[None, :] < length[:, None]) & (heard != EMPTY)
         self.push(rows, keep, heard, ends + s.asr_delay_s, starts)
-        last_end = start + length * duration
-        self.speech_end[rows] = np.maximum(self.speech_end[rows], last_end)
+        self.speech_end[rows] = np.maximum(self.speech_end[rows], start + length * duration)
+        self._repeat(rows)
+
+    def _repeat(self, rows: np.ndarray) -> None:
+        """When the trials ``rows`` repeat the request if nothing more is said or asked."""
+        self.repeat_at[rows] = np.maximum(self.speech_end[rows], self.question_end[rows]) + self.ls.config.repeat_after_s
 
     def recognise(self, words: np.ndarray) -> np.ndarray:
         """``Speaker.recognise`` for every word: itself, dropped (EMPTY), or another word."""
@@ -347,8 +365,8 @@ class _Block:
 
     def push(self, rows, keep, words, arrivals, made) -> None:
         """Queue each row's kept words (in order) behind the trial's others."""
-        counts = keep.sum(axis=1)
-        need = int((self.tail[rows] + counts).max()) if len(rows) else 0
+        counts = row_sum(keep)
+        need = int((self.tail[rows] + counts).max(initial=0)) + 1  # and one unfilled slot (inf) behind
         if need > self.q_time.shape[1]:
             self._grow(need)
         r_idx, c_idx = np.nonzero(keep)
@@ -358,7 +376,7 @@ class _Block:
         self.q_word[trial, slot] = words[r_idx, c_idx]
         self.q_made[trial, slot] = made[r_idx, c_idx]
         self.tail[rows] += counts
-        self.next_word[rows] = self.q_time[rows, np.minimum(self.head[rows], self.q_time.shape[1] - 1)]
+        self.next_word[rows] = self.q_time[rows, self.head[rows]]
 
     def _grow(self, need: int) -> None:
         size = max(need, 2 * self.q_time.shape[1])
@@ -368,17 +386,21 @@ class _Block:
         self.q_made = np.pad(self.q_made, ((0, 0), (0, pad)))
 
     def point(self, rows: np.ndarray, stroke: np.ndarray, hold: float) -> None:
-        """``RayMaker.segment``: a held gesture at the desired item from ``stroke``, in a free slot."""
+        """``RayMaker.segment``: a held gesture at the desired item from ``stroke``, in a free column."""
         if not len(rows):
             return
-        free = self.g_next[rows] >= self.g_end[rows]
-        if not free.any(axis=1).all():
-            raise RuntimeError(f"a simulated trial held more than {SEGMENTS} gestures at once")
-        slot = free.argmax(axis=1)
+        free = ~np.isfinite(self.g_next[rows])
+        if not free.any(axis=1).all():  # a gesture while another is held: one column more
+            self.g_next = np.pad(self.g_next, ((0, 0), (0, 1)), constant_values=np.inf)
+            self.g_end = np.pad(self.g_end, ((0, 0), (0, 1)), constant_values=-np.inf)
+            self.g_aim = np.pad(self.g_aim, ((0, 0), (0, 1), (0, 0)))
+            free = ~np.isfinite(self.g_next[rows])
+        column = free.argmax(axis=1)
         aim_sd = self.ls.config.gesture.aim_sd
-        self.g_aim[rows, slot] = self.rng.normal(0.0, aim_sd / np.sqrt(2.0), (len(rows), 2))
-        self.g_next[rows, slot] = stroke
-        self.g_end[rows, slot] = stroke + hold
+        self.g_aim[rows, column] = self.rng.normal(0.0, aim_sd / np.sqrt(2.0), (len(rows), 2))
+        end = stroke + hold
+        self.g_next[rows, column] = np.where(stroke < end, stroke, np.inf)
+        self.g_end[rows, column] = end
 
     def robot_acted(self, rows: np.ndarray, kind: np.ndarray, item: np.ndarray, now: float) -> None:
         """``SimulatedPerson.robot_acted`` for questions: read, answer for the reading, maybe refine."""
@@ -386,18 +408,16 @@ class _Block:
         m = len(rows)
         if not m:
             return
-        u = rng.random((m, 4))
-        probs = ls.interpretation[kind, item]  # (m, n)
-        cumulative = np.cumsum(probs, axis=1)
-        reading = np.minimum((cumulative <= (u[:, 0] * cumulative[:, -1])[:, None]).sum(axis=1), ls.n - 1)
-        durations = np.array([ls.rules.question_s[k] for k in ls.kinds])[kind]
-        end = now + durations
+        u = rng.random((4, m))
+        cumulative = np.cumsum(ls.interpretation[kind, item], axis=1)  # (m, n)
+        reading = np.minimum(row_sum(cumulative <= (u[0] * cumulative[:, -1])[:, None]), ls.n - 1)
+        end = now + ls.question_s[kind]
         self.question_end[rows] = np.maximum(self.question_end[rows], end)
+        self._repeat(rows)
         a = ls.config.answer
-        respond = u[:, 1] < a.p_respond
-        truthful = u[:, 2] < a.p_truthful
-        yes = (reading == self.desired[rows]) == truthful
-        rows, yes, end, refine = rows[respond], yes[respond], end[respond], u[respond, 3]
+        respond = u[1] < a.p_respond
+        yes = (reading == self.desired[rows]) == (u[2] < a.p_truthful)
+        rows, yes, end, refine = rows[respond], yes[respond], end[respond], u[3][respond]
         if not len(rows):
             return
         start = np.maximum(end + a.reaction_s, self.speech_end[rows])
@@ -406,164 +426,167 @@ class _Block:
         again = ~yes & (refine < a.p_refine_after_no)
         self.request(rows[again], start[again] + 1.0 / ls.config.speech.words_per_s, first=False)
 
+    def person_leaves(self, rows: np.ndarray) -> None:
+        """The robot picked: the person makes nothing more (``SimulatedPerson.done``)."""
+        self.next_word[rows] = self.repeat_at[rows] = np.inf
+        self.g_next[rows] = np.inf
+
     # one tick ---------------------------------------------------------------------
     def run(self) -> Rows:
         ls = self.ls
         k = 0
         timeout_tick = ls.tick_of(ls.timeout_s)
+        last_tick = ls.tick_of(ls.timeout_s + ls.rules.pick_s)  # a pick decided by the timeout is carried out
         while self.live.any():
-            self.tick(k / ls.rate_hz)
+            self.tick(k / ls.rate_hz, k >= timeout_tick)
             k += 1
-            if k > timeout_tick + 1:  # every trial has ended by its timeout's tick
+            if k > last_tick + 1:
                 raise RuntimeError("lockstep trials ran past their timeout")
         return Rows(self.desired.copy(), self.result_picked, self.result_time, self.questions)
 
-    def tick(self, now: float) -> None:
+    def tick(self, now: float, timeout: bool) -> None:
         ls = self.ls
-        awake = self.live & ~self.person_done
-        self.repeats(now, awake)
-        touched = np.zeros(self.b, dtype=bool)
-        speech_seen = np.zeros(self.b, dtype=bool)
-        answer_seen = np.zeros(self.b, dtype=bool)
-        self.take_words(now, awake, touched, speech_seen, answer_seen)
-        gesture_seen = self.take_rays(now, awake, touched)
-        if ls.clock == "heard":
-            opening = np.isnan(self.opened) & speech_seen
-            self.opened[opening] = now
-            closed = np.isnan(self.opened) & touched
-            if closed.any():  # the robot takes nothing in before the first word it hears (7.4.3)
-                touched &= ~closed
-                self.lang[closed] = self.resp[closed] = self.gest[closed] = 0.0
-        rows = np.flatnonzero(touched)
+        self.repeats(now)
+        self.take_words(now)
+        self.take_rays(now)
+        rows = np.flatnonzero(self.touched)
         if len(rows):
-            self.update(rows, now, speech_seen[rows], answer_seen[rows], gesture_seen[rows])
-        may = self.live & self.addressed & (self.picked == EMPTY) & (now >= self.busy_until - EPSILON)
-        deciding = np.flatnonzero(may)
+            self.touched[rows] = False
+            if ls.clock == "heard":
+                opening = rows[np.isnan(self.opened[rows]) & self.speech_seen[rows]]
+                self.opened[opening] = now
+                closed = np.isnan(self.opened[rows])
+                if closed.any():  # the robot takes nothing in before the first word it hears (7.4.3)
+                    self.clear(rows[closed])
+                    rows = rows[~closed]
+            self.update(rows, now)
+        deciding = np.flatnonzero(self.decide_at <= now + EPSILON)
         if len(deciding):
             self.decide(deciding, now)
-        self.end(now)
+        self.end(now, timeout)
 
-    def repeats(self, now: float, awake: np.ndarray) -> None:
+    def repeats(self, now: float) -> None:
         """After ``repeat_after_s`` of silence the person repeats the request, one item word more."""
-        c = self.ls.config
+        limit = min(now, self.ls.config.timeout_s)
         while True:
-            repeat = np.maximum(self.speech_end, self.question_end) + c.repeat_after_s
-            rows = np.flatnonzero(awake & (repeat <= min(now, c.timeout_s)))
+            rows = np.flatnonzero(self.repeat_at <= limit)
             if not len(rows):
                 return
-            self.request(rows, repeat[rows], first=False)
+            self.request(rows, self.repeat_at[rows], first=False)
 
-    def take_words(self, now, awake, touched, speech_seen, answer_seen) -> None:
+    def take_words(self, now: float) -> None:
         """Every word heard by ``now``: its rows in the speech modalities' evidence of this tick."""
         table = self.ls.words
         while True:
-            rows = np.flatnonzero(awake & (self.next_word <= now))
+            rows = np.flatnonzero(self.next_word <= now)
             if not len(rows):
                 return
             slot = self.head[rows]
             word = self.q_word[rows, slot]
             made = self.q_made[rows, slot]
-            self.head[rows] += 1
-            self.next_word[rows] = self.q_time[rows, np.minimum(self.head[rows], self.q_time.shape[1] - 1)]
-            touched[rows] = speech_seen[rows] = True
+            self.head[rows] = slot + 1
+            self.next_word[rows] = self.q_time[rows, slot + 1]
+            self.touched[rows] = self.speech_seen[rows] = True
             self.lang[rows] += table.language[word]
             polarity = table.polarity[word]
             answer = polarity != 0
-            answer_seen[rows[answer]] = True
-            if answer.any() and len(table.kinds):
+            if answer.any():
                 a_rows = rows[answer]
+                self.answer_seen[a_rows] = True
                 # the question pending when the word was made (docs/model.md §5d): asked at or before it
-                before = (self.a_time[a_rows] <= made[answer][:, None]).sum(axis=1)
-                asked = before > 0
+                before = row_sum(self.a_time[a_rows] <= made[answer][:, None])
                 q = np.maximum(before - 1, 0)
-                kind, item = self.a_kind[a_rows, q], self.a_item[a_rows, q]
                 sign = (polarity[answer] < 0).astype(np.int64)
-                contribution = table.answers[kind, item, sign]
-                contribution[~asked] = 0.0  # no question pending: the same for every item
+                contribution = table.answers[self.a_kind[a_rows, q], self.a_item[a_rows, q], sign]
+                contribution[before == 0] = 0.0  # no question pending: the same for every item
                 self.resp[a_rows] += contribution
 
-    def take_rays(self, now: float, awake: np.ndarray, touched: np.ndarray) -> np.ndarray:
+    def take_rays(self, now: float) -> None:
         """Every gesture frame made by ``now`` (``Segment.frames``), as rows of the gesture's evidence."""
-        seen = np.zeros(self.b, dtype=bool)
         ls = self.ls
         if ls.pointing is None:
-            return seen
+            return
         period = 1.0 / ls.config.gesture.frame_hz
-        running = awake[:, None] & (self.g_next < self.g_end) & (self.g_next <= now + 1e-9 * period)
-        if not running.any():
-            return seen
-        r_idx, s_idx = np.nonzero(running)
+        r_idx, s_idx = np.nonzero(self.g_next <= now + 1e-9 * period)
+        if not len(r_idx):
+            return
         nxt, end = self.g_next[r_idx, s_idx], self.g_end[r_idx, s_idx]
         before_end = np.ceil((end - nxt) / period - 1e-9)
-        up_to = np.floor((now - nxt) / period + 1e-9) + 1
-        count = np.minimum(before_end, up_to).astype(np.int64)
-        ok = count > 0
-        r_idx, s_idx, nxt, count = r_idx[ok], s_idx[ok], nxt[ok], count[ok]
-        if not len(r_idx):
-            return seen
-        self.g_next[r_idx, s_idx] = nxt + period * count
-        frames = np.repeat(np.arange(len(r_idx)), count)
+        count = np.minimum(before_end, np.floor((now - nxt) / period + 1e-9) + 1).astype(np.int64)
+        after = nxt + period * count
+        self.g_next[r_idx, s_idx] = np.where(after < end, after, np.inf)
+        single = count.max() == 1 and self.g_next.shape[1] == 1
+        frames = np.arange(len(r_idx)) if single else np.repeat(np.arange(len(r_idx)), count)
         trial = r_idx[frames]
         item = self.desired[trial]
         maker = ls.pointing
-        jitter = ls.config.gesture.jitter_sd_per_m * maker.distances[item]
-        offsets = self.g_aim[trial, s_idx[frames]] + self.rng.normal(0.0, 1.0, (len(frames), 2)) * (
-            jitter / np.sqrt(2.0)
-        )[:, None]
+        jitter = ls.jitter[item] / np.sqrt(2.0)
+        offsets = self.g_aim[trial, s_idx[frames]] + self.rng.normal(0.0, 1.0, (len(frames), 2)) * jitter[:, None]
         directions = _offset_directions(maker.directions[item], ls.horizontal[item], ls.up[item], offsets)
-        touched[trial] = True
+        self.touched[trial] = True
         modality = ls.gesture
         if modality is None:  # the person points, but nothing reads it
-            return seen
+            return
         ignore = modality.config.ignore_after_question_s
         if ignore > 0:
-            last = np.where(self.asked[trial] > 0, self.a_time[trial, np.maximum(self.asked[trial] - 1, 0)], -np.inf)
+            asked = self.asked[trial]
+            last = np.where(asked > 0, self.a_time[trial, np.maximum(asked - 1, 0)], -np.inf)
             heeded = now - last >= ignore
             trial, directions = trial[heeded], directions[heeded]
+            single = single and bool(heeded.all())
         rows, far = modality.joint_ray_rows(ls.ray_origin, directions)
         rows -= rows[:, :1]
         rows[far] = 0.0
         if modality.frame_weight != 1.0:
             rows *= modality.frame_weight
-        np.add.at(self.gest, trial, rows)
-        seen[trial] = True
-        return seen
+        if single:  # one frame per trial: no two rows to add into the same trial
+            self.gest[trial] += rows
+        else:
+            np.add.at(self.gest, trial, rows)
+        self.gesture_seen[trial] = True
+
+    def clear(self, rows: np.ndarray) -> None:
+        self.lang[rows] = self.resp[rows] = self.gest[rows] = 0.0
+        self.speech_seen[rows] = self.answer_seen[rows] = self.gesture_seen[rows] = False
 
     # the filter, the turn, the decision ------------------------------------------------
-    def update(self, rows, now, speech_seen, answer_seen, gesture_seen) -> None:
+    def update(self, rows: np.ndarray, now: float) -> None:
         """``BeliefFilter.step`` and ``Floor.heard`` for the trials that took something in."""
         lang, resp, gest = self.lang[rows], self.resp[rows], self.gest[rows]
-        self.lang[rows] = self.resp[rows] = self.gest[rows] = 0.0
-        total = lang + resp + gest
-        log = self.log[rows] + total
-        top = log.max(axis=1)
+        speech_seen, answer_seen = self.speech_seen[rows], self.answer_seen[rows]
+        gesture_seen = self.gesture_seen[rows]
+        self.clear(rows)
+        log = self.log[rows] + lang + resp + gest
+        top = row_max(log)
         possible = np.isfinite(top)  # every item impossible: the belief is kept (ImpossibleEvidence)
         log -= np.where(possible, top, 0.0)[:, None]
-        log -= np.log(np.exp(log).sum(axis=1))[:, None]
+        log -= np.log(row_sum(np.exp(log)))[:, None]
         self.log[rows[possible]] = log[possible]
-        speech_informative = speech_seen & (_moves(lang) | _moves(resp))
-        evidence = speech_informative | (gesture_seen & _moves(gest))
+        speech = speech_seen & (_moves(lang) | _moves(resp))
+        evidence = speech | (gesture_seen & _moves(gest))
         heard = rows[evidence]
-        self.addressed[heard] = True
-        stops = heard[self.listening[heard] & answer_seen[evidence] & speech_informative[evidence]]
+        newly = heard[~self.addressed[heard]]
+        self.addressed[newly] = True
+        self.decide_at[newly] = np.where(self.picked[newly] == EMPTY, self.busy_until[newly], np.inf)
+        stops = heard[self.listening[heard] & answer_seen[evidence] & speech[evidence]]
         self.listening[stops] = False
         self.busy_until[stops] = np.maximum(now, self.action_end[stops])
+        self.decide_at[stops] = self.busy_until[stops]
 
     def decide(self, rows: np.ndarray, now: float) -> None:
         """The policy's decisions for ``rows`` at once, carried out (``decide_and_act``)."""
         ls = self.ls
         probs = np.exp(self.log[rows])
         n = ls.n
-        asked = self.asked[rows]
-        has = asked > 0
-        last = np.maximum(asked - 1, 0)
-        kind = np.where(has, self.a_kind[rows, last], -1)
-        item = np.where(has, self.a_item[rows, last], 0)
-        since = np.where(has, now - self.a_time[rows, last], np.inf)
         if ls.sparse:
-            batch = BatchContext(ls.pomdp.kinds, kind, item, since)
-            q = ls.policy.q_values(probs, batch, ls.policy.depth)
-            top = q.max(axis=1)
+            asked = self.asked[rows]
+            has = asked > 0
+            last = np.maximum(asked - 1, 0)
+            kind = np.where(has, self.a_kind[rows, last], -1)
+            item = np.where(has, self.a_item[rows, last], 0)
+            since = np.where(has, now - self.a_time[rows, last], np.inf)
+            q = ls.policy.q_values(probs, BatchContext(ls.kinds, kind, item, since), ls.policy.depth)
+            top = row_max(q)
             action = (q >= (top - TIE * np.maximum(1.0, np.abs(top)))[:, None]).argmax(axis=1)
             wait = action == 0
             pick = (action >= 1) & (action <= n)
@@ -581,12 +604,12 @@ class _Block:
         rules = ls.rules
         self.listening[rows] = False
         w = rows[wait]
-        self.action_end[w] = self.busy_until[w] = now + rules.wait_s
+        self.action_end[w] = self.busy_until[w] = self.decide_at[w] = now + rules.wait_s
         p = rows[pick]
         self.picked[p] = a_item[pick]
-        self.action_end[p] = now + rules.pick_s
-        self.busy_until[p] = np.inf
-        self.person_done[p] = True
+        self.action_end[p] = self.end_at[p] = now + rules.pick_s
+        self.busy_until[p] = self.decide_at[p] = np.inf
+        self.person_leaves(p)
         q_rows, q_kind, q_item = rows[ask], a_kind[ask], a_item[ask]
         if len(q_rows):
             if int(self.asked[q_rows].max()) >= self.a_time.shape[1]:
@@ -597,13 +620,10 @@ class _Block:
             self.a_item[q_rows, slot] = q_item
             self.asked[q_rows] += 1
             self.questions[q_rows] += 1
-            durations = np.array([rules.question_s[k] for k in ls.kinds])
-            listen = np.array([rules.listen_s[k] for k in ls.kinds])
-            self.action_end[q_rows] = now + durations[q_kind]
+            self.action_end[q_rows] = now + ls.question_s[q_kind]
             self.listening[q_rows] = True
-            self.busy_until[q_rows] = self.action_end[q_rows] + listen[q_kind]
-            awake = ~self.person_done[q_rows]
-            self.robot_acted(q_rows[awake], q_kind[awake], q_item[awake], now)
+            self.busy_until[q_rows] = self.decide_at[q_rows] = self.action_end[q_rows] + ls.listen_s[q_kind]
+            self.robot_acted(q_rows, q_kind, q_item, now)
 
     def _grow_questions(self) -> None:
         pad = self.a_time.shape[1]
@@ -611,23 +631,29 @@ class _Block:
         self.a_kind = np.pad(self.a_kind, ((0, 0), (0, pad)))
         self.a_item = np.pad(self.a_item, ((0, 0), (0, pad)))
 
-    def end(self, now: float) -> None:
+    def end(self, now: float, timeout: bool) -> None:
         """``Floor.ended``: a pick once it is carried out, a timeout past ``timeout_s``."""
         ls = self.ls
-        done = self.live & (self.picked != EMPTY) & (now >= self.action_end - EPSILON)
-        rows = np.flatnonzero(done)
-        self.result_picked[rows] = self.picked[rows]
-        self.result_time[rows] = np.minimum(self.action_end[rows], ls.timeout_s) - self.opened[rows]
+        rows = np.flatnonzero(self.end_at <= now + EPSILON)
+        if len(rows):
+            self.result_picked[rows] = self.picked[rows]
+            self.result_time[rows] = np.minimum(self.action_end[rows], ls.timeout_s) - self.opened[rows]
+            self.finish(rows)
+        if timeout and now >= ls.timeout_s - EPSILON:
+            rows = np.flatnonzero(self.live & (self.picked == EMPTY))
+            self.result_picked[rows] = EMPTY
+            self.result_time[rows] = ls.timeout_s
+            self.finish(rows)
+
+    def finish(self, rows: np.ndarray) -> None:
         self.live[rows] = False
-        timeout = np.flatnonzero(self.live & (self.picked == EMPTY) & (now >= ls.timeout_s - EPSILON))
-        self.result_picked[timeout] = EMPTY
-        self.result_time[timeout] = ls.timeout_s
-        self.live[timeout] = False
+        self.end_at[rows] = self.decide_at[rows] = np.inf
+        self.person_leaves(rows)
 
 
 def _moves(rows: np.ndarray) -> np.ndarray:
     """Per row, whether it favours some item over another (``dialog.filter._flat``, negated)."""
-    return (rows.max(axis=1) - rows.min(axis=1)) >= 1e-12
+    return (row_max(rows) - row_min(rows)) >= 1e-12
 
 
 def _offset_directions(direction, horizontal, up, offsets) -> np.ndarray:

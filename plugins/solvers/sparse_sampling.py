@@ -31,6 +31,7 @@ from dialog.belief import Belief
 from dialog.context import BatchContext, StepContext
 from dialog.errors import UserError
 from dialog.pomdp import Children, Pomdp
+from dialog.rowwise import row_max
 from dialog.sampling import sample_items as sample_items  # re-exported: it was defined here
 from dialog.solver import Decision, Policy, Solver, best_index, values_dict
 
@@ -105,10 +106,10 @@ class SparseSamplingPolicy(Policy):
         action's is a constant, so the best pick is the top belief's.
         """
         if depth <= 1 or self._rest_max is None:
-            return self._stop_values(np.maximum.reduce(probs, axis=1))
-        best_pick = np.maximum.reduce(probs, axis=1) * self._gain + self._wrong
+            return self._stop_values(row_max(probs))
+        best_pick = row_max(probs) * self._gain + self._wrong
         future = self._rest[None, :] + self.pomdp.discount * self._expected_child_values(probs, batch, depth)
-        return np.maximum(best_pick, future.max(axis=1))
+        return np.maximum(best_pick, row_max(future))
 
     def _stop_values(self, top: np.ndarray) -> np.ndarray:
         """V_1 of beliefs whose largest probabilities are ``top``: the best pick, or the best

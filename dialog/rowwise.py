@@ -1,0 +1,51 @@
+"""Reductions along the items of a batch of rows (m, n) when n is small.
+
+numpy reduces a short last axis one row at a time (a call into the inner loop per row):
+for FETCH's six items ``np.maximum.reduce(rows, axis=1)`` takes about 15 times as long as
+taking the maximum of the columns pairwise, and a sum 6 times. These give the same
+numbers, bit for bit: a maximum in any order, and a sum of fewer than 8 numbers, which
+numpy adds from left to right (its pairwise summation starts at 8) as the columns are
+added here. Wider rows go to numpy's own reduction.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+COLUMNS_MAX = 32  # up to this many items the columns are compared pairwise
+COLUMNS_SUM = 8  # below this many the columns are added in order (numpy's order)
+
+
+def row_max(rows: np.ndarray) -> np.ndarray:
+    """``np.maximum.reduce(rows, axis=-1)`` for rows (..., n)."""
+    n = rows.shape[-1]
+    if n < 2 or n > COLUMNS_MAX:
+        return np.maximum.reduce(rows, axis=-1)
+    out = np.maximum(rows[..., 0], rows[..., 1])
+    for j in range(2, n):
+        np.maximum(out, rows[..., j], out=out)
+    return out
+
+
+def row_min(rows: np.ndarray) -> np.ndarray:
+    """``np.minimum.reduce(rows, axis=-1)`` for rows (..., n)."""
+    n = rows.shape[-1]
+    if n < 2 or n > COLUMNS_MAX:
+        return np.minimum.reduce(rows, axis=-1)
+    out = np.minimum(rows[..., 0], rows[..., 1])
+    for j in range(2, n):
+        np.minimum(out, rows[..., j], out=out)
+    return out
+
+
+def row_sum(rows: np.ndarray) -> np.ndarray:
+    """``np.add.reduce(rows, axis=-1)`` for rows (..., n) of floats (or integers, summed exactly)."""
+    n = rows.shape[-1]
+    exact = rows.dtype.kind in "biu"
+    if n < 2 or (n >= COLUMNS_SUM and not (exact and n <= COLUMNS_MAX)):
+        return np.add.reduce(rows, axis=-1)
+    out = rows[..., 0].astype(np.intp) if rows.dtype.kind == "b" else rows[..., 0].copy()
+    out += rows[..., 1]
+    for j in range(2, n):
+        out += rows[..., j]
+    return out
