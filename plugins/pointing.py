@@ -306,7 +306,9 @@ class CompiledRay(CompiledModality):
                 bank_items = np.repeat(np.arange(self.world.n), self.BANK)
                 self._bank = self._draw(bank_items, np.random.default_rng(0)).reshape(self.world.n, self.BANK, -1)
             if seen.all():  # no ray ignored (always, without an ignore window): one gather
-                return self._bank.reshape(-1, self.world.n).take(items * self.BANK + rng.integers(0, self.BANK, len(items)), axis=0)
+                return self._bank.reshape(-1, self.world.n).take(
+                    items * self.BANK + rng.integers(0, self.BANK, len(items)), axis=0
+                )
             rows = np.ones((len(items), self.world.n))
             rows[seen] = self._bank[items[seen], rng.integers(0, self.BANK, int(seen.sum()))]
             return rows

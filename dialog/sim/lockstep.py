@@ -117,7 +117,9 @@ class WordTable:
         self.oov = np.array([self.code[w] for w in speaker.out_of_vocabulary])
         n = model.world.n
         world = model.world
-        self.polarity = np.array([1 if w in world.positive_words else -1 if w in world.negative_words else 0 for w in words])
+        self.polarity = np.array(
+            [1 if w in world.positive_words else -1 if w in world.negative_words else 0 for w in words]
+        )
         self.language = np.zeros((len(words), n))
         self.kinds = model.feedback_kinds
         # answer rows per (kind, item asked about): [kind, item, 0] a positive word's, [..., 1] a negative's
@@ -344,7 +346,9 @@ class _Block:
 
     def _repeat(self, rows: np.ndarray) -> None:
         """When the trials ``rows`` repeat the request if nothing more is said or asked."""
-        self.repeat_at[rows] = np.maximum(self.speech_end[rows], self.question_end[rows]) + self.ls.config.repeat_after_s
+        self.repeat_at[rows] = (
+            np.maximum(self.speech_end[rows], self.question_end[rows]) + self.ls.config.repeat_after_s
+        )
 
     def recognise(self, words: np.ndarray) -> np.ndarray:
         """``Speaker.recognise`` for every word: itself, dropped (EMPTY), or another word."""
