@@ -26,7 +26,6 @@ from dialog.context import BatchContext, StepContext
 from dialog.modality import CompileContext, CompiledModality, Modality, Outcomes, frozen
 from dialog.observation import Observation, speech, words_of
 
-
 # up to this many cells (kinds × n × n) the sampler keeps a table of every answer's row (3 × that)
 OUTCOME_TABLE_CELLS = 1 << 18
 

@@ -64,11 +64,13 @@ def lockstep_problem(model: DialogModel, policy, person: str, clock: str) -> str
         return f"the policy {type(policy).__name__}"
     if not silence_is_neutral(model):
         return "a step with no observation moves the belief"
-    for name, modality in model.modalities.items():
+    for name, modality in model.modalities.items():  # the built-in classes themselves, not subclasses
         kind = type(modality)
-        if kind is UnigramLanguage or (kind is CompiledResponse and modality.config.model == "fetch"):
+        if kind is UnigramLanguage:
             continue
-        if kind is CompiledRay and modality.kind == "gesture":
+        if isinstance(modality, CompiledResponse) and kind is CompiledResponse and modality.config.model == "fetch":
+            continue
+        if isinstance(modality, CompiledRay) and kind is CompiledRay and modality.kind == "gesture":
             continue
         return f"the modality {name!r} ({kind.__name__})"
     config = SimulationConfig.model_validate(model.domain.simulation)
@@ -413,6 +415,7 @@ class _Block:
         if not m:
             return
         u = rng.random((4, m))
+        assert ls.interpretation is not None  # a question was asked: the model has a feedback kind
         cumulative = np.cumsum(ls.interpretation[kind, item], axis=1)  # (m, n)
         reading = np.minimum(row_sum(cumulative <= (u[0] * cumulative[:, -1])[:, None]), ls.n - 1)
         end = now + ls.question_s[kind]
