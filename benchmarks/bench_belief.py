@@ -9,6 +9,13 @@ process, is the same math written by hand in tight plain numpy (the log-likeliho
 and the normalisation), with the domain's tables made beforehand and the observations
 already arrays: the ratio is what the framework's generality costs. The process is pinned to
 one core while it runs. Targets (issue 14): 500,000 updates/s at 6 items, 100,000 at 1,000.
+
+A second row per size measures the same steps as the lockstep simulator takes them
+(``dialog.sim.lockstep``): ``BATCH`` trials' beliefs as one matrix, each word's and answer's
+row from ``WordTable`` (made once from the modalities' own ``log_likelihood``), each ray's from
+``CompiledRay.joint_ray_rows``, the rows summed and normalised by ``normalised_rows``
+(``dialog.filter``); its baseline is the single-step filter's, and the figure is per belief
+update (one trial's step), not per batch.
 """
 
 from __future__ import annotations
@@ -28,15 +35,25 @@ from harness import FULL, Budget, cli, interleaved, one_core, row
 from dialog.context import Question
 from dialog.domain.schema import Domain
 from dialog.feedback import CompiledFeedback
-from dialog.filter import BeliefFilter
+from dialog.filter import BeliefFilter, normalised_rows
 from dialog.modality import CompileContext
 from dialog.model import DialogModel, compile_model
 from dialog.observation import Observation, ray, speech
+from dialog.sim.config import SimulationConfig
+from dialog.sim.lockstep import WordTable
+from dialog.sim.speech import Speaker
 
 TARGETS = {6: 500_000, 1000: 100_000}
 COLOURS = ("red", "green", "blue", "black", "silver", "yellow", "white", "orange")
 TYPES = ("marker", "bowl", "spoon", "cup", "glass", "duck", "plate", "knife", "fork")
 POOL = 64  # distinct observation sets, cycled through
+BATCH = 4096  # trials whose beliefs a batched step updates at once (fewer on many items: see ``batch_rows``)
+CACHE_CELLS = 1 << 17  # a batch's (rows × items) matrix kept to about 1 MiB, in cache
+
+
+def batch_rows(n: int) -> int:
+    """Beliefs a batched step takes at once: ``BATCH``, fewer when their matrices would leave the cache."""
+    return max(64, min(BATCH, CACHE_CELLS // n))
 
 
 def synthetic_domain(n: int) -> dict:
@@ -171,6 +188,58 @@ def baseline_updates(model: DialogModel, pool: list[list[Observation]]) -> Calla
     return run
 
 
+class BatchedSteps:
+    """The pool's steps for ``BATCH`` beliefs at once, from the lockstep simulator's tables: the
+    question (point, 0) asked long enough ago that gaze counts, as in ``deixis_updates``."""
+
+    def __init__(self, model: DialogModel, pool: list[list[Observation]]):
+        world = model.world
+        self.model, self.n = model, world.n
+        config = SimulationConfig()
+        self.table = WordTable(model, Speaker(world, config), config)
+        self.gesture, self.gaze = model.modalities["gesture"], model.modalities["gaze"]
+        self.batch = batch_rows(world.n)
+        rows = np.arange(self.batch) % len(pool)
+        unknown = int(self.table.oov[0])  # a word outside the vocabulary: no evidence, as any other
+        codes = [[self.table.code.get(w, unknown) for w in steps[0].data["words"]] for steps in pool]
+        self.words = np.array(codes)[rows]  # (BATCH, words)
+
+        def directions(k: int) -> tuple[tuple[float, ...], np.ndarray]:
+            d = np.array([steps[k].data["direction"] for steps in pool], dtype=float)[rows]
+            return tuple(map(float, pool[0][k].data["origin"])), d / np.linalg.norm(d, axis=1, keepdims=True)
+
+        self.pointing, self.looking = directions(1), directions(2)
+        self.log = np.full((self.batch, self.n), -np.log(self.n))
+
+    def step(self, m: int | None = None) -> np.ndarray:
+        """One step of the first ``m`` beliefs: the log-likelihood rows summed, the rows normalised."""
+        table, words = self.table, self.words[:m]
+        total = table.language[words[:, 0]]
+        for k in range(1, words.shape[1]):
+            total += table.language[words[:, k]]
+        polarity = table.polarity[words]
+        for k in range(words.shape[1]):  # answers, in the context of the question (point, 0)
+            said = polarity[:, k] != 0
+            if said.any():
+                total[said] += table.answers[0, 0, (polarity[said, k] < 0).astype(np.int64)]
+        for modality, (origin, directions) in ((self.gesture, self.pointing), (self.gaze, self.looking)):
+            rows, far = modality.joint_ray_rows(origin, directions[:m])
+            rows -= rows[:, :1]
+            rows[far] = 0.0
+            total += rows
+        total += self.log[:m]
+        log, possible = normalised_rows(total)
+        self.log[:m][possible] = log[possible]
+        return self.log[:m]
+
+    def run(self, updates: int) -> None:
+        done = 0
+        while done < updates:
+            m = min(self.batch, updates - done)
+            self.step(m)
+            done += m
+
+
 def results(budget: Budget = FULL, sizes: Sequence[int] = (6, 70, 1000), seed: int = 0) -> list[dict]:
     restore = one_core()
     try:
@@ -178,7 +247,25 @@ def results(budget: Budget = FULL, sizes: Sequence[int] = (6, 70, 1000), seed: i
         for n in sizes:
             model = build_model(n)
             pool = observation_pool(model, np.random.default_rng(seed))
-            ours, base = interleaved([deixis_updates(model, pool), baseline_updates(model, pool)], budget, warm=50)
+            batched = BatchedSteps(model, pool)
+            ours, base, many = interleaved(
+                [deixis_updates(model, pool), baseline_updates(model, pool), batched.run], budget, warm=50
+            )
+            rows.append(
+                row(
+                    f"belief update, all four modalities, batched: {batched.batch:,} trials' beliefs a step (lockstep)",
+                    n,
+                    "belief update",
+                    many,
+                    "the filter's single step",
+                    ours,
+                    target_per_s=TARGETS.get(n),
+                    batched=batched.batch,
+                    vary="items",
+                    x=n,
+                    series="belief update, batched (lockstep)",
+                )
+            )
             rows.append(
                 row(
                     "belief update, all four modalities",
@@ -199,6 +286,8 @@ def results(budget: Budget = FULL, sizes: Sequence[int] = (6, 70, 1000), seed: i
 
 
 def table(rows: list[dict]) -> str:
+    batched = {r["n_items"]: r for r in rows if r.get("batched")}
+    rows = [r for r in rows if not r.get("batched")]
     lines = [
         f"{'items':>6}  {'deixis/s':>10}  {'µs/update':>9}  {'numpy/s':>10}  {'µs/update':>9}  {'ratio':>6}  {'target/s':>9}",
     ]
@@ -210,6 +299,16 @@ def table(rows: list[dict]) -> str:
             f"  {base * 1e6:>9.1f}  {base / ours:>6.2f}  {target:>9}"
         )
     lines.append("ratio: deixis updates/s over the plain-numpy baseline's (1.00: as fast as hand-written numpy)")
+    if batched:
+        lines += ["", f"{'items':>6}  {'batched/s':>10}  {'µs/update':>9}  {'× single':>8}  {'target/s':>9}"]
+        for n, r in batched.items():
+            target = f"{r['target_per_s']:,}" if r["target_per_s"] else "-"
+            lines.append(
+                f"{n:>6}  {1 / r['median_s']:>10,.0f}  {r['median_s'] * 1e6:>9.2f}  "
+                f"{r['baseline_median_s'] / r['median_s']:>8.1f}  {target:>9}"
+            )
+        sizes = ", ".join(f"{r['batched']:,}" for r in batched.values())
+        lines.append(f"batched: {sizes} trials' beliefs updated in one step, as the lockstep simulator updates them")
     return "\n".join(lines)
 
 

@@ -2,12 +2,14 @@
 
     python benchmarks/bench_sim.py [--trials N] [--profile] [--quick] [--json]
 
-Prints, per layout: trials/s on one core (in this process), trials/s on every core (the
-local process pool, start-up included), the decisions per trial, and two ratios: all
-cores to one core, and one core to what the policy's decisions alone would allow (the
-cost of ``decide`` measured in this process on the trials' own beliefs); then how the rate
-grows with the trials in a run (the pool's start-up spread over more trials). ``--profile``
-adds where one core's time goes. The target (issue 14) is at least 10,000 trials/s on one core.
+Prints, per layout: trials/s of the lockstep simulator (``dialog.sim.lockstep``: the simple
+person, blocks of ``BLOCK`` trials as arrays) on one core against the per-trial runner on the
+same trials, and on every core; then, for the realistic person (which runs trial by trial),
+trials/s on one core and every core, the decisions per trial and one core against what the
+policy's decisions alone would allow (the cost of ``decide`` measured in this process on the
+trials' own beliefs); then how the rate grows with the trials in a run (the pool's start-up
+spread over more trials) and with the trials of a lockstep block. ``--profile`` adds where one
+core's time goes in a lockstep block. The target (issue 14) is at least 10,000 trials/s on one core.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ if __package__ in (None, ""):  # run as a script from a checkout, or by `deixis 
 from harness import FULL, Budget, cli, row
 
 from dialog.domain import load_domain
+from dialog.sim.lockstep import BLOCK
 from dialog.sim.runner import RunSpec, default_workers, run_trials, worker_for
 
 
@@ -83,6 +86,42 @@ def all_cores(spec: RunSpec, trials: int, workers: int, repeats: int) -> list[fl
 
 
 SWEEP = (10, 100, 1000)
+BLOCKS = (64, 256, 1024, 4096, BLOCK)  # trials in one lockstep block
+
+
+def lockstep_vs_runner(spec: RunSpec, block: int, trials: int, repeats: int) -> tuple[list[float], list[float]]:
+    """Seconds per trial of the lockstep simulator (one block of ``block`` trials a repeat) and of
+    the per-trial runner (``trials`` a repeat) on the same model and simple person, taking turns."""
+    worker = worker_for(spec)
+    lockstep = worker.lockstep
+    assert lockstep is not None, "the simple person's FETCH trials run in lockstep"
+    lockstep.run(0, min(block, 256), spec.seed)  # warm up
+    fast, slow = [], []
+    for r in range(repeats):
+        began = time.perf_counter()
+        lockstep.run(r * block, (r + 1) * block, spec.seed)
+        fast.append((time.perf_counter() - began) / block)
+        worker.lockstep = None
+        began = time.perf_counter()
+        worker.run(range(r * trials, (r + 1) * trials))
+        slow.append((time.perf_counter() - began) / trials)
+        worker.lockstep = lockstep
+    return fast, slow
+
+
+def block_sweep(spec: RunSpec, sizes: Sequence[int], repeats: int) -> list[list[float]]:
+    """Seconds per trial of one lockstep block of each size (one core)."""
+    lockstep = worker_for(spec).lockstep
+    assert lockstep is not None
+    out = []
+    for size in sizes:
+        times = []
+        for r in range(repeats):
+            began = time.perf_counter()
+            lockstep.run(r * size, (r + 1) * size, spec.seed)
+            times.append((time.perf_counter() - began) / size)
+        out.append(times)
+    return out
 
 
 def results(budget: Budget = FULL, trials: int | None = None, profile: bool = False) -> list[dict]:
@@ -91,10 +130,45 @@ def results(budget: Budget = FULL, trials: int | None = None, profile: bool = Fa
     workers = default_workers()
     domain = load_domain("fetch")
     rows = []
+    block = int(budget.scaled(BLOCK, 4096))
     for layout in ("unambiguous", "ambiguous"):
-        spec = RunSpec(domain, layout, seed=0)
+        simple = RunSpec(domain, layout, seed=0, person="simple")
+        fast, slow = lockstep_vs_runner(simple, block, max(1, trials // 3), 3 if not budget.quick else 1)
+        label = f"FETCH {layout}, sparse sampling d=2 n=10, simple person"
+        rows.append(
+            row(
+                f"simulated trials, 1 core, lockstep blocks of {block:,}, {label}",
+                6,
+                "simulated trial",
+                fast,
+                "the per-trial runner, 1 core",
+                slow,
+                layout=layout,
+                cores=1,
+                person="simple",
+                engine="lockstep",
+                block=block,
+            )
+        )
+        parallel = all_cores(simple, workers * BLOCK, workers, 1 if budget.quick else 2)
+        rows.append(
+            row(
+                f"simulated trials, {workers} cores, lockstep, {workers * BLOCK:,} trials, {label}",
+                6,
+                "simulated trial",
+                parallel,
+                "lockstep, 1 core",
+                fast,
+                layout=layout,
+                cores=workers,
+                person="simple",
+                engine="lockstep",
+            )
+        )
+    for layout in ("unambiguous", "ambiguous"):
+        spec = RunSpec(domain, layout, seed=0, person="realistic")
         per_trial, deciding, decisions = one_core(spec, max(1, trials // repeats), repeats)
-        label = f"FETCH {layout}, sparse sampling d=2 n=10"
+        label = f"FETCH {layout}, sparse sampling d=2 n=10, realistic person"
         rows.append(
             row(
                 f"simulated trials, 1 core, {label}",
@@ -106,6 +180,8 @@ def results(budget: Budget = FULL, trials: int | None = None, profile: bool = Fa
                 layout=layout,
                 cores=1,
                 decisions_per_trial=decisions,
+                person="realistic",
+                engine="per-trial",
             )
         )
         parallel = all_cores(spec, trials, workers, 1 if budget.quick else 3)
@@ -119,9 +195,11 @@ def results(budget: Budget = FULL, trials: int | None = None, profile: bool = Fa
                 per_trial,
                 layout=layout,
                 cores=workers,
+                person="realistic",
+                engine="per-trial",
             )
         )
-    spec = RunSpec(domain, "ambiguous", seed=0)
+    spec = RunSpec(domain, "ambiguous", seed=0, person="realistic")
     for count in SWEEP:
         times = all_cores(spec, count, workers, 1 if budget.quick else 2)
         rows.append(
@@ -135,24 +213,64 @@ def results(budget: Budget = FULL, trials: int | None = None, profile: bool = Fa
                 series=f"simulated trial, {workers} cores",
                 layout="ambiguous",
                 cores=workers,
+                person="realistic",
+                engine="per-trial",
+            )
+        )
+    simple = RunSpec(domain, "ambiguous", seed=0, person="simple")
+    sizes = BLOCKS if not budget.quick else (64, 1024, 4096)
+    for size, times in zip(sizes, block_sweep(simple, sizes, 1 if budget.quick else 2), strict=True):
+        rows.append(
+            row(
+                f"simulated trials, 1 core, FETCH ambiguous, lockstep block of {size:,} trials",
+                6,
+                "simulated trial",
+                times,
+                vary="trials",
+                x=size,
+                series="lockstep block, 1 core",
+                layout="ambiguous",
+                cores=1,
+                person="simple",
+                engine="lockstep",
             )
         )
     if profile:
-        worker = worker_for(spec)
+        lockstep = worker_for(simple).lockstep
+        assert lockstep is not None
         profiler = cProfile.Profile()
-        profiler.runcall(worker.run, range(trials))
+        profiler.runcall(lockstep.run, 0, block, simple.seed)
         pstats.Stats(profiler).sort_stats("tottime").print_stats(18)
     return rows
 
 
 def table(rows: list[dict]) -> str:
     lines = [
-        "| layout | 1 core trials/s | all cores trials/s | all/1 | decisions/trial | decide ms | decisions alone trials/s | 1 core / decisions alone |",
+        "| layout, simple person | lockstep 1 core trials/s | per-trial runner 1 core trials/s | lockstep / runner | lockstep all cores trials/s | all/1 |",
+        "|---|---|---|---|---|---|",
+    ]
+    fast = [r for r in rows if r.get("engine") == "lockstep" and r.get("cores") == 1 and "vary" not in r]
+    for one in fast:
+        parallel = next(
+            r for r in rows if r.get("engine") == "lockstep" and r["layout"] == one["layout"] and r["cores"] != 1
+        )
+        lines.append(
+            f"| {one['layout']} | {1 / one['median_s']:,.0f} | {1 / one['baseline_median_s']:,.0f} | "
+            f"×{one['baseline_median_s'] / one['median_s']:.1f} | {1 / parallel['median_s']:,.0f} | "
+            f"{one['median_s'] / parallel['median_s']:.2f} |"
+        )
+    lines += [
+        "",
+        "| layout, realistic person | 1 core trials/s | all cores trials/s | all/1 | decisions/trial | decide ms | decisions alone trials/s | 1 core / decisions alone |",
         "|---|---|---|---|---|---|---|---|",
     ]
-    single = [r for r in rows if r.get("cores") == 1]
+    single = [r for r in rows if r.get("cores") == 1 and r.get("engine") == "per-trial"]
     for one in single:
-        parallel = next(r for r in rows if r["layout"] == one["layout"] and r.get("cores") != 1 and "vary" not in r)
+        parallel = next(
+            r
+            for r in rows
+            if r.get("engine") == "per-trial" and r["layout"] == one["layout"] and r["cores"] != 1 and "vary" not in r
+        )
         per_decision = one["baseline_median_s"] / one["decisions_per_trial"]
         lines.append(
             f"| {one['layout']} | {1 / one['median_s']:,.0f} | {1 / parallel['median_s']:,.0f} | "
@@ -160,7 +278,13 @@ def table(rows: list[dict]) -> str:
             f"{1000 * per_decision:.3f} | {1 / one['baseline_median_s']:,.0f} | {one['baseline_median_s'] / one['median_s']:.2f} |"
         )
     lines += ["", "| trials in the run (all cores, start-up included) | trials/s |", "|---|---|"]
-    lines += [f"| {r['x']:,} | {1 / r['median_s']:,.0f} |" for r in rows if r.get("vary") == "trials"]
+    lines += [
+        f"| {r['x']:,} | {1 / r['median_s']:,.0f} |" for r in rows if r.get("vary") == "trials" and r["cores"] != 1
+    ]
+    lines += ["", "| trials in a lockstep block (1 core) | trials/s |", "|---|---|"]
+    lines += [
+        f"| {r['x']:,} | {1 / r['median_s']:,.0f} |" for r in rows if r.get("vary") == "trials" and r["cores"] == 1
+    ]
     return "\n".join(lines)
 
 

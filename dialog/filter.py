@@ -34,6 +34,7 @@ from dialog.guard import PluginFault
 from dialog.modality import CompiledModality
 from dialog.model import DialogModel
 from dialog.observation import Observation, made_at
+from dialog.rowwise import row_max, row_sum
 from dialog.sensors import Sensors
 
 
@@ -272,6 +273,20 @@ class BeliefFilter:
             return problem
         with np.errstate(divide="ignore"):
             return np.log(np.asarray(values, dtype=float))
+
+
+def normalised_rows(log: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Many beliefs' measurement updates at once (``Belief.updated``, row by row): ``log`` (m, n),
+    each row a log belief plus a step's log-likelihoods, normalised in place as ``_normalise_log``
+    does one. Returns it and which rows were possible: a row that is -inf for every item (the
+    evidence has probability zero for every item, ``ImpossibleEvidence``) is left as it came, and
+    its belief should be kept. For rows of few items the maxima and sums go column by column
+    (``dialog.rowwise``). The lockstep simulator updates its trials' beliefs with it."""
+    top = row_max(log)
+    possible = np.isfinite(top)
+    log -= np.where(possible, top, 0.0)[:, None]
+    log -= np.log(row_sum(np.exp(log)))[:, None]
+    return log, possible
 
 
 def _flat(values: np.ndarray) -> bool:

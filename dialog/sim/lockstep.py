@@ -36,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from dialog.context import BatchContext, Question, StepContext
+from dialog.filter import normalised_rows
 from dialog.model import DialogModel
 from dialog.observation import speech
 from dialog.rowwise import row_max, row_min, row_sum
@@ -47,6 +48,9 @@ from dialog.solver import TIE
 from dialog.turns import EPSILON, TurnRules
 
 BLOCK = 16384  # trials per lockstep block: large enough that a tick's array calls are cheap per trial
+# fewer trials than this run one by one (``dialog.sim.runner``): the lockstep gains little on them, and
+# each keeps its own numbers whatever the size of the run
+LOCKSTEP_MIN_TRIALS = 256
 EMPTY = -1  # no word
 
 
@@ -563,12 +567,8 @@ class _Block:
         speech_seen, answer_seen = self.speech_seen[rows], self.answer_seen[rows]
         gesture_seen = self.gesture_seen[rows]
         self.clear(rows)
-        log = self.log[rows] + lang + resp + gest
-        top = row_max(log)
-        possible = np.isfinite(top)  # every item impossible: the belief is kept (ImpossibleEvidence)
-        log -= np.where(possible, top, 0.0)[:, None]
-        log -= np.log(row_sum(np.exp(log)))[:, None]
-        self.log[rows[possible]] = log[possible]
+        log, possible = normalised_rows(self.log[rows] + lang + resp + gest)
+        self.log[rows[possible]] = log[possible]  # every item impossible: the belief is kept
         speech = speech_seen & (_moves(lang) | _moves(resp))
         evidence = speech | (gesture_seen & _moves(gest))
         heard = rows[evidence]

@@ -33,7 +33,7 @@ from dialog.errors import UserError
 from dialog.model import DialogModel, compile_model
 from dialog.pomdp import compile_pomdp
 from dialog.sim.config import SimulationConfig
-from dialog.sim.lockstep import BLOCK, lockstep_for
+from dialog.sim.lockstep import BLOCK, LOCKSTEP_MIN_TRIALS, lockstep_for
 from dialog.sim.people import DEFAULT_PERSON, make_person
 from dialog.sim.trial import CLOCKS, TrialRunner
 
@@ -157,7 +157,7 @@ class Worker:
 
     def run(self, indices: range) -> tuple[np.ndarray, dict[str, str]]:
         """The rows of trials ``indices``, and the faults found while running them (each once)."""
-        if self.lockstep is not None:  # many trials at once, as arrays (dialog.sim.lockstep)
+        if self.lockstep is not None and len(indices) >= LOCKSTEP_MIN_TRIALS:  # as arrays (dialog.sim.lockstep)
             return self.lockstep.rows(indices, self.seed), {}
         rows = np.empty((len(indices), len(FIELDS)))
         faults: dict[str, str] = {}
@@ -241,12 +241,13 @@ def run_trials(
     workers = default_workers() if workers is None else workers
     if workers < 1:
         raise UserError(f"--workers must be at least 1 (got {workers})")
-    size = BLOCK if worker_for(spec).lockstep else None  # compile here first: mistakes show at once
+    lockstep = worker_for(spec).lockstep is not None  # compile here first: mistakes show at once
+    parts = chunks(trials, workers, BLOCK) if lockstep and trials >= LOCKSTEP_MIN_TRIALS else chunks(trials, workers)
     if executor == "ray":
-        done = _ray(spec, chunks(trials, workers, size), workers, address)
+        done = _ray(spec, parts, workers, address)
     elif executor == "local":
         workers = min(local_workers(workers), trials)
-        done = _local(spec, chunks(trials, workers, size), workers)
+        done = _local(spec, parts, workers)
     else:
         raise UserError(f"unknown executor {executor!r} (known: {', '.join(EXECUTORS)})")
     table = TrialTable(trials)
