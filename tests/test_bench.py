@@ -126,3 +126,27 @@ def test_a_real_benchmark_s_rows_have_the_fields(capsys):
     rows = json.loads(capsys.readouterr().out)
     assert len(rows) == 2 and all(REQUIRED | {"baseline", "baseline_median_s", "ratio"} <= set(r) for r in rows)
     assert all(r["n_items"] == 70 and r["min_s"] <= r["median_s"] <= r["max_s"] for r in rows)
+
+
+@pytest.mark.parametrize("n", [6, 70])
+def test_the_batched_belief_updates_are_the_filters(monkeypatch, n):
+    """bench belief's batched steps (the lockstep simulator's tables, every trial's belief a row of
+    one matrix) give, step after step, the beliefs ``BeliefFilter.step`` gives one trial at a time."""
+    monkeypatch.syspath_prepend(str(BENCHMARKS))
+    bench = importlib.import_module("bench_belief")
+    import numpy as np
+
+    from dialog.context import Question
+    from dialog.filter import BeliefFilter
+
+    model = bench.build_model(n)
+    pool = bench.observation_pool(model, np.random.default_rng(1))
+    batched = bench.BatchedSteps(model, pool)
+    filters = [BeliefFilter(model) for _ in pool]
+    for filt in filters:
+        filt.asked(Question("point", 0), now=-5.0)
+    for _ in range(3):
+        beliefs = batched.step(len(pool))
+        for k, filt in enumerate(filters):
+            filt.step(pool[k], 0.0)
+            np.testing.assert_allclose(np.exp(beliefs[k]), filt.belief.probs, rtol=0, atol=1e-12)
