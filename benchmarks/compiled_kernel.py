@@ -27,6 +27,10 @@ import numpy as np
 SIGMA_G, P_G, SIGMA_E, P_E, THRESHOLD, P_L = 0.15, 0.1, 0.02, 0.8, 0.3, 0.95
 
 
+def _units(vectors: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(vectors / np.linalg.norm(vectors, axis=1, keepdims=True))
+
+
 def main() -> int:
     began = time.perf_counter()
     try:
@@ -85,11 +89,7 @@ def main() -> int:
             g, e = (np.array(o.data["direction"], dtype=float) for o in (gesture_o, gaze_o))
             prepared.append((rows, g / np.linalg.norm(g), e / np.linalg.norm(e)))
 
-        def units(origin):
-            to = world.positions - origin
-            return np.ascontiguousarray(to / np.linalg.norm(to, axis=1, keepdims=True))
-
-        units_g, units_e = units(world.hand), units(world.head)
+        units_g, units_e = (_units(world.positions - origin) for origin in (world.hand, world.head))
         log = np.full(n, -np.log(n))
         began = time.perf_counter()
         update(log, prepared[0][0], log_words, answer, units_g, prepared[0][1], units_e, prepared[0][2])

@@ -195,3 +195,36 @@ def _config(model):
     from dialog.sim.config import SimulationConfig
 
     return SimulationConfig.model_validate(model.domain.simulation)
+
+
+def test_a_held_gesture_makes_the_frames_the_persons_segment_makes(monkeypatch):
+    """Every stroke time a request can give (multiples of a word's 0.4 s, whose ends round either way
+    of the tick grid) yields, tick by tick, as many frames as ``dialog.sim.rays.Segment.frames``."""
+    from dialog.sim.lockstep import _Block
+    from dialog.sim.rays import RayMaker
+
+    worker = Worker(RunSpec(load_domain("fetch"), "ambiguous", person="simple"))
+    ls = worker.lockstep
+    assert ls is not None and ls.gesture is not None
+    m, hold, rate = 120, ls.config.gesture.hold_s, ls.rate_hz
+    block = _Block(ls, np.zeros(m, dtype=np.int64), np.random.default_rng(0))
+    block.g_next, block.g_end, block.g_aim = np.full((m, 1), np.inf), np.full((m, 1), -np.inf), np.zeros((m, 1, 2))
+    block.gest[:] = 0.0
+    strokes = 0.4 * np.arange(m) / 3
+    block.point(np.arange(m), strokes, hold)
+    counted = np.zeros((1, ls.n))
+    counted[0, 1] = 1.0  # each frame adds 1 to item 1's row (less item 0's 0): the count of frames
+    monkeypatch.setattr(
+        ls.gesture, "joint_ray_rows", lambda origin, d: (np.repeat(counted, len(d), 0), np.zeros(len(d), bool))
+    )
+    ticks = int((strokes.max() + hold) * rate) + 3
+    maker = RayMaker(ls.world, ls.config.gesture, "gesture")
+    segments = [maker.segment(0, float(s), hold, np.random.default_rng(1)) for s in strokes]
+    expected = np.zeros(m)
+    for k in range(ticks):
+        block.take_rays(k / rate)
+        for r, segment in enumerate(segments):
+            if segment.next_time < segment.end:
+                expected[r] += len(segment.frames(k / rate, np.random.default_rng(2)))
+    assert np.array_equal(block.gest[:, 1], expected)
+    assert not np.isfinite(block.g_next).any()  # every gesture is over, and its column free

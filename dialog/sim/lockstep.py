@@ -12,10 +12,11 @@ rows, ``SparseSamplingPolicy.q_values``).
 It is the same process, step for step: the same tick grid, the same order within a tick
 (the person's observations, the filter, the turn, the decision, the person told of it, the
 end), the same draws from the same distributions. Only the random streams differ: one
-generator per block (``SeedSequence(seed, spawn_key=(block, 3))``) instead of one per
+generator per block (``SeedSequence(seed, spawn_key=(start, stop, 3))``) instead of one per
 trial, so a trial's numbers are not the per-trial runner's, but their distribution is
-(``tests/test_lockstep.py`` compares the two). Blocks have a fixed size and are aligned
-(``BLOCK``), so the same seed gives the same numbers whatever the workers.
+(``tests/test_lockstep.py`` compares the two). The runner hands out blocks of ``BLOCK``
+trials aligned to its multiples, so the same seed gives the same numbers whatever the
+workers; runs of fewer than ``LOCKSTEP_MIN_TRIALS`` go trial by trial.
 
 The belief update uses that the built-in modalities FETCH uses are sums of one term per
 observation (eq. 4.3: the words' unigram factors, eq. 4.5; the answers' factors, eq. 4.6;
@@ -501,7 +502,7 @@ class _Block:
             self.lang[rows] += table.language[word]
             polarity = table.polarity[word]
             answer = polarity != 0
-            if answer.any():
+            if answer.any() and len(table.kinds):  # with no feedback kind no question is ever pending
                 a_rows = rows[answer]
                 self.answer_seen[a_rows] = True
                 # the question pending when the word was made (docs/model.md §5d): asked at or before it
@@ -522,11 +523,11 @@ class _Block:
         if not len(r_idx):
             return
         nxt, end = self.g_next[r_idx, s_idx], self.g_end[r_idx, s_idx]
-        before_end = np.ceil((end - nxt) / period - 1e-9)
-        count = np.minimum(before_end, np.floor((now - nxt) / period + 1e-9) + 1).astype(np.int64)
-        after = nxt + period * count
-        self.g_next[r_idx, s_idx] = np.where(after < end, after, np.inf)
-        single = count.max() == 1 and self.g_next.shape[1] == 1
+        before_end = np.ceil((end - nxt) / period - 1e-9).astype(np.int64)  # the frames it has left
+        count = np.minimum(before_end, np.floor((now - nxt) / period + 1e-9).astype(np.int64) + 1)
+        # a gesture with no frame left is over (one whose last frame time rounds a hair below its end too)
+        self.g_next[r_idx, s_idx] = np.where(count < before_end, nxt + period * count, np.inf)
+        single = self.g_next.shape[1] == 1 and bool((count == 1).all())
         frames = np.arange(len(r_idx)) if single else np.repeat(np.arange(len(r_idx)), count)
         trial = r_idx[frames]
         item = self.desired[trial]
