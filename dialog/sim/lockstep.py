@@ -166,7 +166,6 @@ class Lockstep:
         self.speaker = Speaker(world, config)
         self.words = WordTable(model, self.speaker, config)
         self.sparse = isinstance(policy, SparseSamplingPolicy)
-        self.pomdp = policy.pomdp if self.sparse else None
         self.kinds = self.words.kinds  # ``model.feedback_kinds``, the planner's order
         self.gesture = next((m for m in model.modalities.values() if type(m) is CompiledRay), None)
         g = config.gesture

@@ -10,6 +10,9 @@ a participant's own parameters (the realistic person's offsets) come from
 compiles the model and resolves the policy once per run and reuses them across trials.
 A plugin that fails in a worker is disabled there for the rest of the run
 (``dialog.guard``); the faults come back with the rows and ``Trials.faults`` names them.
+Runs of at least ``LOCKSTEP_MIN_TRIALS`` that ``dialog.sim.lockstep`` can take (the simple person,
+built-in FETCH-style modalities, sparse sampling or a baseline) go as arrays in aligned blocks of
+``BLOCK`` trials, each block with a generator of its own: the same distribution, other numbers.
 """
 
 from __future__ import annotations
