@@ -275,3 +275,15 @@ def test_simulate_will_not_log_a_domain_whose_trials_start_from_a_context_prior(
     assert main(["simulate", "kitchen", "--trials", "2", "--log", str(log)]) == 1
     assert "starts a trial from its transition's prior" in one_error_line(capsys)
     assert not log.exists()
+
+
+def test_without_scipy_fit_is_one_sentence_on_how_to_install_it(monkeypatch, capsys):
+    import importlib.util
+
+    from dialog.commands import main
+
+    found = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "scipy" else found(name, *a))
+    assert main(["fit", "any.jsonl", "-o", "fitted.yaml"]) == 1
+    err = capsys.readouterr().err
+    assert err == "deixis: error: deixis fit needs scipy, which is not installed: pip install 'deixis[fit]' (or pip install scipy)\n"

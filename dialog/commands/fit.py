@@ -14,17 +14,21 @@ made and written but lines of the logs had to be skipped (each counted, the firs
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import math
 import os
 import sys
+from typing import TYPE_CHECKING
 
 from dialog.commands import options
 from dialog.display import safe
 from dialog.domain import DomainError, load_domain
 from dialog.errors import UserError
-from dialog.fit.fitting import OUTCOMES, FitResult, fit_logs
-from dialog.fit.output import fitted_text
+from dialog.fit.records import OUTCOMES
+
+if TYPE_CHECKING:
+    from dialog.fit.fitting import FitResult
 
 NAME = "fit"
 HELP = "learn the observation model's parameters from session logs; write the fitted domain"
@@ -64,6 +68,13 @@ def _same_file(a: str, b: str) -> bool:
 
 
 def run(args) -> int:
+    if importlib.util.find_spec("scipy") is None:  # the optimiser and the intervals' quantiles
+        raise UserError(
+            "deixis fit needs scipy, which is not installed: pip install 'deixis[fit]' (or pip install scipy)"
+        )
+    from dialog.fit.fitting import fit_logs
+    from dialog.fit.output import fitted_text
+
     for log in args.logs:
         if _same_file(log, args.output):
             raise UserError(f"-o {args.output} is one of the logs: the fit never changes its input")

@@ -13,12 +13,10 @@ from dialog.fit import heldout
 from dialog.fit.estimate import Estimate, fit
 from dialog.fit.intervals import intervals
 from dialog.fit.problem import FitFault, Problem, build
-from dialog.fit.records import Evidence, ForeignLog, header_domain, read_evidence
+from dialog.fit.records import OUTCOMES, Evidence, ForeignLog, header_domain, read_evidence
 from dialog.model import DialogModel, compile_model
 from dialog.session.log import read_lines
 from dialog.spec import ModelSpec
-
-OUTCOMES = ("logged", "em")  # use the outcomes the logs know, or treat every trial as unknown
 
 
 @dataclass

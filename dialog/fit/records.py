@@ -42,6 +42,8 @@ from dialog.session.setup import record_sensors
 
 CORRECTION_S = 3.0  # a "no" this soon after a pick corrects it (assumption: the answer window's 2 s and a reaction)
 
+OUTCOMES = ("logged", "em")  # use the outcomes the logs know, or treat every trial as unknown
+
 
 class ForeignLog(UserError):
     """A session of another domain or layout than the fit's, or a log that is not a session log."""
