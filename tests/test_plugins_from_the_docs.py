@@ -15,6 +15,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = (ROOT / "docs" / "plugins.md").read_text(encoding="utf-8")
+SLOW = "deixis-slow-taps"  # the docs' separate person for the tap modality, left out where the tap's own is shown
 
 
 def example(module: str) -> str:
@@ -32,18 +33,21 @@ def site(tmp_path_factory) -> Path:
         ("deixis_tap", "deixis-tap"),
         ("deixis_tablet", "deixis-tablet"),
         ("deixis_hello", "deixis-hello"),
+        ("deixis_slow_taps", "deixis-slow-taps"),
     ):
         (site / f"{module}.py").write_text(example(module), encoding="utf-8")
         info = site / f"{name.replace('-', '_')}-0.1.0.dist-info"
         info.mkdir()
         (info / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {name}\nVersion: 0.1.0\n")
-        (info / "entry_points.txt").write_text(f"[deixis]\n{module.removeprefix('deixis_')} = {module}\n")
+        entry = module.removeprefix("deixis_").replace("_", "-")
+        (info / "entry_points.txt").write_text(f"[deixis]\n{entry} = {module}\n")
     return site
 
 
-def deixis(*args: str, site: Path, stdin: str | None = None) -> subprocess.CompletedProcess:
+def deixis(*args: str, site: Path, stdin: str | None = None, disable: str = "") -> subprocess.CompletedProcess:
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "DEIXIS_TRACE_HOOKS")}
     env["PYTHONPATH"] = str(site)
+    env["DEIXIS_DISABLE_PLUGINS"] = disable
     return subprocess.run(
         [sys.executable, str(ROOT / "cli.py"), *args],
         cwd=ROOT,
@@ -63,6 +67,7 @@ def test_every_docs_plugin_is_listed_with_its_distribution(site):
         ("modality", "tap", "deixis-tap"),
         ("input", "tablet", "deixis-tablet"),
         ("command", "hello", "deixis-hello"),
+        ("behaviour", "tap", "deixis-slow-taps"),
     } <= listed
 
 
@@ -87,10 +92,12 @@ def test_the_tap_modality_in_simulation_as_the_docs_show_it(site):
     shown = [with_rows.splitlines()[1], without.splitlines()[0]]  # the row under each header
     runs = {}
     for modalities, row in zip(("language,response,tap", "language,response"), shown, strict=True):
-        done = deixis("simulate", "pvd", "--modalities", modalities, "--trials", "36", site=site)
+        done = deixis("simulate", "pvd", "--modalities", modalities, "--trials", "36", site=site, disable=SLOW)
         assert done.returncode == 0, done.stderr
         assert row.split() in [line.split() for line in done.stdout.splitlines()], done.stdout
-        as_json = deixis("simulate", "pvd", "--modalities", modalities, "--trials", "36", "--json", site=site)
+        as_json = deixis(
+            "simulate", "pvd", "--modalities", modalities, "--trials", "36", "--json", site=site, disable=SLOW
+        )
         runs[modalities] = json.loads(as_json.stdout)
     tapping, talking = runs["language,response,tap"], runs["language,response"]
     assert tapping["modalities"] == ["language", "response", "tap"]
@@ -98,6 +105,20 @@ def test_the_tap_modality_in_simulation_as_the_docs_show_it(site):
     # the person's first word is heard (its length and the recogniser's 1.0 s)
     assert tapping["mean_time_s"] < 1.0 < talking["mean_time_s"]
     assert tapping["accuracy"] > talking["accuracy"]
+
+
+def test_a_separate_plugins_person_makes_the_taps_in_simulation(site):
+    """With deixis-slow-taps installed the simulated person taps once, 1.5 s into each trial, instead
+    of the tap modality's own sampler (a tap in 30 % of steps): with nothing else to go on, no
+    trial ends before that tap."""
+    done = deixis("simulate", "pvd", "--modalities", "tap", "--trials", "12", "--json", site=site)
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout)["mean_time_s"] >= 1.5
+    env_off = deixis(
+        "simulate", "pvd", "--modalities", "tap", "--trials", "12", "--json", site=site, disable="deixis-slow-taps"
+    )
+    assert env_off.returncode == 0, env_off.stderr
+    assert json.loads(env_off.stdout)["mean_time_s"] < 1.5  # the modality's own sampler taps at once
 
 
 def test_the_tablet_source_streams_taps_into_a_headless_run(site, tmp_path):
