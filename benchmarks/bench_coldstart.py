@@ -30,6 +30,8 @@ COMMANDS = (
     ('deixis script pvd "the glass"', [CLI, "script", "pvd", "the glass"], 0.3),
     ("deixis --help", [CLI, "--help"], None),
     ("deixis validate domains/pvd.yaml", [CLI, "validate", str(CHECKOUT / "domains" / "pvd.yaml")], None),
+    # the floor a command that reads a domain cannot go below: the client's stack, imported
+    ("the dependencies alone", ["-c", "import numpy, pydantic, yaml, rich.console, pluggy"], None),
 )
 BASELINE = ("python -c pass", ["-c", "pass"])
 
