@@ -286,4 +286,7 @@ def test_without_scipy_fit_is_one_sentence_on_how_to_install_it(monkeypatch, cap
     monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "scipy" else found(name, *a))
     assert main(["fit", "any.jsonl", "-o", "fitted.yaml"]) == 1
     err = capsys.readouterr().err
-    assert err == "deixis: error: deixis fit needs scipy, which is not installed: pip install 'deixis[fit]' (or pip install scipy)\n"
+    assert (
+        err
+        == "deixis: error: deixis fit needs scipy, which is not installed: pip install 'deixis[fit]' (or pip install scipy)\n"
+    )
