@@ -292,12 +292,15 @@ def test_plot_writes_the_participants_and_one_trials_traces(capsys, tmp_path):
     assert "pvd-traces.png" in capsys.readouterr().out
     for path in (target, tmp_path / "pvd-traces.png"):
         assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    # the traced trial is the run's own trial, run again
+    # the traced trial is the run's own trial, run again (a run of 18: per trial), the first that asks
     spec = RunSpec(load_domain("pvd"), seed=0, person="realistic")
     trials = run_trials(spec, 18, workers=1)
-    k = traced_trial(trials, 6)
-    trace = record_trial(spec, k)
+    trace = traced_trial(spec)
+    k = trace.trial
     assert (trace.result.picked, trace.result.time_s) == (trials.picked[k], trials.time_s[k])
+    asked = [int(i) for i in range(18) if trials.questions[i] > 0]
+    assert k == (asked[0] if asked else 0)
+    assert record_trial(spec, k).result == trace.result
     assert "gaze" in {o.kind for o in trace.made} and trace.acted[-1][1].kind == "pick"
 
 

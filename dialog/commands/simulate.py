@@ -60,7 +60,7 @@ def run(args) -> int:
         label = f"{policy}, {model.world.layout_name}" if model.world.layout_name else policy
         groups = {label: participants(trials, participant_size(model.world.n))}
         plot_participants(groups, args.plot, safe(f"{domain.name}: accuracy and time per simulated participant"))
-        plot_one_trial(spec, trials, args.plot, safe(f"{domain.name}, {label}"))
+        plot_one_trial(spec, args.plot, safe(f"{domain.name}, {label}"))
     status = report_faults(trials.faults)
     if args.json:
         described = model.describe()

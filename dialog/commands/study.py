@@ -105,7 +105,7 @@ def run(args) -> int:
             if shown.condition.layout is None
             else f"{shown.condition.name}, {shown.condition.layout}"
         )
-        plot_one_trial(shown.spec, shown.trials, args.plot, f"{study.name.upper()} study, {label}")
+        plot_one_trial(shown.spec, args.plot, f"{study.name.upper()} study, {label}")
     if args.json:
         print(json.dumps([condition_json(r) for r in results], indent=2))
         return status

@@ -5,7 +5,7 @@ simulated participant, and keeps everything the person made and every action of 
 ``plot_trace`` draws, for gaze and for pointing, the angle between each ray and the direction
 from the ray's origin to each item over time, with the words (said, and heard by the robot)
 and the robot's actions. ``traced_trial`` chooses a trial worth looking at: the first of the
-first participant in which the robot asked something.
+first participant in which the robot asked something, found by running them again.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from dialog.actions import PICK, Action
 from dialog.errors import UserError
 from dialog.model import DialogModel
 from dialog.observation import Observation
-from dialog.sim.runner import RunSpec, Trials, participant_size, worker_for
+from dialog.sim.runner import RunSpec, participant_size, worker_for
 from dialog.sim.speech import Spoken
 from dialog.sim.trial import Person, TrialResult
 
@@ -64,7 +64,8 @@ class Trace:
 
 
 def record_trial(spec: RunSpec, k: int) -> Trace:
-    """Trial ``k`` of ``spec`` run again (the same numbers as in the run), recorded."""
+    """Trial ``k`` of ``spec`` run again by the per-trial runner, recorded (the run's own numbers
+    unless the run was in lockstep)."""
     worker = worker_for(spec)
     desired = worker.prepare(k)
     recording = Recording(worker.person)
@@ -73,11 +74,19 @@ def record_trial(spec: RunSpec, k: int) -> Trace:
     return Trace(worker.model, spec, k, desired, tuple(recording.made), words, tuple(recording.acted), result)
 
 
-def traced_trial(trials: Trials, items: int) -> int:
-    """The first trial of the first simulated participant in which the robot asked a question (else 0)."""
-    first = trials.questions[: participant_size(items)]
-    asked = np.flatnonzero(first > 0)
-    return int(asked[0]) if len(asked) else 0
+def traced_trial(spec: RunSpec) -> Trace:
+    """The first trial of the first simulated participant in which the robot asked a question (else
+    its first trial), recorded. The trials are run again one at a time and chosen from what they do:
+    a run of many trials in lockstep (``dialog.sim.lockstep``) has the per-trial runner's trials in
+    distribution, not trial for trial, so its table cannot say which trial asked."""
+    first = None
+    for k in range(participant_size(len(spec.loaded.items))):
+        trace = record_trial(spec, k)
+        if trace.result.questions > 0:
+            return trace
+        first = first or trace
+    assert first is not None  # a participant has at least one trial
+    return first
 
 
 def traces_path(path: str) -> str:
@@ -209,11 +218,9 @@ def _words(ax, trace: Trace) -> None:
     ax.grid(alpha=0.3, axis="x")
 
 
-def plot_one_trial(spec: RunSpec, trials: Trials, path: str, label: str) -> None:
+def plot_one_trial(spec: RunSpec, path: str, label: str) -> None:
     """``--plot``'s second figure: one trial of the first simulated participant (``traced_trial``)."""
-    items = len(spec.loaded.items)
-    k = traced_trial(trials, items)
-    trace = record_trial(spec, k)
+    trace = traced_trial(spec)
     wants = trace.model.item_ids[trace.desired]
-    title = f"{label}: the {spec.person} person, participant 1, trial {k + 1}, wants {wants}"
+    title = f"{label}: the {spec.person} person, participant 1, trial {trace.trial + 1}, wants {wants}"
     plot_trace(trace, traces_path(path), title)
