@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 import os
 import signal
@@ -84,20 +85,26 @@ def test_ctrl_c_stops_every_worker_within_a_second():
     """ctrl-C in a terminal sends SIGINT to the whole foreground process group: the command and its workers."""
     command = [sys.executable, str(ROOT / "cli.py"), "simulate", "fetch", "--trials", str(MAX_TRIALS), "--workers", "2"]
     process = subprocess.Popen(command, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    deadline = time.monotonic() + 30
-    while len(group_alive(process.pid)) < 3 and time.monotonic() < deadline:
-        time.sleep(0.05)
-    assert len(group_alive(process.pid)) == 3, "the command and its two workers did not start"
-    time.sleep(1.0)  # well into the run
-    status = Path(f"/proc/{process.pid}/status")
-    if status.exists():  # ten million trials set up: no list of indices, only the table (not yet touched)
-        rss_kb = int(next(line for line in status.read_text().splitlines() if line.startswith("VmRSS")).split()[1])
-        assert rss_kb < 400_000
-    os.killpg(process.pid, signal.SIGINT)
-    interrupted = time.monotonic()
-    while group_alive(process.pid) and time.monotonic() - interrupted < 5:
-        time.sleep(0.02)
-    stopped_after = time.monotonic() - interrupted
-    _, err = process.communicate(timeout=5)
-    assert stopped_after < 1.0 and process.returncode == 130
-    assert b"Traceback" not in err
+    try:
+        deadline = time.monotonic() + 30
+        while len(group_alive(process.pid)) < 3 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert len(group_alive(process.pid)) == 3, "the command and its two workers did not start"
+        time.sleep(1.0)  # well into the run
+        status = Path(f"/proc/{process.pid}/status")
+        if status.exists():  # ten million trials set up: no list of indices, only the table (not yet touched)
+            rss_kb = int(next(line for line in status.read_text().splitlines() if line.startswith("VmRSS")).split()[1])
+            assert rss_kb < 400_000
+        os.killpg(process.pid, signal.SIGINT)
+        interrupted = time.monotonic()
+        while group_alive(process.pid) and time.monotonic() - interrupted < 5:
+            time.sleep(0.02)
+        stopped_after = time.monotonic() - interrupted
+        _, err = process.communicate(timeout=5)
+        assert stopped_after < 1.0 and process.returncode == 130
+        assert b"Traceback" not in err
+    finally:  # a failed check must not leave ten million trials running
+        if group_alive(process.pid):
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(process.pid, signal.SIGKILL)
+        process.wait(timeout=5)
