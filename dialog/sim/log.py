@@ -151,13 +151,9 @@ def run_logged(spec: Any, trials: int, path: str, source: tuple[str, str], progr
     base = {
         "format": FORMAT,
         "version": VERSION,
-        "domain": model.domain.name,
+        **spec.record(model),  # the one record of which model and policy (dialog/spec.py), and the person
         "domain_file": file,
         "domain_text": text,
-        "layout": model.world.layout_name,
-        "feedback": list(model.feedback),
-        "modalities": list(model.modalities),
-        "policy": spec.policy or model.domain.policy.name,
         "rate_hz": model.domain.rate_hz,
         "timeout_s": worker.config.timeout_s,
         "inputs": ["sim"],
