@@ -10,6 +10,7 @@ distance 1.95 · sqrt((n + m) / (n m))). Sizes are set by time: the runner's tri
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -228,3 +229,11 @@ def test_a_held_gesture_makes_the_frames_the_persons_segment_makes(monkeypatch):
                 expected[r] += len(segment.frames(k / rate, np.random.default_rng(2)))
     assert np.array_equal(block.gest[:, 1], expected)
     assert not np.isfinite(block.g_next).any()  # every gesture is over, and its column free
+
+
+def test_simulate_says_which_engine_ran_the_trials(capsys):
+    from dialog.commands import main
+
+    for args, engine in ((["--person", "simple", "--trials", "300"], "lockstep"), (["--trials", "12"], "per trial")):
+        assert main(["simulate", "fetch", "--layout", "ambiguous", "--workers", "1", "--json", *args]) == 0
+        assert json.loads(capsys.readouterr().out)["engine"] == engine

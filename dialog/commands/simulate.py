@@ -65,7 +65,7 @@ def run(args) -> int:
     if args.json:
         described = model.describe()
         faults = {"plugin_faults": dict(trials.faults)} if trials.faults else {}
-        settings = {"policy": policy, "seed": args.seed, "person": args.person}
+        settings = {"policy": policy, "seed": args.seed, "person": args.person, "engine": trials.engine}
         print(json.dumps({**summary.to_json(), **described, **settings, **faults}))
         return status
     console = Console(highlight=False)
@@ -77,7 +77,8 @@ def run(args) -> int:
         )
     )
     console.print(rich_table(SUMMARY_HEADER, [summary_cells(summary)]))
-    console.print(text(f"the {args.person} person (docs/simulation.md); times from the end of the countdown"))
+    engine = "; run in lockstep (the per-trial runner's results in distribution)" if trials.engine == "lockstep" else ""
+    console.print(text(f"the {args.person} person (docs/simulation.md); times from the end of the countdown{engine}"))
     if args.plot:
         console.print(text(f"wrote {traces_path(args.plot)}"))
         console.print(text(f"wrote {args.plot}"))

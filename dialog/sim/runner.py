@@ -86,6 +86,7 @@ class Trials:
     time_s: np.ndarray
     questions: np.ndarray
     faults: Mapping[str, str] = field(default_factory=dict)  # plugin -> what went wrong (it was disabled)
+    engine: str = "per trial"  # or "lockstep" (dialog.sim.lockstep): how the trials were run
 
     def __len__(self) -> int:
         return len(self.desired)
@@ -224,8 +225,8 @@ class TrialTable:
         self.desired[start:stop], self.picked[start:stop] = rows[:, 0], rows[:, 1]
         self.time_s[start:stop], self.questions[start:stop] = rows[:, 2], rows[:, 3]
 
-    def trials(self) -> Trials:
-        return Trials(self.desired, self.picked, self.time_s, self.questions, dict(self.faults))
+    def trials(self, engine: str = "per trial") -> Trials:
+        return Trials(self.desired, self.picked, self.time_s, self.questions, dict(self.faults), engine)
 
 
 Progress = Callable[[int], None]
@@ -250,8 +251,8 @@ def run_trials(
     workers = default_workers() if workers is None else workers
     if workers < 1:
         raise UserError(f"--workers must be at least 1 (got {workers})")
-    lockstep = worker_for(spec).lockstep is not None  # compile here first: mistakes show at once
-    parts = chunks(trials, workers, BLOCK) if lockstep and trials >= LOCKSTEP_MIN_TRIALS else chunks(trials, workers)
+    lockstep = worker_for(spec).lockstep is not None and trials >= LOCKSTEP_MIN_TRIALS  # compiled here first
+    parts = chunks(trials, workers, BLOCK) if lockstep else chunks(trials, workers)
     if executor == "ray":
         done = _ray(spec, parts, workers, address)
     elif executor == "local":
@@ -265,7 +266,7 @@ def run_trials(
             table.fill(start, rows, faults)
             if progress is not None:
                 progress(len(rows))
-    return table.trials()
+    return table.trials("lockstep" if lockstep else "per trial")
 
 
 def local_workers(requested: int) -> int:
