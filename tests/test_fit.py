@@ -61,9 +61,9 @@ def header(text: str = DOMAIN, layout: str = "table") -> dict:
 class Trial:
     """The events of one trial, step by step."""
 
-    def __init__(self, number: int, events: list):
-        self.number, self.events, self.step = number, events, 0
-        events.append({"event": "trial", "trial": number, "status": "started", "t": 0.0})
+    def __init__(self, number: int, events: list, step: int = 0, t: float = 0.0):
+        self.number, self.events, self.step = number, events, step  # steps go on across a session's trials
+        events.append({"event": "trial", "trial": number, "status": "started", "t": t})
 
     def at(self, t: float, *observations: dict, action: dict) -> None:
         self.step += 1
@@ -110,10 +110,10 @@ def session_events(desired: str | None = "a") -> list:
     one.at(4.9, action=WAIT)  # ... not answered; wait epoch 5 ...
     one.at(5.4, action=pick("a"))  # ... brought nothing
     one.picked("a", 5.4, desired)
-    two = Trial(2, events)
-    two.at(0.0, ray(0.3), action=pick("a"))
-    two.picked("a", 0.0, desired)
-    events.append({"event": "end", "reason": "trials", "t": 5.4, "steps": 7})
+    two = Trial(2, events, one.step, 6.0)
+    two.at(6.0, ray(0.3), action=pick("a"))
+    two.picked("a", 6.0, desired)
+    events.append({"event": "end", "reason": "trials", "t": 6.0, "steps": 7})
     return events
 
 
@@ -148,10 +148,10 @@ def test_an_uncorrected_pick_is_the_outcome_and_a_quick_no_corrects_it(tmp_path)
     events = session_events(desired=None)
     assert fit_logs([write(tmp_path / "picks.jsonl", events)], params=PARAMS, holdout=0.0).evidence.known == 2
     end = events.pop()
-    three = Trial(3, events)  # the trial after trial 2's pick (at 0.0 s)
-    three.at(1.0, said("no"), action=pick("b"))
-    three.picked("b", 1.0)
-    events.append({**end, "steps": 8})
+    three = Trial(3, events, 7, 6.0)  # the trial after trial 2's pick (at 6.0 s)
+    three.at(7.0, said("no"), action=pick("b"))
+    three.picked("b", 7.0)
+    events.append({**end, "t": 7.0, "steps": 8})
     result = fit_logs([write(tmp_path / "corrected.jsonl", events)], params=PARAMS, holdout=0.0)
     assert [t.desired for t in result.evidence.trials] == [0, None, 1]  # trial 2's pick of a was wrong
 
@@ -202,33 +202,93 @@ def one_error_line(capsys) -> str:
     return err[0]
 
 
-def test_a_log_of_another_domain_is_refused(tmp_path, capsys):
+def test_a_log_of_another_domain_is_refused_naming_the_first_difference(tmp_path, capsys):
     ours = write(tmp_path / "ours.jsonl", session_events())
     other = session_events()
     other[0] = header(DOMAIN.replace("name: pair", "name: other"))
     theirs = write(tmp_path / "theirs.jsonl", other)
     out = tmp_path / "fitted.yaml"
     assert run_fit(ours, theirs, "-o", str(out)) == 1
-    line = one_error_line(capsys)
-    assert line.startswith(f"deixis: error: {theirs}:1: a session of domain 'other', layout 'table'; this fit is of")
-    assert line.endswith("(fit one domain and layout at a time)")
+    assert one_error_line(capsys) == (
+        f"deixis: error: {theirs}:1: a session of domain 'other' that differs from the fit's domain 'pair' "
+        "at name: 'other', the fit's 'pair' (fit one domain and layout at a time)"
+    )
     assert not out.exists()
+    other[0] = header(DOMAIN.replace("sigma: 0.06", "sigma: 0.07"))  # the same name, other content
+    write(tmp_path / "theirs.jsonl", other)
+    assert run_fit(ours, theirs, "-o", str(out)) == 1
+    assert "differs from the fit's domain 'pair' at modalities.gesture.sigma: 0.07, the fit's 0.06 (" in (
+        one_error_line(capsys)
+    )
     assert run_fit(ours, "--domain", "pvd", "-o", str(out)) == 1
-    assert "this fit is of domain 'pvd'" in one_error_line(capsys)
+    assert "the fit's domain 'pvd' at name: 'pair', the fit's 'pvd'" in one_error_line(capsys)
 
 
-def test_torn_lines_are_skipped_with_a_count_and_exit_3(tmp_path, capsys):
-    events = session_events()
-    lines = [json.dumps(e) for e in events]
-    lines.insert(5, '{"event": "observation", "step": 2')  # torn in the middle
-    lines.insert(9, "not json at all")
+def test_logs_of_other_modalities_are_refused_naming_the_line(tmp_path, capsys):
+    ours = write(tmp_path / "ours.jsonl", session_events())
+    other = session_events()
+    other[0] = {
+        **header(),
+        "modalities": ["language", "gesture"],
+        "sensors": {"language": "streamed", "gesture": "streamed"},
+    }
+    theirs = write(tmp_path / "theirs.jsonl", other)
+    assert run_fit(ours, theirs, "-o", str(tmp_path / "f.yaml")) == 1
+    assert one_error_line(capsys) == (
+        f"deixis: error: {theirs}:1: a session with the modalities language, gesture; {ours}:1 has "
+        "language, response, gesture (fit one set of modalities at a time)"
+    )
+
+
+def _without(events: list, index: int) -> list:
+    return events[:index] + events[index + 1 :]
+
+
+def _desired_unknown(events: list) -> list:
+    events = [dict(e) for e in events]
+    events[18]["desired"] = "z"  # trial 1's pick
+    return events
+
+
+# session_events()'s lines: 1 header, 2 trial 1 started, 3-18 its six steps (observation, belief,
+# action), 19 trial 1 picked, 20 trial 2 started, 21-23 its step, 24 trial 2 picked, 25 end. A clean
+# session (lines 1-25, two trials) and a damaged one after it (line 25 + k for its line k):
+DAMAGE = {
+    "header deleted": (lambda e: _without(e, 0), 26, "a 'trial' event after the session's 'end'", 2),
+    "trial start deleted": (lambda e: _without(e, 19), 45, "a 'observation' event while no trial is under way", 3),
+    "trial end deleted": (lambda e: _without(e, 18), 44, "trial 2 started while trial 1 is under way", 2),
+    "belief deleted": (lambda e: _without(e, 6), 32, "an action for step 2 after step 1 had its action", 2),
+    "action deleted": (lambda e: _without(e, 17), 43, "trial 1 picked 'a', but step 6 did not pick it", 2),
+    "unknown desired": (_desired_unknown, 44, "trial 1 picked: its desired item 'z' is not the domain's", 2),
+}
+
+
+@pytest.mark.parametrize("damage", list(DAMAGE))
+def test_a_line_out_of_place_damages_its_session_as_replay_finds_it(tmp_path, capsys, damage):
+    """The damaged session's trial under way and the rest are skipped, the trials before kept: exit 3."""
+    change, line, why, trials = DAMAGE[damage]
+    log = write(tmp_path / "log.jsonl", session_events() + change(session_events()))
+    assert len(fit_logs([log], params=PARAMS, holdout=0.0).evidence.trials) == trials
+    out = tmp_path / "fitted.yaml"
+    assert run_fit(log, "--params", "gesture.sigma", "--holdout", "0", "-o", str(out)) == 3
+    err = capsys.readouterr().err
+    assert (
+        f"deixis fit: 1 damaged line: its session skipped from the trial under way (first: {log}:{line}: {why})" in err
+    )
+    assert out.exists()
+
+
+def test_unreadable_lines_are_counted_each(tmp_path, capsys):
+    lines = [json.dumps(e) for e in session_events() * 2]
+    lines.insert(30, '{"event": "observation", "step": 2')  # cut short in the second session (line 31)
+    lines.insert(34, "not json at all")  # (line 35), in the same session
     log = tmp_path / "torn.jsonl"
     log.write_text("\n".join(lines) + "\n")
     out = tmp_path / "fitted.yaml"
     assert run_fit(str(log), "--params", "gesture.sigma", "--holdout", "0", "-o", str(out)) == 3
     err = capsys.readouterr().err
-    assert f"2 lines skipped (first: {log}:6:" in err
-    assert out.exists()
+    assert f"2 damaged lines: their sessions skipped from the trial under way (first: {log}:31:" in err
+    assert len(fit_logs([str(log)], params=PARAMS, holdout=0.0).evidence.trials) == 2
 
 
 def test_a_torn_last_line_is_a_note_not_a_failure(tmp_path, capsys):
@@ -268,6 +328,15 @@ def test_simulate_log_replays_and_fits(tmp_path, capsys):
     out = tmp_path / "fitted.yaml"
     assert run_fit(str(log), "--params", "gesture.sigma", "-o", str(out)) == 0
     assert load_domain(out).name == "fetch"
+    lines = log.read_text().splitlines(keepends=True)
+    for kind in ("session", "trial", "belief"):  # the second session's first line of each kind deleted
+        index = [i for i, line in enumerate(lines) if f'"event":"{kind}"' in line][1]
+        damaged = tmp_path / f"no-{kind}.jsonl"
+        damaged.write_text("".join(lines[:index] + lines[index + 1 :]))
+        error = next(s.error for s in replay(str(damaged)).sessions if s.error)
+        capsys.readouterr()
+        assert run_fit(str(damaged), "--params", "gesture.sigma", "-o", str(out)) == 3
+        assert f"(first: {error})" in capsys.readouterr().err
 
 
 def test_simulate_will_not_log_a_domain_whose_trials_start_from_a_context_prior(tmp_path, capsys):
@@ -286,4 +355,7 @@ def test_without_scipy_fit_is_one_sentence_on_how_to_install_it(monkeypatch, cap
     monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "scipy" else found(name, *a))
     assert main(["fit", "any.jsonl", "-o", "fitted.yaml"]) == 1
     err = capsys.readouterr().err
-    assert err == "deixis: error: deixis fit needs scipy, which is not installed: pip install 'deixis[fit]' (or pip install scipy)\n"
+    assert (
+        err
+        == "deixis: error: deixis fit needs scipy, which is not installed: pip install 'deixis[fit]' (or pip install scipy)\n"
+    )

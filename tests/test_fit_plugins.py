@@ -91,10 +91,10 @@ def log_of_taps(tmp_path) -> str:
     one.at(0.0, tap("a"), tap("a"), action=WAIT)
     one.at(0.5, tap("c"), action=pick("a"))
     one.picked("a", 0.5, "a")
-    two = Trial(2, events)
-    two.at(0.0, tap("a"), action=pick("a"))
-    two.picked("a", 0.0, "a")
-    events.append({"event": "end", "reason": "trials", "t": 0.5, "steps": 3})
+    two = Trial(2, events, one.step, 1.0)
+    two.at(1.0, tap("a"), action=pick("a"))
+    two.picked("a", 1.0, "a")
+    events.append({"event": "end", "reason": "trials", "t": 1.0, "steps": 3})
     return write(tmp_path / "taps.jsonl", events)
 
 

@@ -60,6 +60,11 @@ def add_arguments(parser) -> None:
     parser.add_argument("--json", action="store_true", help="print the result as one JSON object")
 
 
+def count(n: int, noun: str) -> str:
+    """``1 trial``, ``2 trials``, ``1,000 trials``."""
+    return f"{n:,} {noun}{'' if n == 1 else 's'}"
+
+
 def _same_file(a: str, b: str) -> bool:
     try:
         return os.path.samefile(a, b)
@@ -81,7 +86,8 @@ def run(args) -> int:
     params = options.parse_list_option(args.params)
     result = fit_logs(args.logs, args.domain, args.layout, params, args.holdout, args.outcomes, args.seed, args.level)
     header = [
-        f"Fitted by deixis fit from {len(result.evidence.trials)} trials of {result.evidence.sessions} sessions in:",
+        f"Fitted by deixis fit from {count(len(result.evidence.trials), 'trial')} of "
+        f"{count(result.evidence.sessions, 'session')} in:",
         *(f"  {os.path.abspath(log)}" for log in args.logs),
         f"domain {result.evidence.domain.name}, layout {result.evidence.layout}; fitted: "
         + (
@@ -103,7 +109,14 @@ def run(args) -> int:
     for note in [*result.problem.notes, *(f"{t}; skipped" for t in ev.torn)]:
         print(safe(f"deixis fit: {note}"), file=sys.stderr)
     if ev.skipped:
-        print(safe(f"deixis fit: {len(ev.skipped):,} lines skipped (first: {ev.skipped[0]})"), file=sys.stderr)
+        their = "its session" if len(ev.skipped) == 1 else "their sessions"
+        print(
+            safe(
+                f"deixis fit: {count(len(ev.skipped), 'damaged line')}: {their} skipped from the trial under way "
+                f"(first: {ev.skipped[0]})"
+            ),
+            file=sys.stderr,
+        )
     print(json.dumps(_json(result, args.output)) if args.json else _table(result, args.output))
     return SKIPPED if ev.skipped else 0
 
@@ -178,7 +191,8 @@ def _table(result: FitResult, output: str) -> str:
     ev = result.evidence
     held = result.after.trials
     lines = [
-        f"fit of {ev.domain.name} (layout {ev.layout or '—'}): {len(ev.trials):,} trials in {ev.sessions:,} sessions, "
+        f"fit of {ev.domain.name} (layout {ev.layout or '—'}): {count(len(ev.trials), 'trial')} in "
+        f"{count(ev.sessions, 'session')}, "
         f"{ev.known:,} with a known outcome{' (not used: --outcomes em)' if result.outcomes == 'em' else ''}; "
         f"{result.fitted_trials:,} fitted, {held:,} held out; "
         f"EM rounds {result.estimate.rounds}",

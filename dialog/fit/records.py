@@ -13,11 +13,16 @@ picked and the person did not correct the pick: a negative answer word (``no``) 
 ``CORRECTION_S`` of the pick, before the next trial's first question, marks the pick wrong.
 Every other trial (a corrected pick, a timeout, an abandoned trial) is unknown, for EM.
 
-**Damage.** Every session must be of the fit's domain and layout (the logged domain's text,
-parsed, equal to the fit's domain; the same layout): a session of another is refused with one
-line naming it (``ForeignLog``). A line that cannot be read (torn, not JSON, an unknown or
-malformed event) is skipped and counted: the evidence around it is kept. A torn last line (a
-session killed mid-write) is counted apart, as replay notes it.
+**Damage.** Every session must be of the fit's domain, layout and modalities (the logged
+domain's text, parsed, equal to the fit's domain; the same layout; the same modalities): a session
+of another is refused with one line naming it and the first difference (``ForeignLog``). Each line
+must be readable and in its place as ``deixis replay`` has it (``EventOrder``: sessions, trials,
+steps, observations, beliefs, actions and ``end`` in order; an action one of the model's), and a
+trial's ``desired`` must be one of the domain's items. A line that is not damages its session:
+the trial under way and the rest of the session are skipped (the trials that ended before it are
+kept), and the line is counted. A torn last line (a session killed mid-write) is counted apart,
+as replay notes it. The logged beliefs are not recomputed (docs/fitting.md, "Damaged or foreign
+input"): a deleted observation is caught by ``deixis replay`` only.
 """
 
 from __future__ import annotations
@@ -37,7 +42,8 @@ from dialog.filter import BeliefFilter
 from dialog.model import DialogModel
 from dialog.observation import Observation
 from dialog.session.events import FORMAT, VERSION, SessionHeader
-from dialog.session.log import read_lines
+from dialog.session.log import LogLine, read_lines
+from dialog.session.replay import EventOrder, action_problem
 from dialog.session.setup import record_sensors
 
 CORRECTION_S = 3.0  # a "no" this soon after a pick corrects it (assumption: the answer window's 2 s and a reaction)
@@ -104,11 +110,28 @@ def header_domain(record: dict[str, Any], where: str, registry: Any = None) -> t
         raise ForeignLog(str(exc.problems[0])) from None
 
 
-class _Reader:
-    """One log file's sessions, fed line by line into ``evidence``."""
+def first_difference(ours: Any, theirs: Any, path: str = "") -> tuple[str, Any, Any] | None:
+    """The first key (dotted) where two parsed domains differ, with both values; None when equal."""
+    if isinstance(ours, dict) and isinstance(theirs, dict):
+        for key in [*ours, *(k for k in theirs if k not in ours)]:
+            found = first_difference(ours.get(key), theirs.get(key), f"{path}.{key}" if path else str(key))
+            if found:
+                return found
+        return None
+    if isinstance(ours, list) and isinstance(theirs, list) and len(ours) == len(theirs):
+        for index, (a, b) in enumerate(zip(ours, theirs, strict=True)):
+            found = first_difference(a, b, f"{path}[{index}]")
+            if found:
+                return found
+        return None
+    return None if ours == theirs else (path, ours, theirs)
 
-    def __init__(self, evidence: Evidence, model: DialogModel, path: str):
-        self.evidence, self.model, self.path = evidence, model, path
+
+class _Reader:
+    """One log file's sessions, fed line by line into ``evidence``; a damaged line ends its session."""
+
+    def __init__(self, evidence: Evidence, model: DialogModel, path: str, first: str):
+        self.evidence, self.model, self.path, self.first = evidence, model, path, first
         self.filter = BeliefFilter(model)
         self.trial: Trial | None = None
         self.last: Trial | None = None  # the trial that ended last (a pick that may be corrected)
@@ -116,6 +139,8 @@ class _Reader:
         self.streams: frozenset[str] = frozenset()
         self.ids = model.item_ids
         self.negative = model.world.negative_words
+        self.order: EventOrder | None = None  # None: no session under way, or its rest is skipped
+        self.header = ""  # LOG:LINE of the session's header
 
     def session(self, record: dict[str, Any], where: str) -> None:
         ev = self.evidence
@@ -124,22 +149,75 @@ class _Reader:
         known = record.get("domain_text") in ev.texts and record.get("layout") == ev.layout
         if not known:  # parsed once per text: a simulated log repeats its domain in every trial's header
             header, domain = header_domain(record, where, self.model.registry)
-            if domain.model_dump() != ev.domain.model_dump() or header.layout != ev.layout:
+            difference = first_difference(ev.domain.model_dump(), domain.model_dump())
+            if difference or header.layout != ev.layout:
+                what = (
+                    f"layout {header.layout!r}, the fit's {ev.layout!r}"
+                    if difference is None
+                    else f"{difference[0]}: {difference[2]!r}, the fit's {difference[1]!r}"
+                )
                 raise ForeignLog(
-                    f"{where}: a session of domain {domain.name!r}, layout {header.layout!r}; this fit is of "
-                    f"domain {ev.domain.name!r}, layout {ev.layout!r} (fit one domain and layout at a time)"
+                    f"{where}: a session of domain {domain.name!r} that differs from the fit's domain "
+                    f"{ev.domain.name!r} at {what} (fit one domain and layout at a time)"
                 )
             ev.texts.add(header.domain_text)
-        self.flush()
-        sensors = record_sensors(record, self.model)
+        if list(record.get("modalities", ())) != ev.modalities:
+            raise ForeignLog(
+                f"{where}: a session with the modalities {', '.join(record.get('modalities', ())) or 'none'}; "
+                f"{self.first} has {', '.join(ev.modalities) or 'none'} (fit one set of modalities at a time)"
+            )
+        self.end_session()
+        try:
+            sensors = record_sensors(record, self.model)
+        except UserError as exc:
+            raise ForeignLog(f"{where}: {exc}") from None
         self.streams = frozenset(name for name in self.model.modalities if sensors.planned_always(name))
         self.trial, self.last, self.pending = None, None, []
+        self.order, self.header = EventOrder(), where
         ev.sessions += 1
+
+    def line(self, line: LogLine, where: str) -> None:
+        """A line of the session under way: its event taken in, or the session damaged from here."""
+        if self.order is None:
+            if line.record is None:  # unreadable in a session already damaged: counted too
+                self.evidence.skipped.append(f"{where}: {line.problem}")
+            return
+        record = line.record
+        problem: str | None = line.problem or "unreadable"
+        if record is not None:
+            problem = self.order.check(record) or action_problem(record, self.model) or self._desired(record)
+        if not problem:
+            assert record is not None
+            try:
+                self.event(record, where)
+                return
+            except (KeyError, TypeError, ValueError, UserError) as exc:
+                problem = f"the {record['event']!r} event is malformed: {exc}"
+        self.evidence.skipped.append(f"{where}: {problem}")
+        self.trial, self.last, self.order = None, None, None  # the trial under way is not evidence
+
+    def _desired(self, record: dict[str, Any]) -> str | None:
+        desired = record.get("desired") if record["event"] == "trial" else None
+        if desired is not None and desired not in self.ids:
+            return f"trial {record['trial']} {record['status']}: its desired item {desired!r} is not the domain's"
+        return None
+
+    def end_session(self) -> None:
+        """The session's last trial, if under way, and its check that it had events."""
+        if self.order is not None:
+            problem = self.order.at_end()
+            if problem:
+                self.evidence.skipped.append(f"{self.header}: {problem}")
+        self.flush()
+        self.order = None
 
     def event(self, record: dict[str, Any], where: str) -> None:
         kind = record["event"]
         if kind == "trial":
             self._trial(record, where)
+        elif kind == "sensors":  # a source redeclared what it delivers: the streams change from here
+            sensors = record_sensors(record, self.model)
+            self.streams = frozenset(name for name in self.model.modalities if sensors.planned_always(name))
         elif self.trial is None:
             return
         elif kind == "observation":
@@ -168,8 +246,8 @@ class _Reader:
         trial, self.trial = self.trial, None
         if trial is None:
             return
-        desired = record.get("desired")
-        if isinstance(desired, str) and desired in self.ids:
+        desired = record.get("desired")  # one of the items (``_desired``) or absent
+        if isinstance(desired, str):
             trial.desired = self.ids.index(desired)
         elif record["status"] == "picked" and record.get("item") in self.ids:
             trial.desired = trial.picked = self.ids.index(record["item"])
@@ -196,10 +274,7 @@ class _Reader:
             self.trial.epochs[name].extend([self.trial.current] * len(groups))
 
     def _action(self, record: dict[str, Any]) -> None:
-        try:
-            action = Action.from_json(record["action"], self.ids)
-        except ValueError:
-            return
+        action = Action.from_json(record["action"], self.ids)  # its item checked (``action_problem``)
         trial = self.trial
         assert trial is not None
         trial.current = -1  # this decision ends the epoch under way
@@ -221,26 +296,26 @@ class _Reader:
 
 
 def read_evidence(paths: list[str], model: DialogModel, evidence: Evidence) -> Evidence:
-    """Every trial of the logs at ``paths`` into ``evidence`` (of ``model``'s domain and layout)."""
+    """Every trial of the logs at ``paths`` into ``evidence`` (of ``model``'s domain, layout and modalities)."""
+    first = ""  # the first session's header, which the modalities are compared with
     for path in paths:
         reader: _Reader | None = None
         for line in read_lines(path):
             where = f"{path}:{line.number}"
-            if line.record is None:
-                (evidence.torn if line.torn else evidence.skipped).append(f"{where}: {line.problem}")
-                continue
-            if line.kind == "session":
-                reader = reader or _Reader(evidence, model, path)
+            if line.torn:
+                evidence.torn.append(f"{where}: {line.problem}")
+            elif line.kind == "session":
+                assert line.record is not None
+                first = first or where
+                reader = reader or _Reader(evidence, model, path, first)
                 reader.session(line.record, where)
             elif reader is None:
-                evidence.skipped.append(f"{where}: a {line.kind!r} event before any 'session' event")
+                why = line.problem or f"a {line.kind!r} event before any 'session' event"
+                evidence.skipped.append(f"{where}: {why}")
             else:
-                try:
-                    reader.event(line.record, where)
-                except (KeyError, TypeError, ValueError) as exc:
-                    evidence.skipped.append(f"{where}: the {line.kind!r} event is malformed: {exc}")
+                reader.line(line, where)
         if reader is not None:
-            reader.flush()
+            reader.end_session()
         else:
             raise ForeignLog(f"{path}: no session in the log (not a session log, or empty)")
     return evidence

@@ -137,7 +137,7 @@ class _SessionReplay:
         if record is None:
             self._fail(line, line.problem or "unreadable")
             return
-        problem = self.order.check(record) or _action_problem(record, self.model)
+        problem = self.order.check(record) or action_problem(record, self.model)
         if problem:
             self._fail(line, problem)
             return
@@ -268,7 +268,7 @@ class EventOrder:
         return None if self.events else "a session header with no events after it (a duplicated line?)"
 
 
-def _action_problem(record: dict[str, Any], model) -> str | None:
+def action_problem(record: dict[str, Any], model) -> str | None:
     """Why a logged action is none of the model's actions, or None."""
     if record["event"] != "action":
         return None
