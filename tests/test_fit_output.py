@@ -5,10 +5,11 @@ document written out again; the result always a domain that validates."""
 from __future__ import annotations
 
 import pytest
+import yaml
 
-from dialog.domain import load_domain
+from dialog.domain import DomainError, load_domain
 from dialog.domain.load import read_domain_file
-from dialog.fit.output import fitted_text, number
+from dialog.fit.output import MovedPaths, check_at, fitted_text, in_place, number
 
 BLOCK = """\
 name: small  # a comment that stays
@@ -64,3 +65,41 @@ def test_a_shipped_domain_stays_valid(tmp_path):
 
 def test_numbers_are_floats_in_yaml():
     assert (number(3.0), number(0.000123456789), number(1e-11)) == ("3.0", "0.000123457", "1e-11")
+
+
+def test_values_added_to_an_empty_flow_mapping_stay_yaml(tmp_path):
+    text = BLOCK.replace("language:\n    model: unigram\n    alpha: 0.2  # eq. 4.5\n", "language: {}\n")
+    values = {("modalities", "language", "alpha"): 0.5, ("modalities", "language", "p_l"): 0.25}
+    fitted = fitted_text(text, values, [], "<test>")
+    assert "  language: {alpha: 0.5, p_l: 0.25}\n" in fitted
+    assert in_place("a: {b: {c: 1,\n  }}\n", {("a", "b", "d"): 2.0}) == (
+        "a: {b: {c: 1, d: 2.0,\n  }}\n",  # after the last value: a trailing comma stays where it was
+        False,
+    )
+
+
+def test_values_added_after_a_nested_block_go_before_its_first_key():
+    text = "a:\n  b:\n    c: 1\n    n:\n      x: 1\n  e: 2\n"
+    fitted, _ = in_place(text, {("a", "b", "d"): 2.0})
+    assert fitted == "a:\n  b:\n    d: 2.0\n    c: 1\n    n:\n      x: 1\n  e: 2\n"
+    assert yaml.safe_load(fitted)["a"]["b"] == {"d": 2.0, "c": 1, "n": {"x": 1}}
+
+
+def test_the_header_cannot_add_a_key_or_hold_what_yaml_may_not():
+    header = ["from /tmp/y\nrate_hz: 2\n#.jsonl", "and e\x1b[31m.jsonl\u2028x\ufffe"]
+    fitted = fitted_text(BLOCK, {}, header, "<test>")  # BLOCK's domain, valid
+    assert fitted.startswith(
+        "# from /tmp/y\\nrate_hz: 2\\n#.jsonl\n# and e\\x1b[31m.jsonl\\u2028x\\ufffe\n" + BLOCK.splitlines()[0]
+    )
+    assert "rate_hz" not in yaml.safe_load(fitted)
+
+
+def test_only_a_path_that_no_longer_resolves_gets_the_hint_on_relative_paths(tmp_path):
+    text, original = read_domain_file("kitchen")  # its transition's counts: a file beside it
+    elsewhere = tmp_path / "kitchen.yaml"  # written where no counts are
+    elsewhere.write_text(text)
+    with pytest.raises(MovedPaths):
+        check_at(text, str(elsewhere), original)
+    with pytest.raises(DomainError) as caught:
+        check_at(text.replace("name: kitchen", "name: [kitchen]", 1), str(elsewhere), original)
+    assert not isinstance(caught.value, MovedPaths)

@@ -23,8 +23,9 @@ from typing import TYPE_CHECKING
 
 from dialog.commands import options
 from dialog.display import safe
-from dialog.domain import DomainError, load_domain
+from dialog.domain import DomainError
 from dialog.errors import UserError
+from dialog.fit.output import MovedPaths, check_at
 from dialog.fit.records import OUTCOMES
 
 if TYPE_CHECKING:
@@ -96,15 +97,15 @@ def run(args) -> int:
         ),
     ]
     try:
-        text = fitted_text(result.evidence.text, _fitted(result), header, args.output)
+        text = fitted_text(result.evidence.text, _fitted(result), header, args.output, result.evidence.file)
     except DomainError as exc:
-        raise UserError(_unresolved(exc, result.evidence.file)) from None
+        raise UserError(_invalid(exc, result.evidence.file)) from None
     try:
         with open(args.output, "w", encoding="utf-8") as handle:
             handle.write(text)
     except OSError as exc:
         raise UserError(f"cannot write {args.output}: {exc.strerror}") from None
-    _check_where_written(args.output, result.evidence.file)
+    _check_where_written(args.output, text, result.evidence.file)
     ev = result.evidence
     for note in [*result.problem.notes, *(f"{t}; skipped" for t in ev.torn)]:
         print(safe(f"deixis fit: {note}"), file=sys.stderr)
@@ -121,21 +122,24 @@ def run(args) -> int:
     return SKIPPED if ev.skipped else 0
 
 
-def _check_where_written(output: str, original: str) -> None:
+def _check_where_written(output: str, text: str, original: str) -> None:
     """The file as ``deixis validate`` reads it, from where it was written: a path relative to the
     domain's folder (a context model's counts) may not resolve there; then it is removed again."""
     try:
-        load_domain(output)
+        check_at(text, output, original)
     except DomainError as exc:
         os.remove(output)
-        raise UserError(_unresolved(exc, original)) from None
+        raise UserError(_invalid(exc, original)) from None
 
 
-def _unresolved(exc: DomainError, original: str) -> str:
-    return (
-        f"{exc.problems[0]}: the fitted domain's relative paths start at its own folder; write it beside "
-        f"{original} (or copy what it refers to); nothing written"
-    )
+def _invalid(exc: DomainError, original: str) -> str:
+    """One line: the first problem, with the hint on where relative paths start when it is one."""
+    if isinstance(exc, MovedPaths):
+        return (
+            f"{exc.problems[0]}: the fitted domain's relative paths start at its own folder; write it beside "
+            f"{original} (or copy what it refers to); nothing written"
+        )
+    return f"{exc.problems[0]}: the fitted domain would not validate; nothing written"
 
 
 def _value(result: FitResult, plugin: str, name: str) -> float:

@@ -16,6 +16,8 @@ from collections.abc import Iterable, Mapping
 
 import yaml
 
+from dialog.display import safe
+from dialog.domain.errors import DomainError
 from dialog.domain.load import parse_domain
 
 Key = tuple[str, str, str]  # section, plugin, parameter
@@ -40,6 +42,7 @@ def _edits(text: str, values: Mapping[Key, float]) -> list[tuple[int, int, str]]
     """(start, end, replacement) character edits, or None when some value has no place to go."""
     root = yaml.compose(text, Loader=yaml.SafeLoader)
     edits = []
+    added: dict[int, tuple[yaml.MappingNode, list[str]]] = {}  # per mapping, the entries it gains
     for (section, plugin, name), value in values.items():
         mapping = _child(_child(root, section), plugin)
         if not isinstance(mapping, yaml.MappingNode):
@@ -49,34 +52,84 @@ def _edits(text: str, values: Mapping[Key, float]) -> list[tuple[int, int, str]]
             edits.append((scalar.start_mark.index, scalar.end_mark.index, number(value)))
         elif scalar is not None:
             return None
-        elif mapping.flow_style:
-            close = mapping.end_mark.index - 1  # the closing brace
-            separator = ", " if mapping.value else ""
-            edits.append((close, close, f"{separator}{name}: {number(value)}"))
-        elif mapping.value:
-            indent = " " * mapping.value[0][0].start_mark.column
-            end = text.find("\n", mapping.value[-1][1].end_mark.index)
-            end = len(text) if end < 0 else end
-            edits.append((end, end, f"\n{indent}{name}: {number(value)}"))
         else:
-            return None
+            added.setdefault(id(mapping), (mapping, []))[1].append(f"{name}: {number(value)}")
+    edits += [_added(text, mapping, entries) for mapping, entries in added.values()]
     return edits
 
 
-def fitted_text(text: str, values: Mapping[Key, float], header: Iterable[str], file: str) -> str:
-    """``text`` with ``values`` in place and ``header`` as comments above it (validated)."""
+def _added(text: str, mapping: yaml.MappingNode, entries: list[str]) -> tuple[int, int, str]:
+    """The insertion of ``entries`` into ``mapping``, in its style: after its last value, or after
+    the brace of an empty ``{}``; in a block mapping whose last value is not a one-line scalar (a
+    nested block ends where the next key starts), before its first key."""
+    if not mapping.value:  # an empty mapping is a flow one, ``{}``
+        at = mapping.start_mark.index + 1
+        return at, at, ", ".join(entries)
+    last = mapping.value[-1][1]
+    if mapping.flow_style:
+        at = last.end_mark.index
+        return at, at, "".join(f", {entry}" for entry in entries)
+    first = mapping.value[0][0]
+    indent = " " * first.start_mark.column
+    if (
+        isinstance(last, yaml.ScalarNode)
+        and last.style in (None, "'", '"')
+        and last.start_mark.line == last.end_mark.line
+    ):
+        end = text.find("\n", last.end_mark.index)
+        end = len(text) if end < 0 else end
+        return end, end, "".join(f"\n{indent}{entry}" for entry in entries)
+    at = first.start_mark.index
+    return at, at, "".join(f"{entry}\n{indent}" for entry in entries)
+
+
+_NOT_PRINTABLE = yaml.reader.Reader.NON_PRINTABLE  # what a YAML stream may not hold, even in a comment
+
+
+class MovedPaths(DomainError):
+    """The fitted domain is valid where the original was, not where it is written: a relative path."""
+
+
+def comment(line: str) -> str:
+    """``line`` as one YAML comment line: line breaks and every character YAML may not hold (an
+    escape, a C1 control) made visible as ``\\n``, ``\\x1b``, so no text can add a key or break the file."""
+    return "# " + _NOT_PRINTABLE.sub(lambda m: f"\\u{ord(m.group()):04x}", safe(line)) + "\n"
+
+
+def check_at(text: str, file: str, origin: str) -> None:
+    """``DomainError`` unless ``text`` is a valid domain read as ``file``; ``MovedPaths`` when it is
+    one read as ``origin`` (the original's file): a path relative to the domain's folder."""
+    try:
+        parse_domain(text, file)
+    except DomainError as exc:
+        try:
+            parse_domain(text, origin)
+        except DomainError:
+            raise exc from None
+        raise MovedPaths(exc.problems) from None
+
+
+def in_place(text: str, values: Mapping[Key, float]) -> tuple[str, bool]:
+    """The YAML ``text`` with ``values`` in place, and whether it had to be written out again."""
     edits = _edits(text, values)
-    notes = list(header)
     if edits is None:
         data = yaml.safe_load(text)
         for (section, plugin, name), value in values.items():
             data.setdefault(section, {}).setdefault(plugin, {})[name] = float(number(value))
-        body = yaml.safe_dump(data, sort_keys=False, allow_unicode=True)
-        notes.append("(written out again: the original's comments are not kept)")
-    else:
-        body = text
-        for start, end, replacement in sorted(edits, reverse=True):
-            body = body[:start] + replacement + body[end:]
-    result = "".join(f"# {line}\n" for line in notes) + body
-    parse_domain(result, file)  # a DomainError: a path relative to the domain's folder does not resolve at ``file``
+        return yaml.safe_dump(data, sort_keys=False, allow_unicode=True), True
+    body = text
+    for start, end, replacement in sorted(edits, reverse=True):
+        body = body[:start] + replacement + body[end:]
+    return body, False
+
+
+def fitted_text(
+    text: str, values: Mapping[Key, float], header: Iterable[str], file: str, origin: str | None = None
+) -> str:
+    """``text`` with ``values`` in place and ``header`` as comments above it, validated as ``file``
+    (``check_at``; ``origin``: the file the text was read from, by default ``file``)."""
+    body, rewritten = in_place(text, values)
+    notes = [*header, *(["(written out again: the original's comments are not kept)"] if rewritten else [])]
+    result = "".join(comment(line) for line in notes) + body
+    check_at(result, file, origin or file)
     return result
