@@ -359,3 +359,91 @@ def test_without_scipy_fit_is_one_sentence_on_how_to_install_it(monkeypatch, cap
         err
         == "deixis: error: deixis fit needs scipy, which is not installed: pip install 'deixis[fit]' (or pip install scipy)\n"
     )
+
+
+def answered_right(trials: int) -> list:
+    """``trials`` trials in a session, each a question about a answered "yes", then a pick of a."""
+    events = [header()]
+    step = 0
+    for number in range(1, trials + 1):
+        t = 2.0 * number
+        trial = Trial(number, events, step, t)
+        trial.at(t, ray(0.1), action=ask("a"))
+        trial.at(t + 0.5, said("yes"), action=pick("a"))
+        trial.picked("a", t + 0.5, "a")
+        step = trial.step
+    events.append({"event": "end", "reason": "trials", "t": 2.0 * trials + 0.5, "steps": step})
+    return events
+
+
+def test_a_parameter_at_its_bound_from_fewer_than_5_trials_gets_no_interval(tmp_path):
+    """Every answer right: p_rc's maximum is its bound, whose one-sided interval needs 5 trials too."""
+    for trials, has_interval in ((1, False), (4, False), (5, True)):
+        log = write(tmp_path / f"right-{trials}.jsonl", answered_right(trials))
+        result = fit_logs([log], params=["response.p_rc"], holdout=0.0)
+        assert result.estimate.values["response"]["p_rc"] == pytest.approx(0.999)
+        assert (result.intervals["response.p_rc"] is not None) == has_interval, trials
+
+
+def test_one_trial_one_session_and_the_logs_modalities_in_the_header(tmp_path, capsys):
+    log = write(tmp_path / "one.jsonl", answered_right(1))
+    out = tmp_path / "fitted.yaml"
+    assert run_fit(log, "--params", "gesture.sigma", "--holdout", "0", "-o", str(out)) == 0
+    captured = capsys.readouterr()
+    assert "1 trial in 1 session, 1 with a known outcome" in captured.out
+    text = out.read_text()
+    assert "# Fitted by deixis fit from 1 trial of 1 session in:\n" in text
+    assert "# the logs' modalities (--modalities): language,response,gesture\n" in text
+    assert captured.err == ""  # the logs' modalities are the domain's
+    events = answered_right(1)
+    events[0] = {
+        **header(),
+        "modalities": ["language", "gesture"],
+        "sensors": {"language": "streamed", "gesture": "streamed"},
+    }
+    write(tmp_path / "one.jsonl", events)
+    assert run_fit(log, "--params", "gesture.sigma", "--holdout", "0", "-o", str(out)) == 0
+    assert "# the logs' modalities (--modalities): language,gesture\n" in out.read_text()
+    assert one_error_line(capsys) == (
+        "deixis fit: the logs ran with --modalities language,gesture, the domain has language, response, gesture: "
+        "run the fitted file with --modalities language,gesture for the model that was fitted"
+    )
+
+
+def test_a_log_given_twice_is_fitted_once_and_an_empty_params_is_an_error(tmp_path, capsys):
+    log = write(tmp_path / "log.jsonl", session_events())
+    out = tmp_path / "fitted.yaml"
+    again = str(tmp_path / "." / "log.jsonl")
+    assert run_fit(log, again, "--params", "gesture.sigma", "--holdout", "0", "-o", str(out)) == 0
+    assert one_error_line(capsys) == f"deixis fit: {again} is {log}, given before; fitted once"
+    assert "from 2 trials of 1 session in:" in out.read_text()
+    for empty in ("", "none", " , "):
+        assert run_fit(log, "--params", empty, "-o", str(tmp_path / "f.yaml")) == 1
+        assert one_error_line(capsys) == (
+            f"deixis: error: --params {empty!r} names no parameter (leave --params out to fit them all)"
+        )
+
+
+def test_the_output_may_not_be_a_domain_file(tmp_path, capsys):
+    from domains import DIRECTORY
+
+    log = write(tmp_path / "log.jsonl", session_events())
+    mine = tmp_path / "pair.yaml"
+    mine.write_text(DOMAIN)
+    assert run_fit(log, "--domain", str(mine), "-o", str(mine)) == 1
+    assert one_error_line(capsys) == (
+        f"deixis: error: -o {mine} is the --domain file: the fit never overwrites a domain; name another file"
+    )
+    assert mine.read_text() == DOMAIN
+    shipped = DIRECTORY / "pvd.yaml"
+    before = digest(shipped)
+    assert run_fit(log, "-o", str(shipped)) == 1
+    assert (
+        one_error_line(capsys) == f"deixis: error: -o {shipped} is the shipped domain file {shipped}: name another file"
+    )
+    events = session_events()
+    events[0] = {**header(), "domain_file": str(mine)}
+    write(tmp_path / "log.jsonl", events)
+    assert run_fit(log, "-o", str(mine)) == 1
+    assert "is the domain file the logs were made with: the fit never overwrites a domain" in one_error_line(capsys)
+    assert digest(shipped) == before and mine.read_text() == DOMAIN

@@ -37,7 +37,7 @@ def intervals(
     z_all = np.array([to_free(s, estimate.values[s.plugin][s.parameter.name]) for s in estimate.slots])
     inside = [j for j, s in enumerate(estimate.slots) if s.name not in estimate.at_bound]
     for j, slot in enumerate(estimate.slots):
-        if j not in inside:
+        if j not in inside and _informed(problem, estimate, slot, desired, rows) >= MIN_TRIALS:
             out[slot.name] = _one_sided(problem, estimate, slot, desired, rows, level)
     if not inside:
         return out
@@ -74,6 +74,17 @@ def intervals(
         low, high = from_free(slot, z[j] - quantile * se), from_free(slot, z[j] + quantile * se)
         out[slot.name] = (min(low, high), max(low, high))
     return out
+
+
+def _informed(problem: Problem, estimate: Estimate, slot: Slot, desired: np.ndarray, rows: np.ndarray) -> int:
+    """How many trials' log-likelihood moves with ``slot``'s value (as ``informed`` counts them)."""
+    z = to_free(slot, estimate.values[slot.plugin][slot.parameter.name])
+
+    def trial_values(at: float) -> np.ndarray:
+        values = values_at(problem, estimate.values, [slot], np.array([at]))
+        return observed(problem.total(values)[rows], desired[rows])
+
+    return int((np.abs(trial_values(z + STEP) - trial_values(z - STEP)) > 1e-12).sum())
 
 
 def _one_sided(problem: Problem, estimate: Estimate, slot: Slot, desired: np.ndarray, rows: np.ndarray, level: float):
