@@ -7,9 +7,11 @@ and EM runs over the belief where it is unknown. Prints each parameter before an
 after; writes the input domain with the fitted values in place (docs/fitting.md).
 
 Exit status: 0 when the fit was made from clean logs (a torn last line, which a killed session
-leaves, is noted); 1 for a mistake that stops it, nothing written (a log of another domain or
-layout, no session or no trial, an unknown ``--params`` name, a plugin failing); 3 when it was
-made and written but lines of the logs had to be skipped (each counted, the first named).
+leaves, is noted); 1 for a mistake that stops it, nothing written (a log of another domain,
+layout or set of modalities, no session or no trial, an unknown or empty ``--params``, ``-o``
+naming an input or a domain file, a plugin failing); 3 when it was made and written but damaged
+lines (unreadable or out of place, as ``deixis replay`` finds them) ended their sessions' evidence
+(each counted, the first named).
 """
 
 from __future__ import annotations
