@@ -61,9 +61,9 @@ def header(text: str = DOMAIN, layout: str = "table") -> dict:
 class Trial:
     """The events of one trial, step by step."""
 
-    def __init__(self, number: int, events: list):
-        self.number, self.events, self.step = number, events, 0
-        events.append({"event": "trial", "trial": number, "status": "started", "t": 0.0})
+    def __init__(self, number: int, events: list, step: int = 0, t: float = 0.0):
+        self.number, self.events, self.step = number, events, step  # steps go on across a session's trials
+        events.append({"event": "trial", "trial": number, "status": "started", "t": t})
 
     def at(self, t: float, *observations: dict, action: dict) -> None:
         self.step += 1
@@ -110,10 +110,10 @@ def session_events(desired: str | None = "a") -> list:
     one.at(4.9, action=WAIT)  # ... not answered; wait epoch 5 ...
     one.at(5.4, action=pick("a"))  # ... brought nothing
     one.picked("a", 5.4, desired)
-    two = Trial(2, events)
-    two.at(0.0, ray(0.3), action=pick("a"))
-    two.picked("a", 0.0, desired)
-    events.append({"event": "end", "reason": "trials", "t": 5.4, "steps": 7})
+    two = Trial(2, events, one.step, 6.0)
+    two.at(6.0, ray(0.3), action=pick("a"))
+    two.picked("a", 6.0, desired)
+    events.append({"event": "end", "reason": "trials", "t": 6.0, "steps": 7})
     return events
 
 
@@ -148,10 +148,10 @@ def test_an_uncorrected_pick_is_the_outcome_and_a_quick_no_corrects_it(tmp_path)
     events = session_events(desired=None)
     assert fit_logs([write(tmp_path / "picks.jsonl", events)], params=PARAMS, holdout=0.0).evidence.known == 2
     end = events.pop()
-    three = Trial(3, events)  # the trial after trial 2's pick (at 0.0 s)
-    three.at(1.0, said("no"), action=pick("b"))
-    three.picked("b", 1.0)
-    events.append({**end, "steps": 8})
+    three = Trial(3, events, 7, 6.0)  # the trial after trial 2's pick (at 6.0 s)
+    three.at(7.0, said("no"), action=pick("b"))
+    three.picked("b", 7.0)
+    events.append({**end, "t": 7.0, "steps": 8})
     result = fit_logs([write(tmp_path / "corrected.jsonl", events)], params=PARAMS, holdout=0.0)
     assert [t.desired for t in result.evidence.trials] == [0, None, 1]  # trial 2's pick of a was wrong
 
@@ -202,33 +202,93 @@ def one_error_line(capsys) -> str:
     return err[0]
 
 
-def test_a_log_of_another_domain_is_refused(tmp_path, capsys):
+def test_a_log_of_another_domain_is_refused_naming_the_first_difference(tmp_path, capsys):
     ours = write(tmp_path / "ours.jsonl", session_events())
     other = session_events()
     other[0] = header(DOMAIN.replace("name: pair", "name: other"))
     theirs = write(tmp_path / "theirs.jsonl", other)
     out = tmp_path / "fitted.yaml"
     assert run_fit(ours, theirs, "-o", str(out)) == 1
-    line = one_error_line(capsys)
-    assert line.startswith(f"deixis: error: {theirs}:1: a session of domain 'other', layout 'table'; this fit is of")
-    assert line.endswith("(fit one domain and layout at a time)")
+    assert one_error_line(capsys) == (
+        f"deixis: error: {theirs}:1: a session of domain 'other' that differs from the fit's domain 'pair' "
+        "at name: 'other', the fit's 'pair' (fit one domain and layout at a time)"
+    )
     assert not out.exists()
+    other[0] = header(DOMAIN.replace("sigma: 0.06", "sigma: 0.07"))  # the same name, other content
+    write(tmp_path / "theirs.jsonl", other)
+    assert run_fit(ours, theirs, "-o", str(out)) == 1
+    assert "differs from the fit's domain 'pair' at modalities.gesture.sigma: 0.07, the fit's 0.06 (" in (
+        one_error_line(capsys)
+    )
     assert run_fit(ours, "--domain", "pvd", "-o", str(out)) == 1
-    assert "this fit is of domain 'pvd'" in one_error_line(capsys)
+    assert "the fit's domain 'pvd' at name: 'pair', the fit's 'pvd'" in one_error_line(capsys)
 
 
-def test_torn_lines_are_skipped_with_a_count_and_exit_3(tmp_path, capsys):
-    events = session_events()
-    lines = [json.dumps(e) for e in events]
-    lines.insert(5, '{"event": "observation", "step": 2')  # torn in the middle
-    lines.insert(9, "not json at all")
+def test_logs_of_other_modalities_are_refused_naming_the_line(tmp_path, capsys):
+    ours = write(tmp_path / "ours.jsonl", session_events())
+    other = session_events()
+    other[0] = {
+        **header(),
+        "modalities": ["language", "gesture"],
+        "sensors": {"language": "streamed", "gesture": "streamed"},
+    }
+    theirs = write(tmp_path / "theirs.jsonl", other)
+    assert run_fit(ours, theirs, "-o", str(tmp_path / "f.yaml")) == 1
+    assert one_error_line(capsys) == (
+        f"deixis: error: {theirs}:1: a session with the modalities language, gesture; {ours}:1 has "
+        "language, response, gesture (fit one set of modalities at a time)"
+    )
+
+
+def _without(events: list, index: int) -> list:
+    return events[:index] + events[index + 1 :]
+
+
+def _desired_unknown(events: list) -> list:
+    events = [dict(e) for e in events]
+    events[18]["desired"] = "z"  # trial 1's pick
+    return events
+
+
+# session_events()'s lines: 1 header, 2 trial 1 started, 3-18 its six steps (observation, belief,
+# action), 19 trial 1 picked, 20 trial 2 started, 21-23 its step, 24 trial 2 picked, 25 end. A clean
+# session (lines 1-25, two trials) and a damaged one after it (line 25 + k for its line k):
+DAMAGE = {
+    "header deleted": (lambda e: _without(e, 0), 26, "a 'trial' event after the session's 'end'", 2),
+    "trial start deleted": (lambda e: _without(e, 19), 45, "a 'observation' event while no trial is under way", 3),
+    "trial end deleted": (lambda e: _without(e, 18), 44, "trial 2 started while trial 1 is under way", 2),
+    "belief deleted": (lambda e: _without(e, 6), 32, "an action for step 2 after step 1 had its action", 2),
+    "action deleted": (lambda e: _without(e, 17), 43, "trial 1 picked 'a', but step 6 did not pick it", 2),
+    "unknown desired": (_desired_unknown, 44, "trial 1 picked: its desired item 'z' is not the domain's", 2),
+}
+
+
+@pytest.mark.parametrize("damage", list(DAMAGE))
+def test_a_line_out_of_place_damages_its_session_as_replay_finds_it(tmp_path, capsys, damage):
+    """The damaged session's trial under way and the rest are skipped, the trials before kept: exit 3."""
+    change, line, why, trials = DAMAGE[damage]
+    log = write(tmp_path / "log.jsonl", session_events() + change(session_events()))
+    assert len(fit_logs([log], params=PARAMS, holdout=0.0).evidence.trials) == trials
+    out = tmp_path / "fitted.yaml"
+    assert run_fit(log, "--params", "gesture.sigma", "--holdout", "0", "-o", str(out)) == 3
+    err = capsys.readouterr().err
+    assert (
+        f"deixis fit: 1 damaged line: its session skipped from the trial under way (first: {log}:{line}: {why})" in err
+    )
+    assert out.exists()
+
+
+def test_unreadable_lines_are_counted_each(tmp_path, capsys):
+    lines = [json.dumps(e) for e in session_events() * 2]
+    lines.insert(30, '{"event": "observation", "step": 2')  # cut short in the second session (line 31)
+    lines.insert(34, "not json at all")  # (line 35), in the same session
     log = tmp_path / "torn.jsonl"
     log.write_text("\n".join(lines) + "\n")
     out = tmp_path / "fitted.yaml"
     assert run_fit(str(log), "--params", "gesture.sigma", "--holdout", "0", "-o", str(out)) == 3
     err = capsys.readouterr().err
-    assert f"2 lines skipped (first: {log}:6:" in err
-    assert out.exists()
+    assert f"2 damaged lines: their sessions skipped from the trial under way (first: {log}:31:" in err
+    assert len(fit_logs([str(log)], params=PARAMS, holdout=0.0).evidence.trials) == 2
 
 
 def test_a_torn_last_line_is_a_note_not_a_failure(tmp_path, capsys):
@@ -268,6 +328,15 @@ def test_simulate_log_replays_and_fits(tmp_path, capsys):
     out = tmp_path / "fitted.yaml"
     assert run_fit(str(log), "--params", "gesture.sigma", "-o", str(out)) == 0
     assert load_domain(out).name == "fetch"
+    lines = log.read_text().splitlines(keepends=True)
+    for kind in ("session", "trial", "belief"):  # the second session's first line of each kind deleted
+        index = [i for i, line in enumerate(lines) if f'"event":"{kind}"' in line][1]
+        damaged = tmp_path / f"no-{kind}.jsonl"
+        damaged.write_text("".join(lines[:index] + lines[index + 1 :]))
+        error = next(s.error for s in replay(str(damaged)).sessions if s.error)
+        capsys.readouterr()
+        assert run_fit(str(damaged), "--params", "gesture.sigma", "-o", str(out)) == 3
+        assert f"(first: {error})" in capsys.readouterr().err
 
 
 def test_simulate_will_not_log_a_domain_whose_trials_start_from_a_context_prior(tmp_path, capsys):
@@ -290,3 +359,91 @@ def test_without_scipy_fit_is_one_sentence_on_how_to_install_it(monkeypatch, cap
         err
         == "deixis: error: deixis fit needs scipy, which is not installed: pip install 'deixis[fit]' (or pip install scipy)\n"
     )
+
+
+def answered_right(trials: int) -> list:
+    """``trials`` trials in a session, each a question about a answered "yes", then a pick of a."""
+    events = [header()]
+    step = 0
+    for number in range(1, trials + 1):
+        t = 2.0 * number
+        trial = Trial(number, events, step, t)
+        trial.at(t, ray(0.1), action=ask("a"))
+        trial.at(t + 0.5, said("yes"), action=pick("a"))
+        trial.picked("a", t + 0.5, "a")
+        step = trial.step
+    events.append({"event": "end", "reason": "trials", "t": 2.0 * trials + 0.5, "steps": step})
+    return events
+
+
+def test_a_parameter_at_its_bound_from_fewer_than_5_trials_gets_no_interval(tmp_path):
+    """Every answer right: p_rc's maximum is its bound, whose one-sided interval needs 5 trials too."""
+    for trials, has_interval in ((1, False), (4, False), (5, True)):
+        log = write(tmp_path / f"right-{trials}.jsonl", answered_right(trials))
+        result = fit_logs([log], params=["response.p_rc"], holdout=0.0)
+        assert result.estimate.values["response"]["p_rc"] == pytest.approx(0.999)
+        assert (result.intervals["response.p_rc"] is not None) == has_interval, trials
+
+
+def test_one_trial_one_session_and_the_logs_modalities_in_the_header(tmp_path, capsys):
+    log = write(tmp_path / "one.jsonl", answered_right(1))
+    out = tmp_path / "fitted.yaml"
+    assert run_fit(log, "--params", "gesture.sigma", "--holdout", "0", "-o", str(out)) == 0
+    captured = capsys.readouterr()
+    assert "1 trial in 1 session, 1 with a known outcome" in captured.out
+    text = out.read_text()
+    assert "# Fitted by deixis fit from 1 trial of 1 session in:\n" in text
+    assert "# the logs' modalities (--modalities): language,response,gesture\n" in text
+    assert captured.err == ""  # the logs' modalities are the domain's
+    events = answered_right(1)
+    events[0] = {
+        **header(),
+        "modalities": ["language", "gesture"],
+        "sensors": {"language": "streamed", "gesture": "streamed"},
+    }
+    write(tmp_path / "one.jsonl", events)
+    assert run_fit(log, "--params", "gesture.sigma", "--holdout", "0", "-o", str(out)) == 0
+    assert "# the logs' modalities (--modalities): language,gesture\n" in out.read_text()
+    assert one_error_line(capsys) == (
+        "deixis fit: the logs ran with --modalities language,gesture, the domain has language, response, gesture: "
+        "run the fitted file with --modalities language,gesture for the model that was fitted"
+    )
+
+
+def test_a_log_given_twice_is_fitted_once_and_an_empty_params_is_an_error(tmp_path, capsys):
+    log = write(tmp_path / "log.jsonl", session_events())
+    out = tmp_path / "fitted.yaml"
+    again = str(tmp_path / "." / "log.jsonl")
+    assert run_fit(log, again, "--params", "gesture.sigma", "--holdout", "0", "-o", str(out)) == 0
+    assert one_error_line(capsys) == f"deixis fit: {again} is {log}, given before; fitted once"
+    assert "from 2 trials of 1 session in:" in out.read_text()
+    for empty in ("", "none", " , "):
+        assert run_fit(log, "--params", empty, "-o", str(tmp_path / "f.yaml")) == 1
+        assert one_error_line(capsys) == (
+            f"deixis: error: --params {empty!r} names no parameter (leave --params out to fit them all)"
+        )
+
+
+def test_the_output_may_not_be_a_domain_file(tmp_path, capsys):
+    from domains import DIRECTORY
+
+    log = write(tmp_path / "log.jsonl", session_events())
+    mine = tmp_path / "pair.yaml"
+    mine.write_text(DOMAIN)
+    assert run_fit(log, "--domain", str(mine), "-o", str(mine)) == 1
+    assert one_error_line(capsys) == (
+        f"deixis: error: -o {mine} is the --domain file: the fit never overwrites a domain; name another file"
+    )
+    assert mine.read_text() == DOMAIN
+    shipped = DIRECTORY / "pvd.yaml"
+    before = digest(shipped)
+    assert run_fit(log, "-o", str(shipped)) == 1
+    assert (
+        one_error_line(capsys) == f"deixis: error: -o {shipped} is the shipped domain file {shipped}: name another file"
+    )
+    events = session_events()
+    events[0] = {**header(), "domain_file": str(mine)}
+    write(tmp_path / "log.jsonl", events)
+    assert run_fit(log, "-o", str(mine)) == 1
+    assert "is the domain file the logs were made with: the fit never overwrites a domain" in one_error_line(capsys)
+    assert digest(shipped) == before and mine.read_text() == DOMAIN

@@ -7,9 +7,11 @@ and EM runs over the belief where it is unknown. Prints each parameter before an
 after; writes the input domain with the fitted values in place (docs/fitting.md).
 
 Exit status: 0 when the fit was made from clean logs (a torn last line, which a killed session
-leaves, is noted); 1 for a mistake that stops it, nothing written (a log of another domain or
-layout, no session or no trial, an unknown ``--params`` name, a plugin failing); 3 when it was
-made and written but lines of the logs had to be skipped (each counted, the first named).
+leaves, is noted); 1 for a mistake that stops it, nothing written (a log of another domain,
+layout or set of modalities, no session or no trial, an unknown or empty ``--params``, ``-o``
+naming an input or a domain file, a plugin failing); 3 when it was made and written but damaged
+lines (unreadable or out of place, as ``deixis replay`` finds them) ended their sessions' evidence
+(each counted, the first named).
 """
 
 from __future__ import annotations
@@ -23,8 +25,10 @@ from typing import TYPE_CHECKING
 
 from dialog.commands import options
 from dialog.display import safe
-from dialog.domain import DomainError, load_domain
+from dialog.domain import DomainError
+from dialog.domain.load import read_domain_file
 from dialog.errors import UserError
+from dialog.fit.output import MovedPaths, check_at
 from dialog.fit.records import OUTCOMES
 
 if TYPE_CHECKING:
@@ -60,6 +64,55 @@ def add_arguments(parser) -> None:
     parser.add_argument("--json", action="store_true", help="print the result as one JSON object")
 
 
+def count(n: int, noun: str) -> str:
+    """``1 trial``, ``2 trials``, ``1,000 trials``."""
+    return f"{n:,} {noun}{'' if n == 1 else 's'}"
+
+
+def _modalities_note(logged: list[str], domain: list[str]) -> None:
+    """Standard error says so when the logs ran with other modalities than the domain's own."""
+    if set(logged) != set(domain):
+        print(
+            safe(
+                f"deixis fit: the logs ran with --modalities {','.join(logged) or 'none'}, the domain has "
+                f"{', '.join(domain) or 'none'}: run the fitted file with --modalities {','.join(logged)} "
+                "for the model that was fitted"
+            ),
+            file=sys.stderr,
+        )
+
+
+def _distinct(logs: list[str]) -> list[str]:
+    """The logs, each file once: one given twice would count its trials twice (a note says so)."""
+    kept: list[str] = []
+    for log in logs:
+        twin = next((k for k in kept if k == log or _same_file(k, log)), None)
+        if twin is None:
+            kept.append(log)
+        else:
+            print(safe(f"deixis fit: {log} is {twin}, given before; fitted once"), file=sys.stderr)
+    return kept
+
+
+def _domain_file(domain: str) -> str | None:
+    """The file ``--domain`` names (a path, or a shipped domain's name); None when it names none."""
+    try:
+        return read_domain_file(domain)[1]
+    except DomainError:
+        return None  # the fit says why in its own words
+
+
+def _not_a_domain(output: str, domain: str | None, what: str) -> None:
+    """``UserError`` when ``-o`` would overwrite ``domain`` or a shipped domain file."""
+    from domains import DIRECTORY
+
+    if domain is not None and _same_file(output, domain):
+        raise UserError(f"-o {output} is {what}: the fit never overwrites a domain; name another file")
+    shipped = next((f for f in sorted(DIRECTORY.glob("*.yaml")) if _same_file(output, str(f))), None)
+    if shipped is not None:
+        raise UserError(f"-o {output} is the shipped domain file {shipped}: name another file")
+
+
 def _same_file(a: str, b: str) -> bool:
     try:
         return os.path.samefile(a, b)
@@ -75,14 +128,22 @@ def run(args) -> int:
     from dialog.fit.fitting import fit_logs
     from dialog.fit.output import fitted_text
 
-    for log in args.logs:
+    logs = _distinct(args.logs)
+    for log in logs:
         if _same_file(log, args.output):
             raise UserError(f"-o {args.output} is one of the logs: the fit never changes its input")
+    if args.domain is not None:
+        _not_a_domain(args.output, _domain_file(args.domain), "the --domain file")
     params = options.parse_list_option(args.params)
-    result = fit_logs(args.logs, args.domain, args.layout, params, args.holdout, args.outcomes, args.seed, args.level)
+    if params == []:
+        raise UserError(f"--params {args.params!r} names no parameter (leave --params out to fit them all)")
+    result = fit_logs(logs, args.domain, args.layout, params, args.holdout, args.outcomes, args.seed, args.level)
+    _not_a_domain(args.output, result.evidence.file, "the domain file the logs were made with")
     header = [
-        f"Fitted by deixis fit from {len(result.evidence.trials)} trials of {result.evidence.sessions} sessions in:",
-        *(f"  {os.path.abspath(log)}" for log in args.logs),
+        f"Fitted by deixis fit from {count(len(result.evidence.trials), 'trial')} of "
+        f"{count(result.evidence.sessions, 'session')} in:",
+        *(f"  {os.path.abspath(log)}" for log in logs),
+        f"the logs' modalities (--modalities): {','.join(result.evidence.modalities) or 'none'}",
         f"domain {result.evidence.domain.name}, layout {result.evidence.layout}; fitted: "
         + (
             ", ".join(f"{s.name} = {_value(result, s.plugin, s.parameter.name):.6g}" for s in result.estimate.slots)
@@ -90,39 +151,50 @@ def run(args) -> int:
         ),
     ]
     try:
-        text = fitted_text(result.evidence.text, _fitted(result), header, args.output)
+        text = fitted_text(result.evidence.text, _fitted(result), header, args.output, result.evidence.file)
     except DomainError as exc:
-        raise UserError(_unresolved(exc, result.evidence.file)) from None
+        raise UserError(_invalid(exc, result.evidence.file)) from None
     try:
         with open(args.output, "w", encoding="utf-8") as handle:
             handle.write(text)
     except OSError as exc:
         raise UserError(f"cannot write {args.output}: {exc.strerror}") from None
-    _check_where_written(args.output, result.evidence.file)
+    _check_where_written(args.output, text, result.evidence.file)
     ev = result.evidence
+    _modalities_note(ev.modalities, list(ev.domain.modalities))
     for note in [*result.problem.notes, *(f"{t}; skipped" for t in ev.torn)]:
         print(safe(f"deixis fit: {note}"), file=sys.stderr)
     if ev.skipped:
-        print(safe(f"deixis fit: {len(ev.skipped):,} lines skipped (first: {ev.skipped[0]})"), file=sys.stderr)
+        their = "its session" if len(ev.skipped) == 1 else "their sessions"
+        print(
+            safe(
+                f"deixis fit: {count(len(ev.skipped), 'damaged line')}: {their} skipped from the trial under way "
+                f"(first: {ev.skipped[0]})"
+            ),
+            file=sys.stderr,
+        )
     print(json.dumps(_json(result, args.output)) if args.json else _table(result, args.output))
     return SKIPPED if ev.skipped else 0
 
 
-def _check_where_written(output: str, original: str) -> None:
+def _check_where_written(output: str, text: str, original: str) -> None:
     """The file as ``deixis validate`` reads it, from where it was written: a path relative to the
     domain's folder (a context model's counts) may not resolve there; then it is removed again."""
     try:
-        load_domain(output)
+        check_at(text, output, original)
     except DomainError as exc:
         os.remove(output)
-        raise UserError(_unresolved(exc, original)) from None
+        raise UserError(_invalid(exc, original)) from None
 
 
-def _unresolved(exc: DomainError, original: str) -> str:
-    return (
-        f"{exc.problems[0]}: the fitted domain's relative paths start at its own folder; write it beside "
-        f"{original} (or copy what it refers to); nothing written"
-    )
+def _invalid(exc: DomainError, original: str) -> str:
+    """One line: the first problem, with the hint on where relative paths start when it is one."""
+    if isinstance(exc, MovedPaths):
+        return (
+            f"{exc.problems[0]}: the fitted domain's relative paths start at its own folder; write it beside "
+            f"{original} (or copy what it refers to); nothing written"
+        )
+    return f"{exc.problems[0]}: the fitted domain would not validate; nothing written"
 
 
 def _value(result: FitResult, plugin: str, name: str) -> float:
@@ -178,7 +250,8 @@ def _table(result: FitResult, output: str) -> str:
     ev = result.evidence
     held = result.after.trials
     lines = [
-        f"fit of {ev.domain.name} (layout {ev.layout or '—'}): {len(ev.trials):,} trials in {ev.sessions:,} sessions, "
+        f"fit of {ev.domain.name} (layout {ev.layout or '—'}): {count(len(ev.trials), 'trial')} in "
+        f"{count(ev.sessions, 'session')}, "
         f"{ev.known:,} with a known outcome{' (not used: --outcomes em)' if result.outcomes == 'em' else ''}; "
         f"{result.fitted_trials:,} fitted, {held:,} held out; "
         f"EM rounds {result.estimate.rounds}",
