@@ -255,7 +255,7 @@ def _desired_unknown(events: list) -> list:
 # session (lines 1-25, two trials) and a damaged one after it (line 25 + k for its line k):
 DAMAGE = {
     "header deleted": (lambda e: _without(e, 0), 26, "a 'trial' event after the session's 'end'", 2),
-    "trial start deleted": (lambda e: _without(e, 19), 45, "a 'observation' event while no trial is under way", 3),
+    "trial start deleted": (lambda e: _without(e, 19), 45, "an 'observation' event while no trial is under way", 3),
     "trial end deleted": (lambda e: _without(e, 18), 44, "trial 2 started while trial 1 is under way", 2),
     "belief deleted": (lambda e: _without(e, 6), 32, "an action for step 2 after step 1 had its action", 2),
     "action deleted": (lambda e: _without(e, 17), 43, "trial 1 picked 'a', but step 6 did not pick it", 2),
@@ -447,3 +447,12 @@ def test_the_output_may_not_be_a_domain_file(tmp_path, capsys):
     assert run_fit(log, "-o", str(mine)) == 1
     assert "is the domain file the logs were made with: the fit never overwrites a domain" in one_error_line(capsys)
     assert digest(shipped) == before and mine.read_text() == DOMAIN
+
+
+def test_a_value_at_the_edge_of_its_range_is_said(tmp_path, capsys):
+    """Every answer right: p_rc's maximum is its bound (0.999 written), and the table says so."""
+    log = write(tmp_path / "right.jsonl", answered_right(5))
+    assert run_fit(log, "--params", "response.p_rc", "--holdout", "0", "-o", str(tmp_path / "fitted.yaml")) == 0
+    assert "at the edge of the allowed range: response.p_rc;" in capsys.readouterr().out
+    assert run_fit(log, "--params", "gesture.sigma", "--holdout", "0", "-o", str(tmp_path / "fitted.yaml")) == 0
+    assert "at the edge" not in capsys.readouterr().out

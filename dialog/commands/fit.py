@@ -265,6 +265,12 @@ def _table(result: FitResult, output: str) -> str:
     if result.estimate.unmoved:
         names = ", ".join(s.name for s in result.estimate.unmoved)
         lines.append(f"  no evidence in the logs (kept): {names}")
+    edge = [s.name for s in result.estimate.slots if s.name in result.estimate.at_bound]
+    if edge:  # e.g. arrival probabilities from a robot that picked before the person spoke
+        lines.append(
+            f"  at the edge of the allowed range: {', '.join(edge)}; a robot planning with such values may "
+            "never wait or ask (docs/fitting.md, 'The payoff'): --params can leave them out"
+        )
     if held:
         b, a = result.before, result.after
         lines.append(

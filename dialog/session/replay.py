@@ -188,7 +188,7 @@ class EventOrder:
         kind = record["event"]
         self.events += 1
         if self.ended:
-            return f"a {kind!r} event after the session's 'end'"
+            return f"{_an(kind)} {kind!r} event after the session's 'end'"
         if kind == "trial":
             return self._trial(record)
         if kind == "end":
@@ -205,9 +205,9 @@ class EventOrder:
         if kind not in ("observation", "belief", "action"):
             return None
         if not self.under_way:
-            return f"a {kind!r} event while no trial is under way"
+            return f"{_an(kind)} {kind!r} event while no trial is under way"
         if kind != "observation" and record["trial"] != self.trial:
-            return f"a {kind!r} event of trial {record['trial']} during trial {self.trial}"
+            return f"{_an(kind)} {kind!r} event of trial {record['trial']} during trial {self.trial}"
         if kind == "observation":
             return self._observation(record["step"], record["t"])
         if kind == "belief":
@@ -331,3 +331,8 @@ def _replay_event(
             )
             return True
     return False
+
+
+def _an(word: str) -> str:
+    """The article before ``word`` in a message: "an 'observation'", "a 'trial'"."""
+    return "an" if word[:1] in "aeiou" else "a"
