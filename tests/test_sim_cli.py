@@ -126,3 +126,14 @@ def test_the_live_sim_source_asks_and_answers_on_the_session_clock():
     assert words and set(words) <= {w.heard for w in source.person.transcript}
     answers = [w for w in source.person.transcript if w.role == "answer"]
     assert answers and answers[0].start >= asked + model.feedback["point"].duration_s
+
+
+def test_simulate_takes_the_studies_clock(capsys):
+    """``--clock heard``: PVD's study's clock (the trial opens at the first word the robot hears)."""
+    assert main(["simulate", "pvd", "--trials", "6", "--workers", "1", "--clock", "heard"]) == 0
+    assert "times from the first word the robot hears, which opens the trial" in capsys.readouterr().out
+    assert main(["simulate", "pvd", "--trials", "6", "--workers", "1", "--clock", "heard", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["clock"] == "heard"
+    with pytest.raises(SystemExit) as stop:
+        main(["simulate", "pvd", "--trials", "6", "--clock", "later"])
+    assert stop.value.code == 2

@@ -22,6 +22,7 @@ from dialog.sim.report import participant_size, participants, plot_participants,
 from dialog.sim.runner import RunSpec, run_trials, worker_for
 from dialog.sim.tables import SUMMARY_HEADER, rich_table, summary_cells
 from dialog.sim.traces import plot_one_trial, traces_path
+from dialog.sim.trial import CLOCK_TEXT, CLOCKS
 
 NAME = "simulate"
 HELP = "run trials against a simulated person; print accuracy, time and questions"
@@ -35,6 +36,14 @@ def add_arguments(parser) -> None:
     )
     add_run_arguments(parser)
     parser.add_argument(
+        "--clock",
+        choices=CLOCKS,
+        default="start",
+        help="what a trial's time counts from: start (the end of the countdown, as FETCH's study timed it; the "
+        "robot takes in everything) or heard (the first word the robot hears, before which it takes nothing in, "
+        "as PVD's study ran: 7.4.3); default start",
+    )
+    parser.add_argument(
         "--log",
         metavar="FILE",
         help="append every trial to FILE as a session log (replay and fit read it; trials run in this process)",
@@ -42,7 +51,7 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    spec = RunSpec.of(spec_from(args), person=args.person)
+    spec = RunSpec.of(spec_from(args), person=args.person, clock=args.clock)
     model, domain = worker_for(spec).model, spec.domain
     with progress_bar(args.trials, markup(f"simulate {domain.name}")) as advance:
         if args.log:
@@ -65,7 +74,8 @@ def run(args) -> int:
     if args.json:
         described = model.describe()
         faults = {"plugin_faults": dict(trials.faults)} if trials.faults else {}
-        settings = {"policy": policy, "seed": args.seed, "person": args.person, "engine": trials.engine}
+        settings = {"policy": policy, "seed": args.seed, "person": args.person, "clock": args.clock}
+        settings["engine"] = trials.engine
         print(json.dumps({**summary.to_json(), **described, **settings, **faults}))
         return status
     console = Console(highlight=False)
@@ -78,7 +88,7 @@ def run(args) -> int:
     )
     console.print(rich_table(SUMMARY_HEADER, [summary_cells(summary)]))
     engine = "; run in lockstep (the per-trial runner's results in distribution)" if trials.engine == "lockstep" else ""
-    console.print(text(f"the {args.person} person (docs/simulation.md); times from the end of the countdown{engine}"))
+    console.print(text(f"the {args.person} person (docs/simulation.md); {CLOCK_TEXT[args.clock]}{engine}"))
     if args.plot:
         console.print(text(f"wrote {traces_path(args.plot)}"))
         console.print(text(f"wrote {args.plot}"))

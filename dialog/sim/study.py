@@ -24,6 +24,7 @@ from dialog.errors import UserError
 from dialog.sim.people import DEFAULT_PERSON
 from dialog.sim.report import Summary, participant_size, summarise
 from dialog.sim.runner import RunSpec, Trials, run_trials
+from dialog.sim.trial import CLOCK_TEXT
 
 
 @dataclass(frozen=True)
@@ -478,10 +479,7 @@ def run_description(study: Study, results: list[ConditionResult]) -> str:
         what = ", ".join(f"{r.condition.name} {r.summary.trials} ({people(r.summary.trials)})" for r in results)
         what = f"trials per {per}: {what}"
     first = results[0].spec if results else None
-    clock = {
-        "start": "times from the end of the countdown",
-        "heard": "times from the first word the robot hears, which opens the trial",
-    }[study.clock]
+    clock = CLOCK_TEXT[study.clock]
     person = f"the {first.person} person, seed {first.seed}" if first else ""
     if first is not None and first.modalities is not None:
         person += f"; modalities {', '.join(first.modalities) or 'none'}"

@@ -43,6 +43,10 @@ from dialog.pomdp import Pomdp
 from dialog.turns import EPSILON, Floor, TurnRules, decide_and_act
 
 CLOCKS = ("start", "heard")
+CLOCK_TEXT = {  # what a trial's time counts from, as a report says it
+    "start": "times from the end of the countdown",
+    "heard": "times from the first word the robot hears, which opens the trial",
+}
 
 
 class Person(Protocol):
