@@ -417,7 +417,8 @@ def script_problems(domain: str, turns: list[str], json_lines: bool) -> list[str
             shown = [json.loads(line)["turn"] for line in out.getvalue().splitlines()]
         except ValueError as exc:
             return [*problems, f"not JSON lines: {exc}"]
-        if shown != turns:
+        # as JSON can carry them: a high and a low surrogate side by side read back as one character
+        if shown != [json.loads(json.dumps(turn)) for turn in turns]:
             problems.append("the JSON turns are not the turns given")
     elif any(squash(safe(turn)) not in squash(out.getvalue()) for turn in turns):
         problems.append("a turn is not printed literally (markup interpreted?)")
