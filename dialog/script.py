@@ -58,10 +58,11 @@ def run_script(
         except TextInputError as exc:
             yield TurnResult(turn, filt.belief, error=str(exc), time=now)
             continue
-        contexts = {id(o): filt.context_for(o, now) for o in observations}  # as the filter reads each (§5d)
         step = filt.step(observations, now)
         floor.heard(step.evidence, now, model.world)
-        unmoved = tuple((_typed(o), no_evidence_reason(o, model.world, contexts[id(o)])) for o in step.uninformative)
+        unmoved = tuple(
+            (_typed(o), no_evidence_reason(o, model.world, filt.context_for(o, now))) for o in step.uninformative
+        )
         act = None
         if policy is not None and floor.may_decide(now):
             act = decide_and_act(model, filt, policy, floor, now)

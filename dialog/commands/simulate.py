@@ -56,11 +56,10 @@ def run(args) -> int:
     with progress_bar(args.trials, markup(f"simulate {domain.name}")) as advance:
         if args.log:
             from dialog.sim.log import run_logged
-            from dialog.spec import ModelSpec
 
             if args.workers not in (None, 1) or args.executor != "local":
                 print("deixis: warning: --log runs the trials in this process, one after another", file=sys.stderr)
-            trials = run_logged(spec, args.trials, args.log, ModelSpec(args.domain).source, advance)
+            trials = run_logged(spec, args.trials, args.log, progress=advance)
         else:
             trials = run_trials(spec, args.trials, workers_from(args), args.executor, args.address, advance)
     summary = summarise(trials, model.world.n)

@@ -264,15 +264,14 @@ class Session:
         step = self.stats.steps
         for obs in observations:
             self.emit(event("observation", step=step, t=round(now, 6), observation=obs.to_json()))
-        # each read in the question pending when it was made, as the filter reads it (docs/model.md §5d)
-        contexts = {id(obs): self.filter.context_for(obs, now) for obs in observations}
         result = self.filter.step(observations, now)
         for err in result.errors:
             self.error(err.source, err.message)
         for obs in result.ignored:
             self.error(obs.source or "input", f"no modality reads observations of kind {obs.kind!r}; ignored")
         for obs in result.uninformative:
-            reason = no_evidence_reason(obs, self.model.world, contexts[id(obs)])
+            # read in the question pending when it was made, as the filter read it (docs/model.md §5d)
+            reason = no_evidence_reason(obs, self.model.world, self.filter.context_for(obs, now))
             self.emit(event("no_evidence", step=step, t=round(now, 6), observation=obs.to_json(), reason=reason))
         self.emit(event("belief", step=step, trial=self.trial, t=round(now, 6), belief=result.belief.as_dict()))
         record: StepRecord = {

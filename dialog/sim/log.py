@@ -132,9 +132,12 @@ class Recording:
         return self.person.next_time()
 
 
-def run_logged(spec: Any, trials: int, path: str, source: tuple[str, str], progress=None, person: Any = None) -> Trials:
+def run_logged(
+    spec: Any, trials: int, path: str, source: tuple[str, str] | None = None, progress=None, person: Any = None
+) -> Trials:
     """Run ``trials`` trials of ``spec`` in this process, appending each to the log at ``path`` as a
-    session; ``source`` is the domain's (file, text), recorded so that the log stands alone.
+    session; ``source`` is the domain's (file, text), recorded so that the log stands alone (by
+    default the spec's own ``source``).
     ``person`` replaces the spec's simulated person (one with ``meet`` and an ``rng``, as
     ``dialog.sim.person``'s: a test's person of known parameters)."""
     check_trials(trials)
@@ -147,7 +150,7 @@ def run_logged(spec: Any, trials: int, path: str, source: tuple[str, str], progr
             "model), the simulator from a uniform belief: a replay of the log would not match; not logged"
         )
     model = worker.model
-    file, text = source
+    file, text = source or spec.source
     base = {
         "format": FORMAT,
         "version": VERSION,
