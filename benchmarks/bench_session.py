@@ -9,9 +9,9 @@ modalities busy, with a question pending after the robot asks), on the 6-item PV
 domains. The baseline, measured in the same process, is the bare ``BeliefFilter.step`` with
 the same observations: the loop's cost over it is the policy, the events and the thread
 hand-over. A word's latency runs from the source handing it over to the step that takes it
-in; a period's step runs at its first observation (dialog/session/loop.py), so a word arrives
-in the belief at once unless another observation has already taken its period's step.
-Target (issue 14): within 5 ms.
+in: a period's step runs at its first observation, and an observation after it in the same
+period is taken in at once by a measurement update alone (dialog/session/loop.py), so a word
+never waits for a tick. Target (issue 14): within 5 ms.
 """
 
 from __future__ import annotations

@@ -161,8 +161,13 @@ class BeliefFilter:
             groups.setdefault(count, []).append(observation)
         return [(self._contexts(count, now), group) for count, group in sorted(groups.items())]
 
-    def step(self, observations: Sequence[Observation], now: float = 0.0) -> StepResult:
+    def step(self, observations: Sequence[Observation], now: float = 0.0, *, time_update: bool = True) -> StepResult:
         """Time update, then the measurement update with every modality's log-likelihood.
+
+        With ``time_update=False`` the step is a measurement update alone, of the modalities
+        that have observations in it: what a live session does with an observation that arrives
+        after its period's step has made the period's one time update (``dialog.session.loop``).
+        A streamed modality's silence was read in that step, so it is not read again.
 
         The hot path checks only each vector's shape; NaN and +inf show in the sum (they
         propagate through it), and only then is each modality's vector looked at to find
@@ -170,7 +175,7 @@ class BeliefFilter:
         """
         errors: list[FilterError] = []
         faults = self.model.faults
-        belief = self._predicted(self.belief)
+        belief = self._predicted(self.belief) if time_update else self.belief
         ctx = self.context(now)
         groups = self._grouped(observations, now)
         n = self.model.world.n
@@ -181,7 +186,7 @@ class BeliefFilter:
             if name in faults.disabled:
                 continue
             mine = [o for o in observations if o.kind in kinds]
-            if not mine and name in self._silent_ok:
+            if not mine and (not time_update or name in self._silent_ok):
                 continue
             try:
                 if groups is None or not mine:

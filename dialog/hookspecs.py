@@ -61,6 +61,7 @@ class StepRecord(TypedDict):
     belief: Belief  # the belief after the step
     observations: Sequence[Observation]  # what the step took in
     action: Action | None  # what the robot decided in the step, if it decided
+    time_update: bool  # False: a measurement update alone, of what arrived after its period's step
 
 
 @hookspec
@@ -131,6 +132,6 @@ def session_started(session: SessionInfo) -> None:
 @hookspec
 def step_completed(session: SessionInfo, step: StepRecord) -> None:
     """Called after every belief update and decision, with the step's record (``StepRecord``:
-    ``step``, ``time``, ``belief``, ``observations``, ``action``). Keep it fast: it runs inside
+    ``step``, ``time``, ``belief``, ``observations``, ``action``, ``time_update``). Keep it fast: it runs inside
     the session's loop.
     """

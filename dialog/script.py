@@ -72,6 +72,7 @@ def run_script(
             "belief": step.belief,
             "observations": observations,
             "action": act.action if act else None,
+            "time_update": True,
         }
         failures = registry.notify("step_completed", session=filt, step=record)
         errors = (

@@ -93,6 +93,7 @@ class BeliefEvent(LoggedEvent):
     trial: Index
     t: Seconds
     belief: dict[str, Probability]
+    time_update: bool = True  # False: a measurement update alone (dialog.session.loop)
 
 
 class LoggedAction(LoggedEvent):

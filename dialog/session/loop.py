@@ -6,11 +6,12 @@ Sources run in threads of their own and hand observations over through a queue, 
 slow source never stalls a step; a source that can be polled (the simulated person) is
 asked in the step instead, so that its observations land in the step they belong to.
 
-There is one step per tick period (1 / ``rate_hz``), and so one time update per period
-whatever arrives: a sticky transition drifts as the clock says. When every source runs in a
-thread, a period's step runs as soon as its first observation arrives instead of at the
-period's end, so a recognised word reaches the belief at once; what arrives after that
-step waits for the next period's (which may run at its start). With a polled source the
+There is one time update per tick period (1 / ``rate_hz``), whatever arrives: a sticky
+transition drifts as the clock says. When every source runs in a thread, a period's step runs
+as soon as its first observation arrives instead of at the period's end, and an observation
+that arrives after that step, within the same period, is taken in at once by a step of its
+own that is a measurement update alone (``time_update`` false in its ``belief`` event), so a
+recognised word reaches the belief within the time of a step. With a polled source the
 steps stay on the tick grid, as the simulator's do (docs/session.md). The
 robot plans with the sensors its sources have (``dialog.sensors``): in a chat it waits for
 the person's turns, with a streaming source it decides at its decision epochs.
@@ -250,8 +251,9 @@ class Session:
                 usable.append(obs)
         return usable
 
-    def step(self, now: float) -> None:
-        """One step of the loop at time ``now`` (seconds since the session started)."""
+    def step(self, now: float, time_update: bool = True) -> None:
+        """One step of the loop at time ``now`` (seconds since the session started); without
+        ``time_update``, a measurement update of what arrived since the period's step."""
         if self._redeclared.is_set():
             self._redeclared.clear()
             self._replan(now)
@@ -264,7 +266,7 @@ class Session:
         step = self.stats.steps
         for obs in observations:
             self.emit(event("observation", step=step, t=round(now, 6), observation=obs.to_json()))
-        result = self.filter.step(observations, now)
+        result = self.filter.step(observations, now, time_update=time_update)
         for err in result.errors:
             self.error(err.source, err.message)
         for obs in result.ignored:
@@ -273,13 +275,17 @@ class Session:
             # read in the question pending when it was made, as the filter read it (docs/model.md §5d)
             reason = no_evidence_reason(obs, self.model.world, self.filter.context_for(obs, now))
             self.emit(event("no_evidence", step=step, t=round(now, 6), observation=obs.to_json(), reason=reason))
-        self.emit(event("belief", step=step, trial=self.trial, t=round(now, 6), belief=result.belief.as_dict()))
+        belief = event("belief", step=step, trial=self.trial, t=round(now, 6), belief=result.belief.as_dict())
+        if not time_update:
+            belief["time_update"] = False
+        self.emit(belief)
         record: StepRecord = {
             "step": step,
             "time": now,
             "belief": result.belief,
             "observations": observations,
             "action": None,
+            "time_update": time_update,
         }
         self.floor.heard(result.evidence, now, self.model.world)
         if self.floor.may_decide(now):
@@ -335,24 +341,29 @@ class Session:
         return not self.floor.addressed or (self.floor.picked is None and self.floor.responded(now))
 
     # the loop -------------------------------------------------------------------
-    def _wait_for_step(self, period_start: float, period_end: float, early: bool) -> None:
-        """Wait for the next period's step: until ``period_end``, or, when ``early``, until an
-        observation is queued at or after ``period_start`` (one step per period: a step that ran
-        early in the last period leaves what came after it to this one)."""
-        clock = self.clock
+    def _wait_for_step(self, period_start: float, period_end: float, early: bool) -> bool:
+        """Wait for the next step. True when it is the next period's, with the period's time
+        update: at ``period_end``, or, when ``early``, at the first observation queued from
+        ``period_start`` on. False when an observation is queued before ``period_start`` (the
+        last step ran early, in the period before): it is taken in at once, by a measurement
+        update alone, and the period's time update waits for the period."""
         if not early:
-            time.sleep(max(0.0, period_end - clock()))
-            return
-        delay = period_start - clock()
-        if delay > 0:  # the last step ran early: this period has not begun
-            time.sleep(delay)
-        while self.inbox.empty() and not self.stop_event.is_set():
-            left = period_end - clock()
-            if left <= 0:
-                return
+            time.sleep(max(0.0, period_end - self.clock()))
+            return True
+        if self._wait_for_arrival(period_start):
+            return False
+        self._wait_for_arrival(period_end)
+        return True
+
+    def _wait_for_arrival(self, until: float) -> bool:
+        """Wait until an observation is queued or the session stops (True), or until ``until`` (False)."""
+        while (left := until - self.clock()) > 0:
+            if not self.inbox.empty() or self.stop_event.is_set():
+                return True
             self._arrived.clear()
             if self.inbox.empty():  # nothing came between the check and the clear
                 self._arrived.wait(left)
+        return False
 
     def run(self) -> LoopStats:
         period = 1.0 / self.rate_hz
@@ -361,14 +372,15 @@ class Session:
             self.error(failure.plugin, failure.message)
         self._start_trial(self.clock())
         self._start_sources()
-        next_tick = self.clock()
+        next_tick = period_start = self.clock()
         early = not any(s.polled for s in self.sources)  # a period's step may run at its first arrival
+        time_update = True  # the next step is its period's first
         reason = "stopped"
         try:
             while not self.stop_event.is_set():
                 now = self.clock()
                 began = time.perf_counter()
-                self.step(now)
+                self.step(now, time_update)
                 self.stats.busy_s += time.perf_counter() - began
                 self.stats.elapsed_s = self.clock()
                 if self.stop_event.is_set():
@@ -376,11 +388,12 @@ class Session:
                 if self._input_over(now):
                     reason = self.end_reason = "end of input"
                     break
-                period_start, next_tick = next_tick, next_tick + period
-                if self.clock() >= next_tick:
-                    next_tick = self.clock()  # fell behind: do not try to catch up in a burst
-                    continue
-                self._wait_for_step(period_start, next_tick, early)
+                if time_update:
+                    period_start, next_tick = next_tick, next_tick + period
+                    if self.clock() >= next_tick:
+                        next_tick = self.clock()  # fell behind: do not try to catch up in a burst
+                        continue
+                time_update = self._wait_for_step(period_start, next_tick, early)
         except KeyboardInterrupt:
             reason = self.end_reason = "interrupted"
         finally:

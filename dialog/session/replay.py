@@ -312,7 +312,7 @@ def _replay_event(
     elif kind == "observation":
         pending.setdefault(record["step"], []).append(Observation.from_json(record["observation"]))
     elif kind == "belief":
-        filt.step(pending.pop(record["step"], []), record["t"])
+        filt.step(pending.pop(record["step"], []), record["t"], time_update=record.get("time_update", True))
         result.steps += 1
         difference = _belief_difference(record["belief"], filt.belief.as_dict())
         if difference:

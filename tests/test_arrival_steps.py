@@ -1,0 +1,118 @@
+"""An observation that arrives after its period's step is taken in at once, by a measurement
+update alone: one time update per period still, and replay follows the log's steps."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from dialog.belief import Belief
+from dialog.commands.run import run_headless
+from dialog.domain import load_domain
+from dialog.filter import BeliefFilter
+from dialog.model import compile_model
+from dialog.observation import ray
+from dialog.session.log import read_log
+from dialog.session.replay import replay
+from dialog.session.setup import SessionSettings
+
+STAY = 0.9995  # tabletop's sticky transition, per step (eq. 3.7)
+
+
+def tabletop_filter():
+    model = compile_model(load_domain("tabletop"))
+    filt = BeliefFilter(model)
+    filt.reset(Belief.from_probs(model.item_ids, [0.4, 0.3, 0.2, 0.1]))
+    return model, filt
+
+
+def a_ray_at(model, item: str):
+    world = model.world
+    target = world.positions[world.index(item)]
+    return ray("gesture", world.hand, target - world.hand, 0.1)
+
+
+def test_a_measurement_step_makes_no_time_update():
+    model, filt = tabletop_filter()
+    prior = filt.belief.probs.copy()
+    observation = a_ray_at(model, "metal_spoon")
+    likelihood = np.exp(model.modalities["gesture"].log_likelihood([observation], filt.context(0.1)))
+    filt.step([observation], 0.1, time_update=False)
+    expected = prior * likelihood / (prior * likelihood).sum()
+    np.testing.assert_allclose(filt.belief.probs, expected, rtol=1e-12)
+
+
+def test_a_full_step_makes_the_sticky_time_update_first():
+    model, filt = tabletop_filter()
+    prior = filt.belief.probs.copy()
+    observation = a_ray_at(model, "metal_spoon")
+    likelihood = np.exp(model.modalities["gesture"].log_likelihood([observation], filt.context(0.1)))
+    filt.step([observation], 0.1)
+    predicted = STAY * prior + (1 - STAY) / 3 * (1 - prior)  # four items: the rest moves to the other three
+    expected = predicted * likelihood / (predicted * likelihood).sum()
+    np.testing.assert_allclose(filt.belief.probs, expected, rtol=1e-12)
+
+
+def test_a_streamed_modality_s_silence_is_read_once_a_period():
+    """Every modality streams here (no sensors given): a full step asks the silent ones; a
+    measurement step asks only the modality its observation belongs to."""
+    model = compile_model(load_domain("pvd"))
+    filt = BeliefFilter(model)
+    asked: list[tuple[str, int]] = []
+    for name, modality in model.modalities.items():
+        own = modality.log_likelihood
+
+        def counted(observations, ctx, name=name, own=own):
+            asked.append((name, len(observations)))
+            return own(observations, ctx)
+
+        modality.log_likelihood = counted  # type: ignore[method-assign]
+    filt.step([a_ray_at(model, "glass_1")], 0.1)
+    assert sorted(asked) == [("gaze", 0), ("gesture", 1), ("language", 0), ("response", 0)]
+    asked.clear()
+    filt.step([a_ray_at(model, "glass_2")], 0.15, time_update=False)
+    assert asked == [("gesture", 1)]
+
+
+def run_tabletop(tmp_path, *turns: str):
+    path = tmp_path / "turns.txt"
+    path.write_text("\n".join(turns) + "\n")
+    log = tmp_path / "session.jsonl"
+    settings = SessionSettings("tabletop", inputs=[f"text:{path}"], rate_hz=2, seed=3)
+    assert run_headless(settings, log=str(log)) == 0
+    return log, read_log(log)[0]
+
+
+def test_a_turn_after_its_period_s_step_reaches_the_belief_at_once(tmp_path):
+    """At 2 Hz a period is 0.5 s: the turn at 0.05 s takes the period's step, those at 0.15 s
+    and 0.3 s are taken in as they come (before, they waited for the period at 0.5 s)."""
+    log, events = run_tabletop(
+        tmp_path, "@0.05 /point metal_bowl", "@0.15 /point metal_bowl", "@0.3 /point metal_spoon"
+    )
+    observed = {e["step"]: e for e in events if e["event"] == "observation"}
+    beliefs = {e["step"]: e for e in events if e["event"] == "belief"}
+    assert len(observed) == 3
+    for event in observed.values():
+        assert event["t"] - event["observation"]["time"] < 0.15, event  # well inside the 0.5 s period
+    first, *later = sorted(observed)
+    assert "time_update" not in beliefs[first]
+    assert [beliefs[s].get("time_update") for s in later] == [False, False]
+    # one time update per period: the step at the start, the first period's, and at most the
+    # periods the session lasted after it
+    full = [e for e in beliefs.values() if e.get("time_update", True)]
+    end = next(e for e in events if e["event"] == "end")
+    assert len(full) <= 2 + end["t"] / 0.5
+
+
+def test_replay_follows_the_measurement_steps_of_a_log(tmp_path):
+    log, _ = run_tabletop(tmp_path, "@0.05 /point metal_bowl", "@0.15 /point metal_spoon")
+    assert replay(str(log)).ok
+    # the same log read as if every step had made a time update differs at the measurement step
+    stripped = tmp_path / "stripped.jsonl"
+    lines = [json.loads(line) for line in log.read_text().splitlines()]
+    for line in lines:
+        line.pop("time_update", None)
+    stripped.write_text("".join(json.dumps(line) + "\n" for line in lines))
+    result = replay(str(stripped))
+    assert not result.ok and "belief differs" in (result.mismatch or "")
