@@ -456,3 +456,29 @@ def test_a_value_at_the_edge_of_its_range_is_said(tmp_path, capsys):
     assert "at the edge of the allowed range: response.p_rc;" in capsys.readouterr().out
     assert run_fit(log, "--params", "gesture.sigma", "--holdout", "0", "-o", str(tmp_path / "fitted.yaml")) == 0
     assert "at the edge" not in capsys.readouterr().out
+
+
+def test_a_measurement_step_adds_no_silence_of_the_streamed_modalities(tmp_path):
+    """A word taken in after its period's step (``time_update: false``, docs/session.md) brings no
+    gesture, but it is not a step in which the gesture was silent, as the filter does not read
+    the gesture's silence there: the records a plugin's terms get hold no silent gesture group for
+    it. Read as a period's step, the same word adds one."""
+
+    def silent_gestures(measurement: bool) -> int:
+        events = session_events()
+        at = next(i for i, e in enumerate(events) if e["event"] == "action") + 1  # after step 1's wait
+        belief = {"event": "belief", "step": 2, "trial": 1, "t": 0.2, "belief": {"a": 0.5, "b": 0.5}}
+        if measurement:
+            belief["time_update"] = False
+        events[at:at] = [{"event": "observation", "step": 2, "t": 0.2, "observation": said("left")}, belief]
+        for e in events[at + 2 :]:
+            if "step" in e:
+                e["step"] += 1
+        events[-1]["steps"] += 1
+        result = fit_logs([write(tmp_path / f"{measurement}.jsonl", events)], params=PARAMS, holdout=0.0)
+        first = result.evidence.trials[0]
+        return sum(1 for _, observations in first.groups["gesture"] if not observations)
+
+    assert silent_gestures(False) == silent_gestures(True) + 1
+    # the session's own steps: 1.3, 2.1, 4.9 and 5.4 s bring no ray (0.0 s and 0.5 s do)
+    assert silent_gestures(True) == 4

@@ -223,7 +223,7 @@ class _Reader:
         elif kind == "observation":
             self.pending.append(Observation.from_json(record["observation"]))
         elif kind == "belief":
-            self._step(record["t"])
+            self._step(record["t"], record.get("time_update", True))
         elif kind == "action":
             self._action(record)
         elif kind == "no_evidence":
@@ -256,7 +256,9 @@ class _Reader:
             self.evidence.trials.append(trial.closed())
         self.last = trial
 
-    def _step(self, now: float) -> None:
+    def _step(self, now: float, period: bool) -> None:
+        """A step's observations, by modality and context; a streamed modality's silence counts
+        in a period's step only, not in a measurement update alone (``dialog.session.loop``)."""
         assert self.trial is not None
         observations, self.pending = self.pending, []
         for o in observations:
@@ -268,7 +270,7 @@ class _Reader:
         for name, kinds in self.model.reads.items():
             groups = [(ctx, tuple(o for o in group if o.kind in kinds)) for ctx, group in grouped.items()]
             groups = [(ctx, group) for ctx, group in groups if group]
-            if not groups and name in self.streams:
+            if not groups and name in self.streams and period:
                 groups = [(own, ())]
             self.trial.groups[name].extend(groups)
             self.trial.epochs[name].extend([self.trial.current] * len(groups))
