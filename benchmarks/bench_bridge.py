@@ -9,7 +9,8 @@ second at one of the items, ``rate × seconds`` in all, each stamped with the ti
 Measured against the same session at rest (the baseline, in the same process): every ray
 sent became one observation in the session, in its client's order (none lost); every belief
 reached every client (no step missing between a client's first and last); the loop's steps a
-second, its longest gap between steps and its idle time; the latency from a ray's sending to
+second (its time updates, one a period, and the measurement updates of rays that came between),
+its longest gap between steps and its idle time; the latency from a ray's sending to
 the step that took it in; this process's memory (RSS before the clients, its peak, after) and
 what the bridge still had queued at the end.
 """
@@ -123,8 +124,8 @@ def measure(clients: int = 50, rate: float = 30.0, seconds: float = 20.0, rest_s
         session, world = served.session, served.session.model.world
         stats = session.stats
 
-        def now() -> tuple[int, float, float]:
-            return stats.steps, stats.busy_s, session.clock()
+        def now() -> tuple[int, float, float, int]:
+            return stats.steps, stats.busy_s, session.clock(), stats.periods
 
         start = now()
         time.sleep(rest_s)
@@ -174,6 +175,7 @@ def measure(clients: int = 50, rate: float = 30.0, seconds: float = 20.0, rest_s
         "rest_steps_per_s": (rest[0] - start[0]) / (rest[2] - start[2]),
         "rest_idle": 1 - (rest[1] - start[1]) / (rest[2] - start[2]),
         "steps_per_s": (ended[0] - began[0]) / (ended[2] - began[2]),
+        "periods_per_s": (ended[3] - began[3]) / (ended[2] - began[2]),
         "idle": 1 - (ended[1] - began[1]) / (ended[2] - began[2]),
         "period_ms": 1000 / 14,
         "max_gap_ms": max(gaps) * 1000,
@@ -230,7 +232,7 @@ def table(rows: list[dict]) -> str:
     )
     lines.append(f"| beliefs received by the clients | {r['beliefs']:,} (steps missing: {r['missing_steps']}) |")
     lines.append(
-        f"| loop: steps/s at rest / under load | {r['rest_steps_per_s']:.2f} / {r['steps_per_s']:.2f} (ratio {r['steps_per_s'] / r['rest_steps_per_s']:.3f}) |"
+        f"| loop: steps/s at rest / under load | {r['rest_steps_per_s']:.2f} / {r['steps_per_s']:.2f} (time updates under load: {r['periods_per_s']:.2f}/s) |"
     )
     lines.append(f"| loop: idle at rest / under load | {r['rest_idle']:.1%} / {r['idle']:.1%} |")
     lines.append(

@@ -36,11 +36,13 @@ def test_fifty_clients_streaming_gaze_lose_nothing_and_the_loop_keeps_its_rate(b
         [each],
     )
     assert r["out_of_order"] == 0 and r["missing_steps"] == 0 and r["statuses"] == []
-    # 14 Hz at rest and under load (the domain's rate_hz), and no step more than three periods after the last
+    # the time update at 14 Hz at rest and under load (the domain's rate_hz), and no step more than
+    # three periods after the last; under load the rays between a period's steps take steps of their own
     assert r["rest_steps_per_s"] == pytest.approx(14.0, rel=0.03)
-    assert r["steps_per_s"] == pytest.approx(14.0, rel=0.03)
+    assert r["periods_per_s"] == pytest.approx(14.0, rel=0.03)
+    assert r["steps_per_s"] > r["periods_per_s"]
     assert r["max_gap_ms"] < 3 * r["period_ms"]
-    # a ray reaches the belief at the step after it arrives: on average half a period, at most about one
-    assert r["latency_mean_ms"] < r["period_ms"]
+    # a ray reaches the belief as it arrives, not at the next period's step (half a period on average)
+    assert r["latency_mean_ms"] < r["period_ms"] / 4
     # memory: 7,500 rays and 50 connections cost little, and nothing is left queued
     assert r["rss_peak_mb"] - r["rss_before_mb"] < 50 and r["queued_bytes"] == 0

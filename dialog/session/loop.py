@@ -58,6 +58,7 @@ Listener = Callable[[dict[str, Any]], None]
 @dataclass
 class LoopStats:
     steps: int = 0
+    periods: int = 0  # the steps that made their period's time update (the others: a measurement update alone)
     busy_s: float = 0.0  # time spent inside steps
     elapsed_s: float = 0.0
     decision_s: list[float] = field(default_factory=list)
@@ -69,6 +70,11 @@ class LoopStats:
     @property
     def steps_per_s(self) -> float:
         return self.steps / self.elapsed_s if self.elapsed_s > 0 else 0.0
+
+    @property
+    def periods_per_s(self) -> float:
+        """Time updates a second: the domain's ``rate_hz`` unless the loop falls behind."""
+        return self.periods / self.elapsed_s if self.elapsed_s > 0 else 0.0
 
 
 class Session:
@@ -263,6 +269,7 @@ class Session:
             self._start_trial(now)
         observations = self._gather(now)
         self.stats.steps += 1
+        self.stats.periods += time_update
         step = self.stats.steps
         for obs in observations:
             self.emit(event("observation", step=step, t=round(now, 6), observation=obs.to_json()))
