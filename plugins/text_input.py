@@ -38,7 +38,9 @@ class TextSource(RunningSource):
 
     def run(self, emit: Emit, stop: threading.Event) -> None:
         model = self.context.model
-        waiting = False  # a paced line waits for the robot's turn after the previous one
+        # a paced line waits for the robot to give the turn: the first for the one it gives as the
+        # trial starts (taken before it, the first line would find that turn waiting when the second came)
+        waiting = self.paced
         for raw in self.lines:
             if stop.is_set():
                 return
