@@ -316,3 +316,21 @@ def test_the_live_source_takes_a_person_and_a_seed(pvd):
     for bad in ("bogus", "realistic:5:6", "simple:x"):
         with pytest.raises(InputError, match="a random seed"):
             SimInput().open(bad, context)
+
+
+def test_the_tangent_basis_is_the_cross_products_it_writes_out():
+    """``tangent_basis`` spells out up × d and d × h: the same values as np.cross and
+    np.linalg.norm give, so the people's rays did not change; unit, perpendicular, h horizontal."""
+    from dialog.sim.rays import tangent_basis
+
+    rng = np.random.default_rng(5)
+    up = np.array([0.0, 0.0, 1.0])
+    directions = rng.normal(size=(2000, 3))
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    for d in [*directions, np.array([0.0, 0.0, 1.0]), np.array([0.0, 0.0, -1.0])]:
+        h, v = tangent_basis(d)
+        crossed = np.cross(up, d)
+        expected = crossed / np.linalg.norm(crossed) if np.linalg.norm(crossed) >= 1e-9 else np.array([1.0, 0, 0])
+        np.testing.assert_array_equal(h, expected)
+        np.testing.assert_array_equal(v, np.cross(d, expected))
+        assert h[2] == 0.0 and abs(h @ d) < 1e-15 and abs(v @ d) < 1e-15 and abs(v @ v - 1) < 1e-15

@@ -24,12 +24,19 @@ from dialog.world import World
 
 
 def tangent_basis(direction: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Two unit vectors perpendicular to ``direction`` and each other: horizontal, then "up"."""
-    horizontal = np.cross(np.array([0.0, 0.0, 1.0]), direction)
-    if np.linalg.norm(horizontal) < 1e-9:  # pointing straight up or down
-        horizontal = np.array([1.0, 0.0, 0.0])
-    horizontal /= np.linalg.norm(horizontal)
-    return horizontal, np.cross(direction, horizontal)
+    """Two unit vectors perpendicular to ``direction`` and each other: horizontal, then "up".
+
+    The cross products are written out (the same arithmetic as ``np.cross``, and the length as
+    ``np.linalg.norm`` takes it, so the same values): ``np.cross`` costs tens of microseconds a
+    call on 3-vectors, and a simulated person calls this for every fixation and gesture."""
+    x, y, z = (float(v) for v in direction)
+    horizontal = np.array([-y, x, 0.0])  # up × direction
+    length = math.sqrt(horizontal.dot(horizontal))
+    if length < 1e-9:  # pointing straight up or down
+        hx, hy = 1.0, 0.0
+    else:
+        hx, hy = -y / length, x / length
+    return np.array([hx, hy, 0.0]), np.array([-z * hy, z * hx, x * hy - y * hx])
 
 
 def offset_directions(direction: np.ndarray, basis: tuple[np.ndarray, np.ndarray], offsets: np.ndarray) -> np.ndarray:
