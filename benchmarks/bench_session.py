@@ -8,10 +8,11 @@ times a second (a recogniser's pace) or every 50 ms (faster than the loop's 14 H
 modalities busy, with a question pending after the robot asks), on the 6-item PVD and FETCH
 domains. The baseline, measured in the same process, is the bare ``BeliefFilter.step`` with
 the same observations: the loop's cost over it is the policy, the events and the thread
-hand-over. A word's latency runs from the source handing it over to the step that takes it
-in: a period's step runs at its first observation, and an observation after it in the same
-period is taken in at once by a measurement update alone (dialog/session/loop.py), so a word
-never waits for a tick. Target (issue 14): within 5 ms.
+hand-over. A word's latency runs from the source handing it over to the belief that includes
+it going out to the listeners: a period's step runs at its first observation, and an
+observation after it in the same period is taken in at once by a measurement update alone
+(dialog/session/loop.py), so a word never waits for a tick; it may wait for the step under
+way (a decision). Target (issue 14): within 5 ms.
 """
 
 from __future__ import annotations
@@ -66,10 +67,15 @@ def run_session(domain_name: str, seconds: float, rate_hz: float | None, every_s
     """The loop with a ``Chatter`` every ``every_s`` for ``seconds``: its stats and each word's latency."""
     model = compile_model(load_domain(domain_name))
     latencies: list[float] = []
+    words: list[float] = []  # when this step's words were handed over
 
     def listen(record):
         if record["event"] == "observation" and record["observation"]["kind"] == "speech":
-            latencies.append(record["t"] - record["observation"]["time"])
+            words.append(record["observation"]["time"])
+        elif record["event"] == "belief":  # the belief that includes them, as it goes out
+            now = session.clock()
+            latencies.extend(now - handed for handed in words)
+            words.clear()
 
     session = Session(model, resolve_policy(model, None), [], [listen], rate_hz=rate_hz, timeout_s=1e9)
     session.sources = [Chatter(model, session.clock, seconds, every_s)]

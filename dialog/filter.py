@@ -1,4 +1,5 @@
-"""The one place a belief is updated: a time update, then a measurement update, per step.
+"""The one place a belief is updated: a time update, then a measurement update, per step (or,
+in a live session, a measurement update alone for what arrives after its period's step).
 
 Script runs, the live loop, the simulator and replay all step a ``BeliefFilter``.
 It also keeps the known part of the state, the last question q, and hands every
@@ -86,6 +87,9 @@ class BeliefFilter:
     # has its own log_likelihood), and every kind some modality reads
     _modalities: list[tuple[str, CompiledModality, frozenset[str], bool]] = field(init=False, repr=False, compare=False)
     _read: frozenset[str] = field(init=False, repr=False, compare=False)
+    # the silences read in the period's step (a streamed modality with no observation), by
+    # modality: a measurement update that brings that modality's observations takes its back
+    _silences: dict[str, np.ndarray] = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if self.belief is None:
@@ -117,6 +121,7 @@ class BeliefFilter:
         self.question_time = float("-inf")
         self.asked_times.clear()
         self.asked_questions.clear()
+        self._silences.clear()
 
     def asked(self, question: Question | None, now: float) -> None:
         """The robot asked ``question`` at ``now``: q := question (docs/model.md §2)."""
@@ -167,7 +172,11 @@ class BeliefFilter:
         With ``time_update=False`` the step is a measurement update alone, of the modalities
         that have observations in it: what a live session does with an observation that arrives
         after its period's step has made the period's one time update (``dialog.session.loop``).
-        A streamed modality's silence was read in that step, so it is not read again.
+        A streamed modality's silence was read in that step, so it is not read again; and when
+        its observation comes in such a step, the silence read in the period's step is taken back
+        (its log-likelihood subtracted), so that the period reads as the observation alone, as it
+        would have had the observation come in time for the period's step. (An item that silence
+        ruled out, a log-likelihood of -inf, stays ruled out.)
 
         The hot path checks only each vector's shape; NaN and +inf show in the sum (they
         propagate through it), and only then is each modality's vector looked at to find
@@ -175,7 +184,11 @@ class BeliefFilter:
         """
         errors: list[FilterError] = []
         faults = self.model.faults
-        belief = self._predicted(self.belief) if time_update else self.belief
+        if time_update:
+            belief = self._predicted(self.belief)
+            self._silences.clear()
+        else:
+            belief = self.belief
         ctx = self.context(now)
         groups = self._grouped(observations, now)
         n = self.model.world.n
@@ -199,10 +212,14 @@ class BeliefFilter:
             if isinstance(values, str):
                 faults.disable(name, values)
                 continue
-            parts.append((name, values))
-            total = values if total is None else total + values
             if mine and not _flat(values):
                 informative.update(kinds)
+            if not mine:
+                self._silences[name] = values
+            elif not time_update and name in self._silences:
+                values = values - _taken_back(self._silences.pop(name))
+            parts.append((name, values))
+            total = values if total is None else total + values
         if total is not None:
             belief = self._updated(belief, total, parts, errors)
         self.belief = belief
@@ -292,6 +309,11 @@ def normalised_rows(log: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     log -= np.where(possible, top, 0.0)[:, None]
     log -= np.log(row_sum(np.exp(log)))[:, None]
     return log, possible
+
+
+def _taken_back(silence: np.ndarray) -> np.ndarray:
+    """A silence's log-likelihood to subtract: 0 where it was -inf (that item stays ruled out)."""
+    return np.where(np.isneginf(silence), 0.0, silence)
 
 
 def _flat(values: np.ndarray) -> bool:

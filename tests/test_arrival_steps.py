@@ -6,13 +6,14 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pytest
 
 from dialog.belief import Belief
 from dialog.commands.run import run_headless
 from dialog.domain import load_domain
 from dialog.filter import BeliefFilter
 from dialog.model import compile_model
-from dialog.observation import ray
+from dialog.observation import ray, speech
 from dialog.session.log import read_log
 from dialog.session.replay import replay
 from dialog.session.setup import SessionSettings
@@ -116,3 +117,46 @@ def test_replay_follows_the_measurement_steps_of_a_log(tmp_path):
     stripped.write_text("".join(json.dumps(line) + "\n" for line in lines))
     result = replay(str(stripped))
     assert not result.ok and "belief differs" in (result.mismatch or "")
+
+
+def tabletop_whose_gesture_silence_tells(silence: np.ndarray):
+    """Tabletop (every modality streams: no sensors given) with a gesture modality whose silence
+    is evidence, Pr(no ray in a period | item) = ``silence``, as a third-party sensor's may be."""
+    model = compile_model(load_domain("tabletop"))
+    gesture = model.modalities["gesture"]
+    own = gesture.log_likelihood
+
+    def log_likelihood(observations, ctx):
+        with np.errstate(divide="ignore"):
+            return np.log(silence) if not observations else own(observations, ctx)
+
+    gesture.log_likelihood = log_likelihood  # type: ignore[method-assign]
+    return model, own
+
+
+def test_a_period_s_observations_give_one_belief_whether_they_come_in_a_burst_or_spread():
+    """Found in review: the word takes the period's step, in which the gesture was silent; its
+    ray comes 20 ms later. The period reads as the word and the ray, as one burst does."""
+    model, ray_log_likelihood = tabletop_whose_gesture_silence_tells(np.array([0.2, 0.9, 0.9, 0.9]))
+    word = speech(["spoon"], 0.1)
+    pointing = a_ray_at(model, "metal_spoon")
+    burst = BeliefFilter(model)
+    burst.step([word, pointing], 0.1)
+    spread = BeliefFilter(model)
+    spread.step([word], 0.1)
+    spread.step([pointing], 0.12, time_update=False)
+    # by hand: the uniform belief is unchanged by the sticky time update; the gesture reported
+    ctx = burst.context(0.1)
+    log = model.modalities["language"].log_likelihood([word], ctx) + ray_log_likelihood([pointing], ctx)
+    expected = np.exp(log - log.max()) / np.exp(log - log.max()).sum()
+    np.testing.assert_allclose(burst.belief.probs, expected, rtol=1e-12)
+    np.testing.assert_allclose(spread.belief.probs, expected, rtol=1e-12)
+
+
+def test_an_item_its_silence_ruled_out_stays_ruled_out():
+    model, _ = tabletop_whose_gesture_silence_tells(np.array([0.0, 0.9, 0.9, 0.9]))
+    filt = BeliefFilter(model)
+    filt.step([speech(["spoon"], 0.1)], 0.1)
+    filt.step([a_ray_at(model, "blue_bowl")], 0.12, time_update=False)
+    probs = filt.belief.probs
+    assert probs[0] == 0.0 and np.all(np.isfinite(probs)) and probs.sum() == pytest.approx(1.0)

@@ -458,27 +458,35 @@ def test_a_value_at_the_edge_of_its_range_is_said(tmp_path, capsys):
     assert "at the edge" not in capsys.readouterr().out
 
 
-def test_a_measurement_step_adds_no_silence_of_the_streamed_modalities(tmp_path):
-    """A word taken in after its period's step (``time_update: false``, docs/session.md) brings no
-    gesture, but it is not a step in which the gesture was silent, as the filter does not read
-    the gesture's silence there: the records a plugin's terms get hold no silent gesture group for
-    it. Read as a period's step, the same word adds one."""
-
-    def silent_gestures(measurement: bool) -> int:
-        events = session_events()
-        at = next(i for i, e in enumerate(events) if e["event"] == "action") + 1  # after step 1's wait
-        belief = {"event": "belief", "step": 2, "trial": 1, "t": 0.2, "belief": {"a": 0.5, "b": 0.5}}
-        if measurement:
+def gesture_groups(tmp_path, inserted: list[tuple[float, dict, bool]]) -> tuple[int, int]:
+    """The silent and the reporting gesture groups of trial 1 of ``session_events`` with steps
+    (time, observation, whether a period's step) inserted after step 1's wait."""
+    events = session_events()
+    at = next(i for i, e in enumerate(events) if e["event"] == "action") + 1
+    added = []
+    for k, (t, observation, time_update) in enumerate(inserted):
+        step = 2 + k
+        belief = {"event": "belief", "step": step, "trial": 1, "t": t, "belief": {"a": 0.5, "b": 0.5}}
+        if not time_update:
             belief["time_update"] = False
-        events[at:at] = [{"event": "observation", "step": 2, "t": 0.2, "observation": said("left")}, belief]
-        for e in events[at + 2 :]:
-            if "step" in e:
-                e["step"] += 1
-        events[-1]["steps"] += 1
-        result = fit_logs([write(tmp_path / f"{measurement}.jsonl", events)], params=PARAMS, holdout=0.0)
-        first = result.evidence.trials[0]
-        return sum(1 for _, observations in first.groups["gesture"] if not observations)
+        added += [{"event": "observation", "step": step, "t": t, "observation": observation}, belief]
+    events[at:at] = added
+    for e in events[at + len(added) :]:
+        if "step" in e:
+            e["step"] += len(inserted)
+    events[-1]["steps"] += len(inserted)
+    result = fit_logs([write(tmp_path / "log.jsonl", events)], params=PARAMS, holdout=0.0)
+    groups = result.evidence.trials[0].groups["gesture"]
+    return sum(1 for _, o in groups if not o), sum(1 for _, o in groups if o)
 
-    assert silent_gestures(False) == silent_gestures(True) + 1
-    # the session's own steps: 1.3, 2.1, 4.9 and 5.4 s bring no ray (0.0 s and 0.5 s do)
-    assert silent_gestures(True) == 4
+
+def test_a_measurement_step_reads_the_silences_as_the_filter_does(tmp_path):
+    """A live session's measurement update alone (``time_update: false``, docs/session.md): the
+    trial's own steps at 1.3, 2.1, 4.9 and 5.4 s bring no ray (those at 0.0 s and 0.5 s do)."""
+    assert gesture_groups(tmp_path, []) == (4, 2)
+    # a word in a period's step: the gesture was silent in it
+    assert gesture_groups(tmp_path, [(0.2, said("left"), True)]) == (5, 2)
+    # a word taken in after its period's step: the gesture's silence is not read again
+    assert gesture_groups(tmp_path, [(0.2, said("left"), False)]) == (4, 2)
+    # a ray after a period's step that read the gesture's silence: that silence is taken back
+    assert gesture_groups(tmp_path, [(0.2, said("left"), True), (0.25, ray(0.1), False)]) == (4, 3)

@@ -113,5 +113,8 @@ def run_headless(settings: SessionSettings, log: str | None = None, json_lines: 
         raise UserError(writer.failure)  # the session stopped there; never report success on a lost log
     if session.stats.steps and not json_lines:
         stats = session.stats
-        print(f"deixis: {stats.steps_per_s:.1f} steps/s, {stats.idle_fraction:.1%} idle", file=sys.stderr)
+        print(
+            f"deixis: {stats.periods_per_s:.1f} Hz, {stats.steps:,} steps, {stats.idle_fraction:.1%} idle",
+            file=sys.stderr,
+        )
     return 1 if session.lost_listeners else 0  # a lost printer or log is reported, and never success

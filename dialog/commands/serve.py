@@ -130,7 +130,10 @@ def run(args) -> int:
         raise UserError(writer.failure)
     if session.stats.steps and not args.json:
         stats = session.stats
-        print(f"deixis: {stats.steps_per_s:.1f} steps/s, {stats.idle_fraction:.1%} idle", file=sys.stderr)
+        print(
+            f"deixis: {stats.periods_per_s:.1f} Hz, {stats.steps:,} steps, {stats.idle_fraction:.1%} idle",
+            file=sys.stderr,
+        )
     return 1 if session.lost_listeners else 0
 
 

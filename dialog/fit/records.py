@@ -136,6 +136,7 @@ class _Reader:
         self.trial: Trial | None = None
         self.last: Trial | None = None  # the trial that ended last (a pick that may be corrected)
         self.pending: list[Observation] = []
+        self.silent_at: dict[str, int] = {}  # the silent group of the period's step, by modality
         self.streams: frozenset[str] = frozenset()
         self.ids = model.item_ids
         self.negative = model.world.negative_words
@@ -241,7 +242,7 @@ class _Reader:
             self.trial = Trial(where, {name: [] for name in self.model.modalities})
             self.trial.epochs = {name: [] for name in self.model.modalities}
             self.filter.reset()
-            self.pending = []
+            self.pending, self.silent_at = [], {}
             return
         trial, self.trial = self.trial, None
         if trial is None:
@@ -256,10 +257,13 @@ class _Reader:
             self.evidence.trials.append(trial.closed())
         self.last = trial
 
-    def _step(self, now: float, period: bool) -> None:
-        """A step's observations, by modality and context; a streamed modality's silence counts
-        in a period's step only, not in a measurement update alone (``dialog.session.loop``)."""
+    def _step(self, now: float, time_update: bool) -> None:
+        """A step's observations, by modality and context, read as the filter read them
+        (``BeliefFilter.step``): a streamed modality's silence counts in a period's step only, and
+        a measurement update alone that brings its observations takes the period's silence back."""
         assert self.trial is not None
+        if time_update:
+            self.silent_at.clear()
         observations, self.pending = self.pending, []
         for o in observations:
             self._maybe_correction(o, now)
@@ -270,8 +274,12 @@ class _Reader:
         for name, kinds in self.model.reads.items():
             groups = [(ctx, tuple(o for o in group if o.kind in kinds)) for ctx, group in grouped.items()]
             groups = [(ctx, group) for ctx, group in groups if group]
-            if not groups and name in self.streams and period:
+            if not groups and name in self.streams and time_update:
                 groups = [(own, ())]
+                self.silent_at[name] = len(self.trial.groups[name])
+            elif groups and name in self.silent_at:
+                del self.trial.groups[name][self.silent_at[name]]
+                del self.trial.epochs[name][self.silent_at.pop(name)]
             self.trial.groups[name].extend(groups)
             self.trial.epochs[name].extend([self.trial.current] * len(groups))
 

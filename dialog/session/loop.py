@@ -1,6 +1,7 @@
 """The session loop: at the domain's rate, gather what every source produced, make one
-time update and one measurement update, and let the robot decide when the rules of a
-turn (``dialog.turns``) say it may.
+time update and one measurement update (or, for what arrives after a period's step, a
+measurement update alone), and let the robot decide when the rules of a turn
+(``dialog.turns``) say it may.
 
 Sources run in threads of their own and hand observations over through a queue, so a
 slow source never stalls a step; a source that can be polled (the simulated person) is

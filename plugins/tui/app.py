@@ -177,11 +177,12 @@ class DeixisApp(App[int]):
     def _measure_rate(self) -> None:
         if self.live is None:
             return
-        steps, now = self.live.session.stats.steps, self.live.session.clock()
-        live, last_steps, last_time = self._rate_sample
+        # the loop's rate: its periods' time updates, not the measurement steps between them
+        periods, now = self.live.session.stats.periods, self.live.session.clock()
+        live, last_periods, last_time = self._rate_sample
         if live is self.live and now > last_time:
-            self.status.set(steps_per_s=(steps - last_steps) / (now - last_time))
-        self._rate_sample = (self.live, steps, now)
+            self.status.set(steps_per_s=(periods - last_periods) / (now - last_time))
+        self._rate_sample = (self.live, periods, now)
 
     # what the loop tells ---------------------------------------------------------------
     def on_trial_changed(self, message: TrialChanged) -> None:

@@ -16,7 +16,8 @@ class Status:
     layout: str | None = None
     policy: str = "…"
     feedback: tuple[str, ...] = ()
-    steps_per_s: float | None = None  # None: not measured (or hidden, for steady screenshots)
+    # the loop's periods (time updates) a second; None: not measured (or hidden, for steady screenshots)
+    steps_per_s: float | None = None
     decision_ms: float | None = None
     speech: tuple[str, ...] = ()  # the speech inputs running (wav:FILE, mic)
     unavailable: tuple[str, ...] = ()  # those asked for that could not start
