@@ -284,7 +284,7 @@ def _times_numerator(G: np.ndarray, terms, sizes: np.ndarray, K: int, span: int)
     coef = np.array([c for _, c in terms], dtype=float)
     support = [np.flatnonzero(row) for row in G]
     _within_budget(sum(int((degree == d).sum()) * len(support[j]) for d in (2, 3) for j in range(K - d + 1)))
-    for d in np.unique(degree):
+    for d in _distinct(degree):
         mine = np.flatnonzero(degree == d)
         for j in range(K - int(d) + 1):
             nz = support[j]
@@ -294,6 +294,12 @@ def _times_numerator(G: np.ndarray, terms, sizes: np.ndarray, K: int, span: int)
                 index = (size[part][:, None] + nz[None, :]).ravel()
                 out[d + j] += np.bincount(index, (coef[part][:, None] * G[j, nz][None, :]).ravel(), minlength=span)
     return out
+
+
+def _distinct(values: np.ndarray) -> list[int]:
+    """The distinct values of an integer array, ascending: ``np.unique`` without its masked-array
+    check, which imports ``numpy.ma`` (some 8 ms of a cold ``deixis script``)."""
+    return sorted(set(values.tolist()))
 
 
 def _within_budget(work: int, budget: int | None = None, what: str = "table terms") -> None:
@@ -422,7 +428,7 @@ def _evaluate(bases, keys, peak, n: int, K: int, alpha: float, theta: float) -> 
     group = (u_base * (K + 1) + u_a) * (K + 1) + u_left
     _within_budget(sum(len(support[b][w]) for b, w in zip(u_base.tolist(), u_left.tolist(), strict=True)))
     table, top = np.zeros(len(unique)), np.full(len(unique), -np.inf)
-    for g in np.unique(group):
+    for g in _distinct(group):
         rows = np.flatnonzero(group == g)
         b, aa, w = int(u_base[rows[0]]), int(u_a[rows[0]]), int(u_left[rows[0]])
         s = support[b][w]
