@@ -304,8 +304,6 @@ def _register(registry: Registry, plugin: Any, name: str, version: str) -> None:
 
 def _check_hook_names(manager: pluggy.PluginManager) -> None:
     """``check_pending`` with one clear line per misspelled hook (and a suggestion)."""
-    import difflib  # only to suggest a name for a misspelled hook
-
     known = hook_names()
     problems = []
     for hook_name, caller in vars(manager.hook).items():
@@ -314,6 +312,8 @@ def _check_hook_names(manager: pluggy.PluginManager) -> None:
         for impl in caller.get_hookimpls():
             if impl.optionalhook:
                 continue
+            import difflib  # only to suggest a name for a misspelled hook
+
             close = difflib.get_close_matches(hook_name, known, n=1)
             hint = f"did you mean {close[0]!r}?" if close else f"the hooks are: {', '.join(known)}"
             problems.append(f"plugin {impl.plugin_name}: unknown hook {hook_name!r} ({hint})")
@@ -342,8 +342,29 @@ def _trace_direct_calls(manager: pluggy.PluginManager) -> None:
     manager.add_hookcall_monitoring(before, after)
 
 
+def _entry_points() -> list[metadata.EntryPoint]:
+    """The ``deixis`` entry points, as ``metadata.entry_points(group=PROJECT)`` finds them, in its order.
+
+    That call parses the entry points of every installed distribution (on Python 3.11 it sorts
+    them all by group too) to keep the few of one group: a few milliseconds of every command's
+    start. Here a distribution whose ``entry_points.txt`` does not mention the group is not
+    parsed. Each distribution name counts once, the first found on the path, as there.
+    """
+    found: list[metadata.EntryPoint] = []
+    seen: set[str] = set()
+    for dist in metadata.distributions():
+        name = dist._normalized_name  # type: ignore[attr-defined]  # entry_points' own key, read from the path
+        if name in seen:
+            continue
+        seen.add(name)
+        text = dist.read_text("entry_points.txt")
+        if text and PROJECT in text:
+            found.extend(dist.entry_points.select(group=PROJECT))
+    return found
+
+
 def _load_entry_points(registry: Registry) -> None:
-    for entry_point in metadata.entry_points(group=PROJECT):
+    for entry_point in _entry_points():
         dist = entry_point.dist
         label = dist.metadata["Name"] if dist is not None else entry_point.name
         if {label, entry_point.name, entry_point.value.split(":")[0]} & registry.blocked:

@@ -24,7 +24,6 @@ from pydantic import Field
 from dialog import hookimpl
 from dialog.feedback import CompiledFeedback, FeedbackConfig, FeedbackKind
 from dialog.fit.terms import FitParameter
-from dialog.speech.out import say
 from dialog.world import World
 
 
@@ -195,6 +194,8 @@ class Speak(FeedbackKind):
         return compiled(self.name, config, matrix, phrases, spoken=questions, voice=config.voice)
 
     def perform(self, feedback: CompiledFeedback, item: int, world: World) -> str:
+        from dialog.speech.out import say  # espeak-ng through subprocess: only when asking aloud
+
         say(feedback.spoken[item], feedback.voice)
         return feedback.describe(item)
 
