@@ -12,11 +12,13 @@ printed as data (``dialog.display.safe``).
 from __future__ import annotations
 
 import argparse
+import gc
 import importlib
 import os
 import pkgutil
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from typing import NoReturn
 
 from dialog import __version__
@@ -87,9 +89,36 @@ def build_parser(only: str | None = None) -> tuple[argparse.ArgumentParser, dict
     return parser, commands
 
 
+@contextmanager
+def _imported_for_good(process_start: bool) -> Iterator[None]:
+    """At the start of a process, import with the cyclic garbage collector paused, then freeze what was made.
+
+    A command's imports make tens of thousands of objects that live as long as the process
+    (modules, classes, functions, schemas) and almost no garbage (a few hundred objects). The
+    collector would traverse all of them again as they age through its generations, for
+    nothing: ``gc.freeze`` takes them out of its sight for good, and what the command allocates
+    afterwards is collected as usual (about 5 % of a cold ``deixis script``). Only where
+    ``main`` starts the process: a caller's own objects (a test's) are not frozen.
+    """
+    if not process_start:
+        yield
+        return
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        gc.freeze()
+        if enabled:
+            gc.enable()
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    """The ``deixis`` command line; ``argv`` None: this process's own arguments (the process starts here)."""
+    process_start = argv is None
     argv = list(sys.argv[1:] if argv is None else argv) or ["tui"]
-    parser, commands = build_parser(argv[0] if argv[0] in BUILTIN else None)
+    with _imported_for_good(process_start):
+        parser, commands = build_parser(argv[0] if argv[0] in BUILTIN else None)
     if not argv or argv[0] not in commands:
         parser.parse_args(argv)  # --help, --version, or a usage error
         parser.print_help()
