@@ -36,7 +36,7 @@ Duration = Annotated[float, Field(ge=0.0, le=MAX_DURATION_S)]
 
 
 class Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, defer_build=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 class Item(Strict):
@@ -118,7 +118,7 @@ class ResponseWords(Strict):
 class PluginSection(BaseModel):
     """A section that names a plugin and carries its options, validated by that plugin."""
 
-    model_config = ConfigDict(extra="allow", frozen=True, allow_inf_nan=False, defer_build=True)
+    model_config = ConfigDict(extra="allow", frozen=True, allow_inf_nan=False)
     name: str = Field(description="The plugin's registered name.")
 
     @property
