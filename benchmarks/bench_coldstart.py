@@ -4,9 +4,10 @@
 
 Each command runs as its own process (``python cli.py ...`` from this checkout, as ``deixis ...``
 does), after one run that writes the bytecode caches, as an installed package has them (the
-children run without ``PYTHONDONTWRITEBYTECODE``). The baseline is ``python -c pass``, the
-interpreter with its site packages: what no command can go below. Target (issue 14):
-``deixis script pvd "the glass"`` within 0.3 s.
+children run without ``PYTHONDONTWRITEBYTECODE``). The commands take turns, one run of each per
+round, so that on a shared machine every one of them (and the baseline) sees the same load. The
+baseline is ``python -c pass``, the interpreter with its site packages: what no command can go
+below. Target (issue 14): ``deixis script pvd "the glass"`` within 0.3 s.
 """
 
 from __future__ import annotations
@@ -36,27 +37,28 @@ COMMANDS = (
 BASELINE = ("python -c pass", ["-c", "pass"])
 
 
-def wall_times(args: list[str], repeats: int) -> list[float]:
+def wall_times(commands: list[list[str]], repeats: int) -> list[list[float]]:
+    """``repeats`` wall times of each command (interpreter arguments), the commands taking turns."""
     env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
-    command = [sys.executable, *args]
-    subprocess.run(command, env=env, cwd=CHECKOUT, capture_output=True, check=True)  # writes the caches
-    times = []
-    for _ in range(repeats):
-        began = time.perf_counter()
+    runs = [[sys.executable, *args] for args in commands]
+    for command in runs:  # writes the caches
         subprocess.run(command, env=env, cwd=CHECKOUT, capture_output=True, check=True)
-        times.append(time.perf_counter() - began)
+    times: list[list[float]] = [[] for _ in runs]
+    for _ in range(repeats):
+        for command, seconds in zip(runs, times, strict=True):
+            began = time.perf_counter()
+            subprocess.run(command, env=env, cwd=CHECKOUT, capture_output=True, check=True)
+            seconds.append(time.perf_counter() - began)
     return times
 
 
 def results(budget: Budget = FULL) -> list[dict]:
     repeats = 3 if budget.quick else 15
-    base = wall_times(BASELINE[1], repeats)
-    rows = []
-    for name, args, target in COMMANDS:
-        rows.append(
-            row(f"cold start: {name}", None, "run", wall_times(args, repeats), BASELINE[0], base, target_s=target)
-        )
-    return rows
+    base, *measured = wall_times([BASELINE[1], *(args for _, args, _ in COMMANDS)], repeats)
+    return [
+        row(f"cold start: {name}", None, "run", seconds, BASELINE[0], base, target_s=target)
+        for (name, _, target), seconds in zip(COMMANDS, measured, strict=True)
+    ]
 
 
 def table(rows: list[dict]) -> str:
