@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
+from typing import Any
 
 import numpy as np
 
@@ -38,6 +40,14 @@ class BatchContext:
 
     def __len__(self) -> int:
         return len(self.kind)
+
+    @cached_property
+    def derived(self) -> dict[Any, Any]:
+        """What is worked out from these contexts alone, kept with them by whoever works it out
+        (keyed by that object): a planner's root and its next level recur at every decision
+        (``Pomdp.root_batch``), so their index arrays are made once. The arrays above are never
+        changed after the batch is made."""
+        return {}
 
     def row(self, r: int) -> StepContext:
         if self.kind[r] < 0:

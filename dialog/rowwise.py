@@ -5,7 +5,8 @@ for FETCH's six items ``np.maximum.reduce(rows, axis=1)`` takes about 15 times a
 taking the maximum of the columns pairwise, and a sum 6 times. These give the same
 numbers, bit for bit: a maximum in any order, and a sum of fewer than 8 numbers, which
 numpy adds from left to right (its pairwise summation starts at 8) as the columns are
-added here. Wider rows go to numpy's own reduction.
+added here. Wider rows go to numpy's own reduction, and so do few rows (a tree's root
+level), where one call into numpy costs less than a call per column.
 """
 
 from __future__ import annotations
@@ -14,12 +15,19 @@ import numpy as np
 
 COLUMNS_MAX = 32  # up to this many items the columns are compared pairwise
 COLUMNS_SUM = 8  # below this many the columns are added in order (numpy's order)
+# up to this many rows per item numpy's own reduction is the cheaper (measured at 3 to 24 items)
+FEW_ROWS_MAX = 8
+FEW_ROWS_SUM = 20
+
+
+def _few(rows: np.ndarray, n: int, per_item: int) -> bool:
+    return rows.size <= per_item * n * n
 
 
 def row_max(rows: np.ndarray) -> np.ndarray:
     """``np.maximum.reduce(rows, axis=-1)`` for rows (..., n)."""
     n = rows.shape[-1]
-    if n < 2 or n > COLUMNS_MAX:
+    if n < 2 or n > COLUMNS_MAX or _few(rows, n, FEW_ROWS_MAX):
         return np.maximum.reduce(rows, axis=-1)
     out = np.maximum(rows[..., 0], rows[..., 1])
     for j in range(2, n):
@@ -30,7 +38,7 @@ def row_max(rows: np.ndarray) -> np.ndarray:
 def row_min(rows: np.ndarray) -> np.ndarray:
     """``np.minimum.reduce(rows, axis=-1)`` for rows (..., n)."""
     n = rows.shape[-1]
-    if n < 2 or n > COLUMNS_MAX:
+    if n < 2 or n > COLUMNS_MAX or _few(rows, n, FEW_ROWS_MAX):
         return np.minimum.reduce(rows, axis=-1)
     out = np.minimum(rows[..., 0], rows[..., 1])
     for j in range(2, n):
@@ -42,7 +50,7 @@ def row_sum(rows: np.ndarray) -> np.ndarray:
     """``np.add.reduce(rows, axis=-1)`` for rows (..., n) of floats (or integers, summed exactly)."""
     n = rows.shape[-1]
     exact = rows.dtype.kind in "biu"
-    if n < 2 or (n >= COLUMNS_SUM and not (exact and n <= COLUMNS_MAX)):
+    if n < 2 or (n >= COLUMNS_SUM and not (exact and n <= COLUMNS_MAX)) or _few(rows, n, FEW_ROWS_SUM):
         return np.add.reduce(rows, axis=-1)
     out = rows[..., 0].astype(np.intp) if rows.dtype.kind == "b" else rows[..., 0].copy()
     out += rows[..., 1]

@@ -13,13 +13,17 @@ def sample_cumulative(
     """For each row of cumulative weights (m, n), ``repeats`` draws of an index: shape (m * repeats,).
 
     A draw is the number of cumulative weights below a uniform number scaled by the row's
-    total (not scaled when ``normalised``: the rows end at 1), capped at n - 1.
+    total (not scaled when ``normalised``: the rows end at 1), capped at n - 1. The rows must
+    ascend (cumulative sums of non-negative weights do).
     """
     u = rng.random((len(cumulative), repeats))
     if not normalised:
-        u = u * cumulative[:, -1:]
-    draws = row_sum(cumulative[:, None, :] < u[:, :, None])
-    return np.minimum(draws, cumulative.shape[1] - 1).reshape(-1)
+        u *= cumulative[:, -1:]
+    if len(cumulative) == 1:  # one row (a tree's root): a binary search counts the same, since the row ascends
+        draws = np.searchsorted(cumulative[0], u[0], side="left")
+    else:
+        draws = row_sum(cumulative[:, None, :] < u[:, :, None]).reshape(-1)
+    return np.minimum(draws, cumulative.shape[1] - 1, out=draws)
 
 
 def sample_items(probs: np.ndarray, repeats: int, rng: np.random.Generator) -> np.ndarray:

@@ -75,6 +75,21 @@ def _likelihood_rows(build, count: int, n: int):
     return build(np.arange(count)) if count * n <= TABLE_CELLS else None
 
 
+def _sampled_rows(table: np.ndarray | None, build, drawn: np.ndarray, spoke: np.ndarray, p_l: float) -> np.ndarray:
+    """The likelihood rows of one-word samples: ``drawn``'s rows (a gather from ``table``, which
+    ends with the row of no utterance, or ``build(drawn)``), and ``1 - p_l`` where none was spoken."""
+    if table is not None:
+        return table.take(np.where(spoke, drawn, len(table) - 1), axis=0)
+    rows = build(drawn)
+    rows[~spoke] = 1.0 - p_l
+    return rows
+
+
+def _with_silence(table: np.ndarray | None, p_l: float) -> np.ndarray | None:
+    """``table`` with the row of no utterance (``1 - p_l`` for every item) appended."""
+    return None if table is None else np.concatenate([table, np.full((1, table.shape[1]), 1.0 - p_l)])
+
+
 def one_word_outcomes(
     world: World, classes: WordClasses, sampler: WordSampler, class_rows, p_l: float
 ) -> Outcomes | None:
@@ -120,7 +135,7 @@ class UnigramLanguage(CompiledModality):
         with np.errstate(divide="ignore"):
             self._log_p_l = float(np.log(config.p_l))
         self._none = frozen(np.full(world.n, np.log1p(-config.p_l) if config.p_l < 1 else -np.inf))
-        self._table = _likelihood_rows(self._word_rows, vocabulary, world.n)
+        self._table = _with_silence(_likelihood_rows(self._word_rows, vocabulary, world.n), config.p_l)
         # small domains: log p(w | ·) rows made once, so that an utterance is a gather and a sum
         self._log_words = _likelihood_rows(self._log_word_rows, vocabulary, world.n)
 
@@ -158,11 +173,10 @@ class UnigramLanguage(CompiledModality):
 
     def sample_likelihoods(self, items: np.ndarray, batch: BatchContext, rng: np.random.Generator) -> np.ndarray:
         """One-word utterances, as FETCH's planner sampled them (4.3.3)."""
-        w = self._sampler.draw(items, rng.random(len(items)))
-        spoke = rng.random(len(items)) < self.p_l
-        rows = self._table[w] if self._table is not None else self._word_rows(w)
-        rows[~spoke] = 1.0 - self.p_l
-        return rows
+        k = len(items)
+        u = rng.random(2 * k)  # the words' uniform numbers, then the arrivals' (the same as two calls)
+        w = self._sampler.draw(items, u[:k])
+        return _sampled_rows(self._table, self._word_rows, w, u[k:] < self.p_l, self.p_l)
 
     def discrete_outcomes(self, batch: BatchContext) -> Outcomes | None:
         """Exactly what ``sample_likelihoods`` draws from, listed (the same for every context)."""
@@ -199,7 +213,7 @@ class PragmaticLanguage(CompiledModality):
         with np.errstate(divide="ignore"):
             self._log_p_l = float(np.log(config.p_l))
         self._none = frozen(np.full(world.n, np.log1p(-config.p_l) if config.p_l < 1 else -np.inf))
-        self._table = _likelihood_rows(self._class_rows, len(self.classes.members), world.n)
+        self._table = _with_silence(_likelihood_rows(self._class_rows, len(self.classes.members), world.n), config.p_l)
         self._refers = _likelihood_rows(self._referent_rows, len(world.vocabulary), world.n)  # small domains
 
     def _referent_rows(self, words: np.ndarray) -> np.ndarray:
@@ -263,11 +277,10 @@ class PragmaticLanguage(CompiledModality):
         return [speech([self.world.vocabulary[w]])]
 
     def sample_likelihoods(self, items: np.ndarray, batch: BatchContext, rng: np.random.Generator) -> np.ndarray:
-        c = self.classes.word_class[self._sampler.draw(items, rng.random(len(items)))]
-        spoke = rng.random(len(items)) < self.p_l
-        rows = self._table[c] if self._table is not None else self._class_rows(c)
-        rows[~spoke] = 1.0 - self.p_l
-        return rows
+        k = len(items)
+        u = rng.random(2 * k)  # the words' uniform numbers, then the arrivals' (the same as two calls)
+        c = self.classes.word_class[self._sampler.draw(items, u[:k])]
+        return _sampled_rows(self._table, self._class_rows, c, u[k:] < self.p_l, self.p_l)
 
     def discrete_outcomes(self, batch: BatchContext) -> Outcomes | None:
         """Exactly what ``sample_likelihoods`` draws from, listed (the same for every context)."""

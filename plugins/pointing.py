@@ -199,6 +199,7 @@ class CompiledRay(CompiledModality):
         self.unit_to_items = _unit_rows(self.positions - self.origin)  # from the model's origin
         self.log_gauss_norm = -np.log(config.sigma) - LOG_SQRT_2PI
         self._bank: np.ndarray | None = None
+        self._bank_rows: np.ndarray = np.empty((0, world.n))
         self.depends_on_context = config.ignore_after_question_s > 0
         # compiled once for log_likelihood: unit vectors to the items from the person's head, hand
         # and elbow (where rays start), the constants of the Gaussian, read-only constant rows
@@ -301,15 +302,14 @@ class CompiledRay(CompiledModality):
         planners call this in their inner loop); with many, rays are drawn afresh, since
         a bank would hold n × BANK × n numbers.
         """
-        seen = batch.since >= self.config.ignore_after_question_s
+        seen, every = self._seen(batch)
         if self.world.n <= self.BANK_MAX_ITEMS:
             if self._bank is None:
                 bank_items = np.repeat(np.arange(self.world.n), self.BANK)
                 self._bank = self._draw(bank_items, np.random.default_rng(0)).reshape(self.world.n, self.BANK, -1)
-            if seen.all():  # no ray ignored (always, without an ignore window): one gather
-                return self._bank.reshape(-1, self.world.n).take(
-                    items * self.BANK + rng.integers(0, self.BANK, len(items)), axis=0
-                )
+                self._bank_rows = self._bank.reshape(-1, self.world.n)  # item i's ray k: row i * BANK + k
+            if every:  # no ray ignored (always, without an ignore window): one gather
+                return self._bank_rows.take(items * self.BANK + rng.integers(0, self.BANK, len(items)), axis=0)
             rows = np.ones((len(items), self.world.n))
             rows[seen] = self._bank[items[seen], rng.integers(0, self.BANK, int(seen.sum()))]
             return rows
@@ -319,6 +319,15 @@ class CompiledRay(CompiledModality):
 
     BANK = 512
     BANK_MAX_ITEMS = 24
+
+    def _seen(self, batch: BatchContext) -> tuple[np.ndarray, bool]:
+        """Which rows' rays are not ignored (``ignore_after_question_s``), and whether that is every
+        row; kept with the batch, since a planner's levels recur."""
+        found = batch.derived.get(self)
+        if found is None:
+            seen = batch.since >= self.config.ignore_after_question_s
+            found = batch.derived[self] = (seen, bool(seen.all()))
+        return found
 
     def _draw(self, items: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         c = self.config

@@ -63,7 +63,7 @@ class CompiledResponse(CompiledModality):
             else:
                 self.yes[kind] = config.p_r * (r * config.p_rc + (1 - r) * (1 - config.p_rc))
         self._tables: dict[tuple[str, ...], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
-        self._flat: dict[tuple[str, ...], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._flat: dict[tuple[str, ...], tuple[np.ndarray, np.ndarray]] = {}
         # for log_likelihood: the log rows of the answers to each question asked, made on first
         # use (a full table would be n × n per kind and per answer), and read-only constants
         self._answer_rows: dict[tuple[str | None, int], _AnswerRows] = {}
@@ -150,15 +150,14 @@ class CompiledResponse(CompiledModality):
         row comes from one table of the rows of each answer to each question (and to none).
         """
         u = rng.random(len(items))
-        asked = batch.kind >= 0
         n = self.world.n
         if len(batch.kinds) * n * n <= OUTCOME_TABLE_CELLS:  # one table for every question and none
-            positive, either, outcomes = self._flat_tables(batch.kinds)
-            question = np.where(asked, batch.kind * n + batch.item, len(positive) // n - 1)
-            cell = question * n + items
+            bounds, outcomes = self._flat_tables(batch.kinds)
+            first_cell, first_row = self._questions(batch, len(bounds[0]) // n - 1)
             # the outcome, 0 yes, 1 no, 2 none (u < Pr(yes), else u < Pr(yes or no)), then its row
-            outcome = (u >= positive.take(cell)).view(np.int8) + (u >= either.take(cell))
-            return outcomes.take(question * 3 + outcome, axis=0)
+            outcome = np.add.reduce(u >= bounds.take(first_cell + items, axis=1), axis=0)
+            return outcomes.take(first_row + outcome, axis=0)
+        asked = batch.kind >= 0
         (yes,), (no,), (none,) = self._outcome_rows(np.array([self._unasked()]))
         rows = np.empty((len(items), n))
         if not asked.all():
@@ -174,9 +173,21 @@ class CompiledResponse(CompiledModality):
             rows[asked] = np.where(said_yes, pos, np.where(said_no, negative[kind, about], none))
         return rows
 
-    def _flat_tables(self, kinds: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _questions(self, batch: BatchContext, unasked: int) -> tuple[np.ndarray, np.ndarray]:
+        """Per row of ``batch``, where its question's cells begin in ``_flat_tables`` (question × n)
+        and its rows (question × 3); the question is ``unasked`` where none is pending. Kept with
+        the batch: a planner's levels recur."""
+        found = batch.derived.get(self)
+        if found is None:
+            n = self.world.n
+            question = np.where(batch.kind >= 0, batch.kind * n + batch.item, unasked)
+            found = batch.derived[self] = (question * n, question * 3)
+        return found
+
+    def _flat_tables(self, kinds: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
         """``_batch_tables`` with the unasked question appended as the last, flattened: Pr(yes) and
-        Pr(yes or no) per (question, item) cell, and the rows of a yes, a no and none per question."""
+        Pr(yes or no) per (question, item) cell as the two rows of one array, and the rows of a yes,
+        a no and none per question."""
         tables = self._flat.get(kinds)
         if tables is None:
             positive, either, negative = self._batch_tables(kinds)
@@ -186,7 +197,7 @@ class CompiledResponse(CompiledModality):
             both = np.concatenate([either.reshape(-1, n), np.full((1, n), yes + no)])
             neg = np.concatenate([negative.reshape(-1, n), np.full((1, n), no)])
             rows = np.stack([pos, neg, np.full_like(pos, none)], axis=1).reshape(-1, n)
-            tables = self._flat[kinds] = (pos.reshape(-1), both.reshape(-1), rows)
+            tables = self._flat[kinds] = (np.stack([pos.reshape(-1), both.reshape(-1)]), rows)
         return tables
 
     def discrete_outcomes(self, batch: BatchContext) -> Outcomes:
