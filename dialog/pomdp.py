@@ -31,6 +31,10 @@ from dialog.sensors import Sensors
 MAX_EXACT_OUTCOMES = 64
 # the most roots (question, its age) a planner keeps its next level for; one session meets a few hundred
 ROOT_CACHE = 4096
+# the most row counts a planner keeps the question-free contexts of (the simulator's blocks vary theirs)
+SHARED_CACHE = 256
+# a planner's last level is multiplied and reduced in blocks of about this many numbers (512 KiB: in the cache)
+LEVEL_BLOCK_CELLS = 1 << 16
 
 
 @dataclass(eq=False)
@@ -176,21 +180,13 @@ class Pomdp:
 
     def _level(self, parent: BatchContext, width: int) -> _Level:
         """The next level's rows after ``parent``: their contexts, and which of them are a reply.
-        A single parent (the root of a planning tree) is cached: it recurs at every decision."""
-        if len(parent) != 1:
-            return _Level(self._child_contexts(parent, width), len(parent), width)
-        key = (int(parent.kind[0]), int(parent.item[0]), float(parent.since[0]), width)
-        level = self._root_levels.get(key)
+        Kept with ``parent`` (a tree's root, cached by ``root_batch``, and its next levels recur
+        at every decision)."""
+        key = (self, width)
+        level = parent.derived.get(key)
         if level is None:
-            if len(self._root_levels) > ROOT_CACHE:
-                self._root_levels.clear()
-                self._root_outcomes.clear()
-            level = self._root_levels[key] = _Level(self._child_contexts(parent, width), 1, width)
+            level = parent.derived[key] = _Level(self._child_contexts(parent, width), len(parent), width)
         return level
-
-    @cached_property
-    def _root_levels(self) -> dict[tuple, _Level]:
-        return {}
 
     @cached_property
     def _root_outcomes(self) -> dict[tuple, tuple[np.ndarray, np.ndarray]]:
@@ -335,15 +331,32 @@ class Pomdp:
         return level.posteriors(), level.contexts
 
     def sampled_level(self, probs: np.ndarray, batch: BatchContext, width: int, rng: np.random.Generator) -> Children:
-        """``sample_children`` before normalising (what a planner that needs only each row's
-        largest posterior reads)."""
+        """``sample_children`` before normalising."""
+        factors, shape, contexts = self._sampled_factors(probs, batch, width, rng)
+        posterior, total = self._checked_product(factors, shape, probs[:, None, None, :], "sampled likelihoods")
+        return Children(posterior, total, probs, shape[1] * width, contexts)
+
+    def sampled_tops(self, probs: np.ndarray, batch: BatchContext, width: int, rng: np.random.Generator) -> Tops:
+        """``sampled_level`` kept as each row's largest unnormalised posterior and its total (what a
+        planner's last level reads): the same draws and numbers, without the level's rows."""
+        factors, shape, contexts = self._sampled_factors(probs, batch, width, rng)
+        maxima, total = self._checked_tops(factors, shape, probs[:, None, None, :], "sampled likelihoods")
+        return Tops(maxima, total, probs, shape[1] * width, contexts)
+
+    def _sampled_factors(
+        self, probs: np.ndarray, batch: BatchContext, width: int, rng: np.random.Generator
+    ) -> tuple[list[_Factor], tuple[int, int, int, int], BatchContext]:
+        """The sampled likelihood factors of the level after ``probs`` (in the planned order, which the
+        product keeps), the level's shape (m, A_x, width, n) and its rows' contexts."""
         m, a_x, n = len(probs), len(self.expanded), self.n
         items = sample_items(probs, width, rng)  # (m * width,)
         level = self._level(batch, width)
         shared_ctx = self._shared_contexts.get(m * width)
         if shared_ctx is None:
+            if len(self._shared_contexts) > SHARED_CACHE:
+                self._shared_contexts.clear()
             shared_ctx = self._shared_contexts[m * width] = BatchContext.repeat(StepContext(), m * width, self.kinds)
-        factors: list[_Factor] = []  # in the planned order, which the product keeps
+        factors: list[_Factor] = []
         for name, modality, always in self.planned:
             if not always:  # an answer in turns: only in the reply to a question
                 if level.any_reply:
@@ -351,16 +364,38 @@ class Pomdp:
                     if rows is not None:
                         factors.append(_Factor(name, rows, level.replies))
             elif modality.depends_on_context:
-                rows = self._sampled(name, modality, items[level.draw], level.contexts, rng, _bad_sign)
+                rows = self._sampled(name, modality, items.take(level.draw), level.contexts, rng, _bad_sign)
                 if rows is not None:
                     factors.append(_Factor(name, rows.reshape(m, a_x, width, n)))
             else:
                 rows = self._sampled(name, modality, items, shared_ctx, rng, _bad_sign)
                 if rows is not None:
                     factors.append(_Factor(name, rows.reshape(m, 1, width, n)))
-        shape = (m, a_x, width, n)
-        posterior, total = self._checked_product(factors, shape, probs[:, None, None, :], "sampled likelihoods")
-        return Children(posterior, total, probs, a_x * width, level.contexts)
+        return factors, (m, a_x, width, n), level.contexts
+
+    def _checked_tops(
+        self, factors: list[_Factor], shape: tuple[int, int, int, int], prior: np.ndarray, what: str
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``_checked_product``'s rows reduced to each row's maximum and total, block by block of
+        rows (``_blocks``), so that a block's product stays in the cache while it is reduced. The
+        same arithmetic row by row; a level with an infinite or NaN total takes the full path."""
+        m, a_x, width, n = shape
+        if m * a_x * width * n <= LEVEL_BLOCK_CELLS:  # one block
+            posterior = _product(factors, shape, prior)
+            maxima, total = row_max(posterior), row_sum(posterior)
+        else:
+            maxima, total = np.empty(m * a_x * width), np.empty(m * a_x * width)
+            cuts = [_mask_cuts(factor.mask, width) if factor.mask is not None else None for factor in factors]
+            for parents, actions in _blocks(m, a_x, width * n):
+                part = _block_factors(factors, cuts, parents, actions, a_x, width)
+                rows = slice(*_block_rows(parents, actions, a_x, width))
+                block_shape = (len(range(m)[parents]), len(range(a_x)[actions]), width, n)
+                posterior = _product(part, block_shape, prior[parents])
+                maxima[rows], total[rows] = row_max(posterior), row_sum(posterior)
+        if not np.isfinite(total).all():
+            posterior, total = self._checked_product(factors, shape, prior, what)
+            maxima = row_max(posterior)
+        return maxima, total
 
     def _checked_product(
         self, factors: list[_Factor], shape: tuple[int, ...], prior: np.ndarray, what: str
@@ -420,6 +455,8 @@ class Pomdp:
         key = (int(batch.kind[0]), int(batch.item[0]), float(batch.since[0]), frozenset(self.model.faults.disabled))
         joint = self._root_outcomes.get(key)
         if joint is None:
+            if len(self._root_outcomes) > ROOT_CACHE:
+                self._root_outcomes.clear()
             joint = self._join_outcomes(self._level(batch, 1))
             if key[-1] == frozenset(self.model.faults.disabled):  # nothing failed while listing
                 self._root_outcomes[key] = joint
@@ -509,6 +546,66 @@ def _product(factors: list[_Factor], shape: tuple[int, ...], prior: np.ndarray) 
     return out.reshape(-1, n)
 
 
+def _blocks(m: int, a_x: int, cells: int) -> list[tuple[slice, slice]]:
+    """(parents, actions) blocks covering a level of m parents × a_x actions of ``cells`` numbers
+    each (width × n), of about ``LEVEL_BLOCK_CELLS`` numbers: whole parents, or some actions of one."""
+    per_parent = a_x * cells
+    if per_parent <= LEVEL_BLOCK_CELLS:
+        step = LEVEL_BLOCK_CELLS // per_parent
+        return [(slice(p, min(m, p + step)), slice(0, a_x)) for p in range(0, m, step)]
+    step = max(1, LEVEL_BLOCK_CELLS // cells)
+    return [(slice(p, p + 1), slice(a, min(a_x, a + step))) for p in range(m) for a in range(0, a_x, step)]
+
+
+def _block_rows(parents: slice, actions: slice, a_x: int, width: int) -> tuple[int, int]:
+    """The level's rows (parent-major, then action, then sample) a block covers: one range."""
+    first = (parents.start * a_x + actions.start) * width
+    last = ((parents.stop - 1) * a_x + actions.stop) * width
+    return first, last
+
+
+def _mask_cuts(mask: np.ndarray, width: int) -> np.ndarray:
+    """For a masked factor (rows for the masked rows only): how many masked rows come before each
+    group of ``width`` rows (and after the last), to find a block's share of the factor's rows."""
+    return np.concatenate([[0], np.cumsum(mask.reshape(-1, width).sum(axis=1))])
+
+
+def _block_factors(
+    factors: list[_Factor], cuts: list[np.ndarray | None], parents: slice, actions: slice, a_x: int, width: int
+) -> list[_Factor]:
+    """The factors' parts for one block of a level, broadcastable to the block's shape."""
+    part = []
+    for factor, cut in zip(factors, cuts, strict=True):
+        if cut is None:  # (m, A_x or 1, width, n)
+            rows = factor.rows[parents] if factor.rows.shape[1] == 1 else factor.rows[parents, actions]
+            part.append(_Factor(factor.name, rows))
+        else:
+            assert factor.mask is not None
+            first, last = _block_rows(parents, actions, a_x, width)
+            rows = factor.rows[cut[first // width] : cut[last // width]]
+            part.append(_Factor(factor.name, rows, factor.mask[first:last]))
+    return part
+
+
+def _normalised_tops(maxima: np.ndarray, total: np.ndarray, parents: np.ndarray, per_parent: int) -> np.ndarray:
+    """Each row's largest normalised posterior from its largest unnormalised one: ``max_i u_i / Σ u``
+    is, bit for bit, ``max_i (u_i / Σ u)`` (division by a positive number keeps the order). An
+    impossible row (``_impossible``) is its parent's belief, so its top is its parent's."""
+    impossible = _impossible(total)
+    if impossible is not None:
+        maxima[impossible] = parents.max(axis=1)[np.flatnonzero(impossible) // per_parent]
+        total = np.where(impossible, 1.0, total)
+    return maxima / total
+
+
+def _impossible(total: np.ndarray) -> np.ndarray | None:
+    """Rows impossible under their parent (underflow, or an outcome of probability zero)."""
+    if len(total) and np.minimum.reduce(total) > 0:
+        return None
+    impossible = total <= 0
+    return impossible if impossible.any() else None
+
+
 @dataclass(eq=False)
 class Children:
     """A tree level's unnormalised posteriors (rows, n), each row's total, the parents' beliefs
@@ -520,17 +617,10 @@ class Children:
     per_parent: int
     contexts: BatchContext
 
-    def _impossible(self) -> np.ndarray | None:
-        """Rows impossible under their parent (underflow, or an outcome of probability zero)."""
-        if len(self.total) and np.minimum.reduce(self.total) > 0:
-            return None
-        impossible = self.total <= 0
-        return impossible if impossible.any() else None
-
     def posteriors(self) -> np.ndarray:
         """The rows normalised in place; an impossible row is left as its parent belief."""
         posterior, total = self.unnormalised, self.total
-        impossible = self._impossible()
+        impossible = _impossible(total)
         if impossible is not None:
             posterior[impossible] = self.parents[np.flatnonzero(impossible) // self.per_parent]
             total = np.where(impossible, 1.0, total)
@@ -538,14 +628,25 @@ class Children:
         return posterior
 
     def top(self) -> np.ndarray:
-        """Each row's largest normalised posterior, without normalising the rows: ``max_i u_i / Σ u``
-        is, bit for bit, ``max_i (u_i / Σ u)`` (division by a positive number keeps the order)."""
-        top, total = row_max(self.unnormalised), self.total
-        impossible = self._impossible()
-        if impossible is not None:
-            top[impossible] = self.parents.max(axis=1)[np.flatnonzero(impossible) // self.per_parent]
-            total = np.where(impossible, 1.0, total)
-        return top / total
+        """Each row's largest normalised posterior, without normalising the rows (``_normalised_tops``)."""
+        return _normalised_tops(row_max(self.unnormalised), self.total, self.parents, self.per_parent)
+
+
+@dataclass(eq=False)
+class Tops:
+    """A tree level kept as each row's largest unnormalised posterior and its total, with the
+    parents' beliefs (row r's parent is ``r // per_parent``) and the rows' contexts: all that V_1
+    of its rows reads (``Pomdp.sampled_tops``)."""
+
+    maxima: np.ndarray
+    total: np.ndarray
+    parents: np.ndarray
+    per_parent: int
+    contexts: BatchContext
+
+    def top(self) -> np.ndarray:
+        """Each row's largest normalised posterior (``_normalised_tops``)."""
+        return _normalised_tops(self.maxima, self.total, self.parents, self.per_parent)
 
 
 def _bad_sign(rows: object, shape: tuple[int, int]) -> str | None:

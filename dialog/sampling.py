@@ -20,7 +20,7 @@ def sample_cumulative(
     if not normalised:
         u *= cumulative[:, -1:]
     if len(cumulative) == 1:  # one row (a tree's root): a binary search counts the same, since the row ascends
-        draws = np.searchsorted(cumulative[0], u[0], side="left")
+        draws = cumulative[0].searchsorted(u[0], side="left")
     else:
         draws = row_sum(cumulative[:, None, :] < u[:, :, None]).reshape(-1)
     return np.minimum(draws, cumulative.shape[1] - 1, out=draws)
@@ -28,4 +28,4 @@ def sample_cumulative(
 
 def sample_items(probs: np.ndarray, repeats: int, rng: np.random.Generator) -> np.ndarray:
     """For each belief row (m, n), ``repeats`` draws of i ~ b: shape (m * repeats,)."""
-    return sample_cumulative(np.cumsum(probs, axis=1), repeats, rng)
+    return sample_cumulative(probs.cumsum(axis=1), repeats, rng)

@@ -30,7 +30,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from dialog.belief import Belief
 from dialog.context import BatchContext, StepContext
 from dialog.errors import UserError
-from dialog.pomdp import Children, Pomdp
+from dialog.pomdp import Children, Pomdp, Tops
 from dialog.rowwise import row_max
 from dialog.sampling import sample_items as sample_items  # re-exported: it was defined here
 from dialog.solver import Decision, Policy, Solver, best_index, values_dict
@@ -105,7 +105,7 @@ class SparseSamplingPolicy(Policy):
         The picks' rewards are ``b_i (R_correct - R_wrong) + R_wrong``, every other
         action's is a constant, so the best pick is the top belief's.
         """
-        if depth <= 1 or self._rest_max is None:
+        if self._tops_only(depth):
             return self._stop_values(row_max(probs))
         best_pick = row_max(probs) * self._gain + self._wrong
         future = self._rest[None, :] + self.pomdp.discount * self._expected_child_values(probs, batch, depth)
@@ -117,10 +117,16 @@ class SparseSamplingPolicy(Policy):
         best_pick = top * self._gain + self._wrong
         return best_pick if self._rest_max is None else np.maximum(best_pick, self._rest_max)
 
-    def _level_values(self, level: Children, depth: int) -> np.ndarray:
-        """V_depth of a level's posteriors; at depth 1 from each row's top alone (not normalised)."""
-        if depth <= 1 or self._rest_max is None:
+    def _tops_only(self, depth: int) -> bool:
+        """Whether V_depth reads each belief's top alone: at depth 1, or with nothing but picks."""
+        return depth <= 1 or self._rest_max is None
+
+    def _level_values(self, level: Children | Tops, depth: int) -> np.ndarray:
+        """V_depth of a level's posteriors; from each row's top alone (not normalised) where that is
+        all it reads (``_tops_only``)."""
+        if self._tops_only(depth):
             return self._stop_values(level.top())
+        assert isinstance(level, Children)
         return self.values(level.posteriors(), level.contexts, depth)
 
     def _expected_child_values(self, probs: np.ndarray, batch: BatchContext, depth: int) -> np.ndarray:
@@ -133,9 +139,11 @@ class SparseSamplingPolicy(Policy):
             level, weights = p.listed_level(probs, batch)
             values = self._level_values(level, depth - 1).reshape(weights.shape)
             return np.add.reduce(values * weights, axis=1).reshape(m, a_x)
-        level = p.sampled_level(probs, batch, self.width, self.rng)
+        # a last level is kept as its rows' tops alone (``Pomdp.sampled_tops``: the same numbers)
+        sample = p.sampled_tops if self._tops_only(depth - 1) else p.sampled_level
+        values = self._level_values(sample(probs, batch, self.width, self.rng), depth - 1)
         # the mean over the samples, as ``mean(axis=2)`` computes it (a sum, then one division)
-        return np.add.reduce(self._level_values(level, depth - 1).reshape(m, a_x, self.width), axis=2) / self.width
+        return np.add.reduce(values.reshape(m, a_x, self.width), axis=2) / self.width
 
     def decide(self, belief: Belief, ctx: StepContext) -> Decision:
         q = self.q_values(belief.probs[None, :], self.pomdp.root_batch(ctx), self.depth)[0]
