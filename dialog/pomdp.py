@@ -535,7 +535,9 @@ def _product(factors: list[_Factor], shape: tuple[int, ...], prior: np.ndarray) 
                 both = first if shape in (first.shape, factor.rows.shape) else np.broadcast_to(first, shape)
                 out = np.multiply(both, factor.rows)
                 continue
-            out = np.ones(shape) if first is None else np.array(np.broadcast_to(first, shape))
+            # C order (``np.array`` of a broadcast keeps its strides' order), so that the masked rows
+            # below are rows of ``out`` itself, not of a copy
+            out = np.ones(shape) if first is None else np.array(np.broadcast_to(first, shape), order="C")
         if factor.mask is None:
             out *= factor.rows
         else:

@@ -1,0 +1,211 @@
+"""A single decision made fast (issue 14) must decide as before: the same draws in the same order
+and the same Q values, bit for bit.
+
+Sparse sampling's Q values are compared with a plain level-by-level implementation written here
+(every draw made by the modalities themselves, in the planner's order; products, sums, maxima and
+means with plain numpy), on random beliefs and contexts, one root and many rows at once (as the
+lockstep simulator calls it), at 6 and 30 items, and with the last level's blocks made small so
+that a level is cut both ways (by parents and by actions). The shortcuts are checked against the
+general paths they stand for: a last level's tops against the full level's rows, one root's item
+draws against the many-row draws, numpy's own row reductions against the columns', one uniform
+call for a word and its arrival against two.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import dialog.pomdp as pomdp_module
+from dialog.context import BatchContext, Question, StepContext
+from dialog.domain import load_domain, parse_domain
+from dialog.model import compile_model
+from dialog.pomdp import Pomdp, compile_pomdp
+from dialog.rowwise import row_max, row_min, row_sum
+from dialog.sampling import sample_items
+from dialog.sensors import Sensors
+from dialog.solver import solver_policy
+
+WIDTH = 10
+
+
+def plain_level(pomdp: Pomdp, probs: np.ndarray, batch: BatchContext, rng: np.random.Generator):
+    """The sampled level after every expanded action, normalised, and its contexts: i ~ b per parent
+    and sample, then each planned modality's rows in the planned order (shared by the actions when
+    the modality reads no context, only in the replies when it answers in turns)."""
+    m, n, a_x = len(probs), pomdp.n, len(pomdp.expanded)
+    cumulative = np.cumsum(probs, axis=1)
+    u = rng.random((m, WIDTH)) * cumulative[:, -1:]
+    items = np.minimum((cumulative[:, None, :] < u[:, :, None]).sum(axis=2), n - 1).reshape(-1)
+    contexts = pomdp.child_contexts(batch, WIDTH)
+    replies = (contexts.kind >= 0) & (contexts.since == 0.0)
+    draw = (np.arange(m)[:, None, None] * WIDTH + np.zeros((1, a_x, 1), int) + np.arange(WIDTH)).reshape(-1)
+    product = np.ones((m, a_x, WIDTH, n))
+    for _, modality, always in pomdp.planned:
+        if not always:
+            rows = modality.sample_likelihoods(items[draw][replies], contexts.take(replies), rng)
+            product.reshape(-1, n)[replies] *= rows
+        elif modality.depends_on_context:
+            product *= modality.sample_likelihoods(items[draw], contexts, rng).reshape(m, a_x, WIDTH, n)
+        else:
+            quiet = BatchContext.repeat(StepContext(), m * WIDTH, pomdp.kinds)
+            product *= modality.sample_likelihoods(items, quiet, rng).reshape(m, 1, WIDTH, n)
+    product *= probs[:, None, None, :]
+    rows = product.reshape(-1, n)
+    total = rows.sum(axis=1)
+    parents = np.repeat(probs, a_x * WIDTH, axis=0)
+    posterior = np.where((total > 0)[:, None], rows / np.where(total > 0, total, 1.0)[:, None], parents)
+    return posterior, contexts
+
+
+def plain_q(pomdp: Pomdp, probs: np.ndarray, batch: BatchContext, depth: int, rng: np.random.Generator):
+    """Q_depth(b, a) = R(b, a) + γ mean_k V_{depth-1}(b'_k) for wait and the questions, R for the picks,
+    V_1 = max_a R(b, a); -inf for a wait that does not pay."""
+    m, n = probs.shape
+    gain, wrong = pomdp.reward_correct - pomdp.reward_wrong, pomdp.reward_wrong
+    q = np.tile(pomdp.constant_rewards, (m, 1))
+    q[:, 1 : 1 + n] = probs * gain + wrong
+    if depth > 1:
+        posterior, contexts = plain_level(pomdp, probs, batch, rng)
+        if depth == 2:
+            rest = pomdp.constant_rewards[pomdp.expanded].max()
+            values = np.maximum(posterior.max(axis=1) * gain + wrong, rest)
+        else:
+            values = plain_q(pomdp, posterior, contexts, depth - 1, rng).max(axis=1)
+        q[:, pomdp.expanded] += pomdp.discount * values.reshape(m, len(pomdp.expanded), WIDTH).mean(axis=2)
+    if not pomdp.waiting_pays:
+        q[:, 0] = -np.inf
+    return q
+
+
+@pytest.fixture(scope="module")
+def fetch():
+    return compile_model(load_domain("fetch"), layout="ambiguous")
+
+
+def row_of_items(n: int) -> str:
+    """A domain of n items in a row, each a kind and a colour, with PVD's answers and gaze."""
+    kinds, colours = ["cup", "bowl", "spoon", "glass", "box"], ["red", "blue", "green", "white"]
+    lines = ["name: row", "items:"]
+    for i in range(n):
+        kind, colour = kinds[i % 5], colours[(i // 5) % 4]
+        lines.append(f"  - {{id: item_{i}, words: [{kind}, {colour}], attributes: {{colour: {colour}, type: {kind}}}}}")
+    lines += ["layouts:", "  table:", "    items:"]
+    lines += [f"      item_{i}: [{i * 0.08 - 1.2:.2f}, 0.6, 0.0]" for i in range(n)]
+    lines += ["    person: {head: [0, 3, 0.9], hand: [0.2, 2.5, 0.5]}", "    robot: {face: [0, 0, 0.9]}"]
+    lines += ["modalities:", "  language: {model: unigram}", "  response: {model: pvd}"]
+    lines += ["  gesture: {sigma: 0.06, p_g: 0.3}", "  gaze: {sigma: 0.02, p_g: 0.8}"]
+    return "\n".join([*lines, "feedback:", "  highlight: {}", "  point: {}"])
+
+
+@pytest.fixture(scope="module")
+def thirty():
+    return compile_model(parse_domain(row_of_items(30)))
+
+
+def contexts(kinds: tuple[str, ...], n: int) -> list[StepContext]:
+    """No question; a question just asked (its reply is the next step); one asked a while ago."""
+    return [StepContext(), StepContext(Question(kinds[0], n - 1), 0.0), StepContext(Question(kinds[-1], 1), 2.5)]
+
+
+def random_rows(kinds: tuple[str, ...], n: int, m: int, rng: np.random.Generator):
+    """m random beliefs (some items at zero) in random contexts: a lockstep block's decisions."""
+    probs = rng.dirichlet(np.full(n, 0.4), size=m)
+    probs[rng.random((m, n)) < 0.15] = 0.0
+    probs[:, 0] += 1e-3  # no row all zero
+    probs /= probs.sum(axis=1, keepdims=True)
+    kind = rng.integers(-1, len(kinds), m)
+    batch = BatchContext(kinds, kind, rng.integers(0, n, m), rng.choice([0.0, 0.4, 3.0, np.inf], m))
+    return probs, batch
+
+
+@pytest.mark.parametrize("block_cells", [1 << 16, 1000, 300])
+@pytest.mark.parametrize("which", ["fetch", "fetch, answers in turns", "thirty"])
+def test_sparse_sampling_s_q_values_are_the_plain_trees(fetch, thirty, which, block_cells, monkeypatch):
+    """Depth 2 (the last level as tops, in blocks) and depth 3 (a full level, then tops), for one
+    root in each kind of context and for many rows at once."""
+    monkeypatch.setattr(pomdp_module, "LEVEL_BLOCK_CELLS", block_cells)
+    model = thirty if which == "thirty" else fetch
+    sensors = None
+    if "turns" in which:  # the answer a masked factor, only in the replies; the rest streamed
+        sensors = Sensors.with_modes(model, {"language": "streamed", "response": "turns", "gesture": "streamed"})
+    pomdp = compile_pomdp(model, sensors)
+    assert not pomdp.exact
+    n, kinds = model.world.n, pomdp.kinds
+    rng = np.random.default_rng(11)
+    for depth in (2, 3) if which != "thirty" else (2,):
+        policy = solver_policy(pomdp, "sparse-sampling", {"depth": depth, "width": WIDTH}, 0)
+        cases = [(rng.dirichlet(np.full(n, 0.5))[None, :], pomdp.root_batch(ctx)) for ctx in contexts(kinds, n)]
+        cases.append(random_rows(kinds, n, 9 if depth == 2 else 3, rng))
+        for seed, (probs, batch) in enumerate(cases):
+            policy.reseed(np.random.default_rng(seed))
+            q = policy.q_values(probs, batch, depth)
+            np.testing.assert_array_equal(q, plain_q(pomdp, probs, batch, depth, np.random.default_rng(seed)))
+
+
+@pytest.mark.parametrize("block_cells", [1 << 16, 700])
+def test_a_last_level_s_tops_are_the_full_level_s(thirty, block_cells, monkeypatch):
+    """``sampled_tops`` (the rows' maxima and totals, block by block) against ``sampled_level``'s
+    rows reduced afterwards, on random beliefs, from the same draws."""
+    monkeypatch.setattr(pomdp_module, "LEVEL_BLOCK_CELLS", block_cells)
+    pomdp = compile_pomdp(thirty)
+    rng = np.random.default_rng(3)
+    for m in (1, 4):
+        probs, batch = random_rows(pomdp.kinds, thirty.world.n, m, rng)
+        tops = pomdp.sampled_tops(probs, batch, WIDTH, np.random.default_rng(m))
+        level = pomdp.sampled_level(probs, batch, WIDTH, np.random.default_rng(m))
+        np.testing.assert_array_equal(tops.total, level.total)
+        np.testing.assert_array_equal(tops.maxima, level.unnormalised.max(axis=1))
+        np.testing.assert_array_equal(tops.top(), level.posteriors().max(axis=1))
+
+
+def test_one_root_draws_its_items_as_a_batch_s_first_row_does():
+    """One belief row takes a binary search of its cumulative row, more take a count per row; the
+    first row of a batch draws from the same uniform numbers, so it must draw the same items."""
+    rng = np.random.default_rng(5)
+    for n in (1, 2, 6, 40):
+        for _ in range(50):
+            probs = rng.dirichlet(np.full(n, 0.3))
+            probs[rng.random(n) < 0.3] = 0.0
+            probs[-1] += 0.01  # a zero weight at either end, or in between, is never drawn but the last
+            one = sample_items(probs[None, :], 25, np.random.default_rng(7))
+            two = sample_items(np.stack([probs, probs[::-1]]), 25, np.random.default_rng(7))
+            np.testing.assert_array_equal(one, two[:25])
+            assert probs[one].min() > 0
+
+
+@pytest.mark.parametrize("n", [1, 2, 5, 7, 8, 12, 33])
+def test_row_reductions_are_numpy_s_on_few_rows_and_on_many(n):
+    rng = np.random.default_rng(n)
+    for rows in (1, 3, 40, 400):
+        x = rng.random((rows, n)) * rng.random((rows, 1)) ** 6
+        np.testing.assert_array_equal(row_max(x), np.maximum.reduce(x, axis=-1))
+        np.testing.assert_array_equal(row_min(x), np.minimum.reduce(x, axis=-1))
+        np.testing.assert_array_equal(row_sum(x), np.add.reduce(x, axis=-1))
+        np.testing.assert_array_equal(row_sum(x > 0.3), (x > 0.3).sum(axis=-1))
+        cube = x.reshape(rows, 1, n)
+        np.testing.assert_array_equal(row_sum(cube), np.add.reduce(cube, axis=-1))
+
+
+@pytest.mark.parametrize("model_name", ["fetch", "pvd"])
+@pytest.mark.parametrize("tabulated", [True, False])
+def test_a_sampled_word_s_rows_are_its_draw_then_its_arrival(model_name, tabulated):
+    """Unigram (FETCH) and pragmatic (PVD) one-word samples: one call for 2k uniform numbers stands
+    for k for the words and then k for whether each step had an utterance at all."""
+    model = compile_model(load_domain(model_name))
+    language = model.modalities["language"]
+    if not tabulated:
+        language._table = None  # the rows built per call, as for a large vocabulary
+    items = np.random.default_rng(0).integers(0, model.world.n, 300)
+    batch = BatchContext.repeat(StepContext(), len(items), model.feedback_kinds)
+    rows = language.sample_likelihoods(items, batch, np.random.default_rng(1))
+    rng = np.random.default_rng(1)
+    words = language._sampler.draw(items, rng.random(len(items)))
+    spoke = rng.random(len(items)) < language.p_l
+    if model_name == "pvd":
+        expected = language._class_rows(language.classes.word_class[words])
+    else:
+        expected = language._word_rows(words)
+    expected[~spoke] = 1.0 - language.p_l
+    np.testing.assert_array_equal(rows, expected)
+    assert 0 < spoke.sum() < len(items)
