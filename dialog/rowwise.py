@@ -21,6 +21,7 @@ FEW_ROWS_SUM = 20
 
 
 def _few(rows: np.ndarray, n: int, per_item: int) -> bool:
+    """Whether ``rows`` (..., n) has at most ``per_item · n`` rows: numpy's one call beats n calls."""
     return rows.size <= per_item * n * n
 
 
