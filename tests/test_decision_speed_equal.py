@@ -174,6 +174,27 @@ def test_one_root_draws_its_items_as_a_batch_s_first_row_does():
             assert probs[one].min() > 0
 
 
+class Uniforms:
+    """A generator whose uniform numbers are given: ties with the cumulative weights, on purpose."""
+
+    def __init__(self, values: list[float]):
+        self.values = np.array(values)
+
+    def random(self, shape):
+        return np.resize(self.values, shape)
+
+
+def test_a_draw_at_a_cumulative_weight_counts_the_weights_below_it():
+    """u × total equal to a cumulative weight draws the first item of weight reaching it (the
+    number of weights strictly below), never an item of weight zero, on either path."""
+    probs = np.array([0.25, 0.0, 0.25, 0.5])  # cumulative 0.25, 0.25, 0.5, 1.0
+    u = [0.0, 0.25, 0.5, 0.75, 1.0]
+    one = sample_items(probs[None, :], 5, Uniforms(u))  # type: ignore[arg-type]
+    two = sample_items(np.stack([probs, probs]), 5, Uniforms(u + u))  # type: ignore[arg-type]
+    np.testing.assert_array_equal(one, [0, 0, 2, 3, 3])  # by hand: weights below 0, 0.25, 0.5, 0.75, 1: 0, 0, 2, 3, 3
+    np.testing.assert_array_equal(two, [0, 0, 2, 3, 3] * 2)
+
+
 @pytest.mark.parametrize("n", [1, 2, 5, 7, 8, 12, 33])
 def test_row_reductions_are_numpy_s_on_few_rows_and_on_many(n):
     rng = np.random.default_rng(n)
