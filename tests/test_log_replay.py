@@ -243,6 +243,7 @@ DAMAGE = {
     "a negative time": ("observation", 0, lambda r: r.update(t=-1), "t: Input should be greater than or equal"),
     "an observation of null": ("observation", 0, lambda r: r.update(observation=None), "observation:"),
     "an unknown event": ("belief", 2, lambda r: r.update(event="bemief"), "unknown event kind 'bemief'"),
+    "a pick with no item": ("trial", 1, lambda r: r.pop("item"), "trial 1 picked None, but step"),
 }
 
 
@@ -462,7 +463,11 @@ def damaged_logs(draw, lines: list[str]):
     elif key in ("observation", "action") and draw(st.booleans()):
         target, field = record[key], draw(st.sampled_from(sorted(record[key])))
         number = isinstance(value, float | int) and not math.isnan(value) and not math.isinf(value)
-        must = not (field == "time" and number) and not (field == "item" and value is None and target["kind"] == "wait")
+        must = (
+            not (field == "time" and number)
+            and not (field == "item" and value is None and target["kind"] == "wait")
+            and not (field == "source" and isinstance(value, str))  # who made it: any name reads alike
+        )
     target[field] = value
     changed = json.dumps(record)  # NaN and infinity written as JSON does not allow
     must = must or (isinstance(value, float) and not math.isfinite(value))
