@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from dialog.rowwise import row_sum
 from dialog.world import World
 
 
@@ -67,6 +68,7 @@ class WordSampler:
         self._start = scale[owner] * before + self._gained - gain  # where each own word's weight begins
         self._end = self._start + own
         self._total = scale * self._cumulative[-1] + np.bincount(owner, gain, minlength=len(lengths))
+        self._padded = _padded_rows(self._start, lengths, owner)
 
     def probabilities(self) -> np.ndarray:
         """Every word's probability for every item, (words, items): the distribution ``draw`` samples
@@ -81,13 +83,32 @@ class WordSampler:
     def draw(self, items: np.ndarray, u: np.ndarray) -> np.ndarray:
         x = u * self._total[items]
         first = self.words.item_ptr[items]
-        after = _first_at_least(self._start, first, self.words.item_ptr[items + 1], x)  # own words before x
+        if self._padded is not None:  # own words before x: each row's starts ascend, so a count
+            after = first + row_sum(self._padded[items] < x[:, None])
+        else:
+            after = _first_at_least(self._start, first, self.words.item_ptr[items + 1], x)
         last = np.maximum(after - 1, 0)
         own = (after > first) & (x <= self._end[last])
         x = x - np.where(after > first, self._gained[last], 0.0)  # back on the base weights' scale
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # a zero scale: others weigh nothing
             other = np.searchsorted(self._cumulative, x / self._scale[items], side="left")
         return np.where(own, self.words.item_word[last], np.minimum(other, len(self._cumulative) - 1))
+
+
+PADDED_CELLS = 1 << 16  # items × their longest word list up to which a draw counts instead of searching
+
+
+def _padded_rows(values: np.ndarray, lengths: np.ndarray, owner: np.ndarray) -> np.ndarray | None:
+    """Each item's segment of ``values`` as a row (items, longest), padded with +inf, or None when
+    that table would be large: counting a row's values below x is then one gather and one
+    comparison, where the binary search (``_first_at_least``) takes about 30 numpy calls."""
+    longest = int(lengths.max()) if len(lengths) else 0
+    if longest == 0 or len(lengths) * longest > PADDED_CELLS:
+        return None
+    rows = np.full((len(lengths), longest), np.inf)
+    position = np.arange(len(values)) - np.repeat(np.cumsum(lengths) - lengths, lengths)
+    rows[owner, position] = values
+    return rows
 
 
 def _first_at_least(values: np.ndarray, lo: np.ndarray, hi: np.ndarray, x: np.ndarray) -> np.ndarray:

@@ -450,3 +450,24 @@ def test_a_large_vocabulary_is_not_words_by_items():
         assert peak < 60_000_000, peak  # measured: 14 MB (unigram), 27 MB (pragmatic)
         rows = language.sample_likelihoods(np.arange(5), BatchContext.repeat(CTX, 5, ()), np.random.default_rng(0))
         assert rows.shape == (5, 2000) and np.all(np.isfinite(rows))
+
+
+@pytest.mark.parametrize("name", ["fetch", "pvd", "kitchen"])
+def test_a_word_drawn_by_counting_is_the_word_the_binary_search_draws(name):
+    """``WordSampler.draw`` counts each item's own words below x in a padded table when it is small
+    (``_padded_rows``); the binary search it replaces gives the same word for every uniform,
+    including uniforms that fall exactly on a word's start."""
+    from dialog.domain import load_domain
+    from dialog.model import compile_model
+
+    model = compile_model(load_domain(name))
+    sampler = model.modalities["language"]._sampler
+    assert sampler._padded is not None
+    rng = np.random.default_rng(11)
+    items = rng.integers(0, model.world.n, 20_000)
+    u = rng.random(20_000)
+    starts = sampler._start[sampler.words.item_ptr[items[:500]]] / sampler._total[items[:500]]
+    u[:500] = np.clip(starts, 0.0, np.nextafter(1.0, 0.0))  # on a start exactly
+    counted = sampler.draw(items, u)
+    sampler._padded = None  # this model's sampler searches from here on
+    np.testing.assert_array_equal(counted, sampler.draw(items, u))
