@@ -231,7 +231,9 @@ class EventOrder:
         elif not self.under_way or number != self.trial:
             state = "under way" if self.under_way else "over"
             return f"trial {number} {status}, but the trial {state} is trial {self.trial}"
-        elif status == "picked" and (self.action is None or self.action != {"kind": "pick", "item": record.get("item")}):
+        elif status == "picked" and (
+            self.action is None or self.action != {"kind": "pick", "item": record.get("item")}
+        ):
             return f"trial {number} picked {record.get('item')!r}, but step {self.step} did not pick it"
         else:
             self.under_way = False
