@@ -178,8 +178,12 @@ class Floor:
         return None if self.addressed_at is None else self.addressed_at + self.rules.timeout_s
 
     def responded(self, now: float) -> bool:
-        """Whether the robot has acted on everything it heard and that action is over."""
-        return self.decided_at >= self.heard_at and now >= self.action_end - EPSILON
+        """Whether the robot has acted on everything it heard and that action is over. A wait
+        decided after the last thing heard counts at once: it waits for more, and with the input
+        over (what the loop asks this for) nothing more comes, so the robot would wait for good."""
+        if self.decided_at < self.heard_at:
+            return False
+        return now >= self.action_end - EPSILON or (self.last is not None and self.last.kind == WAIT)
 
     def waiting_for(self) -> str:
         """What the robot waits for, in words (the decision panel, the headless printer)."""

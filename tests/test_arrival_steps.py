@@ -4,6 +4,8 @@ update alone: one time update per period still, and replay follows the log's ste
 from __future__ import annotations
 
 import json
+import threading
+from types import MappingProxyType
 
 import numpy as np
 import pytest
@@ -12,9 +14,13 @@ from dialog.belief import Belief
 from dialog.commands.run import run_headless
 from dialog.domain import load_domain
 from dialog.filter import BeliefFilter
+from dialog.inputs import STREAMED, RunningSource
 from dialog.model import compile_model
 from dialog.observation import ray, speech
+from dialog.policy import resolve_policy
+from dialog.sensors import Sensors
 from dialog.session.log import read_log
+from dialog.session.loop import Session
 from dialog.session.replay import replay
 from dialog.session.setup import SessionSettings
 
@@ -160,3 +166,35 @@ def test_an_item_its_silence_ruled_out_stays_ruled_out():
     filt.step([a_ray_at(model, "blue_bowl")], 0.12, time_update=False)
     probs = filt.belief.probs
     assert probs[0] == 0.0 and np.all(np.isfinite(probs)) and probs.sum() == pytest.approx(1.0)
+
+
+class StreamedWords(RunningSource):
+    """Speech that streams (a recogniser's), a few words and then the end of its input."""
+
+    name = "words"
+    delivers = MappingProxyType({"speech": STREAMED})
+
+    def __init__(self, clock, words):
+        self.clock, self.words = clock, words
+
+    def run(self, emit, stop) -> None:
+        for word in self.words:
+            if stop.wait(0.05):
+                return
+            emit(speech([word], self.clock(), self.name))
+
+
+def test_a_streamed_session_whose_robot_waits_ends_with_its_input():
+    """Found in review: with speech streaming the robot's decision after the last word may be a
+    wait; with the input over it would wait for nothing, so the session ends there."""
+    model = compile_model(load_domain("fetch"))
+    sensors = Sensors.of(model, [StreamedWords.delivers])
+    session = Session(model, resolve_policy(model, "no-feedback"), [], rate_hz=40, sensors=sensors)
+    session.sources = [StreamedWords(session.clock, ["bowl"])]  # two bowls: short of the threshold, it waits
+    ended = threading.Event()
+    runner = threading.Thread(target=lambda: (session.run(), ended.set()), daemon=True)
+    runner.start()
+    if not ended.wait(10.0):
+        session.stop()
+        raise AssertionError("the session went on waiting after its input ended")
+    assert session.end_reason == "end of input"
