@@ -185,6 +185,14 @@ def test_the_live_loop_keeps_its_rate_past_a_slow_likelihood(domain_with, tmp_pa
     events = read_log(log)[0]
     errors = [e for e in events if e["event"] == "error" and e["source"] == "tap"]
     assert len(errors) == 1 and "budget" in errors[0]["message"] and "modality disabled" in errors[0]["message"]
+    disabled = [e for e in events if e["event"] == "disabled"]
+    assert [(e["plugin"], "budget" in e["reason"]) for e in disabled] == [("tap", True)]
+    # replay takes the plugin out where the session did, instead of waiting on it and reading it
+    from dialog.session.replay import replay
+
+    started = time.perf_counter()
+    assert replay(str(log)).ok
+    assert time.perf_counter() - started < 1.5
     duck = next(e for e in events if e["event"] == "observation" and e["observation"]["data"].get("words") == ["duck"])
     assert duck["t"] - duck["observation"]["time"] < 0.2  # read at the next steps, not 2 s late
     end = events[-1]

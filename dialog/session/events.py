@@ -11,6 +11,8 @@
 - ``no_evidence``: an observation that favoured no item over another, with the reason
 - ``sensors``: a source changed what it delivers, and the robot plans with these sensors from now on
 - ``error``: a plugin or source that failed, by name; the session goes on
+- ``disabled``: a plugin taken out of the session from here on (it raised, returned garbage or
+  overran its budget: ``dialog.guard``); replay takes it out at the same place
 - ``end``: why the session ended
 
 The models below are what a replay accepts of each event read back from a log: the
@@ -116,6 +118,13 @@ class ErrorEvent(LoggedEvent):
     t: Seconds
 
 
+class DisabledEvent(LoggedEvent):
+    event: Literal["disabled"]
+    plugin: str
+    reason: str
+    t: Seconds
+
+
 class NoEvidenceEvent(LoggedEvent):
     event: Literal["no_evidence"]
     step: Index
@@ -144,6 +153,7 @@ EVENT_MODELS: dict[str, type[LoggedEvent]] = {
     "belief": BeliefEvent,
     "action": ActionEvent,
     "error": ErrorEvent,
+    "disabled": DisabledEvent,
     "no_evidence": NoEvidenceEvent,
     "sensors": SensorsEvent,
     "end": EndEvent,

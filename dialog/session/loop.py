@@ -122,6 +122,7 @@ class Session:
         self._turn_offered = True
         self.end_reason = "stopped"
         self.lost_listeners: list[str] = []  # listeners that raised and were dropped (a front end exits non-zero)
+        self._disabled_told: set[str] = set()  # the plugins taken out whose ``disabled`` event is out
 
     @property
     def timeout_s(self) -> float | None:
@@ -176,6 +177,14 @@ class Session:
     def error(self, source: str, message: str) -> None:
         self.emit(event("error", source=source, message=message, t=round(self.clock(), 6)))
 
+    def _tell_disabled(self, now: float) -> None:
+        """A ``disabled`` event for each plugin taken out since the last (``dialog.guard``): replay
+        takes it out there too, as a plugin that overran its budget may not overrun it again."""
+        for name, reason in list(self.model.faults.disabled.items()):
+            if name not in self._disabled_told:
+                self._disabled_told.add(name)
+                self.emit(event("disabled", plugin=name, reason=reason, t=round(now, 6)))
+
     # sources --------------------------------------------------------------------
     def _hand_over(self, observation: Observation) -> None:
         """What a source's thread calls with each observation: queue it and wake the loop."""
@@ -217,6 +226,7 @@ class Session:
         self.emit(event("trial", trial=self.trial, status="started", t=round(now, 6), prior=which))
         for source, message in self.model.faults.drain():
             self.error(source, message)
+        self._tell_disabled(now)
         self._tell_sources("trial_started", self.trial, now)
         self._turn_offered = False
 
@@ -277,6 +287,7 @@ class Session:
         result = self.filter.step(observations, now, time_update=time_update)
         for err in result.errors:
             self.error(err.source, err.message)
+        self._tell_disabled(now)
         for obs in result.ignored:
             self.error(obs.source or "input", f"no modality reads observations of kind {obs.kind!r}; ignored")
         for obs in result.uninformative:
@@ -316,6 +327,7 @@ class Session:
         act = decide_and_act(self.model, self.filter, self.policy, self.floor, now, perform=True)
         for source, message in act.errors:
             self.error(source, message)
+        self._tell_disabled(now)
         self.stats.decision_s.append(act.decision_s)
         values = None if act.values is None else {k: round(v, 6) for k, v in act.values.items()}
         self.emit(

@@ -311,6 +311,8 @@ def _replay_event(
         filt.reset(handovers.prior()[0])  # the items handed over before give the trial's prior
     elif kind == "trial" and record["status"] == "picked":
         handovers.handed(model.world.index(record["item"]))
+    elif kind == "disabled":  # the session took the plugin out here (it failed or overran its budget)
+        model.faults.disable(record["plugin"], record["reason"])
     elif kind == "observation":
         pending.setdefault(record["step"], []).append(Observation.from_json(record["observation"]))
     elif kind == "belief":
