@@ -195,7 +195,7 @@ def results(
     budget: Budget = FULL, clients: int | None = None, rate: float = 30.0, seconds: float | None = None
 ) -> list[dict]:
     clients = clients or int(budget.scaled(50, 10))
-    seconds = seconds or budget.scaled(20.0, 2.0)
+    seconds = seconds or budget.scaled(20.0, 1.5)
     r = measure(clients, rate, seconds, rest_s=budget.scaled(2.0, 0.5))
     load = f"{clients} clients × {rate:g} rays/s"
     facts = {key: value for key, value in r.items() if key not in ("statuses", "seconds")}
@@ -250,7 +250,7 @@ def table(rows: list[dict]) -> str:
 def add_arguments(parser) -> None:
     parser.add_argument("--clients", type=int, default=None, help="clients (default 50, quick 10)")
     parser.add_argument("--rate", type=float, default=30.0, help="rays a second per client")
-    parser.add_argument("--seconds", type=float, default=None, help="seconds of load (default 20, quick 2)")
+    parser.add_argument("--seconds", type=float, default=None, help="seconds of load (default 20, quick 1.5)")
 
 
 def main(argv=None) -> int:

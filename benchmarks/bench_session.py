@@ -106,7 +106,7 @@ RUNS = (
 
 
 def results(budget: Budget = FULL, seconds: float | None = None) -> list[dict]:
-    seconds = seconds or budget.scaled(5.0, 1.0)
+    seconds = seconds or budget.scaled(5.0, 0.6)
     rows = []
     for name in ("pvd", "fetch"):
         base = baseline_step_s(name, budget)
@@ -159,7 +159,7 @@ def table(rows: list[dict]) -> str:
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("--seconds", type=float, default=None, help="seconds per session (default 5, quick 1)")
+    parser.add_argument("--seconds", type=float, default=None, help="seconds per session (default 5, quick 0.6)")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
