@@ -88,6 +88,12 @@ def rss_mb() -> float:
     return float("nan")
 
 
+def per_second(times: list[float]) -> float:
+    """Steps a second from the steps' own times: counting steps in a window of the clock is off
+    by up to one step either way (a 1.5 s window at 14 Hz holds 20 to 22), the times are not."""
+    return (len(times) - 1) / (times[-1] - times[0]) if len(times) > 1 else float("nan")
+
+
 class Tally:
     """A listener that counts what the session took in, per client, without keeping the events."""
 
@@ -99,6 +105,7 @@ class Tally:
         self.out_of_order = 0
         self.latencies: list[float] = []
         self.step_times: list[float] = []
+        self.period_times: list[float] = []  # the steps that made their period's time update
 
     def __call__(self, record):
         if record["event"] == "observation":
@@ -112,6 +119,8 @@ class Tally:
                 self.latencies.append(time.time() - stamp)
         elif record["event"] == "belief":
             self.step_times.append(time.monotonic())
+            if record.get("time_update", True):
+                self.period_times.append(self.step_times[-1])
 
 
 def measure(clients: int = 50, rate: float = 30.0, seconds: float = 20.0, rest_s: float = 2.0) -> dict:
@@ -124,12 +133,12 @@ def measure(clients: int = 50, rate: float = 30.0, seconds: float = 20.0, rest_s
         session, world = served.session, served.session.model.world
         stats = session.stats
 
-        def now() -> tuple[int, float, float, int]:
-            return stats.steps, stats.busy_s, session.clock(), stats.periods
+        def now() -> tuple[int, float, float]:
+            return stats.steps, stats.busy_s, session.clock()
 
-        start = now()
+        start, rested_from = now(), len(tally.period_times)
         time.sleep(rest_s)
-        rest = now()
+        rest, rested_to = now(), len(tally.period_times)
         before = rss_mb()
         scene = {"head": list(world.head), "items": [list(p) for p in world.positions]}
         command = [sys.executable, os.path.abspath(__file__), "--drive", served.server.socket_url]
@@ -146,10 +155,10 @@ def measure(clients: int = 50, rate: float = 30.0, seconds: float = 20.0, rest_s
         sampler.start()
         while not tally.rays and driver.poll() is None:  # the load begins with the first ray
             time.sleep(0.005)
-        began, loaded_from = now(), len(tally.step_times)
+        began, loaded_from, periods_from = now(), len(tally.step_times), len(tally.period_times)
         while sum(tally.rays.values()) < expected and driver.poll() is None:  # and ends with the last
             time.sleep(0.005)
-        ended, loaded_to = now(), len(tally.step_times)
+        ended, loaded_to, periods_to = now(), len(tally.step_times), len(tally.period_times)
         out, _ = driver.communicate(timeout=seconds + 120)
         sampling.set()
         sampler.join()
@@ -172,10 +181,10 @@ def measure(clients: int = 50, rate: float = 30.0, seconds: float = 20.0, rest_s
         "beliefs": sum(r["beliefs"] for r in results),
         "missing_steps": sum(r["missing_steps"] for r in results),
         "statuses": [s for r in results for s in r["statuses"]],
-        "rest_steps_per_s": (rest[0] - start[0]) / (rest[2] - start[2]),
+        "rest_steps_per_s": per_second(tally.period_times[rested_from:rested_to]),
         "rest_idle": 1 - (rest[1] - start[1]) / (rest[2] - start[2]),
         "steps_per_s": (ended[0] - began[0]) / (ended[2] - began[2]),
-        "periods_per_s": (ended[3] - began[3]) / (ended[2] - began[2]),
+        "periods_per_s": per_second(tally.period_times[periods_from:periods_to]),
         "idle": 1 - (ended[1] - began[1]) / (ended[2] - began[2]),
         "period_ms": 1000 / 14,
         "max_gap_ms": max(gaps) * 1000,
