@@ -301,6 +301,21 @@ def test_the_hub_turns_published_messages_into_observations_and_relays_them(pvd)
     assert not replies(speaker) and not reports and not streams  # a chat turn streams nothing
 
 
+def test_a_belief_says_whether_its_step_made_the_period_s_time_update(pvd):
+    from plugins.bridge.outbound import messages as outbound
+
+    belief = {"event": "belief", "step": 3, "trial": 1, "t": 0.25, "belief": {"duck": 1.0}}
+    ((topic, period),) = outbound(belief, pvd)
+    ((_, measured),) = outbound({**belief, "time_update": False}, pvd)
+    assert topic == "/deixis/belief" and period["time_update"] is True and measured["time_update"] is False
+    assert {k: v for k, v in measured.items() if k != "time_update"} == {
+        "belief": {"duck": 1.0},
+        "time": 0.25,
+        "step": 3,
+        "trial": 1,
+    }
+
+
 def test_advertising_a_streamed_topic_streams_its_kind_until_it_is_unadvertised_or_the_client_leaves(pvd):
     hub, clock, observed, reports, streams = make_hub(pvd)
     eye, other = hub.connect("a", True), hub.connect("b", True)

@@ -95,7 +95,13 @@ def messages(record: dict[str, Any], model: DialogModel) -> list[tuple[str, dict
         return [
             (
                 "/deixis/belief",
-                {"belief": record["belief"], "time": t, "step": record["step"], "trial": record["trial"]},
+                {
+                    "belief": record["belief"],
+                    "time": t,
+                    "step": record["step"],
+                    "trial": record["trial"],
+                    "time_update": record.get("time_update", True),
+                },
             )
         ]
     if kind == "action":
