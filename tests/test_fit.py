@@ -310,6 +310,19 @@ def test_an_empty_log_and_an_unknown_parameter_are_one_line_each(tmp_path, capsy
     assert "gesture.sigma" in line
 
 
+def test_a_log_whose_only_trials_are_damaged_names_the_first_damaged_line(tmp_path, capsys):
+    """Found in review: damage inside the first trial skips the rest of its session, so nothing is
+    left to fit; the error says so and names the line, not only "no trial with observations"."""
+    events = session_events()
+    lines = [json.dumps(e) for e in events]
+    lines[3] = '{"event": "belief", "step": "two"'  # inside trial 1: unreadable
+    log = tmp_path / "log.jsonl"
+    log.write_text("\n".join(lines) + "\n")
+    assert run_fit(str(log), "-o", str(tmp_path / "f.yaml")) == 1
+    line = one_error_line(capsys)
+    assert "no trial with observations" in line and f"the first damaged line, {log}:4: " in line
+
+
 def test_the_output_may_not_be_an_input(tmp_path, capsys):
     log = tmp_path / "log.jsonl"
     write(log, session_events())

@@ -83,7 +83,8 @@ def fit_logs(
         raise UserError(f"unknown outcomes {outcomes!r} (known: {', '.join(OUTCOMES)})")
     evidence, model = evidence_of(paths, domain, layout, registry)
     if not evidence.trials:
-        raise UserError(f"{paths[0]}: no trial with observations in the logs: nothing to fit")
+        damaged = f"; the first damaged line, {evidence.skipped[0]}" if evidence.skipped else ""
+        raise UserError(f"{paths[0]}: no trial with observations in the logs: nothing to fit{damaged}")
     problem = build(model, evidence, params)
     desired = np.array([-1 if t.desired is None or outcomes == "em" else t.desired for t in evidence.trials])
     rows, held = heldout.split(len(evidence.trials), holdout, seed)
