@@ -88,7 +88,7 @@ class BeliefFilter:
     _modalities: list[tuple[str, CompiledModality, frozenset[str], bool]] = field(init=False, repr=False, compare=False)
     _read: frozenset[str] = field(init=False, repr=False, compare=False)
     # the silences read in the period's step (a streamed modality with no observation), by
-    # modality: a measurement update that brings that modality's observations takes its back
+    # modality: a measurement update that brings that modality's observations takes it back
     _silences: dict[str, np.ndarray] = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
