@@ -135,6 +135,16 @@ class CompiledModality:
             rows.append(self.likelihood(self.sample(int(item), ctx, rng), ctx))
         return np.stack(rows) if rows else np.empty((0, 0))
 
+    def sample_likelihood_rows(
+        self, items: np.ndarray, batch: BatchContext, rng: np.random.Generator
+    ) -> tuple[np.ndarray, np.ndarray | None]:
+        """``sample_likelihoods``, but a modality that observes nothing in some rows (a gaze ignored
+        just after a question) may leave them out: the rows of the rows in ``mask`` only, the
+        others' likelihood 1 for every item, and ``mask`` (None: every row, the default). The
+        planners multiply only the rows given, so a large level skips the ones, with the same
+        numbers. It must draw from ``rng`` exactly as ``sample_likelihoods`` does."""
+        return self.sample_likelihoods(items, batch, rng), None
+
     def discrete_outcomes(self, batch: BatchContext) -> Outcomes | None:
         """Every observation this modality can make in the contexts of ``batch``, for planners
         that take an exact expectation instead of sampling; None (the default) when its

@@ -257,6 +257,33 @@ class Pomdp:
             return None
         return rows
 
+    def _sampled_rows(
+        self, name: str, modality: CompiledModality, items, batch: BatchContext, rng
+    ) -> tuple[np.ndarray, np.ndarray | None] | None:
+        """``_sampled``, through ``sample_likelihood_rows``: the rows of the rows a modality observes
+        in and which rows those are (None: all), guarded alike; a mask that is not one boolean per
+        row is the plugin's fault too."""
+        faults = self.model.faults
+        try:
+            rows, mask = faults.call(name, modality.sample_likelihood_rows, items, batch, rng)
+        except PluginFault as fault:
+            faults.disable(name, f"sampling for the planner {fault}")
+            return None
+        except (TypeError, ValueError):  # not a pair
+            faults.disable(name, "sample_likelihood_rows did not return (rows, mask)")
+            return None
+        if mask is not None and not (
+            isinstance(mask, np.ndarray) and mask.dtype == bool and mask.shape == (len(items),)
+        ):
+            faults.disable(name, f"sample_likelihood_rows' mask is not {len(items)} booleans")
+            return None
+        count = len(items) if mask is None else int(np.count_nonzero(mask))
+        problem = _bad_sign(rows, (count, self.n))
+        if problem:
+            faults.disable(name, f"sampled likelihoods {problem}")
+            return None
+        return rows, mask
+
     def sample_likelihoods(self, items: np.ndarray, batch: BatchContext, rng: np.random.Generator) -> np.ndarray:
         """The joint observation likelihood rows (m, n) for sampled observations (eq. 4.3, 7.1)."""
         total = np.ones((len(items), self.n))
@@ -363,10 +390,11 @@ class Pomdp:
                     rows = self._sampled(name, modality, items[level.reply_draw], level.reply_contexts, rng, _bad_sign)
                     if rows is not None:
                         factors.append(_Factor(name, rows, level.replies))
-            elif modality.depends_on_context:
-                rows = self._sampled(name, modality, items.take(level.draw), level.contexts, rng, _bad_sign)
-                if rows is not None:
-                    factors.append(_Factor(name, rows.reshape(m, a_x, width, n)))
+            elif modality.depends_on_context:  # its rows where it observes (a ray ignored: none)
+                found = self._sampled_rows(name, modality, items.take(level.draw), level.contexts, rng)
+                if found is not None:
+                    rows, seen = found
+                    factors.append(_Factor(name, rows.reshape(m, a_x, width, n) if seen is None else rows, seen))
             else:
                 rows = self._sampled(name, modality, items, shared_ctx, rng, _bad_sign)
                 if rows is not None:

@@ -302,6 +302,17 @@ class CompiledRay(CompiledModality):
         planners call this in their inner loop); with many, rays are drawn afresh, since
         a bank would hold n × BANK × n numbers.
         """
+        seen_rows, seen = self.sample_likelihood_rows(items, batch, rng)
+        if seen is None:
+            return seen_rows
+        rows = np.ones((len(items), self.world.n))
+        rows[seen] = seen_rows
+        return rows
+
+    def sample_likelihood_rows(
+        self, items: np.ndarray, batch: BatchContext, rng: np.random.Generator
+    ) -> tuple[np.ndarray, np.ndarray | None]:
+        """The rows of the rays not ignored (``ignore_after_question_s``) and which rows those are."""
         seen, every = self._seen(batch)
         if self.world.n <= self.BANK_MAX_ITEMS:
             if self._bank is None:
@@ -309,13 +320,11 @@ class CompiledRay(CompiledModality):
                 self._bank = self._draw(bank_items, np.random.default_rng(0)).reshape(self.world.n, self.BANK, -1)
                 self._bank_rows = self._bank.reshape(-1, self.world.n)  # item i's ray k: row i * BANK + k
             if every:  # no ray ignored (always, without an ignore window): one gather
-                return self._bank_rows.take(items * self.BANK + rng.integers(0, self.BANK, len(items)), axis=0)
-            rows = np.ones((len(items), self.world.n))
-            rows[seen] = self._bank[items[seen], rng.integers(0, self.BANK, int(seen.sum()))]
-            return rows
-        rows = np.ones((len(items), self.world.n))
-        rows[seen] = self._draw(items[seen], rng)
-        return rows
+                return self._bank_rows.take(items * self.BANK + rng.integers(0, self.BANK, len(items)), axis=0), None
+            return self._bank[items[seen], rng.integers(0, self.BANK, int(seen.sum()))], seen
+        if every:
+            return self._draw(items, rng), None
+        return self._draw(items[seen], rng), seen
 
     BANK = 512
     BANK_MAX_ITEMS = 24

@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 import dialog.pomdp as pomdp_module
+from dialog.belief import Belief
 from dialog.context import BatchContext, Question, StepContext
 from dialog.domain import load_domain, parse_domain
 from dialog.model import compile_model
@@ -230,3 +231,31 @@ def test_a_sampled_word_s_rows_are_its_draw_then_its_arrival(model_name, tabulat
     expected[~spoke] = 1.0 - language.p_l
     np.testing.assert_array_equal(rows, expected)
     assert 0 < spoke.sum() < len(items)
+
+
+def test_a_ray_s_rows_where_it_observes_are_its_full_rows_there_with_the_same_draws(thirty):
+    """``sample_likelihood_rows`` leaves out the rows a ray is ignored in (just after a question);
+    ``sample_likelihoods`` has ones there; both draw the same numbers in the same order."""
+    gaze = thirty.modalities["gaze"]
+    kinds = tuple(thirty.feedback)
+    rng = np.random.default_rng(4)
+    batch = BatchContext(
+        kinds, rng.integers(-1, len(kinds), 400), rng.integers(0, 30, 400), rng.choice([0.0, 3.0], 400)
+    )
+    items = rng.integers(0, 30, 400)
+    full = gaze.sample_likelihoods(items, batch, np.random.default_rng(9))
+    rows, seen = gaze.sample_likelihood_rows(items, batch, np.random.default_rng(9))
+    assert seen is not None and 0 < seen.sum() < 400
+    np.testing.assert_array_equal(rows, full[seen])
+    assert np.all(full[~seen] == 1.0)
+
+
+@pytest.mark.parametrize("mask", ["every row", np.ones(3, bool), np.zeros(10_000, int)])
+def test_a_mask_that_is_not_one_boolean_per_row_disables_its_modality(mask):
+    model = compile_model(parse_domain(row_of_items(30)))  # its own: the test breaks its gaze
+    gaze = model.modalities["gaze"]
+    gaze.sample_likelihood_rows = lambda items, batch, rng: (np.ones((len(items), 30)), mask)  # type: ignore[method-assign]
+    policy = solver_policy(compile_pomdp(model), "sparse-sampling", {"depth": 2, "width": WIDTH}, 0)
+    decision = policy.decide(Belief.uniform(model.item_ids), StepContext())
+    assert decision.action is not None
+    assert "mask" in model.faults.disabled["gaze"]
