@@ -34,7 +34,9 @@ from dialog.observation import Observation
 if TYPE_CHECKING:
     from dialog.model import DialogModel
 
-Emit = Callable[[Observation], None]
+# ``emit(observation, ...)``: what a source hands the session; observations handed over in one call
+# (a chat turn's words and gesture) reach the same step
+Emit = Callable[..., None]
 ANY_KIND = "*"  # a ``delivers`` key: every kind the source makes (a chat line's words and commands)
 
 

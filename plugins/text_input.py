@@ -63,8 +63,8 @@ class TextSource(RunningSource):
                 continue
             self._your_turn.clear()
             waiting = bool(observations)
-            for observation in observations:
-                emit(observation)
+            if observations:
+                emit(*observations)  # one turn, one step
 
 
 class Text(InputSource):

@@ -198,3 +198,21 @@ def test_a_streamed_session_whose_robot_waits_ends_with_its_input():
         session.stop()
         raise AssertionError("the session went on waiting after its input ended")
     assert session.end_reason == "end of input"
+
+
+def test_a_turn_s_observations_are_handed_over_together_and_reach_one_step():
+    """Found in CI (a TUI snapshot): "the glass /point glass_1" handed over one observation at a
+    time could meet a step between its word and its gesture, and the robot answered half the
+    turn. A source gives a turn's observations in one ``emit`` call, and the loop queues them as one."""
+    from dialog.inputs import SourceContext
+    from plugins.text_input import TextSource
+
+    model = compile_model(load_domain("pvd"))
+    calls: list[tuple] = []
+    source = TextSource(["the glass /point glass_1"], SourceContext(model, lambda: 0.0), paced=False)
+    source.run(lambda *observations: calls.append(observations), threading.Event())
+    assert [[o.kind for o in call] for call in calls] == [["speech", "gesture"]]
+
+    session = Session(model, resolve_policy(model, None), [])
+    session._hand_over(*calls[0])
+    assert [o.kind for o in session._gather(0.0)] == ["speech", "gesture"]

@@ -282,7 +282,7 @@ def make_hub(pvd, token=None, **limits):
     clock = Clock()
     hub = Hub(Inbound(pvd, clock), Limits(**limits), token, clock)
     observed, reports, streams = [], [], []
-    hub.start_emitting(observed.append)
+    hub.start_emitting(lambda *observations: observed.extend(observations))
     hub.report, hub.on_streams = reports.append, streams.append
     return hub, clock, observed, reports, streams
 

@@ -109,7 +109,7 @@ class Session:
         self.clock = clock or (lambda: time.monotonic() - self._t0)
         self.settings = settings or {}
         self.filter = BeliefFilter(model, sensors=self.sensors)
-        self.inbox: queue.SimpleQueue[Observation] = queue.SimpleQueue()
+        self.inbox: queue.SimpleQueue[tuple[Observation, ...]] = queue.SimpleQueue()
         self._arrived = threading.Event()  # set by every observation a source hands over
         self.stop_event = threading.Event()
         self.stats = LoopStats()
@@ -186,9 +186,10 @@ class Session:
                 self.emit(event("disabled", plugin=name, reason=reason, t=round(now, 6)))
 
     # sources --------------------------------------------------------------------
-    def _hand_over(self, observation: Observation) -> None:
-        """What a source's thread calls with each observation: queue it and wake the loop."""
-        self.inbox.put(observation)
+    def _hand_over(self, *observations: Observation) -> None:
+        """What a source's thread calls with its observations: queue them, as one, and wake the
+        loop; the observations of one call (a chat turn's words and gesture) reach one step."""
+        self.inbox.put(observations)
         self._arrived.set()
 
     def _run_source(self, source: RunningSource) -> None:
@@ -256,7 +257,7 @@ class Session:
                     self.error(source.name or type(source).__name__, f"poll raised {exc!r}")
         while True:
             try:
-                observations.append(self.inbox.get_nowait())
+                observations.extend(self.inbox.get_nowait())
             except queue.Empty:
                 break
         usable = []

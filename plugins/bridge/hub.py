@@ -91,8 +91,8 @@ class Hub:
         self.latched: dict[str, str] = {}
         self.streams: frozenset[str] = frozenset()
         self._numbers = 0
-        self._pending: list[Observation] | None = []  # observations before the session runs
-        self._emit: Callable[[Observation], None] = self._pending.append
+        self._pending: list[tuple[Observation, ...]] | None = []  # what came before the session runs
+        self._emit: Callable[..., None] = lambda *observations: self._pending.append(observations)  # type: ignore[union-attr]
         self.report: Callable[[str], None] = lambda message: None
         self.note: Callable[[str], None] = lambda message: None
         self.on_streams: Callable[[frozenset[str]], None] = lambda kinds: None
@@ -100,10 +100,11 @@ class Hub:
         self.refusals = TokenBucket(limits.reports_per_s, limits.report_burst, clock())  # refused connections
 
     # the session's side ---------------------------------------------------------------
-    def start_emitting(self, emit: Callable[[Observation], None]) -> None:
-        """Hand observations to ``emit`` from now on, those that arrived before first."""
-        for observation in self._pending or ():
-            emit(observation)
+    def start_emitting(self, emit: Callable[..., None]) -> None:
+        """Hand observations to ``emit`` from now on, those that arrived before first; a message's
+        observations (a chat turn's words and gesture) in one call, so that they reach one step."""
+        for observations in self._pending or ():
+            emit(*observations)
         self._pending, self._emit = None, emit
 
     def publish(self, topic: str, msg: dict[str, Any]) -> None:
@@ -266,8 +267,8 @@ class Hub:
         except Refused as refused:
             raise Refused(refused.message, request.id) from None
         self._advertise(client, topic)  # a publish advertises implicitly, as rosbridge does
-        for observation in effect.observations:
-            self._emit(observation)
+        if effect.observations:
+            self._emit(*effect.observations)
         if effect.new_trial:
             self.new_trial()
         self.publish(topic.name, request.msg)  # relayed to the topic's subscribers
