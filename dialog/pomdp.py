@@ -11,9 +11,10 @@ others never. With every modality streamed (the default) this is the thesis's PO
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -35,6 +36,7 @@ ROOT_CACHE = 4096
 SHARED_CACHE = 256
 # a planner's last level is multiplied and reduced in blocks of about this many numbers (512 KiB: in the cache)
 LEVEL_BLOCK_CELLS = 1 << 16
+SAMPLING = "sampling for the planner"  # what a sampler was doing, in the message that disables it
 
 
 @dataclass(eq=False)
@@ -245,17 +247,8 @@ class Pomdp:
         rows of the wrong shape, NaN, infinite or negative. ``check`` (default ``_bad_rows``)
         says what is wrong with the rows; the planner's own levels check the sign here and the
         rest on their totals (``_checked_totals``)."""
-        faults = self.model.faults
-        try:
-            rows = faults.call(name, modality.sample_likelihoods, items, batch, rng)
-        except PluginFault as fault:
-            faults.disable(name, f"sampling for the planner {fault}")
-            return None
-        problem = (check or _bad_rows)(rows, (len(items), self.n))
-        if problem:
-            faults.disable(name, f"sampled likelihoods {problem}")
-            return None
-        return rows
+        rows = self._plugin_call(name, SAMPLING, modality.sample_likelihoods, items, batch, rng)
+        return None if rows is None else self._usable(name, rows, len(items), check or _bad_rows)
 
     def _sampled_rows(
         self, name: str, modality: CompiledModality, items, batch: BatchContext, rng
@@ -263,12 +256,12 @@ class Pomdp:
         """``_sampled``, through ``sample_likelihood_rows``: the rows of the rows a modality observes
         in and which rows those are (None: all), guarded alike; a mask that is not one boolean per
         row is the plugin's fault too."""
+        found = self._plugin_call(name, SAMPLING, modality.sample_likelihood_rows, items, batch, rng)
+        if found is None:
+            return None
         faults = self.model.faults
         try:
-            rows, mask = faults.call(name, modality.sample_likelihood_rows, items, batch, rng)
-        except PluginFault as fault:
-            faults.disable(name, f"sampling for the planner {fault}")
-            return None
+            rows, mask = found
         except (TypeError, ValueError):  # not a pair
             faults.disable(name, "sample_likelihood_rows did not return (rows, mask)")
             return None
@@ -278,11 +271,26 @@ class Pomdp:
             faults.disable(name, f"sample_likelihood_rows' mask is not {len(items)} booleans")
             return None
         count = len(items) if mask is None else int(np.count_nonzero(mask))
-        problem = _bad_sign(rows, (count, self.n))
-        if problem:
-            faults.disable(name, f"sampled likelihoods {problem}")
+        rows = self._usable(name, rows, count, _bad_sign)
+        return None if rows is None else (rows, mask)
+
+    def _plugin_call(self, name: str, doing: str, method: Callable[..., Any], *args: Any) -> Any:
+        """``method(*args)``, a plugin's; None (and the plugin disabled, saying what it was
+        ``doing``) when it raises or overruns."""
+        try:
+            return self.model.faults.call(name, method, *args)
+        except PluginFault as fault:
+            self.model.faults.disable(name, f"{doing} {fault}")
             return None
-        return rows, mask
+
+    def _usable(self, name: str, rows: Any, count: int, check: Callable[..., str | None]) -> np.ndarray | None:
+        """``rows`` when ``check`` finds nothing wrong with them as (count, n) rows, else None (and
+        the plugin disabled, saying what)."""
+        problem = check(rows, (count, self.n))
+        if problem:
+            self.model.faults.disable(name, f"sampled likelihoods {problem}")
+            return None
+        return rows
 
     def sample_likelihoods(self, items: np.ndarray, batch: BatchContext, rng: np.random.Generator) -> np.ndarray:
         """The joint observation likelihood rows (m, n) for sampled observations (eq. 4.3, 7.1)."""
@@ -330,17 +338,12 @@ class Pomdp:
     def _outcomes(self, name: str, modality: CompiledModality, batch: BatchContext) -> Outcomes | None:
         """A modality's ``discrete_outcomes``, guarded: None when it has none, and None (with the
         modality disabled) when it raises or lists something that is not a distribution."""
-        faults = self.model.faults
-        try:
-            outcomes = faults.call(name, modality.discrete_outcomes, batch)
-        except PluginFault as fault:
-            faults.disable(name, f"listing its outcomes {fault}")
-            return None
+        outcomes = self._plugin_call(name, "listing its outcomes", modality.discrete_outcomes, batch)
         if outcomes is None:
             return None
         problem = _bad_outcomes(outcomes, len(batch), self.n)
         if problem:
-            faults.disable(name, f"listed outcomes {problem}")
+            self.model.faults.disable(name, f"listed outcomes {problem}")
             return None
         return outcomes
 

@@ -27,23 +27,23 @@ def _few(rows: np.ndarray, n: int, per_item: int) -> bool:
 
 def row_max(rows: np.ndarray) -> np.ndarray:
     """``np.maximum.reduce(rows, axis=-1)`` for rows (..., n)."""
-    n = rows.shape[-1]
-    if n < 2 or n > COLUMNS_MAX or _few(rows, n, FEW_ROWS_MAX):
-        return np.maximum.reduce(rows, axis=-1)
-    out = np.maximum(rows[..., 0], rows[..., 1])
-    for j in range(2, n):
-        np.maximum(out, rows[..., j], out=out)
-    return out
+    return _extreme(np.maximum, rows)
 
 
 def row_min(rows: np.ndarray) -> np.ndarray:
     """``np.minimum.reduce(rows, axis=-1)`` for rows (..., n)."""
+    return _extreme(np.minimum, rows)
+
+
+def _extreme(pick: np.ufunc, rows: np.ndarray) -> np.ndarray:
+    """``pick.reduce(rows, axis=-1)`` (a maximum or a minimum: any order gives the same numbers),
+    column by column when the rows are many and short."""
     n = rows.shape[-1]
     if n < 2 or n > COLUMNS_MAX or _few(rows, n, FEW_ROWS_MAX):
-        return np.minimum.reduce(rows, axis=-1)
-    out = np.minimum(rows[..., 0], rows[..., 1])
+        return pick.reduce(rows, axis=-1)
+    out = pick(rows[..., 0], rows[..., 1])
     for j in range(2, n):
-        np.minimum(out, rows[..., j], out=out)
+        pick(out, rows[..., j], out=out)
     return out
 
 

@@ -180,7 +180,10 @@ class Session:
     def _tell_disabled(self, now: float) -> None:
         """A ``disabled`` event for each plugin taken out since the last (``dialog.guard``): replay
         takes it out there too, as a plugin that overran its budget may not overrun it again."""
-        for name, reason in list(self.model.faults.disabled.items()):
+        disabled = self.model.faults.disabled
+        if len(disabled) == len(self._disabled_told):  # every step asks: nothing new, almost always
+            return
+        for name, reason in list(disabled.items()):
             if name not in self._disabled_told:
                 self._disabled_told.add(name)
                 self.emit(event("disabled", plugin=name, reason=reason, t=round(now, 6)))
