@@ -684,24 +684,19 @@ class Tops:
 
 def _bad_sign(rows: object, shape: tuple[int, int]) -> str | None:
     """``_bad_rows`` but for an infinity, which a planner's level finds in its totals: one pass."""
+    return _bad_rows(rows, shape, finite=False)
+
+
+def _bad_rows(rows: object, shape: tuple[int, int], finite: bool = True) -> str | None:
+    """Why sampled likelihood rows are unusable (shape, NaN, infinite when ``finite``, negative), or None."""
     if not isinstance(rows, np.ndarray):
         return f"were a {type(rows).__name__}, not an array of shape {shape}"
     if rows.shape != shape:
         return f"had shape {rows.shape}, expected {shape}"
-    if rows.size and not np.minimum.reduce(rows, axis=None) >= 0:  # NaN compares false
-        return "were NaN, infinite or negative"
-    return None
-
-
-def _bad_rows(rows: object, shape: tuple[int, int]) -> str | None:
-    """Why sampled likelihood rows are unusable (shape, NaN, infinite, negative), or None."""
-    if not isinstance(rows, np.ndarray):
-        return f"were a {type(rows).__name__}, not an array of shape {shape}"
-    if rows.shape != shape:
-        return f"had shape {rows.shape}, expected {shape}"
-    if rows.size and not (np.isfinite(rows).all() and rows.min() >= 0):
-        return "were NaN, infinite or negative"
-    return None
+    if not rows.size:
+        return None
+    usable = np.isfinite(rows).all() and rows.min() >= 0 if finite else np.minimum.reduce(rows, axis=None) >= 0
+    return None if usable else "were NaN, infinite or negative"  # NaN compares false
 
 
 def _bad_outcomes(outcomes: object, m: int, n: int) -> str | None:
