@@ -428,7 +428,7 @@ def damaged_logs(draw, lines: list[str]):
         text = raw.decode("utf-8", errors="surrogateescape")
         try:
             json.loads(raw.decode("utf-8"))
-            unreadable = b"\n" in raw or b"\r" in raw
+            unreadable = b"\n" in raw  # only a line feed splits a log line; a carriage return is JSON's space
         except ValueError:
             unreadable = True
         what = f"line {i + 1} byte {at} flipped"
