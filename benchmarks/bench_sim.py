@@ -2,14 +2,13 @@
 
     python benchmarks/bench_sim.py [--trials N] [--profile] [--quick] [--json]
 
-Prints, per layout: trials/s of the lockstep simulator (``dialog.sim.lockstep``: the simple
-person, blocks of ``BLOCK`` trials as arrays) on one core against the per-trial runner on the
-same trials, and on every core; then, for the realistic person (which runs trial by trial),
-trials/s on one core and every core, the decisions per trial and one core against what the
-policy's decisions alone would allow (the cost of ``decide`` measured in this process on the
-trials' own beliefs); then how the rate grows with the trials in a run (the pool's start-up
-spread over more trials) and with the trials of a lockstep block. ``--profile`` adds where one
-core's time goes in a lockstep block. The target (issue 14) is at least 10,000 trials/s on one core.
+Prints, per person (simple, realistic) and layout: trials/s of the lockstep simulator
+(``dialog.sim.lockstep``: blocks of ``BLOCK`` trials as arrays) on one core against the per-trial
+runner on the same model and person, taking turns in this process, and the lockstep on every core;
+then how the rate grows with the trials in a run (the pool's start-up spread over more trials; runs
+of fewer than ``LOCKSTEP_MIN_TRIALS`` go trial by trial) and with the trials of a lockstep block.
+``--profile`` adds where one core's time goes in a lockstep block of the realistic person. The
+target (issue 14) is at least 10,000 trials/s on one core.
 """
 
 from __future__ import annotations
@@ -28,51 +27,8 @@ if __package__ in (None, ""):  # run as a script from a checkout, or by `deixis 
 from harness import FULL, Budget, cli, row
 
 from dialog.domain import load_domain
-from dialog.sim.lockstep import BLOCK
+from dialog.sim.lockstep import BLOCK, LOCKSTEP_MIN_TRIALS
 from dialog.sim.runner import RunSpec, default_workers, run_trials, worker_for
-
-
-class Timed:
-    """Wraps a policy: counts and times its decisions."""
-
-    def __init__(self, policy):
-        self.policy, self.calls, self.seconds = policy, 0, 0.0
-
-    def decide(self, belief, ctx):
-        began = time.perf_counter()
-        decision = self.policy.decide(belief, ctx)
-        self.seconds += time.perf_counter() - began
-        self.calls += 1
-        return decision
-
-    def __getattr__(self, name):
-        return getattr(self.policy, name)
-
-    def __setattr__(self, name, value):
-        if name == "rng":
-            setattr(self.policy, name, value)
-        else:
-            super().__setattr__(name, value)
-
-
-def one_core(spec: RunSpec, trials: int, repeats: int) -> tuple[list[float], list[float], float]:
-    """Seconds per trial in this process (one figure per repeat), the seconds per trial its
-    decisions alone took, and the decisions per trial."""
-    worker = worker_for(spec)
-    worker.run(range(50))  # warm up: the planner's observation banks, caches
-    timed = Timed(worker.policy)
-    worker.runner.policy = worker.policy = timed
-    per_trial, deciding = [], []
-    start = 50
-    for _ in range(repeats):
-        seconds = timed.seconds
-        began = time.perf_counter()
-        worker.run(range(start, start + trials))
-        per_trial.append((time.perf_counter() - began) / trials)
-        deciding.append((timed.seconds - seconds) / trials)
-        start += trials
-    worker.runner.policy = worker.policy = timed.policy
-    return per_trial, deciding, timed.calls / (repeats * trials)
 
 
 def all_cores(spec: RunSpec, trials: int, workers: int, repeats: int) -> list[float]:
@@ -91,10 +47,10 @@ BLOCKS = (64, 256, 1024, 4096, BLOCK)  # trials in one lockstep block
 
 def lockstep_vs_runner(spec: RunSpec, block: int, trials: int, repeats: int) -> tuple[list[float], list[float]]:
     """Seconds per trial of the lockstep simulator (one block of ``block`` trials a repeat) and of
-    the per-trial runner (``trials`` a repeat) on the same model and simple person, taking turns."""
+    the per-trial runner (``trials`` a repeat) on the same model and person, taking turns."""
     worker = worker_for(spec)
     lockstep = worker.lockstep
-    assert lockstep is not None, "the simple person's FETCH trials run in lockstep"
+    assert lockstep is not None, f"the {spec.person} person's FETCH trials run in lockstep"
     lockstep.run(0, min(block, 256), spec.seed)  # warm up
     fast, slow = [], []
     for r in range(repeats):
@@ -126,82 +82,48 @@ def block_sweep(spec: RunSpec, sizes: Sequence[int], repeats: int) -> list[list[
 
 def results(budget: Budget = FULL, trials: int | None = None, profile: bool = False) -> list[dict]:
     trials = trials or int(budget.scaled(3000, 300))
-    repeats = budget.repeats if not budget.quick else 2
     workers = default_workers()
     domain = load_domain("fetch")
     rows = []
     block = int(budget.scaled(BLOCK, 4096))
-    for layout in ("unambiguous", "ambiguous"):
-        simple = RunSpec(domain, layout, seed=0, person="simple")
-        fast, slow = lockstep_vs_runner(simple, block, max(1, trials // 3), 3 if not budget.quick else 1)
-        label = f"FETCH {layout}, sparse sampling d=2 n=10, simple person"
-        rows.append(
-            row(
-                f"simulated trials, 1 core, lockstep blocks of {block:,}, {label}",
-                6,
-                "simulated trial",
-                fast,
-                "the per-trial runner, 1 core",
-                slow,
-                layout=layout,
-                cores=1,
-                person="simple",
-                engine="lockstep",
-                block=block,
+    for person in ("simple", "realistic"):
+        for layout in ("unambiguous", "ambiguous"):
+            spec = RunSpec(domain, layout, seed=0, person=person)
+            fast, slow = lockstep_vs_runner(spec, block, max(1, trials // 3), 3 if not budget.quick else 1)
+            label = f"FETCH {layout}, sparse sampling d=2 n=10, {person} person"
+            rows.append(
+                row(
+                    f"simulated trials, 1 core, lockstep blocks of {block:,}, {label}",
+                    6,
+                    "simulated trial",
+                    fast,
+                    "the per-trial runner, 1 core",
+                    slow,
+                    layout=layout,
+                    cores=1,
+                    person=person,
+                    engine="lockstep",
+                    block=block,
+                )
             )
-        )
-        parallel = all_cores(simple, workers * BLOCK, workers, 1 if budget.quick else 2)
-        rows.append(
-            row(
-                f"simulated trials, {workers} cores, lockstep, {workers * BLOCK:,} trials, {label}",
-                6,
-                "simulated trial",
-                parallel,
-                "lockstep, 1 core",
-                fast,
-                layout=layout,
-                cores=workers,
-                person="simple",
-                engine="lockstep",
+            parallel = all_cores(spec, workers * BLOCK, workers, 1 if budget.quick else 2)
+            rows.append(
+                row(
+                    f"simulated trials, {workers} cores, lockstep, {workers * BLOCK:,} trials, {label}",
+                    6,
+                    "simulated trial",
+                    parallel,
+                    "lockstep, 1 core",
+                    fast,
+                    layout=layout,
+                    cores=workers,
+                    person=person,
+                    engine="lockstep",
+                )
             )
-        )
-    for layout in ("unambiguous", "ambiguous"):
-        spec = RunSpec(domain, layout, seed=0, person="realistic")
-        per_trial, deciding, decisions = one_core(spec, max(1, trials // repeats), repeats)
-        label = f"FETCH {layout}, sparse sampling d=2 n=10, realistic person"
-        rows.append(
-            row(
-                f"simulated trials, 1 core, {label}",
-                6,
-                "simulated trial",
-                per_trial,
-                "its decisions alone",
-                deciding,
-                layout=layout,
-                cores=1,
-                decisions_per_trial=decisions,
-                person="realistic",
-                engine="per-trial",
-            )
-        )
-        parallel = all_cores(spec, trials, workers, 1 if budget.quick else 3)
-        rows.append(
-            row(
-                f"simulated trials, {workers} cores, {label}",
-                6,
-                "simulated trial",
-                parallel,
-                "1 core",
-                per_trial,
-                layout=layout,
-                cores=workers,
-                person="realistic",
-                engine="per-trial",
-            )
-        )
-    spec = RunSpec(domain, "ambiguous", seed=0, person="realistic")
+    realistic = RunSpec(domain, "ambiguous", seed=0, person="realistic")
     for count in SWEEP:
-        times = all_cores(spec, count, workers, 1 if budget.quick else 2)
+        times = all_cores(realistic, count, workers, 1 if budget.quick else 2)
         rows.append(
             row(
                 f"simulated trials, {workers} cores, FETCH ambiguous, {count} trials (start-up included)",
@@ -214,12 +136,11 @@ def results(budget: Budget = FULL, trials: int | None = None, profile: bool = Fa
                 layout="ambiguous",
                 cores=workers,
                 person="realistic",
-                engine="per-trial",
+                engine="lockstep" if count >= LOCKSTEP_MIN_TRIALS else "per-trial",
             )
         )
-    simple = RunSpec(domain, "ambiguous", seed=0, person="simple")
     sizes = BLOCKS if not budget.quick else (64, 1024, 4096)
-    for size, times in zip(sizes, block_sweep(simple, sizes, 1 if budget.quick else 2), strict=True):
+    for size, times in zip(sizes, block_sweep(realistic, sizes, 1 if budget.quick else 2), strict=True):
         rows.append(
             row(
                 f"simulated trials, 1 core, FETCH ambiguous, lockstep block of {size:,} trials",
@@ -231,57 +152,50 @@ def results(budget: Budget = FULL, trials: int | None = None, profile: bool = Fa
                 series="lockstep block, 1 core",
                 layout="ambiguous",
                 cores=1,
-                person="simple",
+                person="realistic",
                 engine="lockstep",
             )
         )
     if profile:
-        lockstep = worker_for(simple).lockstep
+        lockstep = worker_for(realistic).lockstep
         assert lockstep is not None
         profiler = cProfile.Profile()
-        profiler.runcall(lockstep.run, 0, block, simple.seed)
+        profiler.runcall(lockstep.run, 0, block, realistic.seed)
         pstats.Stats(profiler).sort_stats("tottime").print_stats(18)
     return rows
 
 
 def table(rows: list[dict]) -> str:
     lines = [
-        "| layout, simple person | lockstep 1 core trials/s | per-trial runner 1 core trials/s | lockstep / runner | lockstep all cores trials/s | all/1 |",
+        "| person, layout | lockstep 1 core trials/s | per-trial runner 1 core trials/s | lockstep / runner | lockstep all cores trials/s | all/1 |",
         "|---|---|---|---|---|---|",
     ]
     fast = [r for r in rows if r.get("engine") == "lockstep" and r.get("cores") == 1 and "vary" not in r]
     for one in fast:
         parallel = next(
-            r for r in rows if r.get("engine") == "lockstep" and r["layout"] == one["layout"] and r["cores"] != 1
+            r
+            for r in rows
+            if r.get("engine") == "lockstep"
+            and (r["person"], r["layout"]) == (one["person"], one["layout"])
+            and r["cores"] != 1
+            and "vary" not in r
         )
         lines.append(
-            f"| {one['layout']} | {1 / one['median_s']:,.0f} | {1 / one['baseline_median_s']:,.0f} | "
+            f"| {one['person']}, {one['layout']} | {1 / one['median_s']:,.0f} | {1 / one['baseline_median_s']:,.0f} | "
             f"×{one['baseline_median_s'] / one['median_s']:.1f} | {1 / parallel['median_s']:,.0f} | "
             f"{one['median_s'] / parallel['median_s']:.2f} |"
         )
     lines += [
         "",
-        "| layout, realistic person | 1 core trials/s | all cores trials/s | all/1 | decisions/trial | decide ms | decisions alone trials/s | 1 core / decisions alone |",
-        "|---|---|---|---|---|---|---|---|",
+        "| trials in the run (all cores, start-up included, realistic person) | engine | trials/s |",
+        "|---|---|---|",
     ]
-    single = [r for r in rows if r.get("cores") == 1 and r.get("engine") == "per-trial"]
-    for one in single:
-        parallel = next(
-            r
-            for r in rows
-            if r.get("engine") == "per-trial" and r["layout"] == one["layout"] and r["cores"] != 1 and "vary" not in r
-        )
-        per_decision = one["baseline_median_s"] / one["decisions_per_trial"]
-        lines.append(
-            f"| {one['layout']} | {1 / one['median_s']:,.0f} | {1 / parallel['median_s']:,.0f} | "
-            f"{one['median_s'] / parallel['median_s']:.2f} | {one['decisions_per_trial']:.1f} | "
-            f"{1000 * per_decision:.3f} | {1 / one['baseline_median_s']:,.0f} | {one['baseline_median_s'] / one['median_s']:.2f} |"
-        )
-    lines += ["", "| trials in the run (all cores, start-up included) | trials/s |", "|---|---|"]
     lines += [
-        f"| {r['x']:,} | {1 / r['median_s']:,.0f} |" for r in rows if r.get("vary") == "trials" and r["cores"] != 1
+        f"| {r['x']:,} | {r['engine']} | {1 / r['median_s']:,.0f} |"
+        for r in rows
+        if r.get("vary") == "trials" and r["cores"] != 1
     ]
-    lines += ["", "| trials in a lockstep block (1 core) | trials/s |", "|---|---|"]
+    lines += ["", "| trials in a lockstep block (1 core, realistic person) | trials/s |", "|---|---|"]
     lines += [
         f"| {r['x']:,} | {1 / r['median_s']:,.0f} |" for r in rows if r.get("vary") == "trials" and r["cores"] == 1
     ]

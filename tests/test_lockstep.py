@@ -96,7 +96,7 @@ def test_the_same_seed_gives_the_same_trials_whatever_the_workers():
 def test_what_cannot_run_in_lockstep_falls_back_to_the_runner():
     fetch = load_domain("fetch")
     assert Worker(RunSpec(fetch, "ambiguous", person="simple")).lockstep is not None
-    assert Worker(RunSpec(fetch, "ambiguous", person="realistic")).lockstep is None
+    assert Worker(RunSpec(fetch, "ambiguous", person="realistic")).lockstep is not None  # test_lockstep_realistic
     assert Worker(RunSpec(fetch, "ambiguous", person="simple", policy="qmdp")).lockstep is None
     pvd = Worker(RunSpec(load_domain("pvd"), person="simple"))
     assert pvd.lockstep is None  # the pragmatic speaker, PVD's responses, the person's gaze
@@ -198,18 +198,20 @@ def _config(model):
     return SimulationConfig.model_validate(model.domain.simulation)
 
 
-def test_a_held_gesture_makes_the_frames_the_persons_segment_makes(monkeypatch):
+@pytest.mark.parametrize("person", ["simple", "realistic"])  # 14 Hz frames, and the skeleton tracker's 30 Hz
+def test_a_held_gesture_makes_the_frames_the_persons_segment_makes(monkeypatch, person):
     """Every stroke time a request can give (multiples of a word's 0.4 s, whose ends round either way
     of the tick grid) yields, tick by tick, as many frames as ``dialog.sim.rays.Segment.frames``."""
     from dialog.sim.lockstep import _Block
     from dialog.sim.rays import RayMaker
 
-    worker = Worker(RunSpec(load_domain("fetch"), "ambiguous", person="simple"))
+    worker = Worker(RunSpec(load_domain("fetch"), "ambiguous", person=person))
     ls = worker.lockstep
     assert ls is not None and ls.gesture is not None
     m, hold, rate = 120, ls.config.gesture.hold_s, ls.rate_hz
-    block = _Block(ls, np.zeros(m, dtype=np.int64), np.random.default_rng(0))
+    block = _Block(ls, np.zeros(m, dtype=np.int64), np.random.default_rng(0), np.zeros((m, 2)))
     block.g_next, block.g_end, block.g_aim = np.full((m, 1), np.inf), np.full((m, 1), -np.inf), np.zeros((m, 1, 2))
+    block.g_drift = np.full((m, 1, 2), np.nan)
     block.gest[:] = 0.0
     strokes = 0.4 * np.arange(m) / 3
     block.point(np.arange(m), strokes, hold)
@@ -219,7 +221,7 @@ def test_a_held_gesture_makes_the_frames_the_persons_segment_makes(monkeypatch):
         ls.gesture, "joint_ray_rows", lambda origin, d: (np.repeat(counted, len(d), 0), np.zeros(len(d), bool))
     )
     ticks = int((strokes.max() + hold) * rate) + 3
-    maker = RayMaker(ls.world, ls.config.gesture, "gesture")
+    maker = RayMaker(ls.world, ls.config.gesture.model_copy(update={"frame_hz": 1 / ls.frame_period}), "gesture")
     segments = [maker.segment(0, float(s), hold, np.random.default_rng(1)) for s in strokes]
     expected = np.zeros(m)
     for k in range(ticks):

@@ -4,7 +4,9 @@
 words, ``Observation`` objects, ``BeliefFilter.step``, ``Floor``, one planning tree per
 decision). Here a block of trials runs tick by tick at once: beliefs are a trials × items
 matrix of logs, the simple person (``dialog.sim.person``) is a set of arrays (its words in a
-queue per trial, its held gestures, its answers), the rules of a turn (``dialog.turns.Floor``)
+queue per trial, its held gestures, its answers), and so is the realistic one
+(``dialog.sim.realistic``: its eyes' plans in ``dialog.sim.eye_plans``, its participants'
+offsets, its drifting gestures at the skeleton tracker's rate), the rules of a turn (``dialog.turns.Floor``)
 are arrays too, and the planner decides for every trial that may decide at a tick in one
 call (sparse sampling's tree is already vectorised over a level's rows: the trials are more
 rows, ``SparseSamplingPolicy.q_values``).
@@ -25,8 +27,9 @@ cancel when the belief is normalised (docs/model.md §5c): each word's and answe
 looked up in a table made once from the modality's own ``log_likelihood``, each ray's row
 comes from the modality's ``joint_ray_rows``. ``lockstep_problem`` says why a run cannot
 go in lockstep (a third-party modality, PVD's pragmatic speaker or last-word responses,
-the realistic person, gaze the person makes, a solver other than sparse sampling and the
-baselines, a transition that moves the belief): such a run uses ``TrialRunner``.
+a person other than the simple and the realistic one, gaze the person makes that a tracker
+reports, a solver other than sparse sampling and the baselines, a transition that moves the
+belief): such a run uses ``TrialRunner``.
 """
 
 from __future__ import annotations
@@ -42,7 +45,10 @@ from dialog.model import DialogModel
 from dialog.observation import speech
 from dialog.rowwise import row_max, row_min, row_sum
 from dialog.sim.config import SimulationConfig
-from dialog.sim.rays import RayMaker
+from dialog.sim.eye_plans import EyePlans
+from dialog.sim.participants import participant_rng, participant_size
+from dialog.sim.rays import RayMaker, offset_rows
+from dialog.sim.realistic import drift_frames, participant_offsets, same_kind
 from dialog.sim.speech import Speaker
 from dialog.sim.trial import silence_is_neutral
 from dialog.solver import TIE
@@ -53,6 +59,7 @@ BLOCK = 16384  # trials per lockstep block: large enough that a tick's array cal
 # each keeps its own numbers whatever the size of the run
 LOCKSTEP_MIN_TRIALS = 256
 EMPTY = -1  # no word
+PEOPLE = ("simple", "realistic")  # the simulated people the lockstep has as arrays
 
 
 def lockstep_problem(model: DialogModel, policy, person: str, clock: str) -> str | None:
@@ -63,7 +70,7 @@ def lockstep_problem(model: DialogModel, policy, person: str, clock: str) -> str
     from plugins.solvers.baselines import ThresholdPolicy
     from plugins.solvers.sparse_sampling import SparseSamplingPolicy
 
-    if person != "simple":
+    if person not in PEOPLE:
         return f"the {person} person"
     if type(policy) not in (SparseSamplingPolicy, ThresholdPolicy):
         return f"the policy {type(policy).__name__}"
@@ -90,7 +97,7 @@ def lockstep_for(model: DialogModel, policy, config: SimulationConfig, rules: Tu
     """A ``Lockstep`` for these trials, or None when they must run one by one (``lockstep_problem``)."""
     if lockstep_problem(model, policy, person, clock) is not None:
         return None
-    return Lockstep(model, policy, config, rules, clock)
+    return Lockstep(model, policy, config, rules, clock, person)
 
 
 @dataclass(frozen=True)
@@ -152,13 +159,20 @@ def _relative(row: np.ndarray) -> np.ndarray:
 
 
 class Lockstep:
-    """Runs blocks of trials of one model and policy with the simple person (``lockstep_problem`` is None)."""
+    """Runs blocks of trials of one model, policy and person (``lockstep_problem`` is None).
 
-    def __init__(self, model: DialogModel, policy, config: SimulationConfig, rules: TurnRules, clock: str):
+    The realistic person (``dialog.sim.realistic``) differs from the simple one here in three things:
+    its eyes (``dialog.sim.eye_plans``), which set when each request's speech begins; its pointing at
+    the skeleton tracker's rate, with the participant's own offset and a drift within each gesture;
+    and its participants, whose offsets come from ``participant_rng`` as the per-trial runner's do.
+    """
+
+    def __init__(self, model: DialogModel, policy, config: SimulationConfig, rules: TurnRules, clock: str, person: str):
         from plugins.pointing import CompiledRay
         from plugins.solvers.sparse_sampling import SparseSamplingPolicy
 
         self.model, self.policy, self.config, self.rules, self.clock = model, policy, config, rules, clock
+        self.realistic = person == "realistic"
         world = self.world = model.world
         self.n = world.n
         self.rate_hz = model.domain.rate_hz
@@ -170,6 +184,13 @@ class Lockstep:
         self.gesture = next((m for m in model.modalities.values() if type(m) is CompiledRay), None)
         g = config.gesture
         self.pointing = RayMaker(world, g, "gesture") if world.spatial and g.enabled else None
+        self.frame_period = 1.0 / (config.realistic.gesture.frame_hz if self.realistic else g.frame_hz)
+        self.eyes = self.realistic and world.spatial
+        if self.eyes:
+            kinds = same_kind(world)
+            self.others = np.full((self.n, max(map(len, kinds))), EMPTY, dtype=np.int64)
+            for i, k in enumerate(kinds):
+                self.others[i, : len(k)] = k
         if self.pointing is not None and self.gesture is not None:
             self.ray_origin = tuple(map(float, self.pointing.origin))
         if self.pointing is not None:
@@ -212,7 +233,19 @@ class Lockstep:
         if self.sparse:
             self.policy.reseed(rng)
         desired = np.arange(start, stop) % self.n
-        return _Block(self, desired, rng).run()
+        return _Block(self, desired, rng, self.pointing_offsets(start, stop, seed)).run()
+
+    def pointing_offsets(self, start: int, stop: int, seed: int) -> np.ndarray:
+        """Each trial's participant's pointing offset (trials × 2): the realistic person's, drawn as
+        ``RealisticPerson.meet`` draws it from the participant's own generator; the simple person's: none."""
+        offsets = np.zeros((stop - start, 2))
+        if not self.realistic:
+            return offsets
+        size = participant_size(self.n)
+        for p in range(start // size, (stop - 1) // size + 1):
+            pointing = participant_offsets(self.config.realistic, participant_rng(seed, p))[1]
+            offsets[max(p * size, start) - start : min((p + 1) * size, stop) - start] = pointing
+        return offsets
 
     def rows(self, indices: range, seed: int) -> np.ndarray:
         """The rows (desired, picked, time_s, questions) of trials ``indices``, in blocks of at most
@@ -239,11 +272,18 @@ class _Block:
     (the robot may decide: ``Floor.may_decide``) and ``end_at`` (a pick is carried out).
     """
 
-    def __init__(self, ls: Lockstep, desired: np.ndarray, rng: np.random.Generator):
+    def __init__(self, ls: Lockstep, desired: np.ndarray, rng: np.random.Generator, pointing_offset: np.ndarray):
         self.ls, self.rng = ls, rng
         b, n = len(desired), ls.n
         self.b = b
         self.desired = desired
+        self.pointing_offset = pointing_offset  # (b, 2): the participant's, held for the session
+        self.eyes = None
+        if ls.eyes:
+            world = ls.world
+            targets = np.vstack([world.positions, world.face])
+            self.eyes = EyePlans(world.head, targets, ls.config.realistic.gaze, ls.config.gaze.drawn_s, b)
+            self.eyes.begin(np.arange(b))
         self.log = np.full((b, n), -np.log(n))
         # the person
         self.speech_end = np.zeros(b)
@@ -260,6 +300,7 @@ class _Block:
         self.g_next = np.full((b, 1), np.inf)  # held gestures, a column each (more when they overlap)
         self.g_end = np.full((b, 1), -np.inf)
         self.g_aim = np.zeros((b, 1, 2))
+        self.g_drift = np.full((b, 1, 2), np.nan)  # the realistic person's drift at the last frame (none yet)
         # the questions asked: times, kinds, items (the context an answer was made in, §5d)
         self.a_time = np.full((b, 8), np.inf)
         self.a_kind = np.zeros((b, 8), dtype=np.int64)
@@ -329,12 +370,15 @@ class _Block:
             words[r, at : at + rel] = ls.relational
             words[r, at + rel] = ls.landmark[items[r]]
         self.item_words[rows] = count
+        referring = np.where(deictic, len(ls.deictic) - 1, carrier)
+        lead = referring / ls.config.speech.words_per_s  # the words before the one that refers
+        if self.eyes is not None:  # the realistic person names the item when the eyes allow
+            start = self.eyes.request(rows, items, ls.others[items], start, start + lead, rng) - lead
         self.say(rows, words, length, start)
         if ls.pointing is not None:
             g = ls.config.gesture
-            referring = np.where(deictic, len(ls.deictic) - 1, carrier)
             points = rng.random(m) < g.p_point
-            stroke = start + referring / ls.config.speech.words_per_s + g.onset_s
+            stroke = start + lead + g.onset_s
             self.point(rows[points], stroke[points], g.hold_s)
 
     def say(self, rows: np.ndarray, words: np.ndarray, length: np.ndarray, start: np.ndarray) -> None:
@@ -404,10 +448,12 @@ class _Block:
             self.g_next = np.pad(self.g_next, ((0, 0), (0, 1)), constant_values=np.inf)
             self.g_end = np.pad(self.g_end, ((0, 0), (0, 1)), constant_values=-np.inf)
             self.g_aim = np.pad(self.g_aim, ((0, 0), (0, 1), (0, 0)))
+            self.g_drift = np.pad(self.g_drift, ((0, 0), (0, 1), (0, 0)), constant_values=np.nan)
             free = ~np.isfinite(self.g_next[rows])
         column = free.argmax(axis=1)
         aim_sd = self.ls.config.gesture.aim_sd
         self.g_aim[rows, column] = self.rng.normal(0.0, aim_sd / np.sqrt(2.0), (len(rows), 2))
+        self.g_drift[rows, column] = np.nan
         end = stroke + hold
         self.g_next[rows, column] = np.where(stroke < end, stroke, np.inf)
         self.g_end[rows, column] = end
@@ -422,6 +468,8 @@ class _Block:
         assert ls.interpretation is not None  # a question was asked: the model has a feedback kind
         cumulative = np.cumsum(ls.interpretation[kind, item], axis=1)  # (m, n)
         reading = np.minimum(row_sum(cumulative <= (u[0] * cumulative[:, -1])[:, None]), ls.n - 1)
+        if self.eyes is not None:
+            self.eyes.attend(rows, reading, self.desired[rows], now, rng)
         end = now + ls.question_s[kind]
         self.question_end[rows] = np.maximum(self.question_end[rows], end)
         self._repeat(rows)
@@ -517,7 +565,7 @@ class _Block:
         ls = self.ls
         if ls.pointing is None:
             return
-        period = 1.0 / ls.config.gesture.frame_hz
+        period = ls.frame_period
         r_idx, s_idx = np.nonzero(self.g_next <= now + 1e-9 * period)
         if not len(r_idx):
             return
@@ -533,7 +581,9 @@ class _Block:
         maker = ls.pointing
         jitter = ls.jitter[item] / np.sqrt(2.0)
         offsets = self.g_aim[trial, s_idx[frames]] + self.rng.normal(0.0, 1.0, (len(frames), 2)) * jitter[:, None]
-        directions = _offset_directions(maker.directions[item], ls.horizontal[item], ls.up[item], offsets)
+        if ls.realistic:  # ``HeldGesture.offsets``: the participant's offset and the gesture's drift
+            offsets += self.pointing_offset[trial] + self.drift(r_idx, s_idx, count)
+        directions = offset_rows(maker.directions[item], ls.horizontal[item], ls.up[item], offsets)
         self.touched[trial] = True
         modality = ls.gesture
         if modality is None:  # the person points, but nothing reads it
@@ -552,9 +602,21 @@ class _Block:
             rows *= modality.frame_weight
         if single:  # one frame per trial: no two rows to add into the same trial
             self.gest[trial] += rows
-        else:
-            np.add.at(self.gest, trial, rows)
+        elif len(trial):  # a trial's frames are side by side (``trial`` never decreases): summed as runs
+            first = np.flatnonzero(np.concatenate(([True], trial[1:] != trial[:-1])))
+            self.gest[trial[first]] += np.add.reduceat(rows, first, axis=0)
         self.gesture_seen[trial] = True
+
+    def drift(self, r_idx: np.ndarray, s_idx: np.ndarray, count: np.ndarray) -> np.ndarray:
+        """The realistic person's drift at each of this tick's frames, gesture by gesture in frame order
+        (``count`` frames of gesture ``(r_idx, s_idx)``), continuing each gesture's drift so far."""
+        r = self.ls.config.realistic.gesture
+        most = int(count.max(initial=0))
+        shocks = self.rng.normal(0.0, r.drift_sd / np.sqrt(2.0), (len(count), most, 2))
+        drift = drift_frames(self.g_drift[r_idx, s_idx], shocks, math.exp(-self.ls.frame_period / r.drift_s))
+        made = count > 0
+        self.g_drift[r_idx[made], s_idx[made]] = drift[made, count[made] - 1]
+        return drift[np.arange(most)[None, :] < count[:, None]]  # row by row: each gesture's frames in order
 
     def clear(self, rows: np.ndarray) -> None:
         self.lang[rows] = self.resp[rows] = self.gest[rows] = 0.0
@@ -661,11 +723,3 @@ class _Block:
 def _moves(rows: np.ndarray) -> np.ndarray:
     """Per row, whether it favours some item over another (``dialog.filter._flat``, negated)."""
     return (row_max(rows) - row_min(rows)) >= 1e-12
-
-
-def _offset_directions(direction, horizontal, up, offsets) -> np.ndarray:
-    """``dialog.sim.rays.offset_directions`` with one direction and basis per row."""
-    angle = np.linalg.norm(offsets, axis=1, keepdims=True)
-    safe = np.where(angle > 0, angle, 1.0)
-    sideways = (offsets[:, :1] * horizontal + offsets[:, 1:] * up) / safe
-    return np.cos(angle) * direction + np.sin(angle) * sideways

@@ -44,9 +44,14 @@ def offset_directions(direction: np.ndarray, basis: tuple[np.ndarray, np.ndarray
 
     The angle between each ray and ``direction`` is exactly the offset's length.
     """
+    return offset_rows(direction, basis[0], basis[1], offsets)
+
+
+def offset_rows(direction: np.ndarray, horizontal: np.ndarray, up: np.ndarray, offsets: np.ndarray) -> np.ndarray:
+    """``offset_directions`` with a direction and a basis per row (each (m, 3), or one (3,) for all)."""
     angle = np.linalg.norm(offsets, axis=1, keepdims=True)
     safe = np.where(angle > 0, angle, 1.0)
-    sideways = (offsets[:, :1] * basis[0] + offsets[:, 1:] * basis[1]) / safe
+    sideways = (offsets[:, :1] * horizontal + offsets[:, 1:] * up) / safe
     return np.cos(angle) * direction + np.sin(angle) * sideways
 
 

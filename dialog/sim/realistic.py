@@ -32,9 +32,10 @@ import numpy as np
 
 from dialog.model import DialogModel
 from dialog.observation import Observation, ray
-from dialog.sim.config import RealisticGazeConfig, SimulationConfig
+from dialog.sim.config import RealisticConfig, RealisticGazeConfig, SimulationConfig
 from dialog.sim.person import SimulatedPerson
 from dialog.sim.rays import RayMaker, Segment, offset_directions, tangent_basis
+from dialog.world import World
 
 
 def isotropic(rms: float, rng: np.random.Generator, size: int | None = None) -> np.ndarray:
@@ -51,6 +52,33 @@ def gamma_duration(mean: float, sd: float, rng: np.random.Generator) -> float:
 
 def unit(vector: np.ndarray) -> np.ndarray:
     return vector / np.linalg.norm(vector)
+
+
+def participant_offsets(config: RealisticConfig, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """A participant's eye-tracker calibration and pointing offset (the person's bias plus the skeleton
+    tracker's error for their body), each a 2-D angle held for the session, drawn in this order."""
+    calibration = isotropic(config.gaze.calibration_sd, rng)
+    pointing = isotropic(config.gesture.person_sd, rng) + isotropic(config.gesture.tracker_sd, rng)
+    return calibration, pointing
+
+
+def same_kind(world: World) -> list[list[int]]:
+    """Per item, the other items of its kind (the same first word, its noun): what a request for it must
+    tell it from, and so what the eyes compare it with."""
+    nouns = [item.words[0] if item.words else None for item in world.items]
+    return [[k for k in range(world.n) if k != i and nouns[k] == nouns[i]] for i in range(world.n)]
+
+
+def drift_frames(last: np.ndarray, shocks: np.ndarray, keep: float) -> np.ndarray:
+    """An Ornstein-Uhlenbeck drift through frames: ``shocks`` (gestures, frames, 2) give the drift
+    of each frame, each keeping ``keep`` of the one before; a gesture whose ``last`` drift (gestures, 2)
+    is NaN has had no frame yet, and its first frame draws from the stationary distribution."""
+    drift = np.empty_like(shocks)
+    fresh = math.sqrt(1 - keep * keep)
+    for k in range(shocks.shape[1]):
+        last = np.where(np.isnan(last), shocks[:, k], keep * last + fresh * shocks[:, k])
+        drift[:, k] = last
+    return drift
 
 
 @dataclass
@@ -173,15 +201,10 @@ class HeldGesture(Segment):
     drift: np.ndarray | None = None
 
     def offsets(self, count: int, rng: np.random.Generator) -> np.ndarray:
-        keep = math.exp(-self.period / self.drift_s)
-        shocks = isotropic(self.drift_sd, rng, count)
-        drift = np.empty((count, 2))
-        last = self.drift
-        for k in range(count):
-            # the first frame draws from the stationary distribution; each later one keeps part of the last
-            last = shocks[k] if last is None else keep * last + math.sqrt(1 - keep * keep) * shocks[k]
-            drift[k] = last
-        self.drift = last
+        shocks = isotropic(self.drift_sd, rng, count)[None]
+        last = np.full((1, 2), np.nan) if self.drift is None else self.drift[None]
+        drift = drift_frames(last, shocks, math.exp(-self.period / self.drift_s))[0]
+        self.drift = drift[-1]
         return self.person + drift + super().offsets(count, rng)
 
 
@@ -197,16 +220,13 @@ class RealisticPerson(SimulatedPerson):
         if self.pointing is not None:  # the simple person's ray maker, at the skeleton tracker's rate
             gesture = config.gesture.model_copy(update={"frame_hz": realistic.gesture.frame_hz})
             self.pointing = RayMaker(world, gesture, "gesture")
-        nouns = [item.words[0] if item.words else None for item in world.items]
-        self.kinds = [[k for k in range(world.n) if k != i and nouns[k] == nouns[i]] for i in range(world.n)]
+        self.kinds = same_kind(world)
         self.pointing_offset = np.zeros(2)
         self.meet(rng)
 
     def meet(self, rng: np.random.Generator) -> None:
         """A new participant: their eye tracker's calibration, their pointing bias and their skeleton's error."""
-        r = self.config.realistic
-        calibration = isotropic(r.gaze.calibration_sd, rng)
-        self.pointing_offset = isotropic(r.gesture.person_sd, rng) + isotropic(r.gesture.tracker_sd, rng)
+        calibration, self.pointing_offset = participant_offsets(self.config.realistic, rng)
         if self.eyes is not None:
             self.eyes.calibration = calibration
 

@@ -10,8 +10,9 @@ a participant's own parameters (the realistic person's offsets) come from
 compiles the model and resolves the policy once per run and reuses them across trials.
 A plugin that fails in a worker is disabled there for the rest of the run
 (``dialog.guard``); the faults come back with the rows and ``Trials.faults`` names them.
-Runs of at least ``LOCKSTEP_MIN_TRIALS`` that ``dialog.sim.lockstep`` can take (the simple person,
-built-in FETCH-style modalities, sparse sampling or a baseline) go as arrays in aligned blocks of
+Runs of at least ``LOCKSTEP_MIN_TRIALS`` that ``dialog.sim.lockstep`` can take (the simple or the
+realistic person without an eye tracker, built-in FETCH-style modalities, sparse sampling or a
+baseline) go as arrays in aligned blocks of
 ``BLOCK`` trials, each block with a generator of its own: the same distribution, other numbers.
 """
 
@@ -38,6 +39,7 @@ from dialog.model import DialogModel
 from dialog.pomdp import compile_pomdp
 from dialog.sim.config import SimulationConfig
 from dialog.sim.lockstep import BLOCK, LOCKSTEP_MIN_TRIALS, lockstep_for
+from dialog.sim.participants import participant_rng, participant_size
 from dialog.sim.people import DEFAULT_PERSON, make_person
 from dialog.sim.trial import CLOCKS, TrialRunner
 from dialog.spec import ModelSpec
@@ -122,16 +124,6 @@ def trial_rngs(seed: int, index: int) -> tuple[np.random.Generator, np.random.Ge
     person = np.random.SeedSequence(seed, spawn_key=(index, 0))
     planner = np.random.SeedSequence(seed, spawn_key=(index, 1))
     return np.random.default_rng(person), np.random.default_rng(planner)
-
-
-def participant_rng(seed: int, participant: int) -> np.random.Generator:
-    """The generator of simulated participant ``participant``'s own parameters."""
-    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(participant, 2)))
-
-
-def participant_size(items: int) -> int:
-    """Trials per simulated participant: every item three times (18 for six items, 4.4.2 and 7.4.2)."""
-    return 3 * items
 
 
 class Worker:

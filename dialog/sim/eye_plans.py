@@ -1,0 +1,157 @@
+"""The realistic person's eyes for a block of lockstep trials: ``dialog.sim.realistic.Eyes`` as arrays.
+
+The lockstep takes no gaze the person makes (``dialog.sim.lockstep.lockstep_problem``: no eye
+tracker reports it), so the eyes matter to a trial through one thing: when a request's speech
+begins, ``eye_voice_s`` after the eyes land on the item for the last time, which depends on how
+long the saccades before take (the main sequence: the angle from where the eyes were). This keeps
+each trial's plan of fixations, their starts, targets and landing offsets in time order, and plans
+looks as ``Eyes.look`` does, with the same draws from the same distributions: a look at time t cuts
+what was planned from t on and then saccades from the last fixation left. So the eyes are always
+"where the plan's last fixation points" when a look begins, and the ends of fixations are never
+needed. The angle of a saccade comes from tables of the targets' directions and tangent bases
+against each other: a fixation landing at offset o (angle |o|) from target t points along
+cos|o| t + sin|o| (o_x h_t + o_y v_t) / |o| (``dialog.sim.rays.offset_directions``), so its cosine
+with target u is cos|o| (t·u) + sin|o| (o_x (h_t·u) + o_y (v_t·u)) / |o|.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from dialog.rowwise import row_sum
+from dialog.sim.config import RealisticGazeConfig
+from dialog.sim.rays import tangent_basis
+
+
+class EyePlans:
+    """The fixations planned for each trial of a block (trials × slots), the robot's face as target ``n``."""
+
+    def __init__(self, head: np.ndarray, targets: np.ndarray, config: RealisticGazeConfig, drawn_s: float, trials: int):
+        self.config, self.drawn_s = config, drawn_s  # drawn_s: how long a question holds the gaze (``GazeConfig``)
+        to_targets = targets - head
+        true = to_targets / np.linalg.norm(to_targets, axis=1, keepdims=True)  # (n + 1, 3)
+        bases = [tangent_basis(d) for d in true]
+        self.along = true @ true.T  # [t, u]: t·u
+        self.across = np.stack([np.array([b[0] for b in bases]) @ true.T, np.array([b[1] for b in bases]) @ true.T], -1)
+        self.face = len(targets) - 1
+        self.start = np.full((trials, 16), np.inf)
+        self.target = np.zeros((trials, 16), dtype=np.int64)
+        self.landing = np.zeros((trials, 16, 2))  # the fixation's angular offset from its target's centre
+        self.count = np.zeros(trials, dtype=np.int64)
+
+    def begin(self, rows: np.ndarray) -> None:
+        """``Eyes.start``: a new trial, the eyes on the robot's face since ever."""
+        self.start[rows] = np.inf
+        self.start[rows, 0] = -np.inf
+        self.target[rows, 0] = self.face
+        self.landing[rows, 0] = 0.0
+        self.count[rows] = 1
+
+    # one look ----------------------------------------------------------------------
+    def look(self, rows, target, time, rng: np.random.Generator) -> np.ndarray:
+        """``Eyes.look(target, time)``: a saccade, then one fixation. Returns when the eyes leave it."""
+        begin = self._saccade(rows, target, time)
+        duration = self._durations(len(rows), rng)
+        self._fixate(rows, target, begin, rng)
+        return begin + duration
+
+    def look_until(self, rows, target, time, until, rng: np.random.Generator) -> np.ndarray:
+        """``Eyes.look(target, time, until=until)``: fixations on the target, with small saccades within
+        it, until ``until`` (at least one; none begins less than a saccade before the end). Returns when
+        the dwell ends."""
+        at = self._saccade(rows, target, time)
+        active = np.arange(len(rows))  # positions in ``rows`` still dwelling
+        base = self.config.saccade_base_s
+        while len(active):
+            duration = self._durations(len(active), rng)
+            left = until[active] - at[active]
+            duration = np.where(left > 0, np.minimum(duration, left), duration)
+            self._fixate(rows[active], target[active], at[active], rng)
+            at[active] += duration
+            on = (at[active] < until[active]) & (at[active] + base < until[active])
+            active = active[on]
+            at[active] += base
+        return at
+
+    def look_on(self, rows, target, time, rng: np.random.Generator) -> None:
+        """``Eyes.look(target, time, until=inf)``: one fixation that lasts until the next plan."""
+        self._fixate(rows, target, self._saccade(rows, target, time), rng)
+
+    def arrival(self, rows, target, time) -> np.ndarray:
+        """``Eyes.arrival``: when a saccade from the plan's last fixation, begun at ``time``, lands on ``target``."""
+        c = self.config
+        last = self.count[rows] - 1
+        was, offset = self.target[rows, last], self.landing[rows, last]
+        angle = np.sqrt(row_sum(offset * offset))
+        sideways = row_sum(offset * self.across[was, target]) / np.where(angle > 0, angle, 1.0)
+        cosine = np.clip(np.cos(angle) * self.along[was, target] + np.sin(angle) * sideways, -1.0, 1.0)
+        return time + c.saccade_base_s + c.saccade_per_degree_s * np.degrees(np.arccos(cosine))
+
+    # a request and a question -------------------------------------------------------
+    def request(self, rows, desired, others, start, referring_at, rng: np.random.Generator) -> np.ndarray:
+        """``RealisticPerson._request``'s eyes: the item, each other of its kind (``others``, (m, k),
+        -1 padded) with ``p_compare`` in a random order, the item again until the word that refers,
+        then the listener. Returns when that word begins: ``eye_voice_s`` after the last look at the
+        item began, or ``referring_at`` (the speech's own pace) if later."""
+        c = self.config
+        at = self.look(rows, desired, start, rng)
+        if others.shape[1]:
+            order = np.argsort(np.where(others >= 0, rng.random(others.shape), np.inf), axis=1, kind="stable")
+            others = np.take_along_axis(others, order, axis=1)
+            for j in range(others.shape[1]):
+                compare = (others[:, j] >= 0) & (rng.random(len(rows)) < c.p_compare)
+                at[compare] = self.look(rows[compare], others[compare, j], at[compare], rng)
+        refers = np.maximum(self.arrival(rows, desired, at) + c.eye_voice_s, referring_at)
+        self.look_until(rows, desired, at, refers, rng)
+        self.look_on(rows, np.full(len(rows), self.face), refers, rng)
+        return refers
+
+    def attend(self, rows, reading, desired, time: float, rng: np.random.Generator) -> None:
+        """``RealisticPerson._attend``: the robot began a question at ``time``; after a saccadic latency,
+        the item it was read as, the desired one if that is another, then back to the robot."""
+        at = np.full(len(rows), time + self.config.latency_s)
+        at = self.look_until(rows, reading, at, at + self.drawn_s, rng)
+        other = reading != desired
+        at[other] = self.look(rows[other], desired[other], at[other], rng)
+        self.look_on(rows, np.full(len(rows), self.face), at, rng)
+
+    # the plan --------------------------------------------------------------------------
+    def _saccade(self, rows, target, time) -> np.ndarray:
+        """Cut each plan at ``time`` (what starts then or later is dropped: the slots from ``count`` on are
+        never read again); when the eyes land on ``target``. Most looks begin after the whole plan."""
+        cut = np.flatnonzero(time <= self.start[rows, self.count[rows] - 1])
+        if len(cut):
+            r, count = rows[cut], self.count[rows[cut]]
+            width = int(count.max())
+            planned = np.arange(width) < count[:, None]
+            self.count[r] = row_sum(planned & (self.start[r, :width] < time[cut, None]))
+        return self.arrival(rows, target, time)
+
+    def _fixate(self, rows, target, start, rng: np.random.Generator) -> None:
+        """A fixation from ``start`` on each row's ``target``, landing ``landing_sd`` around an item's
+        centre (the face: on it); appended to the plan."""
+        if not len(rows):
+            return
+        slot = self.count[rows]
+        if int(slot.max()) >= self.start.shape[1]:
+            self._grow()
+        on_item = target != self.face
+        landing = rng.normal(0.0, self.config.landing_sd / math.sqrt(2.0), (len(rows), 2))
+        self.start[rows, slot] = start
+        self.target[rows, slot] = target
+        self.landing[rows, slot] = np.where(on_item[:, None], landing, 0.0)
+        self.count[rows] = slot + 1
+
+    def _durations(self, m: int, rng: np.random.Generator) -> np.ndarray:
+        """Gamma-distributed fixation durations (``dialog.sim.realistic.gamma_duration``)."""
+        c = self.config
+        shape = (c.fixation_mean_s / c.fixation_sd_s) ** 2
+        return rng.gamma(shape, c.fixation_mean_s / shape, m)
+
+    def _grow(self) -> None:
+        pad = self.start.shape[1]
+        self.start = np.pad(self.start, ((0, 0), (0, pad)), constant_values=np.inf)
+        self.target = np.pad(self.target, ((0, 0), (0, pad)))
+        self.landing = np.pad(self.landing, ((0, 0), (0, pad), (0, 0)))
