@@ -36,9 +36,9 @@ class EyePlans:
         self.along = true @ true.T  # [t, u]: t·u
         self.across = np.stack([np.array([b[0] for b in bases]) @ true.T, np.array([b[1] for b in bases]) @ true.T], -1)
         self.face = len(targets) - 1
-        self.start = np.full((trials, 16), np.inf)
-        self.target = np.zeros((trials, 16), dtype=np.int64)
-        self.landing = np.zeros((trials, 16, 2))  # the fixation's angular offset from its target's centre
+        self.start = np.full((trials, 32), np.inf)
+        self.target = np.zeros((trials, 32), dtype=np.int64)
+        self.landing = np.zeros((trials, 32, 2))  # the fixation's angular offset from its target's centre
         self.count = np.zeros(trials, dtype=np.int64)
 
     def begin(self, rows: np.ndarray) -> None:

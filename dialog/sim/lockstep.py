@@ -452,7 +452,8 @@ class _Block:
             free = ~np.isfinite(self.g_next[rows])
         column = free.argmax(axis=1)
         aim_sd = self.ls.config.gesture.aim_sd
-        self.g_aim[rows, column] = self.rng.normal(0.0, aim_sd / np.sqrt(2.0), (len(rows), 2))
+        aim = self.rng.normal(0.0, aim_sd / np.sqrt(2.0), (len(rows), 2))
+        self.g_aim[rows, column] = aim + self.pointing_offset[rows]  # the participant's offset lasts it too
         self.g_drift[rows, column] = np.nan
         end = stroke + hold
         self.g_next[rows, column] = np.where(stroke < end, stroke, np.inf)
@@ -581,8 +582,8 @@ class _Block:
         maker = ls.pointing
         jitter = ls.jitter[item] / np.sqrt(2.0)
         offsets = self.g_aim[trial, s_idx[frames]] + self.rng.normal(0.0, 1.0, (len(frames), 2)) * jitter[:, None]
-        if ls.realistic:  # ``HeldGesture.offsets``: the participant's offset and the gesture's drift
-            offsets += self.pointing_offset[trial] + self.drift(r_idx, s_idx, count)
+        if ls.realistic:  # ``HeldGesture.offsets``: the gesture's drift (its held aim has the participant's offset)
+            offsets += self.drift(r_idx, s_idx, count)
         directions = offset_rows(maker.directions[item], ls.horizontal[item], ls.up[item], offsets)
         self.touched[trial] = True
         modality = ls.gesture

@@ -48,10 +48,14 @@ def offset_directions(direction: np.ndarray, basis: tuple[np.ndarray, np.ndarray
 
 
 def offset_rows(direction: np.ndarray, horizontal: np.ndarray, up: np.ndarray, offsets: np.ndarray) -> np.ndarray:
-    """``offset_directions`` with a direction and a basis per row (each (m, 3), or one (3,) for all)."""
-    angle = np.linalg.norm(offsets, axis=1, keepdims=True)
+    """``offset_directions`` with a direction and a basis per row (each (m, 3), or one (3,) for all).
+
+    The angle is the offset's length as ``np.linalg.norm`` takes it (the same values, without its
+    overhead: this runs for every simulated frame)."""
+    x, y = offsets[:, :1], offsets[:, 1:]
+    angle = np.sqrt(x * x + y * y)
     safe = np.where(angle > 0, angle, 1.0)
-    sideways = (offsets[:, :1] * horizontal + offsets[:, 1:] * up) / safe
+    sideways = (x * horizontal + y * up) / safe
     return np.cos(angle) * direction + np.sin(angle) * sideways
 
 

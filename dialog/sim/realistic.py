@@ -74,10 +74,12 @@ def drift_frames(last: np.ndarray, shocks: np.ndarray, keep: float) -> np.ndarra
     of each frame, each keeping ``keep`` of the one before; a gesture whose ``last`` drift (gestures, 2)
     is NaN has had no frame yet, and its first frame draws from the stationary distribution."""
     drift = np.empty_like(shocks)
+    if not shocks.shape[1]:
+        return drift
     fresh = math.sqrt(1 - keep * keep)
-    for k in range(shocks.shape[1]):
-        last = np.where(np.isnan(last), shocks[:, k], keep * last + fresh * shocks[:, k])
-        drift[:, k] = last
+    drift[:, 0] = np.where(np.isnan(last), shocks[:, 0], keep * last + fresh * shocks[:, 0])
+    for k in range(1, shocks.shape[1]):
+        drift[:, k] = keep * drift[:, k - 1] + fresh * shocks[:, k]
     return drift
 
 
