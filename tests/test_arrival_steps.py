@@ -216,3 +216,13 @@ def test_a_turn_s_observations_are_handed_over_together_and_reach_one_step():
     session = Session(model, resolve_policy(model, None), [])
     session._hand_over(*calls[0])
     assert [o.kind for o in session._gather(0.0)] == ["speech", "gesture"]
+
+
+def test_the_loops_rate_counts_the_periods_after_the_first():
+    """The first period begins at the start: a 0.15 s session at 14 Hz (periods at 0, 1/14, 2/14 s)
+    runs at 2 / 0.15 periods a second, not 3 / 0.15 (20 Hz on a 14 Hz domain)."""
+    from dialog.session.loop import LoopStats
+
+    assert LoopStats(periods=3, elapsed_s=0.15).periods_per_s == pytest.approx(2 / 0.15)
+    assert LoopStats(periods=1401, elapsed_s=100.0).periods_per_s == pytest.approx(14.0)
+    assert LoopStats(periods=0, elapsed_s=0.0).periods_per_s == 0.0

@@ -301,13 +301,14 @@ def test_the_status_line_shows_the_live_step_rate_and_the_decision_time():
     async def scenario(pilot):
         app = pilot.app
         rate = app.live.session.rate_hz
-        await until(pilot, lambda: app.status.status.steps_per_s is not None, "a measured step rate")
-        assert 0.5 * rate < app.status.status.steps_per_s < 1.5 * rate
+        await until(pilot, lambda: app.status.status.periods_per_s is not None, "a measured step rate")
+        assert 0.5 * rate < app.status.status.periods_per_s < 1.5 * rate
         await ask_for_a_glass(pilot)
         assert app.status.status.decision_ms == app.decision.decided.decision_ms > 0
         shown = app.status.render().plain
         assert (
-            f"{app.status.status.steps_per_s:.1f} Hz" in shown and f"{app.decision.decided.decision_ms:.1f} ms" in shown
+            f"{app.status.status.periods_per_s:.1f} Hz" in shown
+            and f"{app.decision.decided.decision_ms:.1f} ms" in shown
         )
 
     drive(scenario, steady=False)

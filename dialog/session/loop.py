@@ -74,8 +74,10 @@ class LoopStats:
 
     @property
     def periods_per_s(self) -> float:
-        """Time updates a second: the domain's ``rate_hz`` unless the loop falls behind."""
-        return self.periods / self.elapsed_s if self.elapsed_s > 0 else 0.0
+        """Time updates a second: the domain's ``rate_hz`` unless the loop falls behind. The first
+        period begins at the start, so the rate counts those after it (a 0.15 s session at 14 Hz
+        holds three periods: 13 a second, where counting the first made it 20)."""
+        return max(self.periods - 1, 0) / self.elapsed_s if self.elapsed_s > 0 else 0.0
 
 
 class Session:

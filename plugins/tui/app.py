@@ -143,7 +143,7 @@ class DeixisApp(App[int]):
             speech=live.speech,
             unavailable=live.speech_unavailable,
             asr=live.settings.options.get("asr"),
-            steps_per_s=None,
+            periods_per_s=None,
             decision_ms=None,
             state="running",
         )
@@ -181,7 +181,7 @@ class DeixisApp(App[int]):
         periods, now = self.live.session.stats.periods, self.live.session.clock()
         live, last_periods, last_time = self._rate_sample
         if live is self.live and now > last_time:
-            self.status.set(steps_per_s=(periods - last_periods) / (now - last_time))
+            self.status.set(periods_per_s=(periods - last_periods) / (now - last_time))
         self._rate_sample = (self.live, periods, now)
 
     # what the loop tells ---------------------------------------------------------------

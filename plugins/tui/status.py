@@ -17,7 +17,7 @@ class Status:
     policy: str = "…"
     feedback: tuple[str, ...] = ()
     # the loop's periods (time updates) a second; None: not measured (or hidden, for steady screenshots)
-    steps_per_s: float | None = None
+    periods_per_s: float | None = None
     decision_ms: float | None = None
     speech: tuple[str, ...] = ()  # the speech inputs running (wav:FILE, mic)
     unavailable: tuple[str, ...] = ()  # those asked for that could not start
@@ -33,7 +33,7 @@ class Status:
         return "speech off", "dim"
 
     def fields(self) -> list[tuple[str, str]]:
-        rate = "–" if self.steps_per_s is None else f"{self.steps_per_s:.1f}"
+        rate = "–" if self.periods_per_s is None else f"{self.periods_per_s:.1f}"
         ms = "–" if self.decision_ms is None else f"{self.decision_ms:.1f}"
         fields = [
             (self.domain, "bold"),
