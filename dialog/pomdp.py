@@ -11,6 +11,7 @@ others never. With every modality streamed (the default) this is the thesis's PO
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
@@ -408,20 +409,24 @@ class Pomdp:
         self, factors: list[_Factor], shape: tuple[int, int, int, int], prior: np.ndarray, what: str
     ) -> tuple[np.ndarray, np.ndarray]:
         """``_checked_product``'s rows reduced to each row's maximum and total, block by block of
-        rows (``_blocks``), so that a block's product stays in the cache while it is reduced. The
-        same arithmetic row by row; a level with an infinite or NaN total takes the full path."""
+        rows (``_blocks``), so that a block's product stays in the cache while it is reduced (one
+        buffer for every block). The same arithmetic row by row; a level with an infinite or NaN
+        total takes the full path."""
         m, a_x, width, n = shape
+        shared, rest = _shared_product(factors, prior)
         if m * a_x * width * n <= LEVEL_BLOCK_CELLS:  # one block
-            posterior = _product(factors, shape, prior)
+            posterior = _product(shared, rest, shape)
             maxima, total = row_max(posterior), row_sum(posterior)
         else:
             maxima, total = np.empty(m * a_x * width), np.empty(m * a_x * width)
-            cuts = [_mask_cuts(factor.mask, width) if factor.mask is not None else None for factor in factors]
-            for parents, actions in _blocks(m, a_x, width * n):
-                part = _block_factors(factors, cuts, parents, actions, a_x, width)
+            cuts = [_mask_cuts(factor.mask, width) if factor.mask is not None else None for factor in rest]
+            blocks = _blocks(m, a_x, width * n)
+            buffer = np.empty(max(LEVEL_BLOCK_CELLS, width * n))
+            for parents, actions in blocks:
+                part = _block_factors(rest, cuts, parents, actions, a_x, width)
                 rows = slice(*_block_rows(parents, actions, a_x, width))
                 block_shape = (len(range(m)[parents]), len(range(a_x)[actions]), width, n)
-                posterior = _product(part, block_shape, prior[parents])
+                posterior = _product(shared[parents], part, block_shape, buffer)
                 maxima[rows], total[rows] = row_max(posterior), row_sum(posterior)
         if not np.isfinite(total).all():
             posterior, total = self._checked_product(factors, shape, prior, what)
@@ -434,7 +439,7 @@ class Pomdp:
         """``prior`` times the factors' product, as rows (shape[:-1] flattened, n), and each row's
         total. The factors' signs were checked as they came; an infinite or NaN factor shows in
         the totals, and then the factors are checked in full, the bad ones disabled and left out."""
-        posterior = _product(factors, shape, prior)
+        posterior = _product(*_shared_product(factors, prior), shape)
         total = row_sum(posterior)  # ``sum(axis=1)``, bit for bit, faster on few items
         if not np.isfinite(total).all():
             good = []
@@ -445,7 +450,7 @@ class Pomdp:
                 else:
                     good.append(factor)
             if len(good) < len(factors):
-                posterior = _product(good, shape, prior)
+                posterior = _product(*_shared_product(good, prior), shape)
                 total = row_sum(posterior)
         return posterior, total
 
@@ -551,31 +556,40 @@ class _Factor(NamedTuple):
     mask: np.ndarray | None = None
 
 
-def _product(factors: list[_Factor], shape: tuple[int, ...], prior: np.ndarray) -> np.ndarray:
-    """``prior × Π factors``, multiplied in the factors' order (so that the result is, bit for
-    bit, that of multiplying a ones array by each in turn), as (prod(shape[:-1]), n) rows."""
-    n = shape[-1]
-    out: np.ndarray | None = None
-    first: np.ndarray | None = None
+def _shared_product(factors: list[_Factor], prior: np.ndarray) -> tuple[np.ndarray, list[_Factor]]:
+    """The prior (m, 1, 1, n) times the factors every action of a parent shares (rows (m, 1, width,
+    n): a modality that reads no context), multiplied once for the whole level, and the factors
+    left (a row for every row, or masked). The product of eq. 4.3 in another order: the same
+    numbers but for rounding, for a level of A_x actions a pass over it instead of one a factor."""
+    shared, rest = prior, []
     for factor in factors:
-        if out is None:
-            if factor.mask is None and first is None:
-                first = factor.rows
-                continue
-            if first is not None and factor.mask is None:
-                both = first if shape in (first.shape, factor.rows.shape) else np.broadcast_to(first, shape)
-                out = np.multiply(both, factor.rows)
-                continue
-            # C order (``np.array`` of a broadcast keeps its strides' order), so that the masked rows
-            # below are rows of ``out`` itself, not of a copy
-            out = np.ones(shape) if first is None else np.array(np.broadcast_to(first, shape), order="C")
-        if factor.mask is None:
-            out *= factor.rows
+        if factor.mask is None and factor.rows.shape[1] == 1:
+            shared = shared * factor.rows
         else:
+            rest.append(factor)
+    return shared, rest
+
+
+def _product(
+    shared: np.ndarray, factors: list[_Factor], shape: tuple[int, ...], buffer: np.ndarray | None = None
+) -> np.ndarray:
+    """``shared`` (``_shared_product``) times the other factors, the per-row ones, then the masked
+    ones (each on its rows only), as (prod(shape[:-1]), n) rows: in ``buffer``'s first cells when
+    given (a block of a level, reduced at once), else in a new array."""
+    n = shape[-1]
+    out = None if buffer is None else buffer[: math.prod(shape)].reshape(shape)
+    full = [factor.rows for factor in factors if factor.mask is None]
+    if full:
+        out = np.multiply(full[0], shared, out=out)
+        for rows in full[1:]:
+            out *= rows
+    elif out is None:
+        out = np.array(np.broadcast_to(shared, shape), order="C")  # C order: the masked rows below are its own
+    else:
+        np.copyto(out, shared)
+    for factor in factors:
+        if factor.mask is not None:
             out.reshape(-1, n)[factor.mask] *= factor.rows
-    if out is None:
-        out = np.ones(shape) if first is None else np.array(np.broadcast_to(first, shape))
-    out *= prior
     return out.reshape(-1, n)
 
 
@@ -606,7 +620,8 @@ def _mask_cuts(mask: np.ndarray, width: int) -> np.ndarray:
 def _block_factors(
     factors: list[_Factor], cuts: list[np.ndarray | None], parents: slice, actions: slice, a_x: int, width: int
 ) -> list[_Factor]:
-    """The factors' parts for one block of a level, broadcastable to the block's shape."""
+    """The factors' parts for one block of a level, broadcastable to the block's shape (a masked factor
+    with none of its rows in the block left out)."""
     part = []
     for factor, cut in zip(factors, cuts, strict=True):
         if cut is None:  # (m, A_x or 1, width, n)
@@ -615,8 +630,9 @@ def _block_factors(
         else:
             assert factor.mask is not None
             first, last = _block_rows(parents, actions, a_x, width)
-            rows = factor.rows[cut[first // width] : cut[last // width]]
-            part.append(_Factor(factor.name, rows, factor.mask[first:last]))
+            begin, end = cut[first // width], cut[last // width]
+            if end > begin:  # none of the block's rows observed: nothing to multiply
+                part.append(_Factor(factor.name, factor.rows[begin:end], factor.mask[first:last]))
     return part
 
 

@@ -164,13 +164,25 @@ def joint_on_item_message(layout: str, joint: str, item: str) -> str:
     return f"layouts.{layout}.person.{joint} is at item {item}'s position: rays from it have no direction"
 
 
+def cross_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.cross`` of two arrays of rows of 3-vectors (m, 3), spelled out: the same products and
+    differences, so the same numbers, without its axis handling (a fifth of a sampled ray's cost)."""
+    a0, a1, a2 = a[:, 0], a[:, 1], a[:, 2]
+    b0, b1, b2 = b[:, 0], b[:, 1], b[:, 2]
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    np.subtract(a1 * b2, a2 * b1, out=out[:, 0])
+    np.subtract(a2 * b0, a0 * b2, out=out[:, 1])
+    np.subtract(a0 * b1, a1 * b0, out=out[:, 2])
+    return out
+
+
 def perturb(directions: np.ndarray, sigma: float, rng: np.random.Generator) -> np.ndarray:
     """Turn each unit direction (m, 3) by an angle |N(0, σ²)| about a uniform axis."""
     d = directions / np.linalg.norm(directions, axis=1, keepdims=True)
     helper = np.where(np.abs(d[:, :1]) < 0.9, np.array([[1.0, 0, 0]]), np.array([[0, 1.0, 0]]))
-    u = np.cross(d, helper)
+    u = cross_rows(d, helper)
     u /= np.linalg.norm(u, axis=1, keepdims=True)
-    v = np.cross(d, u)
+    v = cross_rows(d, u)
     theta = np.abs(rng.normal(0.0, sigma, len(d)))[:, None]
     phi = rng.uniform(0, 2 * np.pi, len(d))[:, None]
     return np.cos(theta) * d + np.sin(theta) * (np.cos(phi) * u + np.sin(phi) * v)

@@ -1,9 +1,11 @@
 """A single decision made fast (issue 14) must decide as before: the same draws in the same order
-and the same Q values, bit for bit.
+and the same Q values, but for rounding.
 
 Sparse sampling's Q values are compared with a plain level-by-level implementation written here
 (every draw made by the modalities themselves, in the planner's order; products, sums, maxima and
-means with plain numpy), on random beliefs and contexts, one root and many rows at once (as the
+means with plain numpy), within a relative 1e-12 (``Q_RTOL``: the planner multiplies the factors the
+actions share into the prior first, so its products round differently; a likelihood lost or a draw
+changed moves a Q value by far more), on random beliefs and contexts, one root and many rows at once (as the
 lockstep simulator calls it), at 6 and 30 items, and with the last level's blocks made small so
 that a level is cut both ways (by parents and by actions). The shortcuts are checked against the
 general paths they stand for: a last level's tops against the full level's rows, one root's item
@@ -28,6 +30,8 @@ from dialog.sensors import Sensors
 from dialog.solver import solver_policy
 
 WIDTH = 10
+# the Q values' rounding: the planner's products are the plain tree's in another order (eq. 4.3)
+Q_RTOL = 1e-12
 
 
 def plain_level(pomdp: Pomdp, probs: np.ndarray, batch: BatchContext, rng: np.random.Generator):
@@ -141,7 +145,7 @@ def test_sparse_sampling_s_q_values_are_the_plain_trees(fetch, thirty, which, bl
         for seed, (probs, batch) in enumerate(cases):
             policy.reseed(np.random.default_rng(seed))
             q = policy.q_values(probs, batch, depth)
-            np.testing.assert_array_equal(q, plain_q(pomdp, probs, batch, depth, np.random.default_rng(seed)))
+            np.testing.assert_allclose(q, plain_q(pomdp, probs, batch, depth, np.random.default_rng(seed)), rtol=Q_RTOL)
 
 
 @pytest.mark.parametrize("block_cells", [1 << 16, 700])
