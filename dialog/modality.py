@@ -145,6 +145,18 @@ class CompiledModality:
         numbers. It must draw from ``rng`` exactly as ``sample_likelihoods`` does."""
         return self.sample_likelihoods(items, batch, rng), None
 
+    def sample_likelihood_table(
+        self, items: np.ndarray, batch: BatchContext, rng: np.random.Generator
+    ) -> tuple[np.ndarray, np.ndarray] | None:
+        """``sample_likelihoods`` as a table and each row's place in it, ``(table, index)``: row r is
+        ``table[index[r]]``, for a modality whose samples are a few rows again and again (an answer:
+        yes, no or nothing to each question). The planners then take a level's rows from the table
+        block by block, while they are in the cache, and reduce the rows they find twice once. None
+        (the default): no table, and the planners call ``sample_likelihood_rows``; so it must draw
+        nothing from ``rng`` before it returns None, and otherwise draw exactly as
+        ``sample_likelihoods`` does."""
+        return None
+
     def discrete_outcomes(self, batch: BatchContext) -> Outcomes | None:
         """Every observation this modality can make in the contexts of ``batch``, for planners
         that take an exact expectation instead of sampling; None (the default) when its

@@ -37,6 +37,10 @@ ROOT_CACHE = 4096
 SHARED_CACHE = 256
 # a planner's last level is multiplied and reduced in blocks of about this many numbers (512 KiB: in the cache)
 LEVEL_BLOCK_CELLS = 1 << 16
+# a level whose rows are one table's is reduced by its distinct rows when it has at least this many
+# items, and at most this many (sample, table row) pairs a row (``_distinct_tops``)
+DISTINCT_MIN_ITEMS = 64
+DISTINCT_KEYS_PER_ROW = 16
 SAMPLING = "sampling for the planner"  # what a sampler was doing, in the message that disables it
 
 
@@ -275,6 +279,32 @@ class Pomdp:
         rows = self._usable(name, rows, count, _bad_sign)
         return None if rows is None else (rows, mask)
 
+    def _sampled_table(self, name: str, modality: CompiledModality, items, batch: BatchContext, rng) -> _Factor | None:
+        """``_sampled``, through ``sample_likelihood_table``: the modality's table of rows and each
+        row's place in it, as a factor, or None (no table, or a fault: the modality disabled). What is
+        not a pair of a table of (k, n) rows (their signs checked as in ``_sampled``, an infinity in
+        the totals) and one integer place in it per row is the plugin's fault."""
+        found = self._plugin_call(name, SAMPLING, modality.sample_likelihood_table, items, batch, rng)
+        if found is None:
+            return None
+        faults = self.model.faults
+        try:
+            table, index = found
+        except (TypeError, ValueError):  # not a pair
+            faults.disable(name, "sample_likelihood_table did not return (table, index)")
+            return None
+        count = table.shape[0] if isinstance(table, np.ndarray) and table.ndim == 2 else 0
+        if self._usable(name, table, count, _bad_sign) is None:
+            return None
+        if not (isinstance(index, np.ndarray) and index.dtype.kind in "iu" and index.shape == (len(items),)):
+            faults.disable(name, f"sample_likelihood_table's index is not {len(items)} integers")
+            return None
+        # as unsigned numbers of the same size a negative place is past every table: one comparison
+        if len(index) and not np.maximum.reduce(index.view(f"u{index.itemsize}")) < count:
+            faults.disable(name, f"sample_likelihood_table's index is outside its table of {count} rows")
+            return None
+        return _Factor(name, table, places=index)
+
     def _plugin_call(self, name: str, doing: str, method: Callable[..., Any], *args: Any) -> Any:
         """``method(*args)``, a plugin's; None (and the plugin disabled, saying what it was
         ``doing``) when it raises or overruns."""
@@ -394,40 +424,54 @@ class Pomdp:
                     rows = self._sampled(name, modality, items[level.reply_draw], level.reply_contexts, rng, _bad_sign)
                     if rows is not None:
                         factors.append(_Factor(name, rows, level.replies))
-            elif modality.depends_on_context:  # its rows where it observes (a ray ignored: none)
-                found = self._sampled_rows(name, modality, items.take(level.draw), level.contexts, rng)
-                if found is not None:
-                    rows, seen = found
-                    factors.append(_Factor(name, rows.reshape(m, a_x, width, n) if seen is None else rows, seen))
+            elif modality.depends_on_context:
+                drawn = items.take(level.draw)
+                factor = self._context_factor(name, modality, drawn, level.contexts, rng, (m, a_x, width, n))
+                if factor is not None:
+                    factors.append(factor)
             else:
                 rows = self._sampled(name, modality, items, shared_ctx, rng, _bad_sign)
                 if rows is not None:
                     factors.append(_Factor(name, rows.reshape(m, 1, width, n)))
         return factors, (m, a_x, width, n), level.contexts
 
+    def _context_factor(
+        self,
+        name: str,
+        modality: CompiledModality,
+        items: np.ndarray,
+        batch: BatchContext,
+        rng: np.random.Generator,
+        shape: tuple[int, int, int, int],
+    ) -> _Factor | None:
+        """A level's factor of a modality that reads the context: in a level of more than a block, its
+        table and each row's place in it (``sample_likelihood_table``), else (or without a table) its
+        rows where it observes (a ray ignored: none); None when it failed (and is disabled). A
+        block's rows are too few for a table to pay for its checks."""
+        if math.prod(shape) > LEVEL_BLOCK_CELLS:
+            tabled = self._sampled_table(name, modality, items, batch, rng)
+            if tabled is not None or name in self.model.faults.disabled:
+                return tabled
+        found = self._sampled_rows(name, modality, items, batch, rng)
+        if found is None:
+            return None
+        rows, seen = found
+        return _Factor(name, rows.reshape(shape) if seen is None else rows, seen)
+
     def _checked_tops(
         self, factors: list[_Factor], shape: tuple[int, int, int, int], prior: np.ndarray, what: str
     ) -> tuple[np.ndarray, np.ndarray]:
-        """``_checked_product``'s rows reduced to each row's maximum and total, block by block of
-        rows (``_blocks``), so that a block's product stays in the cache while it is reduced (one
-        buffer for every block). The same arithmetic row by row; a level with an infinite or NaN
-        total takes the full path."""
+        """``_checked_product``'s rows reduced to each row's maximum and total: a large level block by
+        block (``_blocked_tops``), or by its distinct rows (``_distinct_tops``). The same arithmetic
+        row by row; a level with an infinite or NaN total takes the full path."""
         m, a_x, width, n = shape
         shared, rest = _shared_product(factors, prior)
         if m * a_x * width * n <= LEVEL_BLOCK_CELLS:  # one block
             posterior = _product(shared, rest, shape)
             maxima, total = row_max(posterior), row_sum(posterior)
         else:
-            maxima, total = np.empty(m * a_x * width), np.empty(m * a_x * width)
-            cuts = [_mask_cuts(factor.mask, width) if factor.mask is not None else None for factor in rest]
-            blocks = _blocks(m, a_x, width * n)
-            buffer = np.empty(max(LEVEL_BLOCK_CELLS, width * n))
-            for parents, actions in blocks:
-                part = _block_factors(rest, cuts, parents, actions, a_x, width)
-                rows = slice(*_block_rows(parents, actions, a_x, width))
-                block_shape = (len(range(m)[parents]), len(range(a_x)[actions]), width, n)
-                posterior = _product(shared[parents], part, block_shape, buffer)
-                maxima[rows], total[rows] = row_max(posterior), row_sum(posterior)
+            distinct = _distinct_tops(shared, rest, shape)
+            maxima, total = _blocked_tops(shared, rest, shape) if distinct is None else distinct
         if not np.isfinite(total).all():
             posterior, total = self._checked_product(factors, shape, prior, what)
             maxima = row_max(posterior)
@@ -439,6 +483,7 @@ class Pomdp:
         """``prior`` times the factors' product, as rows (shape[:-1] flattened, n), and each row's
         total. The factors' signs were checked as they came; an infinite or NaN factor shows in
         the totals, and then the factors are checked in full, the bad ones disabled and left out."""
+        factors = [factor.full(shape) for factor in factors]
         posterior = _product(*_shared_product(factors, prior), shape)
         total = row_sum(posterior)  # ``sum(axis=1)``, bit for bit, faster on few items
         if not np.isfinite(total).all():
@@ -548,12 +593,20 @@ class _Level:
 
 
 class _Factor(NamedTuple):
-    """One modality's likelihood rows in a level's product: broadcastable to (m, A_x, width, n),
-    or, with ``mask``, rows for the masked rows only (a reply in turns)."""
+    """One modality's likelihood rows in a level's product: broadcastable to (m, A_x, width, n);
+    with ``mask``, rows for the masked rows only (a reply in turns, a ray where it observes); with
+    ``places``, a table of rows and each level row's place in it (``sample_likelihood_table``)."""
 
     name: str
     rows: np.ndarray
     mask: np.ndarray | None = None
+    places: np.ndarray | None = None
+
+    def full(self, shape: tuple[int, ...]) -> _Factor:
+        """A table's factor as the level's rows (``shape``); any other as it is."""
+        if self.places is None:
+            return self
+        return _Factor(self.name, self.rows.take(self.places, axis=0).reshape(shape))
 
 
 def _shared_product(factors: list[_Factor], prior: np.ndarray) -> tuple[np.ndarray, list[_Factor]]:
@@ -563,7 +616,7 @@ def _shared_product(factors: list[_Factor], prior: np.ndarray) -> tuple[np.ndarr
     numbers but for rounding, for a level of A_x actions a pass over it instead of one a factor."""
     shared, rest = prior, []
     for factor in factors:
-        if factor.mask is None and factor.rows.shape[1] == 1:
+        if factor.mask is None and factor.places is None and factor.rows.shape[1] == 1:
             shared = shared * factor.rows
         else:
             rest.append(factor)
@@ -578,19 +631,93 @@ def _product(
     given (a block of a level, reduced at once), else in a new array."""
     n = shape[-1]
     out = None if buffer is None else buffer[: math.prod(shape)].reshape(shape)
-    full = [factor.rows for factor in factors if factor.mask is None]
-    if full:
-        out = np.multiply(full[0], shared, out=out)
-        for rows in full[1:]:
-            out *= rows
+    full = [factor for factor in factors if factor.mask is None]
+    if full and full[0].places is not None:  # a table's rows taken into the block, then times the rest
+        into = None if out is None else out.reshape(-1, n)
+        out = full[0].rows.take(full[0].places, axis=0, out=into, mode="clip").reshape(shape)
+        out *= shared
+    elif full:
+        out = np.multiply(full[0].rows, shared, out=out)
     elif out is None:
         out = np.array(np.broadcast_to(shared, shape), order="C")  # C order: the masked rows below are its own
     else:
         np.copyto(out, shared)
+    for factor in full[1:]:
+        out *= factor.full(shape).rows
     for factor in factors:
         if factor.mask is not None:
             out.reshape(-1, n)[factor.mask] *= factor.rows
     return out.reshape(-1, n)
+
+
+def _blocked_tops(
+    shared: np.ndarray, factors: list[_Factor], shape: tuple[int, int, int, int]
+) -> tuple[np.ndarray, np.ndarray]:
+    """Each row's maximum and total of ``shared`` times the factors (``_product``), block by block of
+    rows (``_blocks``), so that a block's product stays in the cache while it is reduced (one buffer
+    for every block)."""
+    m, a_x, width, n = shape
+    maxima, total = np.empty(m * a_x * width), np.empty(m * a_x * width)
+    cuts = [_mask_cuts(factor.mask, width) if factor.mask is not None else None for factor in factors]
+    buffer = np.empty(max(LEVEL_BLOCK_CELLS, width * n))
+    for parents, actions in _blocks(m, a_x, width * n):
+        part = _block_factors(factors, cuts, parents, actions, a_x, width)
+        rows = slice(*_block_rows(parents, actions, a_x, width))
+        block_shape = (len(range(m)[parents]), len(range(a_x)[actions]), width, n)
+        posterior = _product(shared[parents], part, block_shape, buffer)
+        maxima[rows], total[rows] = row_max(posterior), row_sum(posterior)
+    return maxima, total
+
+
+def _distinct_tops(
+    shared: np.ndarray, factors: list[_Factor], shape: tuple[int, int, int, int]
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """``_blocked_tops`` of a level whose rows are one table's (``sample_likelihood_table``) times
+    ``shared``, but for a few masked rows: the rows of one parent's sample that take the same table
+    row are the same numbers, so each is made and reduced once. (No answer is the same row after
+    every question, and so is an answer to a point and to a highlight of one item, which the person
+    reads alike: at 200 items with PVD's answers, about 1,700 distinct rows of a root's 4,010.) The
+    same arithmetic on each row as the blocks'; the rows a masked factor observes are made on their
+    own. None where that does not pay: narrow rows, another factor per row, too many (sample, table
+    row) pairs, or masked rows more than a quarter of the level."""
+    m, a_x, width, n = shape
+    full = [factor for factor in factors if factor.mask is None]
+    if n < DISTINCT_MIN_ITEMS or len(full) != 1 or full[0].places is None:
+        return None
+    table, index = full[0].rows, full[0].places
+    rows, keys = m * a_x * width, m * width * len(table)
+    masks = [factor.mask for factor in factors if factor.mask is not None]
+    seen_rows = np.flatnonzero(np.logical_or.reduce(masks)) if masks else np.empty(0, np.intp)
+    if keys > DISTINCT_KEYS_PER_ROW * rows or len(seen_rows) > rows // 4:
+        return None
+    # row (parent, action, sample) reads ``shared``'s row parent * width + sample
+    sample = np.broadcast_to(np.arange(m * width).reshape(m, 1, width), (m, a_x, width)).reshape(-1)
+    key = sample * len(table) + index
+    taken = np.zeros(keys, bool)
+    taken[key] = True
+    distinct = np.flatnonzero(taken)
+    place = np.empty(keys, np.intp)
+    place[distinct] = np.arange(len(distinct))
+    source, table_row = np.divmod(distinct, len(table))
+    shared_rows = np.broadcast_to(shared, (m, 1, width, n)).reshape(-1, n)
+    maxima, total = np.empty(len(distinct)), np.empty(len(distinct))
+    step = max(1, LEVEL_BLOCK_CELLS // n)
+    buffer, other = np.empty((step, n)), np.empty((step, n))
+    for start in range(0, len(distinct), step):
+        part, count = slice(start, start + step), min(step, len(distinct) - start)
+        out = table.take(table_row[part], axis=0, out=buffer[:count], mode="clip")
+        out *= shared_rows.take(source[part], axis=0, out=other[:count], mode="clip")
+        maxima[part], total[part] = row_max(out), row_sum(out)
+    where = place.take(key)
+    maxima, total = maxima.take(where), total.take(where)
+    if len(seen_rows):  # the rows a masked factor observes, each made in full, in the factors' order
+        out = table.take(index[seen_rows], axis=0)
+        out *= shared_rows.take(sample[seen_rows], axis=0)
+        for factor in factors:
+            if factor.mask is not None:
+                out[factor.mask[seen_rows]] *= factor.rows
+        maxima[seen_rows], total[seen_rows] = row_max(out), row_sum(out)
+    return maxima, total
 
 
 def _blocks(m: int, a_x: int, cells: int) -> list[tuple[slice, slice]]:
@@ -624,7 +751,10 @@ def _block_factors(
     with none of its rows in the block left out)."""
     part = []
     for factor, cut in zip(factors, cuts, strict=True):
-        if cut is None:  # (m, A_x or 1, width, n)
+        if factor.places is not None:  # a table: the block's places in it
+            first, last = _block_rows(parents, actions, a_x, width)
+            part.append(factor._replace(places=factor.places[first:last]))
+        elif cut is None:  # (m, A_x or 1, width, n)
             rows = factor.rows[parents] if factor.rows.shape[1] == 1 else factor.rows[parents, actions]
             part.append(_Factor(factor.name, rows))
         else:

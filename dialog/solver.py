@@ -98,7 +98,7 @@ def best_index(q: np.ndarray) -> int:
 
 def values_dict(pomdp: Pomdp, q: np.ndarray) -> dict[str, float]:
     """Every action's value by its label; actions a policy left out (value -inf) are not listed."""
-    if q.min(initial=math.inf) > -math.inf:  # none left out (and no NaN): one call (a thousand actions: 20 µs)
+    if len(q) > 64 and np.minimum.reduce(q) > -math.inf:  # many actions, none left out (nor NaN): one call
         return dict(zip(pomdp.labels, q.tolist(), strict=True))
     return {label: v for label, v in zip(pomdp.labels, q.tolist(), strict=True) if v > -math.inf}
 

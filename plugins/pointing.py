@@ -351,13 +351,18 @@ class CompiledRay(CompiledModality):
         return found
 
     def _draw(self, items: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """Rays at ``items`` (each with probability p_g, else none), as likelihood rows. Every row's
+        ray is drawn, so that the draws do not depend on which rows have one, but only those rows'
+        angles are taken (an arccos and an exp per item: most of a row's cost)."""
         c = self.config
         directions = perturb(self.unit_to_items[items], c.sigma, rng)  # unit vectors
-        angles = np.arccos(np.clip(directions @ self.unit_to_items.T, -1.0, 1.0))  # all rays share the origin
-        log = self._log_rays(angles)
-        rows = np.exp(log if self.step_weight == 1.0 else log * self.step_weight)
+        cos = directions @ self.unit_to_items.T  # all rays share the origin
         pointed = rng.random(len(items)) < c.p_g
-        return np.where(pointed[:, None], rows, (1.0 - c.p_g) ** self.step_weight)
+        rows = np.full(cos.shape, (1.0 - c.p_g) ** self.step_weight)
+        if pointed.any():
+            log = self._log_rays(np.arccos(np.clip(cos[pointed], -1.0, 1.0)))
+            rows[pointed] = np.exp(log if self.step_weight == 1.0 else log * self.step_weight)
+        return rows
 
 
 IDEAL = 1e-7  # rad: a ray this close to an item's centre was typed at it (the chat's /point ITEM, /gaze ITEM)

@@ -63,7 +63,7 @@ class CompiledResponse(CompiledModality):
             else:
                 self.yes[kind] = config.p_r * (r * config.p_rc + (1 - r) * (1 - config.p_rc))
         self._tables: dict[tuple[str, ...], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
-        self._flat: dict[tuple[str, ...], tuple[np.ndarray, np.ndarray]] = {}
+        self._flat: dict[tuple[str, ...], tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]] = {}
         # for log_likelihood: the log rows of the answers to each question asked, made on first
         # use (a full table would be n × n per kind and per answer), and read-only constants
         self._answer_rows: dict[tuple[str | None, int], _AnswerRows] = {}
@@ -149,14 +149,12 @@ class CompiledResponse(CompiledModality):
         (no n × n table for them, which a 10,000-item domain could not hold). With few items every
         row comes from one table of the rows of each answer to each question (and to none).
         """
+        tabled = self.sample_likelihood_table(items, batch, rng)
+        if tabled is not None:
+            table, index = tabled
+            return table.take(index, axis=0)
         u = rng.random(len(items))
         n = self.world.n
-        if len(batch.kinds) * n * n <= OUTCOME_TABLE_CELLS:  # one table for every question and none
-            bounds, outcomes = self._flat_tables(batch.kinds)
-            first_cell, first_row = self._questions(batch, len(bounds[0]) // n - 1)
-            # the outcome, 0 yes, 1 no, 2 none (u < Pr(yes), else u < Pr(yes or no)), then its row
-            outcome = np.add.reduce(u >= bounds.take(first_cell + items, axis=1), axis=0)
-            return outcomes.take(first_row + outcome, axis=0)
         asked = batch.kind >= 0
         (yes,), (no,), (none,) = self._outcome_rows(np.array([self._unasked()]))
         rows = np.empty((len(items), n))
@@ -173,6 +171,22 @@ class CompiledResponse(CompiledModality):
             rows[asked] = np.where(said_yes, pos, np.where(said_no, negative[kind, about], none))
         return rows
 
+    def sample_likelihood_table(
+        self, items: np.ndarray, batch: BatchContext, rng: np.random.Generator
+    ) -> tuple[np.ndarray, np.ndarray] | None:
+        """``sample_likelihoods``' rows as a table and their places in it, when every answer's row to
+        every question (and to none) fits one table (``_flat_tables``): each row a distinct one, so
+        that the planners reduce a row they meet twice (no answer, the same to every question) once."""
+        n = self.world.n
+        if len(batch.kinds) * n * n > OUTCOME_TABLE_CELLS:
+            return None
+        u = rng.random(len(items))
+        bounds, (table, place) = self._flat_tables(batch.kinds)
+        first_cell, first_row = self._questions(batch, len(bounds[0]) // n - 1)
+        # the outcome, 0 yes, 1 no, 2 none (u < Pr(yes), else u < Pr(yes or no)), then its row
+        outcome = np.add.reduce(u >= bounds.take(first_cell + items, axis=1), axis=0)
+        return table, place.take(first_row + outcome)
+
     def _questions(self, batch: BatchContext, unasked: int) -> tuple[np.ndarray, np.ndarray]:
         """Per row of ``batch``, where its question's cells begin in ``_flat_tables`` (question × n)
         and its rows (question × 3); the question is ``unasked`` where none is pending. Kept with
@@ -184,10 +198,10 @@ class CompiledResponse(CompiledModality):
             found = batch.derived[self] = (question * n, question * 3)
         return found
 
-    def _flat_tables(self, kinds: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray]:
+    def _flat_tables(self, kinds: tuple[str, ...]) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
         """``_batch_tables`` with the unasked question appended as the last, flattened: Pr(yes) and
         Pr(yes or no) per (question, item) cell as the two rows of one array, and the rows of a yes,
-        a no and none per question."""
+        a no and none per question, as the distinct rows (read-only) and each one's place among them."""
         tables = self._flat.get(kinds)
         if tables is None:
             positive, either, negative = self._batch_tables(kinds)
@@ -197,7 +211,9 @@ class CompiledResponse(CompiledModality):
             both = np.concatenate([either.reshape(-1, n), np.full((1, n), yes + no)])
             neg = np.concatenate([negative.reshape(-1, n), np.full((1, n), no)])
             rows = np.stack([pos, neg, np.full_like(pos, none)], axis=1).reshape(-1, n)
-            tables = self._flat[kinds] = (np.stack([pos.reshape(-1), both.reshape(-1)]), rows)
+            distinct, place = np.unique(rows, axis=0, return_inverse=True)
+            flat = np.stack([pos.reshape(-1), both.reshape(-1)])
+            tables = self._flat[kinds] = (flat, (frozen(distinct), place.reshape(-1)))
         return tables
 
     def discrete_outcomes(self, batch: BatchContext) -> Outcomes:

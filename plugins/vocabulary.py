@@ -8,6 +8,7 @@ structures are as large as the items' word lists. Used by the language modalitie
 from __future__ import annotations
 
 from collections.abc import Sequence
+from contextlib import nullcontext
 from dataclasses import dataclass
 
 import numpy as np
@@ -69,6 +70,10 @@ class WordSampler:
         self._end = self._start + own
         self._total = scale * self._cumulative[-1] + np.bincount(owner, gain, minlength=len(lengths))
         self._padded = _padded_rows(self._start, lengths, owner)
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            # a draw's x is at most its item's total, so x / scale neither divides by zero nor
+            # overflows: no error state to set a draw (4 µs, a fifth of a small draw)
+            self._quiet = bool(np.all(scale > 0) and np.all(self._total / scale < 1e300))
 
     def probabilities(self) -> np.ndarray:
         """Every word's probability for every item, (words, items): the distribution ``draw`` samples
@@ -90,7 +95,8 @@ class WordSampler:
         last = np.maximum(after - 1, 0)
         own = (after > first) & (x <= self._end[last])
         x = x - np.where(after > first, self._gained[last], 0.0)  # back on the base weights' scale
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # a zero scale: others weigh nothing
+        quiet = nullcontext() if self._quiet else np.errstate(divide="ignore", invalid="ignore", over="ignore")
+        with quiet:  # a zero scale: others weigh nothing
             other = np.searchsorted(self._cumulative, x / self._scale[items], side="left")
         return np.where(own, self.words.item_word[last], np.minimum(other, len(self._cumulative) - 1))
 

@@ -8,9 +8,10 @@ actions share into the prior first, so its products round differently; a likelih
 changed moves a Q value by far more), on random beliefs and contexts, one root and many rows at once (as the
 lockstep simulator calls it), at 6 and 30 items, and with the last level's blocks made small so
 that a level is cut both ways (by parents and by actions). The shortcuts are checked against the
-general paths they stand for: a last level's tops against the full level's rows, one root's item
-draws against the many-row draws, numpy's own row reductions against the columns', one uniform
-call for a word and its arrival against two.
+general paths they stand for: a last level's tops against the full level's rows, its distinct rows
+against its blocks, one root's item draws against the many-row draws, numpy's own row reductions
+against the columns', one uniform call for a word and its arrival against two, the answers' table
+against their rows; and a table that is not one is a plugin's fault.
 """
 
 from __future__ import annotations
@@ -263,3 +264,79 @@ def test_a_mask_that_is_not_one_boolean_per_row_disables_its_modality(mask):
     decision = policy.decide(Belief.uniform(model.item_ids), StepContext())
     assert decision.action is not None
     assert "mask" in model.faults.disabled["gaze"]
+
+
+@pytest.mark.parametrize("m", [1, 3])
+def test_a_level_s_distinct_rows_are_its_blocks_rows(thirty, m, monkeypatch):
+    """``_distinct_tops`` (each (sample, table row) pair made once, the gaze's rows on their own)
+    against ``_blocked_tops`` on the same factors, bit for bit, and its Q values against the plain
+    tree's; the answers' table gives far fewer distinct rows than rows."""
+    monkeypatch.setattr(pomdp_module, "LEVEL_BLOCK_CELLS", 2000)
+    monkeypatch.setattr(pomdp_module, "DISTINCT_MIN_ITEMS", 1)
+    pomdp = compile_pomdp(thirty)
+    rng = np.random.default_rng(8)
+    for seed in range(4):
+        probs, batch = random_rows(pomdp.kinds, thirty.world.n, m, rng)
+        factors, shape, _ = pomdp._sampled_factors(probs, batch, WIDTH, np.random.default_rng(seed))
+        shared, rest = pomdp_module._shared_product(factors, probs[:, None, None, :])
+        (table,) = [factor for factor in rest if factor.places is not None]
+        assert any(factor.mask is not None for factor in rest)  # the gaze, where it observes
+        distinct = pomdp_module._distinct_tops(shared, rest, shape)
+        assert distinct is not None
+        blocked = pomdp_module._blocked_tops(shared, rest, shape)
+        np.testing.assert_array_equal(distinct[0], blocked[0])
+        np.testing.assert_array_equal(distinct[1], blocked[1])
+        sample = np.broadcast_to(np.arange(m * WIDTH).reshape(m, 1, WIDTH), shape[:3]).reshape(-1)
+        pairs = np.unique(sample * len(table.rows) + table.places)
+        assert len(pairs) < 0.8 * len(table.places)
+        policy = solver_policy(pomdp, "sparse-sampling", {"depth": 2, "width": WIDTH}, 0)
+        policy.reseed(np.random.default_rng(seed))
+        q = policy.q_values(probs, batch, 2)
+        np.testing.assert_allclose(q, plain_q(pomdp, probs, batch, 2, np.random.default_rng(seed)), rtol=Q_RTOL)
+
+
+def test_the_answers_table_gives_the_answers_rows_with_the_same_draws(thirty, monkeypatch):
+    """``sample_likelihood_table``'s rows are ``sample_likelihoods``', from the same uniform numbers;
+    with no table (too many cells) it draws nothing and says so."""
+    import plugins.response as response
+
+    answers = thirty.modalities["response"]
+    rng = np.random.default_rng(2)
+    probs, batch = random_rows(tuple(thirty.feedback), 30, 500, rng)
+    items = rng.integers(0, 30, 500)
+    one, two = np.random.default_rng(6), np.random.default_rng(6)
+    table, index = answers.sample_likelihood_table(items, batch, one)
+    np.testing.assert_array_equal(table[index], answers.sample_likelihoods(items, batch, two))
+    assert one.random() == two.random()
+    assert len(table) < 3 * (len(batch.kinds) * 30 + 1)  # the same rows once (no answer, to every question)
+    monkeypatch.setattr(response, "OUTCOME_TABLE_CELLS", 0)
+    three = np.random.default_rng(6)
+    assert answers.sample_likelihood_table(items, batch, three) is None
+    assert three.random() == np.random.default_rng(6).random()
+
+
+def _answers_table(table, index):
+    return lambda items, batch, rng: (table(len(items)), index(len(items)))
+
+
+@pytest.mark.parametrize(
+    ("table", "expected"),
+    [
+        (lambda items, batch, rng: "rows", "(table, index)"),
+        (_answers_table(lambda k: np.ones((3, 30)), lambda k: np.zeros(k)), "integers"),
+        (_answers_table(lambda k: np.ones((3, 30)), lambda k: np.zeros(k - 1, int)), "integers"),
+        (_answers_table(lambda k: np.ones((3, 30)), lambda k: np.full(k, 3)), "outside"),
+        (_answers_table(lambda k: np.ones((3, 30)), lambda k: np.full(k, -1)), "outside"),
+        (_answers_table(lambda k: -np.ones((3, 30)), lambda k: np.zeros(k, int)), "negative"),
+        (_answers_table(lambda k: np.ones((3, 29)), lambda k: np.zeros(k, int)), "shape"),
+        (_answers_table(lambda k: np.full((3, 30), np.inf), lambda k: np.zeros(k, int)), "infinite"),
+    ],
+)
+def test_a_table_that_is_not_rows_and_places_in_them_disables_its_modality(table, expected, monkeypatch):
+    monkeypatch.setattr(pomdp_module, "LEVEL_BLOCK_CELLS", 2000)  # a level of more than a block: a table
+    model = compile_model(parse_domain(row_of_items(30)))  # its own: the test breaks its answers
+    model.modalities["response"].sample_likelihood_table = table  # type: ignore[method-assign]
+    policy = solver_policy(compile_pomdp(model), "sparse-sampling", {"depth": 2, "width": WIDTH}, 0)
+    decision = policy.decide(Belief.uniform(model.item_ids), StepContext())
+    assert decision.action is not None
+    assert expected in model.faults.disabled["response"]
