@@ -178,11 +178,23 @@ def cross_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def perturb(directions: np.ndarray, sigma: float, rng: np.random.Generator) -> np.ndarray:
     """Turn each unit direction (m, 3) by an angle |N(0, σ²)| about a uniform axis."""
+    return turn(tangent_frames(directions), sigma, rng)
+
+
+def tangent_frames(directions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Each direction (m, 3) made unit, ``d``, and two unit vectors ``u``, ``v`` perpendicular to it
+    and to each other: what ``perturb`` turns a direction about. Row by row, so a table of them (a
+    ray model's directions to its items) gives any rows' frames, the same numbers."""
     d = directions / np.linalg.norm(directions, axis=1, keepdims=True)
     helper = np.where(np.abs(d[:, :1]) < 0.9, np.array([[1.0, 0, 0]]), np.array([[0, 1.0, 0]]))
     u = cross_rows(d, helper)
     u /= np.linalg.norm(u, axis=1, keepdims=True)
-    v = cross_rows(d, u)
+    return d, u, cross_rows(d, u)
+
+
+def turn(frames: tuple[np.ndarray, np.ndarray, np.ndarray], sigma: float, rng: np.random.Generator) -> np.ndarray:
+    """``perturb`` of the directions whose ``tangent_frames`` are ``frames``."""
+    d, u, v = frames
     theta = np.abs(rng.normal(0.0, sigma, len(d)))[:, None]
     phi = rng.uniform(0, 2 * np.pi, len(d))[:, None]
     return np.cos(theta) * d + np.sin(theta) * (np.cos(phi) * u + np.sin(phi) * v)
@@ -209,6 +221,7 @@ class CompiledRay(CompiledModality):
         if item is not None:  # the model's rays at that item would have no direction
             raise ValueError(joint_on_item_message(str(world.layout_name), config.origin, item))
         self.unit_to_items = _unit_rows(self.positions - self.origin)  # from the model's origin
+        self._frames = tangent_frames(self.unit_to_items)  # what a sampled ray at each item turns about
         self.log_gauss_norm = -np.log(config.sigma) - LOG_SQRT_2PI
         self._bank: np.ndarray | None = None
         self._bank_rows: np.ndarray = np.empty((0, world.n))
@@ -355,7 +368,8 @@ class CompiledRay(CompiledModality):
         ray is drawn, so that the draws do not depend on which rows have one, but only those rows'
         angles are taken (an arccos and an exp per item: most of a row's cost)."""
         c = self.config
-        directions = perturb(self.unit_to_items[items], c.sigma, rng)  # unit vectors
+        d, u, v = self._frames
+        directions = turn((d[items], u[items], v[items]), c.sigma, rng)  # perturb's, unit vectors
         cos = directions @ self.unit_to_items.T  # all rays share the origin
         pointed = rng.random(len(items)) < c.p_g
         rows = np.full(cos.shape, (1.0 - c.p_g) ** self.step_weight)
