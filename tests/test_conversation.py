@@ -218,7 +218,7 @@ def test_with_every_modality_streamed_the_planner_is_the_thesis_s(domain, layout
     batch = BatchContext.repeat(StepContext(), 3, pomdp.kinds)
     new, _ = pomdp.sample_children(probs, batch, 10, np.random.default_rng(5))
     old = old_sample_children(pomdp, probs, batch, 10, np.random.default_rng(5))
-    np.testing.assert_array_equal(new, old)
+    np.testing.assert_allclose(new, old, rtol=1e-12)  # the same draws; the planner's products in another order
 
 
 def test_in_a_chat_waiting_is_dominated_and_answers_are_exact(pvd):
