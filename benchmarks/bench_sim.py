@@ -113,7 +113,7 @@ def results(budget: Budget = FULL, trials: int | None = None, profile: bool = Fa
                     6,
                     "simulated trial",
                     parallel,
-                    "lockstep, 1 core",
+                    f"lockstep, 1 core, blocks of {block:,}",
                     fast,
                     layout=layout,
                     cores=workers,
