@@ -120,7 +120,8 @@ class EyePlans:
     # the plan --------------------------------------------------------------------------
     def _saccade(self, rows, target, time) -> np.ndarray:
         """Cut each plan at ``time`` (what starts then or later is dropped: the slots from ``count`` on are
-        never read again); when the eyes land on ``target``. Most looks begin after the whole plan."""
+        never read again); when the eyes land on ``target``. Most looks begin after the whole plan: a plan's
+        starts are in time order (each look appends at or after its own time), so its last start says."""
         cut = np.flatnonzero(time <= self.start[rows, self.count[rows] - 1])
         if len(cut):
             r, count = rows[cut], self.count[rows[cut]]
