@@ -261,15 +261,11 @@ class Pomdp:
         """``_sampled``, through ``sample_likelihood_rows``: the rows of the rows a modality observes
         in and which rows those are (None: all), guarded alike; a mask that is not one boolean per
         row is the plugin's fault too."""
-        found = self._plugin_call(name, SAMPLING, modality.sample_likelihood_rows, items, batch, rng)
+        found = self._sampled_pair(name, modality, "sample_likelihood_rows", "(rows, mask)", items, batch, rng)
         if found is None:
             return None
         faults = self.model.faults
-        try:
-            rows, mask = found
-        except (TypeError, ValueError):  # not a pair
-            faults.disable(name, "sample_likelihood_rows did not return (rows, mask)")
-            return None
+        rows, mask = found
         if mask is not None and not (
             isinstance(mask, np.ndarray) and mask.dtype == bool and mask.shape == (len(items),)
         ):
@@ -284,15 +280,11 @@ class Pomdp:
         row's place in it, as a factor, or None (no table, or a fault: the modality disabled). What is
         not a pair of a table of (k, n) rows (their signs checked as in ``_sampled``, an infinity in
         the totals) and one integer place in it per row is the plugin's fault."""
-        found = self._plugin_call(name, SAMPLING, modality.sample_likelihood_table, items, batch, rng)
+        found = self._sampled_pair(name, modality, "sample_likelihood_table", "(table, index)", items, batch, rng)
         if found is None:
             return None
         faults = self.model.faults
-        try:
-            table, index = found
-        except (TypeError, ValueError):  # not a pair
-            faults.disable(name, "sample_likelihood_table did not return (table, index)")
-            return None
+        table, index = found
         count = table.shape[0] if isinstance(table, np.ndarray) and table.ndim == 2 else 0
         if self._usable(name, table, count, _bad_sign) is None:
             return None
@@ -304,6 +296,22 @@ class Pomdp:
             faults.disable(name, f"sample_likelihood_table's index is outside its table of {count} rows")
             return None
         return _Factor(name, table, places=index)
+
+    def _sampled_pair(
+        self, name: str, modality: CompiledModality, method: str, pair: str, *args: Any
+    ) -> tuple[Any, Any] | None:
+        """The pair a modality's sampling ``method`` returns, guarded: None when the plugin raises,
+        overruns, returns None (no answer: nothing disabled) or returns what is not a ``pair`` (the
+        plugin disabled, saying so)."""
+        found = self._plugin_call(name, SAMPLING, getattr(modality, method), *args)
+        if found is None:
+            return None
+        try:
+            first, second = found
+        except (TypeError, ValueError):  # not a pair
+            self.model.faults.disable(name, f"{method} did not return {pair}")
+            return None
+        return first, second
 
     def _plugin_call(self, name: str, doing: str, method: Callable[..., Any], *args: Any) -> Any:
         """``method(*args)``, a plugin's; None (and the plugin disabled, saying what it was

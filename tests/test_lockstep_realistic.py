@@ -26,20 +26,7 @@ from dialog.sim.participants import participant_size
 from dialog.sim.people import make_person
 from dialog.sim.realistic import RealisticPerson, drift_frames
 from dialog.sim.runner import RunSpec, Worker
-
-Z_FAMILY = 3.4  # two-sided, 0.001 / 4 per statistic
-KS_001 = 1.95  # c(α) of the two-sample Kolmogorov-Smirnov test at α = 0.001
-
-
-def welch_z(a: np.ndarray, b: np.ndarray) -> float:
-    return float((a.mean() - b.mean()) / math.sqrt(a.var(ddof=1) / len(a) + b.var(ddof=1) / len(b)))
-
-
-def ks_distance(a: np.ndarray, b: np.ndarray) -> float:
-    grid = np.sort(np.concatenate([a, b]))
-    fa = np.searchsorted(np.sort(a), grid, side="right") / len(a)
-    fb = np.searchsorted(np.sort(b), grid, side="right") / len(b)
-    return float(np.abs(fa - fb).max())
+from tests.test_lockstep import KS_001, Z_FAMILY, ks_distance, two_sample_z
 
 
 def degenerate(p_compare: float, fixation_s: float = 0.275) -> SimulationConfig:
@@ -63,7 +50,7 @@ def test_the_eye_plans_are_the_realistic_persons_eyes(p_compare, question_s, aga
     at the same times on the same targets, and the same time for the word that refers."""
     fetch = Worker(RunSpec(load_domain("fetch"), "ambiguous", person="realistic"))
     ls = fetch.lockstep
-    assert ls is not None and ls.eyes
+    assert ls is not None and ls.moves_eyes
     config = degenerate(p_compare, fixation_s)
     world = fetch.model.world
     kind = fetch.model.feedback_kinds[0]
@@ -186,7 +173,7 @@ def test_realistic_lockstep_trials_are_distributed_as_the_runners():
 
     a, b = by_participant(fast), by_participant(slow)
     for name in a:
-        assert abs(welch_z(a[name], b[name])) < Z_FAMILY, name
+        assert abs(two_sample_z(a[name], b[name])) < Z_FAMILY, name
     n, m = len(a["time"]), len(b["time"])
     assert ks_distance(a["time"], b["time"]) < KS_001 * math.sqrt((n + m) / (n * m))
 

@@ -185,8 +185,8 @@ class Lockstep:
         g = config.gesture
         self.pointing = RayMaker(world, g, "gesture") if world.spatial and g.enabled else None
         self.frame_period = 1.0 / (config.realistic.gesture.frame_hz if self.realistic else g.frame_hz)
-        self.eyes = self.realistic and world.spatial
-        if self.eyes:
+        self.moves_eyes = self.realistic and world.spatial  # eyes whose plans set when speech begins
+        if self.moves_eyes:
             kinds = same_kind(world)
             self.others = np.full((self.n, max(map(len, kinds))), EMPTY, dtype=np.int64)
             for i, k in enumerate(kinds):
@@ -279,7 +279,7 @@ class _Block:
         self.desired = desired
         self.pointing_offset = pointing_offset  # (b, 2): the participant's, held for the session
         self.eyes = None
-        if ls.eyes:
+        if ls.moves_eyes:
             world = ls.world
             targets = np.vstack([world.positions, world.face])
             self.eyes = EyePlans(world.head, targets, ls.config.realistic.gaze, ls.config.gaze.drawn_s, b)
