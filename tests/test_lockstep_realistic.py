@@ -136,7 +136,8 @@ def test_a_held_gestures_drift_continues_across_the_ticks():
     chunks, tick_starts, made = [], [], 0
     for k in range(40):
         count = np.full(m, 2 + (k % 3 == 0))  # 2 or 3 frames a tick, as 30 Hz frames fall on 14 Hz ticks
-        chunks.append(block.drift(rows, columns, count).reshape(m, int(count[0]), 2))
+        gesture = np.repeat(rows, count)
+        chunks.append(block.drift(rows * block.g_next.shape[1] + columns, count, gesture).reshape(m, int(count[0]), 2))
         tick_starts.append(made)
         made += int(count[0])
     drift = np.concatenate(chunks, axis=1)[..., 0]  # (gestures, frames), one axis
@@ -150,7 +151,7 @@ def test_a_held_gestures_drift_continues_across_the_ticks():
     at_ticks = np.array([lag[j - 1] for j in tick_starts[1:]])
     assert abs(at_ticks.mean() - keep) < 5 * se / math.sqrt(len(at_ticks))
     # a NaN drift (no frame yet) starts from the stationary distribution: the first shock itself
-    shocks = np.ones((1, 2, 2))
+    shocks = np.ones((2, 1, 2))  # two frames of one gesture
     assert np.array_equal(drift_frames(np.full((1, 2), np.nan), shocks, 0.5)[0, 0], [1.0, 1.0])
 
 

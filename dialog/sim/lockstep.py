@@ -347,7 +347,7 @@ class _Block:
         count = np.minimum(np.minimum(count, 3), ls.vocab_len[items])
         count[deictic] = 0
         # item words without replacement, each ∝ its Zipf weight among those left (Speaker.item_words)
-        weights = ls.weights[items]
+        weights = np.take(ls.weights, items, axis=0)
         chosen = np.full((m, 3), EMPTY, dtype=np.int64)
         for d in range(int(count.max(initial=0))):
             cumulative = np.cumsum(weights, axis=1)
@@ -547,7 +547,7 @@ class _Block:
             self.head[rows] = slot + 1
             self.next_word[rows] = self.q_time[rows, slot + 1]
             self.touched[rows] = self.speech_seen[rows] = True
-            self.lang[rows] += table.language[word]
+            self.lang[rows] += np.take(table.language, word, axis=0)
             polarity = table.polarity[word]
             answer = polarity != 0
             if answer.any() and len(table.kinds):  # with no feedback kind no question is ever pending
@@ -562,62 +562,77 @@ class _Block:
                 self.resp[a_rows] += contribution
 
     def take_rays(self, now: float) -> None:
-        """Every gesture frame made by ``now`` (``Segment.frames``), as rows of the gesture's evidence."""
+        """Every gesture frame made by ``now`` (``Segment.frames``), as rows of the gesture's evidence.
+
+        Rows are gathered with ``np.take`` (several times faster than fancy indexing on these sizes)."""
         ls = self.ls
         if ls.pointing is None:
             return
         period = ls.frame_period
-        r_idx, s_idx = np.nonzero(self.g_next <= now + 1e-9 * period)
-        if not len(r_idx):
+        at = np.flatnonzero(self.g_next <= now + 1e-9 * period)  # the gestures due, as flat (trial, column) indices
+        if not len(at):
             return
-        nxt, end = self.g_next[r_idx, s_idx], self.g_end[r_idx, s_idx]
+        nxt, end = self.g_next.ravel()[at], self.g_end.ravel()[at]
         before_end = np.ceil((end - nxt) / period - 1e-9).astype(np.int64)  # the frames it has left
         count = np.minimum(before_end, np.floor((now - nxt) / period + 1e-9).astype(np.int64) + 1)
         # a gesture with no frame left is over (one whose last frame time rounds a hair below its end too)
-        self.g_next[r_idx, s_idx] = np.where(count < before_end, nxt + period * count, np.inf)
-        single = self.g_next.shape[1] == 1 and bool((count == 1).all())
-        frames = np.arange(len(r_idx)) if single else np.repeat(np.arange(len(r_idx)), count)
-        trial = r_idx[frames]
+        np.put(self.g_next, at, np.where(count < before_end, nxt + period * count, np.inf))
+        if not count.all():
+            at, count = at[count > 0], count[count > 0]
+        trial_of = at // self.g_next.shape[1]
+        gesture = np.repeat(np.arange(len(at)), count)  # each frame's gesture, a gesture's frames in order
+        trial = trial_of[gesture]
         item = self.desired[trial]
         maker = ls.pointing
         jitter = ls.jitter[item] / np.sqrt(2.0)
-        offsets = self.g_aim[trial, s_idx[frames]] + self.rng.normal(0.0, 1.0, (len(frames), 2)) * jitter[:, None]
+        aim = np.take(np.take(self.g_aim.reshape(-1, 2), at, axis=0), gesture, axis=0)
+        offsets = aim + self.rng.normal(0.0, 1.0, (len(gesture), 2)) * jitter[:, None]
         if ls.realistic:  # ``HeldGesture.offsets``: the gesture's drift (its held aim has the participant's offset)
-            offsets += self.drift(r_idx, s_idx, count)
-        directions = offset_rows(maker.directions[item], ls.horizontal[item], ls.up[item], offsets)
-        self.touched[trial] = True
+            offsets += self.drift(at, count, gesture)
+        directions = offset_rows(
+            np.take(maker.directions, item, axis=0),
+            np.take(ls.horizontal, item, axis=0),
+            np.take(ls.up, item, axis=0),
+            offsets,
+        )
+        self.touched[trial_of] = True
         modality = ls.gesture
         if modality is None:  # the person points, but nothing reads it
             return
-        ignore = modality.config.ignore_after_question_s
-        if ignore > 0:
-            asked = self.asked[trial]
-            last = np.where(asked > 0, self.a_time[trial, np.maximum(asked - 1, 0)], -np.inf)
-            heeded = now - last >= ignore
-            trial, directions = trial[heeded], directions[heeded]
-            single = single and bool(heeded.all())
         rows, far = modality.joint_ray_rows(ls.ray_origin, directions)
         rows -= rows[:, :1]
         rows[far] = 0.0
         if modality.frame_weight != 1.0:
             rows *= modality.frame_weight
-        if single:  # one frame per trial: no two rows to add into the same trial
-            self.gest[trial] += rows
-        elif len(trial):  # a trial's frames are side by side (``trial`` never decreases): summed as runs
-            first = np.flatnonzero(np.concatenate(([True], trial[1:] != trial[:-1])))
-            self.gest[trial[first]] += np.add.reduceat(rows, first, axis=0)
-        self.gesture_seen[trial] = True
+        seen = trial_of
+        ignore = modality.config.ignore_after_question_s
+        if ignore > 0:  # a trial's frames are all heeded or all not: those not heeded add nothing
+            asked = self.asked[trial_of]
+            last = np.where(asked > 0, self.a_time[trial_of, np.maximum(asked - 1, 0)], -np.inf)
+            heeded = now - last >= ignore
+            rows[~heeded[gesture]] = 0.0
+            seen = trial_of[heeded]
+        sums = run_sums(rows, count)  # per gesture
+        first = np.flatnonzero(np.concatenate(([True], trial_of[1:] != trial_of[:-1])))  # ``trial_of`` is sorted
+        if len(first) < len(trial_of):  # a trial holding two gestures at once: their sums added
+            sums = run_sums(sums, np.diff(first, append=len(trial_of)))
+            trial_of = trial_of[first]
+        self.gest[trial_of] += sums
+        self.gesture_seen[seen] = True
 
-    def drift(self, r_idx: np.ndarray, s_idx: np.ndarray, count: np.ndarray) -> np.ndarray:
-        """The realistic person's drift at each of this tick's frames, gesture by gesture in frame order
-        (``count`` frames of gesture ``(r_idx, s_idx)``), continuing each gesture's drift so far."""
+    def drift(self, at: np.ndarray, count: np.ndarray, gesture: np.ndarray) -> np.ndarray:
+        """The realistic person's drift at each of this tick's frames (``gesture``: each frame's gesture,
+        a gesture's frames in order), ``count[j]`` frames of the gesture at flat index ``at[j]``,
+        continuing each gesture's drift so far."""
         r = self.ls.config.realistic.gesture
-        most = int(count.max(initial=0))
-        shocks = self.rng.normal(0.0, r.drift_sd / np.sqrt(2.0), (len(count), most, 2))
-        drift = drift_frames(self.g_drift[r_idx, s_idx], shocks, math.exp(-self.ls.frame_period / r.drift_s))
-        made = count > 0
-        self.g_drift[r_idx[made], s_idx[made]] = drift[made, count[made] - 1]
-        return drift[np.arange(most)[None, :] < count[:, None]]  # row by row: each gesture's frames in order
+        g, most = len(count), int(count.max(initial=0))
+        shocks = self.rng.normal(0.0, r.drift_sd / np.sqrt(2.0), (most, g, 2))
+        last = np.take(self.g_drift.reshape(-1, 2), at, axis=0)
+        drift = drift_frames(last, shocks, math.exp(-self.ls.frame_period / r.drift_s))
+        flat = drift.reshape(-1, 2)  # frame k of gesture j at k * g + j
+        self.g_drift[np.divmod(at, self.g_drift.shape[1])] = np.take(flat, (count - 1) * g + np.arange(g), axis=0)
+        frame = np.arange(len(gesture)) - (np.cumsum(count) - count)[gesture]  # each frame's index in its gesture
+        return np.take(flat, frame * g + gesture, axis=0)
 
     def clear(self, rows: np.ndarray) -> None:
         self.lang[rows] = self.resp[rows] = self.gest[rows] = 0.0
@@ -626,12 +641,15 @@ class _Block:
     # the filter, the turn, the decision ------------------------------------------------
     def update(self, rows: np.ndarray, now: float) -> None:
         """``BeliefFilter.step`` and ``Floor.heard`` for the trials that took something in."""
-        lang, resp, gest = self.lang[rows], self.resp[rows], self.gest[rows]
+        lang, resp, gest = (np.take(evidence, rows, axis=0) for evidence in (self.lang, self.resp, self.gest))
         speech_seen, answer_seen = self.speech_seen[rows], self.answer_seen[rows]
         gesture_seen = self.gesture_seen[rows]
         self.clear(rows)
-        log, possible = normalised_rows(self.log[rows] + lang + resp + gest)
-        self.log[rows[possible]] = log[possible]  # every item impossible: the belief is kept
+        log, possible = normalised_rows(np.take(self.log, rows, axis=0) + lang + resp + gest)
+        if possible.all():
+            self.log[rows] = log
+        else:  # every item impossible: the belief is kept
+            self.log[rows[possible]] = log[possible]
         speech = speech_seen & (_moves(lang) | _moves(resp))
         evidence = speech | (gesture_seen & _moves(gest))
         heard = rows[evidence]
@@ -646,7 +664,7 @@ class _Block:
     def decide(self, rows: np.ndarray, now: float) -> None:
         """The policy's decisions for ``rows`` at once, carried out (``decide_and_act``)."""
         ls = self.ls
-        probs = np.exp(self.log[rows])
+        probs = np.exp(np.take(self.log, rows, axis=0))
         n = ls.n
         if ls.sparse:
             asked = self.asked[rows]
@@ -719,6 +737,17 @@ class _Block:
         self.live[rows] = False
         self.end_at[rows] = self.decide_at[rows] = np.inf
         self.person_leaves(rows)
+
+
+def run_sums(rows: np.ndarray, count: np.ndarray) -> np.ndarray:
+    """The sums of consecutive runs of ``rows``, ``count[j]`` (at least one) rows in run j: what
+    ``np.add.reduceat`` gives, at half its cost on many short runs (a gesture's few frames a tick)."""
+    first = np.cumsum(count) - count
+    sums = np.take(rows, first, axis=0)
+    last = len(rows) - 1
+    for k in range(1, int(count.max(initial=0))):
+        sums += np.take(rows, np.minimum(first + k, last), axis=0) * (count > k)[:, None]
+    return sums
 
 
 def _moves(rows: np.ndarray) -> np.ndarray:

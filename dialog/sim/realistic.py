@@ -70,16 +70,18 @@ def same_kind(world: World) -> list[list[int]]:
 
 
 def drift_frames(last: np.ndarray, shocks: np.ndarray, keep: float) -> np.ndarray:
-    """An Ornstein-Uhlenbeck drift through frames: ``shocks`` (gestures, frames, 2) give the drift
+    """An Ornstein-Uhlenbeck drift through frames: ``shocks`` (frames, gestures, 2) give the drift
     of each frame, each keeping ``keep`` of the one before; a gesture whose ``last`` drift (gestures, 2)
-    is NaN has had no frame yet, and its first frame draws from the stationary distribution."""
+    is NaN has had no frame yet, and its first frame draws from the stationary distribution. Frames
+    come first so that each step of the chain works on one contiguous slab of every gesture's drift."""
     drift = np.empty_like(shocks)
-    if not shocks.shape[1]:
+    if not len(shocks):
         return drift
     fresh = math.sqrt(1 - keep * keep)
-    drift[:, 0] = np.where(np.isnan(last), shocks[:, 0], keep * last + fresh * shocks[:, 0])
-    for k in range(1, shocks.shape[1]):
-        drift[:, k] = keep * drift[:, k - 1] + fresh * shocks[:, k]
+    drift[0] = np.where(np.isnan(last), shocks[0], keep * last + fresh * shocks[0])
+    for k in range(1, len(shocks)):
+        np.multiply(drift[k - 1], keep, out=drift[k])
+        drift[k] += fresh * shocks[k]
     return drift
 
 
@@ -203,9 +205,9 @@ class HeldGesture(Segment):
     drift: np.ndarray | None = None
 
     def offsets(self, count: int, rng: np.random.Generator) -> np.ndarray:
-        shocks = isotropic(self.drift_sd, rng, count)[None]
+        shocks = isotropic(self.drift_sd, rng, count)[:, None]
         last = np.full((1, 2), np.nan) if self.drift is None else self.drift[None]
-        drift = drift_frames(last, shocks, math.exp(-self.period / self.drift_s))[0]
+        drift = drift_frames(last, shocks, math.exp(-self.period / self.drift_s))[:, 0]
         self.drift = drift[-1]
         return self.person + drift + super().offsets(count, rng)
 
