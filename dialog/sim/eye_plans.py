@@ -60,17 +60,30 @@ class EyePlans:
     def look_until(self, rows, target, time, until, rng: np.random.Generator) -> np.ndarray:
         """``Eyes.look(target, time, until=until)``: fixations on the target, with small saccades within
         it, until ``until`` (at least one; none begins less than a saccade before the end). Returns when
-        the dwell ends."""
+        the dwell ends.
+
+        Several fixations a row are drawn at once (about as many as the mean dwell left holds), and only
+        the rows whose dwell outlasts them go round again: the durations a row does not reach are drawn
+        and dropped, which leaves those it uses distributed as ``Eyes.look``'s."""
+        c = self.config
+        base, cycle = c.saccade_base_s, c.fixation_mean_s + c.saccade_base_s
         at = self._saccade(rows, target, time)
         active = np.arange(len(rows))  # positions in ``rows`` still dwelling
-        base = self.config.saccade_base_s
         while len(active):
-            duration = self._durations(len(active), rng)
-            left = until[active] - at[active]
-            duration = np.where(left > 0, np.minimum(duration, left), duration)
-            self._fixate(rows[active], target[active], at[active], rng)
-            at[active] += duration
-            on = (at[active] < until[active]) & (at[active] + base < until[active])
+            begin, end = at[active], until[active]
+            k = max(1, math.ceil(float(np.mean(end - begin)) / cycle) + 1)
+            duration = self._durations(len(active) * k, rng).reshape(len(active), k)
+            ends = begin[:, None] + np.cumsum(duration, axis=1) + np.arange(k) * base  # if none is cut short
+            starts = ends - duration
+            again = (ends < end[:, None]) & (ends + base < end[:, None])  # another fixation follows (in order)
+            made = np.minimum(1 + row_sum(again[:, :-1]), k)
+            self._append(rows[active], target[active], starts, made, rng)
+            on = again[:, -1]
+            last = made - 1
+            ends_at = ends[np.arange(len(active)), last]
+            start = starts[np.arange(len(active)), last]
+            left = end - start
+            at[active] = np.where(left > 0, np.minimum(ends_at, end), ends_at)  # the last fixation cut at ``until``
             active = active[on]
             at[active] += base
         return at
@@ -131,19 +144,28 @@ class EyePlans:
         return self.arrival(rows, target, time)
 
     def _fixate(self, rows, target, start, rng: np.random.Generator) -> None:
-        """A fixation from ``start`` on each row's ``target``, landing ``landing_sd`` around an item's
-        centre (the face: on it); appended to the plan."""
+        """A fixation from ``start`` on each row's ``target``, appended to the plan (``_append``)."""
+        self._append(rows, target, start[:, None], np.ones(len(rows), dtype=np.int64), rng)
+
+    def _append(self, rows, target, starts, made, rng: np.random.Generator) -> None:
+        """Fixations on each row's ``target`` from ``starts`` (m, k), the first ``made`` of a row, each
+        landing ``landing_sd`` around an item's centre (the face: on it); appended to the plan."""
         if not len(rows):
             return
         slot = self.count[rows]
-        if int(slot.max()) >= self.start.shape[1]:
+        while int((slot + made).max()) > self.start.shape[1]:
             self._grow()
-        on_item = target != self.face
-        landing = rng.normal(0.0, self.config.landing_sd / math.sqrt(2.0), (len(rows), 2))
-        self.start[rows, slot] = start
-        self.target[rows, slot] = target
-        self.landing[rows, slot] = np.where(on_item[:, None], landing, 0.0)
-        self.count[rows] = slot + 1
+        k = starts.shape[1]
+        if k == 1:
+            r_idx, j_idx = np.arange(len(rows)), np.zeros(len(rows), dtype=np.int64)
+        else:
+            r_idx, j_idx = np.divmod(np.flatnonzero(np.arange(k) < made[:, None]), k)
+        landing = rng.normal(0.0, self.config.landing_sd / math.sqrt(2.0), (len(r_idx), 2))
+        trial, at = rows[r_idx], slot[r_idx] + j_idx
+        self.start[trial, at] = starts[r_idx, j_idx]
+        self.target[trial, at] = target[r_idx]
+        self.landing[trial, at] = np.where((target[r_idx] != self.face)[:, None], landing, 0.0)
+        self.count[rows] = slot + made
 
     def _durations(self, m: int, rng: np.random.Generator) -> np.ndarray:
         """Gamma-distributed fixation durations (``dialog.sim.realistic.gamma_duration``)."""
