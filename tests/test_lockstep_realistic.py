@@ -24,6 +24,7 @@ from dialog.sim.eye_plans import EyePlans
 from dialog.sim.lockstep import BLOCK, _Block, lockstep_problem
 from dialog.sim.participants import participant_size
 from dialog.sim.people import make_person
+from dialog.sim.rays import offset_directions, tangent_basis
 from dialog.sim.realistic import RealisticPerson, drift_frames
 from dialog.sim.runner import RunSpec, Worker
 from tests.test_lockstep import KS_001, Z_FAMILY, ks_distance, two_sample_z
@@ -102,6 +103,28 @@ def test_a_dwell_ends_as_the_persons_does():
         eyes.start(0.0, rng)
         assert eyes.look(2, 0.0, rng, until=float(until))[1] == pytest.approx(at[r], abs=1e-6)
         assert plans.start[r, : plans.count[r]] == pytest.approx([f.start for f in eyes.fixations], abs=1e-6)
+
+
+def test_a_saccade_from_a_fixation_that_landed_off_centre_is_timed_from_where_the_eyes_point():
+    """``EyePlans.arrival`` after fixations with real landing offsets (the degenerate draws have none):
+    the saccade's angle from the direction ``Eyes`` gives such a fixation, to every target, the face too."""
+    worker = Worker(RunSpec(load_domain("fetch"), "ambiguous", person="realistic"))
+    world = worker.model.world
+    gaze = SimulationConfig.model_validate({"realistic": {"gaze": {"landing_sd": 0.2}}}).realistic.gaze
+    targets, n, m = np.vstack([world.positions, world.face]), world.n, 300
+    plans = EyePlans(world.head, targets, gaze, 1.0, m)
+    rows = np.arange(m)
+    plans.begin(rows)
+    was, to = rows % n, (7 * rows + 3) % (n + 1)
+    plans._append(rows, was, np.zeros((m, 1)), np.ones(m, dtype=np.int64), np.random.default_rng(5))
+    offsets = np.random.default_rng(5).normal(0.0, gaze.landing_sd / math.sqrt(2.0), (m, 2))  # the same draws
+    true = (targets - world.head) / np.linalg.norm(targets - world.head, axis=1, keepdims=True)
+    expected = []
+    for r in rows:
+        direction = offset_directions(true[was[r]], tangent_basis(true[was[r]]), offsets[r : r + 1])[0]
+        degrees = math.degrees(math.acos(np.clip(direction @ true[to[r]], -1.0, 1.0)))
+        expected.append(1.0 + gaze.saccade_base_s + gaze.saccade_per_degree_s * degrees)
+    assert plans.arrival(rows, to, np.ones(m)) == pytest.approx(expected, abs=1e-9)
 
 
 def test_the_eye_plans_cut_nothing_that_started_before_a_look():

@@ -33,12 +33,14 @@ class EyePlans:
         to_targets = targets - head
         true = to_targets / np.linalg.norm(to_targets, axis=1, keepdims=True)  # (n + 1, 3)
         bases = [tangent_basis(d) for d in true]
-        self.along = true @ true.T  # [t, u]: t·u
-        self.across = np.stack([np.array([b[0] for b in bases]) @ true.T, np.array([b[1] for b in bases]) @ true.T], -1)
+        # [t, u]: t·u, h_t·u, v_t·u (t's direction and tangent basis against u)
+        self.against = np.stack([true @ true.T, *(np.array([b[k] for b in bases]) @ true.T for k in (0, 1))], -1)
         self.face = len(targets) - 1
         self.start = np.full((trials, 32), np.inf)
         self.target = np.zeros((trials, 32), dtype=np.int64)
-        self.landing = np.zeros((trials, 32, 2))  # the fixation's angular offset from its target's centre
+        # where each fixation points, landing at offset o from its target t: cos|o| t + sin|o| (o_x h_t + o_y v_t) / |o|,
+        # kept as (cos|o|, sin|o| o_x / |o|, sin|o| o_y / |o|), so a saccade's cosine is a dot with ``against``
+        self.mix = np.zeros((trials, 32, 3))
         self.count = np.zeros(trials, dtype=np.int64)
 
     def begin(self, rows: np.ndarray) -> None:
@@ -46,7 +48,7 @@ class EyePlans:
         self.start[rows] = np.inf
         self.start[rows, 0] = -np.inf
         self.target[rows, 0] = self.face
-        self.landing[rows, 0] = 0.0
+        self.mix[rows, 0] = (1.0, 0.0, 0.0)
         self.count[rows] = 1
 
     # one look ----------------------------------------------------------------------
@@ -96,10 +98,8 @@ class EyePlans:
         """``Eyes.arrival``: when a saccade from the plan's last fixation, begun at ``time``, lands on ``target``."""
         c = self.config
         last = self.count[rows] - 1
-        was, offset = self.target[rows, last], self.landing[rows, last]
-        angle = np.sqrt(row_sum(offset * offset))
-        sideways = row_sum(offset * self.across[was, target]) / np.where(angle > 0, angle, 1.0)
-        cosine = np.clip(np.cos(angle) * self.along[was, target] + np.sin(angle) * sideways, -1.0, 1.0)
+        was, mix = self.target[rows, last], self.mix[rows, last]
+        cosine = np.clip(row_sum(mix * self.against[was, target]), -1.0, 1.0)
         return time + c.saccade_base_s + c.saccade_per_degree_s * np.degrees(np.arccos(cosine))
 
     # a request and a question -------------------------------------------------------
@@ -160,11 +160,15 @@ class EyePlans:
             r_idx, j_idx = np.arange(len(rows)), np.zeros(len(rows), dtype=np.int64)
         else:
             r_idx, j_idx = np.divmod(np.flatnonzero(np.arange(k) < made[:, None]), k)
-        landing = rng.normal(0.0, self.config.landing_sd / math.sqrt(2.0), (len(r_idx), 2))
+        offset = rng.normal(0.0, self.config.landing_sd / math.sqrt(2.0), (len(r_idx), 2))
+        offset[target[r_idx] == self.face] = 0.0
+        angle = np.sqrt(row_sum(offset * offset))
         trial, at = rows[r_idx], slot[r_idx] + j_idx
         self.start[trial, at] = starts[r_idx, j_idx]
         self.target[trial, at] = target[r_idx]
-        self.landing[trial, at] = np.where((target[r_idx] != self.face)[:, None], landing, 0.0)
+        self.mix[trial, at] = np.column_stack(
+            (np.cos(angle), offset * (np.sin(angle) / np.where(angle > 0, angle, 1.0))[:, None])
+        )
         self.count[rows] = slot + made
 
     def _durations(self, m: int, rng: np.random.Generator) -> np.ndarray:
@@ -177,4 +181,4 @@ class EyePlans:
         pad = self.start.shape[1]
         self.start = np.pad(self.start, ((0, 0), (0, pad)), constant_values=np.inf)
         self.target = np.pad(self.target, ((0, 0), (0, pad)))
-        self.landing = np.pad(self.landing, ((0, 0), (0, pad), (0, 0)))
+        self.mix = np.pad(self.mix, ((0, 0), (0, pad), (0, 0)))
