@@ -156,20 +156,27 @@ class EyePlans:
         while int((slot + made).max()) > self.start.shape[1]:
             self._grow()
         k = starts.shape[1]
-        if k == 1:
-            r_idx, j_idx = np.arange(len(rows)), np.zeros(len(rows), dtype=np.int64)
+        if k == 1:  # one fixation a row
+            trial, at, start, on = rows, slot, starts[:, 0], target
         else:
             r_idx, j_idx = np.divmod(np.flatnonzero(np.arange(k) < made[:, None]), k)
-        offset = rng.normal(0.0, self.config.landing_sd / math.sqrt(2.0), (len(r_idx), 2))
-        offset[target[r_idx] == self.face] = 0.0
-        angle = np.sqrt(row_sum(offset * offset))
-        trial, at = rows[r_idx], slot[r_idx] + j_idx
-        self.start[trial, at] = starts[r_idx, j_idx]
-        self.target[trial, at] = target[r_idx]
-        self.mix[trial, at] = np.column_stack(
-            (np.cos(angle), offset * (np.sin(angle) / np.where(angle > 0, angle, 1.0))[:, None])
-        )
+            trial, at, start, on = rows[r_idx], slot[r_idx] + j_idx, starts[r_idx, j_idx], target[r_idx]
+        self.start[trial, at] = start
+        self.target[trial, at] = on
+        self.mix[trial, at] = self._landings(on, rng)
         self.count[rows] = slot + made
+
+    def _landings(self, target, rng: np.random.Generator) -> np.ndarray:
+        """Where fixations on ``target`` point (``mix``): ``landing_sd`` around an item's centre, on the face."""
+        mix = np.zeros((len(target), 3))
+        mix[:, 0] = 1.0
+        items = np.flatnonzero(target != self.face)
+        if len(items):
+            offset = rng.normal(0.0, self.config.landing_sd / math.sqrt(2.0), (len(items), 2))
+            angle = np.sqrt(row_sum(offset * offset))
+            mix[items, 0] = np.cos(angle)
+            mix[items, 1:] = offset * (np.sin(angle) / np.where(angle > 0, angle, 1.0))[:, None]
+        return mix
 
     def _durations(self, m: int, rng: np.random.Generator) -> np.ndarray:
         """Gamma-distributed fixation durations (``dialog.sim.realistic.gamma_duration``)."""
