@@ -21,6 +21,7 @@ import math
 import numpy as np
 
 from dialog.rowwise import row_sum
+from dialog.sim.arrays import cells
 from dialog.sim.config import RealisticGazeConfig
 from dialog.sim.rays import tangent_basis
 
@@ -98,8 +99,10 @@ class EyePlans:
         """``Eyes.arrival``: when a saccade from the plan's last fixation, begun at ``time``, lands on ``target``."""
         c = self.config
         last = self.count[rows] - 1
-        was, mix = self.target[rows, last], self.mix[rows, last]
-        cosine = np.clip(row_sum(mix * self.against[was, target]), -1.0, 1.0)
+        at = cells(self.start, rows, last)
+        was, mix = np.take(self.target, at), np.take(self.mix.reshape(-1, 3), at, axis=0)
+        against = np.take(self.against.reshape(-1, 3), was * len(self.against) + target, axis=0)
+        cosine = np.clip(row_sum(mix * against), -1.0, 1.0)
         return time + c.saccade_base_s + c.saccade_per_degree_s * np.degrees(np.arccos(cosine))
 
     # a request and a question -------------------------------------------------------
@@ -135,7 +138,7 @@ class EyePlans:
         """Cut each plan at ``time`` (what starts then or later is dropped: the slots from ``count`` on are
         never read again); when the eyes land on ``target``. Most looks begin after the whole plan: a plan's
         starts are in time order (each look appends at or after its own time), so its last start says."""
-        cut = np.flatnonzero(time <= self.start[rows, self.count[rows] - 1])
+        cut = np.flatnonzero(time <= np.take(self.start, cells(self.start, rows, self.count[rows] - 1)))
         if len(cut):
             r, count = rows[cut], self.count[rows[cut]]
             width = int(count.max())
@@ -161,9 +164,10 @@ class EyePlans:
         else:
             r_idx, j_idx = np.divmod(np.flatnonzero(np.arange(k) < made[:, None]), k)
             trial, at, start, on = rows[r_idx], slot[r_idx] + j_idx, starts[r_idx, j_idx], target[r_idx]
-        self.start[trial, at] = start
-        self.target[trial, at] = on
-        self.mix[trial, at] = self._landings(on, rng)
+        at = cells(self.start, trial, at)
+        np.put(self.start, at, start)
+        np.put(self.target, at, on)
+        self.mix.reshape(-1, 3)[at] = self._landings(on, rng)
         self.count[rows] = slot + made
 
     def _landings(self, target, rng: np.random.Generator) -> np.ndarray:

@@ -44,6 +44,7 @@ from dialog.filter import normalised_rows
 from dialog.model import DialogModel
 from dialog.observation import speech
 from dialog.rowwise import row_max, row_min, row_sum
+from dialog.sim.arrays import cells, nonzero_2d, run_sums
 from dialog.sim.config import SimulationConfig
 from dialog.sim.eye_plans import EyePlans
 from dialog.sim.participants import participant_rng, participant_size
@@ -363,7 +364,7 @@ class _Block:
         words = np.full((m, width), EMPTY, dtype=np.int64)
         words[:, :carrier] = ls.carrier
         words[deictic, : len(ls.deictic)] = ls.deictic
-        r_idx, c_idx = np.nonzero((np.arange(3)[None, :] < count[:, None]) & ~deictic[:, None])
+        r_idx, c_idx = nonzero_2d((np.arange(3)[None, :] < count[:, None]) & ~deictic[:, None])
         words[r_idx, carrier + c_idx] = chosen[r_idx, c_idx]
         for r in np.flatnonzero(relational):  # a few trials a request: the landmark phrase
             at = carrier + count[r]
@@ -423,14 +424,14 @@ class _Block:
         need = int((self.tail[rows] + counts).max(initial=0)) + 1  # and one unfilled slot (inf) behind
         if need > self.q_time.shape[1]:
             self._grow(need)
-        r_idx, c_idx = np.nonzero(keep)
-        slot = self.tail[rows][r_idx] + (np.cumsum(keep, axis=1) - 1)[r_idx, c_idx]
-        trial = rows[r_idx]
-        self.q_time[trial, slot] = arrivals[r_idx, c_idx]
-        self.q_word[trial, slot] = words[r_idx, c_idx]
-        self.q_made[trial, slot] = made[r_idx, c_idx]
+        kept = np.flatnonzero(keep)
+        r_idx = kept // keep.shape[1]
+        at = cells(self.q_time, rows[r_idx], self.tail[rows][r_idx] + np.take(np.cumsum(keep, axis=1) - 1, kept))
+        np.put(self.q_time, at, np.take(arrivals, kept))
+        np.put(self.q_word, at, np.take(words, kept))
+        np.put(self.q_made, at, np.take(made, kept))
         self.tail[rows] += counts
-        self.next_word[rows] = self.q_time[rows, self.head[rows]]
+        self.next_word[rows] = np.take(self.q_time, cells(self.q_time, rows, self.head[rows]))
 
     def _grow(self, need: int) -> None:
         size = max(need, 2 * self.q_time.shape[1])
@@ -542,10 +543,10 @@ class _Block:
             if not len(rows):
                 return
             slot = self.head[rows]
-            word = self.q_word[rows, slot]
-            made = self.q_made[rows, slot]
+            at = cells(self.q_time, rows, slot)
+            word, made = np.take(self.q_word, at), np.take(self.q_made, at)
             self.head[rows] = slot + 1
-            self.next_word[rows] = self.q_time[rows, slot + 1]
+            self.next_word[rows] = np.take(self.q_time, at + 1)
             self.touched[rows] = self.speech_seen[rows] = True
             self.lang[rows] += np.take(table.language, word, axis=0)
             polarity = table.polarity[word]
@@ -554,10 +555,12 @@ class _Block:
                 a_rows = rows[answer]
                 self.answer_seen[a_rows] = True
                 # the question pending when the word was made (docs/model.md §5d): asked at or before it
-                before = row_sum(self.a_time[a_rows] <= made[answer][:, None])
-                q = np.maximum(before - 1, 0)
+                before = row_sum(np.take(self.a_time, a_rows, axis=0) <= made[answer][:, None])
+                asked = cells(self.a_time, a_rows, np.maximum(before - 1, 0))
                 sign = (polarity[answer] < 0).astype(np.int64)
-                contribution = table.answers[self.a_kind[a_rows, q], self.a_item[a_rows, q], sign]
+                answers = table.answers  # (kind, item, sign, n)
+                pair = (np.take(self.a_kind, asked) * answers.shape[1] + np.take(self.a_item, asked)) * 2 + sign
+                contribution = np.take(answers.reshape(-1, answers.shape[-1]), pair, axis=0)
                 contribution[before == 0] = 0.0  # no question pending: the same for every item
                 self.resp[a_rows] += contribution
 
@@ -669,10 +672,10 @@ class _Block:
         if ls.sparse:
             asked = self.asked[rows]
             has = asked > 0
-            last = np.maximum(asked - 1, 0)
-            kind = np.where(has, self.a_kind[rows, last], -1)
-            item = np.where(has, self.a_item[rows, last], 0)
-            since = np.where(has, now - self.a_time[rows, last], np.inf)
+            last = cells(self.a_time, rows, np.maximum(asked - 1, 0))
+            kind = np.where(has, np.take(self.a_kind, last), -1)
+            item = np.where(has, np.take(self.a_item, last), 0)
+            since = np.where(has, now - np.take(self.a_time, last), np.inf)
             q = ls.policy.q_values(probs, BatchContext(ls.kinds, kind, item, since), ls.policy.depth)
             top = row_max(q)
             action = (q >= (top - TIE * np.maximum(1.0, np.abs(top)))[:, None]).argmax(axis=1)
@@ -737,17 +740,6 @@ class _Block:
         self.live[rows] = False
         self.end_at[rows] = self.decide_at[rows] = np.inf
         self.person_leaves(rows)
-
-
-def run_sums(rows: np.ndarray, count: np.ndarray) -> np.ndarray:
-    """The sums of consecutive runs of ``rows``, ``count[j]`` (at least one) rows in run j: what
-    ``np.add.reduceat`` gives, at half its cost on many short runs (a gesture's few frames a tick)."""
-    first = np.cumsum(count) - count
-    sums = np.take(rows, first, axis=0)
-    last = len(rows) - 1
-    for k in range(1, int(count.max(initial=0))):
-        sums += np.take(rows, np.minimum(first + k, last), axis=0) * (count > k)[:, None]
-    return sums
 
 
 def _moves(rows: np.ndarray) -> np.ndarray:
