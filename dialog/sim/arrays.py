@@ -27,8 +27,8 @@ def run_sums(rows: np.ndarray, count: np.ndarray) -> np.ndarray:
     from its first row on: ``np.add.reduceat``'s sums (which may add in another order: equal to
     rounding), at half its cost on many short runs (a gesture's few frames a tick)."""
     first = np.cumsum(count) - count
-    sums = np.take(rows, first, axis=0)
+    sums = rows.take(first, axis=0)
     last = len(rows) - 1
     for k in range(1, int(count.max(initial=0))):
-        sums += np.take(rows, np.minimum(first + k, last), axis=0) * (count > k)[:, None]
+        sums += rows.take(np.minimum(first + k, last), axis=0) * (count > k)[:, None]
     return sums

@@ -100,8 +100,8 @@ class EyePlans:
         c = self.config
         last = self.count[rows] - 1
         at = cells(self.start, rows, last)
-        was, mix = np.take(self.target, at), np.take(self.mix.reshape(-1, 3), at, axis=0)
-        against = np.take(self.against.reshape(-1, 3), was * len(self.against) + target, axis=0)
+        was, mix = self.target.take(at), self.mix.reshape(-1, 3).take(at, axis=0)
+        against = self.against.reshape(-1, 3).take(was * len(self.against) + target, axis=0)
         cosine = np.clip(row_sum(mix * against), -1.0, 1.0)
         return time + c.saccade_base_s + c.saccade_per_degree_s * np.degrees(np.arccos(cosine))
 
@@ -138,7 +138,7 @@ class EyePlans:
         """Cut each plan at ``time`` (what starts then or later is dropped: the slots from ``count`` on are
         never read again); when the eyes land on ``target``. Most looks begin after the whole plan: a plan's
         starts are in time order (each look appends at or after its own time), so its last start says."""
-        cut = np.flatnonzero(time <= np.take(self.start, cells(self.start, rows, self.count[rows] - 1)))
+        cut = np.flatnonzero(time <= self.start.take(cells(self.start, rows, self.count[rows] - 1)))
         if len(cut):
             r, count = rows[cut], self.count[rows[cut]]
             width = int(count.max())

@@ -348,7 +348,7 @@ class _Block:
         count = np.minimum(np.minimum(count, 3), ls.vocab_len[items])
         count[deictic] = 0
         # item words without replacement, each ∝ its Zipf weight among those left (Speaker.item_words)
-        weights = np.take(ls.weights, items, axis=0)
+        weights = ls.weights.take(items, axis=0)
         chosen = np.full((m, 3), EMPTY, dtype=np.int64)
         for d in range(int(count.max(initial=0))):
             cumulative = np.cumsum(weights, axis=1)
@@ -426,12 +426,12 @@ class _Block:
             self._grow(need)
         kept = np.flatnonzero(keep)
         r_idx = kept // keep.shape[1]
-        at = cells(self.q_time, rows[r_idx], self.tail[rows][r_idx] + np.take(np.cumsum(keep, axis=1) - 1, kept))
-        np.put(self.q_time, at, np.take(arrivals, kept))
-        np.put(self.q_word, at, np.take(words, kept))
-        np.put(self.q_made, at, np.take(made, kept))
+        at = cells(self.q_time, rows[r_idx], self.tail[rows][r_idx] + (np.cumsum(keep, axis=1) - 1).take(kept))
+        np.put(self.q_time, at, arrivals.take(kept))
+        np.put(self.q_word, at, words.take(kept))
+        np.put(self.q_made, at, made.take(kept))
         self.tail[rows] += counts
-        self.next_word[rows] = np.take(self.q_time, cells(self.q_time, rows, self.head[rows]))
+        self.next_word[rows] = self.q_time.take(cells(self.q_time, rows, self.head[rows]))
 
     def _grow(self, need: int) -> None:
         size = max(need, 2 * self.q_time.shape[1])
@@ -544,23 +544,23 @@ class _Block:
                 return
             slot = self.head[rows]
             at = cells(self.q_time, rows, slot)
-            word, made = np.take(self.q_word, at), np.take(self.q_made, at)
+            word, made = self.q_word.take(at), self.q_made.take(at)
             self.head[rows] = slot + 1
-            self.next_word[rows] = np.take(self.q_time, at + 1)
+            self.next_word[rows] = self.q_time.take(at + 1)
             self.touched[rows] = self.speech_seen[rows] = True
-            self.lang[rows] += np.take(table.language, word, axis=0)
+            self.lang[rows] += table.language.take(word, axis=0)
             polarity = table.polarity[word]
             answer = polarity != 0
             if answer.any() and len(table.kinds):  # with no feedback kind no question is ever pending
                 a_rows = rows[answer]
                 self.answer_seen[a_rows] = True
                 # the question pending when the word was made (docs/model.md §5d): asked at or before it
-                before = row_sum(np.take(self.a_time, a_rows, axis=0) <= made[answer][:, None])
+                before = row_sum(self.a_time.take(a_rows, axis=0) <= made[answer][:, None])
                 asked = cells(self.a_time, a_rows, np.maximum(before - 1, 0))
                 sign = (polarity[answer] < 0).astype(np.int64)
                 answers = table.answers  # (kind, item, sign, n)
-                pair = (np.take(self.a_kind, asked) * answers.shape[1] + np.take(self.a_item, asked)) * 2 + sign
-                contribution = np.take(answers.reshape(-1, answers.shape[-1]), pair, axis=0)
+                pair = (self.a_kind.take(asked) * answers.shape[1] + self.a_item.take(asked)) * 2 + sign
+                contribution = answers.reshape(-1, answers.shape[-1]).take(pair, axis=0)
                 contribution[before == 0] = 0.0  # no question pending: the same for every item
                 self.resp[a_rows] += contribution
 
@@ -588,14 +588,14 @@ class _Block:
         item = self.desired[trial]
         maker = ls.pointing
         jitter = ls.jitter[item] / np.sqrt(2.0)
-        aim = np.take(np.take(self.g_aim.reshape(-1, 2), at, axis=0), gesture, axis=0)
+        aim = self.g_aim.reshape(-1, 2).take(at, axis=0).take(gesture, axis=0)
         offsets = aim + self.rng.normal(0.0, 1.0, (len(gesture), 2)) * jitter[:, None]
         if ls.realistic:  # ``HeldGesture.offsets``: the gesture's drift (its held aim has the participant's offset)
             offsets += self.drift(at, count, gesture)
         directions = offset_rows(
-            np.take(maker.directions, item, axis=0),
-            np.take(ls.horizontal, item, axis=0),
-            np.take(ls.up, item, axis=0),
+            maker.directions.take(item, axis=0),
+            ls.horizontal.take(item, axis=0),
+            ls.up.take(item, axis=0),
             offsets,
         )
         self.touched[trial_of] = True
@@ -630,12 +630,12 @@ class _Block:
         r = self.ls.config.realistic.gesture
         g, most = len(count), int(count.max(initial=0))
         shocks = self.rng.normal(0.0, r.drift_sd / np.sqrt(2.0), (most, g, 2))
-        last = np.take(self.g_drift.reshape(-1, 2), at, axis=0)
+        last = self.g_drift.reshape(-1, 2).take(at, axis=0)
         drift = drift_frames(last, shocks, math.exp(-self.ls.frame_period / r.drift_s))
         flat = drift.reshape(-1, 2)  # frame k of gesture j at k * g + j
-        self.g_drift[np.divmod(at, self.g_drift.shape[1])] = np.take(flat, (count - 1) * g + np.arange(g), axis=0)
+        self.g_drift[np.divmod(at, self.g_drift.shape[1])] = flat.take((count - 1) * g + np.arange(g), axis=0)
         frame = np.arange(len(gesture)) - (np.cumsum(count) - count)[gesture]  # each frame's index in its gesture
-        return np.take(flat, frame * g + gesture, axis=0)
+        return flat.take(frame * g + gesture, axis=0)
 
     def clear(self, rows: np.ndarray) -> None:
         self.lang[rows] = self.resp[rows] = self.gest[rows] = 0.0
@@ -644,11 +644,11 @@ class _Block:
     # the filter, the turn, the decision ------------------------------------------------
     def update(self, rows: np.ndarray, now: float) -> None:
         """``BeliefFilter.step`` and ``Floor.heard`` for the trials that took something in."""
-        lang, resp, gest = (np.take(evidence, rows, axis=0) for evidence in (self.lang, self.resp, self.gest))
+        lang, resp, gest = (evidence.take(rows, axis=0) for evidence in (self.lang, self.resp, self.gest))
         speech_seen, answer_seen = self.speech_seen[rows], self.answer_seen[rows]
         gesture_seen = self.gesture_seen[rows]
         self.clear(rows)
-        log, possible = normalised_rows(np.take(self.log, rows, axis=0) + lang + resp + gest)
+        log, possible = normalised_rows(self.log.take(rows, axis=0) + lang + resp + gest)
         if possible.all():
             self.log[rows] = log
         else:  # every item impossible: the belief is kept
@@ -667,15 +667,15 @@ class _Block:
     def decide(self, rows: np.ndarray, now: float) -> None:
         """The policy's decisions for ``rows`` at once, carried out (``decide_and_act``)."""
         ls = self.ls
-        probs = np.exp(np.take(self.log, rows, axis=0))
+        probs = np.exp(self.log.take(rows, axis=0))
         n = ls.n
         if ls.sparse:
             asked = self.asked[rows]
             has = asked > 0
             last = cells(self.a_time, rows, np.maximum(asked - 1, 0))
-            kind = np.where(has, np.take(self.a_kind, last), -1)
-            item = np.where(has, np.take(self.a_item, last), 0)
-            since = np.where(has, now - np.take(self.a_time, last), np.inf)
+            kind = np.where(has, self.a_kind.take(last), -1)
+            item = np.where(has, self.a_item.take(last), 0)
+            since = np.where(has, now - self.a_time.take(last), np.inf)
             q = ls.policy.q_values(probs, BatchContext(ls.kinds, kind, item, since), ls.policy.depth)
             top = row_max(q)
             action = (q >= (top - TIE * np.maximum(1.0, np.abs(top)))[:, None]).argmax(axis=1)
