@@ -366,10 +366,11 @@ class _Block:
         words[deictic, : len(ls.deictic)] = ls.deictic
         r_idx, c_idx = nonzero_2d((np.arange(3)[None, :] < count[:, None]) & ~deictic[:, None])
         words[r_idx, carrier + c_idx] = chosen[r_idx, c_idx]
-        for r in np.flatnonzero(relational):  # a few trials a request: the landmark phrase
-            at = carrier + count[r]
-            words[r, at : at + rel] = ls.relational
-            words[r, at + rel] = ls.landmark[items[r]]
+        phrased = np.flatnonzero(relational)  # the landmark phrase after the item words
+        at = carrier + count[phrased]
+        for j, word in enumerate(ls.relational):
+            words[phrased, at + j] = word
+        words[phrased, at + rel] = ls.landmark[items[phrased]]
         self.item_words[rows] = count
         referring = np.where(deictic, len(ls.deictic) - 1, carrier)
         lead = referring / ls.config.speech.words_per_s  # the words before the one that refers
