@@ -53,9 +53,11 @@ class EyePlans:
         self.count[rows] = 1
 
     # one look ----------------------------------------------------------------------
-    def look(self, rows, target, time, rng: np.random.Generator) -> np.ndarray:
-        """``Eyes.look(target, time)``: a saccade, then one fixation. Returns when the eyes leave it."""
-        begin = self._saccade(rows, target, time)
+    def look(self, rows, target, time, rng: np.random.Generator, after_own: bool = False) -> np.ndarray:
+        """``Eyes.look(target, time)``: a saccade, then one fixation. Returns when the eyes leave it.
+        ``after_own``: ``time`` is when the plan's own last fixation ends, after it began, so the look
+        cuts nothing (a request's and a question's looks after their first)."""
+        begin = self.arrival(rows, target, time) if after_own else self._saccade(rows, target, time)
         duration = self._durations(len(rows), rng)
         self._fixate(rows, target, begin, rng)
         return begin + duration
@@ -68,9 +70,13 @@ class EyePlans:
         Several fixations a row are drawn at once (about as many as the mean dwell left holds), and only
         the rows whose dwell outlasts them go round again: the durations a row does not reach are drawn
         and dropped, which leaves those it uses distributed as ``Eyes.look``'s."""
+        return self._dwell(rows, target, self._saccade(rows, target, time), until, rng)
+
+    def _dwell(self, rows, target, landed, until, rng: np.random.Generator) -> np.ndarray:
+        """``look_until`` from when the eyes land on the target."""
         c = self.config
         base, cycle = c.saccade_base_s, c.fixation_mean_s + c.saccade_base_s
-        at = self._saccade(rows, target, time)
+        at = landed.copy()
         active = np.arange(len(rows))  # positions in ``rows`` still dwelling
         while len(active):
             begin, end = at[active], until[active]
@@ -91,9 +97,11 @@ class EyePlans:
             at[active] += base
         return at
 
-    def look_on(self, rows, target, time, rng: np.random.Generator) -> None:
-        """``Eyes.look(target, time, until=inf)``: one fixation that lasts until the next plan."""
-        self._fixate(rows, target, self._saccade(rows, target, time), rng)
+    def look_on(self, rows, target, time, rng: np.random.Generator, after_own: bool = False) -> None:
+        """``Eyes.look(target, time, until=inf)``: one fixation that lasts until the next plan (``after_own``: as
+        ``look``'s)."""
+        begin = self.arrival(rows, target, time) if after_own else self._saccade(rows, target, time)
+        self._fixate(rows, target, begin, rng)
 
     def arrival(self, rows, target, time) -> np.ndarray:
         """``Eyes.arrival``: when a saccade from the plan's last fixation, begun at ``time``, lands on ``target``."""
@@ -118,10 +126,11 @@ class EyePlans:
             others = np.take_along_axis(others, order, axis=1)
             for j in range(others.shape[1]):
                 compare = (others[:, j] >= 0) & (rng.random(len(rows)) < c.p_compare)
-                at[compare] = self.look(rows[compare], others[compare, j], at[compare], rng)
-        refers = np.maximum(self.arrival(rows, desired, at) + c.eye_voice_s, referring_at)
-        self.look_until(rows, desired, at, refers, rng)
-        self.look_on(rows, np.full(len(rows), self.face), refers, rng)
+                at[compare] = self.look(rows[compare], others[compare, j], at[compare], rng, after_own=True)
+        landed = self.arrival(rows, desired, at)  # ``at`` ends the plan's last fixation: nothing to cut
+        refers = np.maximum(landed + c.eye_voice_s, referring_at)
+        self._dwell(rows, desired, landed, refers, rng)
+        self.look_on(rows, np.full(len(rows), self.face), refers, rng)  # may cut (no voice lag: refers = landed)
         return refers
 
     def attend(self, rows, reading, desired, time: float, rng: np.random.Generator) -> None:
@@ -130,8 +139,8 @@ class EyePlans:
         at = np.full(len(rows), time + self.config.latency_s)
         at = self.look_until(rows, reading, at, at + self.drawn_s, rng)
         other = reading != desired
-        at[other] = self.look(rows[other], desired[other], at[other], rng)
-        self.look_on(rows, np.full(len(rows), self.face), at, rng)
+        at[other] = self.look(rows[other], desired[other], at[other], rng, after_own=True)
+        self.look_on(rows, np.full(len(rows), self.face), at, rng, after_own=True)
 
     # the plan --------------------------------------------------------------------------
     def _saccade(self, rows, target, time) -> np.ndarray:
