@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from dialog.sim.arrays import cells, nonzero_2d, run_sums
+from dialog.sim.arrays import cells, nonzero_2d, run_sums, whole_runs
 
 
 @pytest.mark.parametrize("shape", [(0, 3), (1, 1), (7, 3), (500, 6)])
@@ -38,3 +38,13 @@ def test_run_sums_are_reduceat_s_added_in_order(longest):
     np.testing.assert_allclose(sums, np.add.reduceat(rows, first, axis=0), rtol=0, atol=1e-13)
     in_order = [sum(rows[f + 1 : f + c], start=rows[f].copy()) for f, c in zip(first, count, strict=True)]
     assert np.array_equal(sums, np.array(in_order))
+
+
+@pytest.mark.parametrize("size", [1, 4, 50, 10_000])
+def test_whole_runs_cover_the_entries_in_order_in_runs_of_about_size(size):
+    count = np.random.default_rng(size).integers(1, 9, 300)
+    runs = whole_runs(count, size)
+    assert runs[0][0] == 0 and runs[-1][1] == len(count)
+    assert all(a < b and b == c for (a, b), (c, _) in zip(runs, runs[1:] + [(len(count), 0)], strict=True))
+    assert all(count[a:b].sum() <= size + count[a:b].max() for a, b in runs)
+    assert whole_runs(count[:0], size) == []

@@ -32,3 +32,14 @@ def run_sums(rows: np.ndarray, count: np.ndarray) -> np.ndarray:
     for k in range(1, int(count.max(initial=0))):
         sums += rows.take(np.minimum(first + k, last), axis=0) * (count > k)[:, None]
     return sums
+
+
+def whole_runs(count: np.ndarray, size: int) -> list[tuple[int, int]]:
+    """Consecutive runs ``[a, b)`` of the entries of ``count`` (entry j has ``count[j]`` rows) with
+    about ``size`` rows each (at most ``size`` and one entry's more): an entry's rows stay in one run."""
+    ends = np.cumsum(count)
+    if not len(ends):
+        return []
+    cuts = np.searchsorted(ends, np.arange(size, ends[-1], size), side="right")  # the entries ending by each multiple
+    bounds = np.unique(np.concatenate(([0], cuts, [len(count)])))
+    return list(zip(bounds[:-1].tolist(), bounds[1:].tolist(), strict=True))

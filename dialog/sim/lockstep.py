@@ -44,7 +44,7 @@ from dialog.filter import normalised_rows
 from dialog.model import DialogModel
 from dialog.observation import speech
 from dialog.rowwise import row_max, row_min, row_sum
-from dialog.sim.arrays import cells, nonzero_2d, run_sums
+from dialog.sim.arrays import cells, nonzero_2d, run_sums, whole_runs
 from dialog.sim.config import SimulationConfig
 from dialog.sim.eye_plans import EyePlans
 from dialog.sim.participants import participant_rng, participant_size
@@ -59,6 +59,9 @@ BLOCK = 16384  # trials per lockstep block: large enough that a tick's array cal
 # fewer trials than this run one by one (``dialog.sim.runner``): the lockstep gains little on them, and
 # each keeps its own numbers whatever the size of the run
 LOCKSTEP_MIN_TRIALS = 256
+# a tick's gesture frames go through the ray model in chunks of about this many, whose arrays stay in the
+# cache: the block's trials point together at first (26,000 frames a tick), and then a chunk costs 40 % less
+RAY_CHUNK_FRAMES = 4096
 EMPTY = -1  # no word
 PEOPLE = ("simple", "realistic")  # the simulated people the lockstep has as arrays
 
@@ -587,42 +590,52 @@ class _Block:
         gesture = np.repeat(np.arange(len(at)), count)  # each frame's gesture, a gesture's frames in order
         trial = trial_of[gesture]
         item = self.desired[trial]
-        maker = ls.pointing
         jitter = ls.jitter[item] / np.sqrt(2.0)
         aim = self.g_aim.reshape(-1, 2).take(at, axis=0).take(gesture, axis=0)
         offsets = aim + self.rng.normal(0.0, 1.0, (len(gesture), 2)) * jitter[:, None]
         if ls.realistic:  # ``HeldGesture.offsets``: the gesture's drift (its held aim has the participant's offset)
             offsets += self.drift(at, count, gesture)
-        directions = offset_rows(
-            maker.directions.take(item, axis=0),
-            ls.horizontal.take(item, axis=0),
-            ls.up.take(item, axis=0),
-            offsets,
-        )
         self.touched[trial_of] = True
         modality = ls.gesture
         if modality is None:  # the person points, but nothing reads it
             return
-        rows, far = modality.joint_ray_rows(ls.ray_origin, directions)
-        rows -= rows[:, :1]
-        rows[far] = 0.0
-        if modality.frame_weight != 1.0:
-            rows *= modality.frame_weight
-        seen = trial_of
+        heeded = None
         ignore = modality.config.ignore_after_question_s
         if ignore > 0:  # a trial's frames are all heeded or all not: those not heeded add nothing
             asked = self.asked[trial_of]
             last = np.where(asked > 0, self.a_time[trial_of, np.maximum(asked - 1, 0)], -np.inf)
             heeded = now - last >= ignore
-            rows[~heeded[gesture]] = 0.0
-            seen = trial_of[heeded]
+        self.gesture_seen[trial_of if heeded is None else trial_of[heeded]] = True
+        first = np.cumsum(count) - count  # each gesture's first frame
+        for g0, g1 in whole_runs(count, RAY_CHUNK_FRAMES):
+            frames = slice(first[g0], first[g1 - 1] + count[g1 - 1])
+            self.add_frames(item[frames], offsets[frames], count[g0:g1], trial_of[g0:g1], heeded, g0)
+
+    def add_frames(self, item, offsets, count, trial_of, heeded, g0) -> None:
+        """Whole gestures' frames (``count`` each, of trials ``trial_of``) into the gesture's evidence: each
+        frame's row of ``joint_ray_rows`` relative to the first item's (what every item shares cancels on
+        normalising), summed per trial; gestures ``g0`` on of the tick's, ``heeded`` (None: all) or not."""
+        ls, modality = self.ls, self.ls.gesture
+        assert ls.pointing is not None and modality is not None
+        directions = offset_rows(
+            ls.pointing.directions.take(item, axis=0),
+            ls.horizontal.take(item, axis=0),
+            ls.up.take(item, axis=0),
+            offsets,
+        )
+        rows, far = modality.joint_ray_rows(ls.ray_origin, directions)
+        rows -= rows[:, :1]
+        rows[far] = 0.0
+        if modality.frame_weight != 1.0:
+            rows *= modality.frame_weight
         sums = run_sums(rows, count)  # per gesture
+        if heeded is not None:
+            sums[~heeded[g0 : g0 + len(count)]] = 0.0
         first = np.flatnonzero(np.concatenate(([True], trial_of[1:] != trial_of[:-1])))  # ``trial_of`` is sorted
         if len(first) < len(trial_of):  # a trial holding two gestures at once: their sums added
             sums = run_sums(sums, np.diff(first, append=len(trial_of)))
             trial_of = trial_of[first]
         self.gest[trial_of] += sums
-        self.gesture_seen[seen] = True
 
     def drift(self, at: np.ndarray, count: np.ndarray, gesture: np.ndarray) -> np.ndarray:
         """The realistic person's drift at each of this tick's frames (``gesture``: each frame's gesture,
