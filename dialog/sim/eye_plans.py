@@ -82,7 +82,7 @@ class EyePlans:
             begin, end = at[active], until[active]
             k = max(1, math.ceil(float(np.mean(end - begin)) / cycle) + 1)
             duration = self._durations(len(active) * k, rng).reshape(len(active), k)
-            ends = begin[:, None] + np.cumsum(duration, axis=1) + np.arange(k) * base  # if none is cut short
+            ends = begin[:, None] + duration.cumsum(axis=1) + np.arange(k) * base  # if none is cut short
             starts = ends - duration
             again = (ends < end[:, None]) & (ends + base < end[:, None])  # another fixation follows (in order)
             made = np.minimum(1 + row_sum(again[:, :-1]), k)
@@ -147,7 +147,7 @@ class EyePlans:
         """Cut each plan at ``time`` (what starts then or later is dropped: the slots from ``count`` on are
         never read again); when the eyes land on ``target``. Most looks begin after the whole plan: a plan's
         starts are in time order (each look appends at or after its own time), so its last start says."""
-        cut = np.flatnonzero(time <= self.start.take(cells(self.start, rows, self.count[rows] - 1)))
+        cut = (time <= self.start.take(cells(self.start, rows, self.count[rows] - 1))).nonzero()[0]
         if len(cut):
             r, count = rows[cut], self.count[rows[cut]]
             width = int(count.max())
@@ -171,11 +171,11 @@ class EyePlans:
         if k == 1:  # one fixation a row
             trial, at, start, on = rows, slot, starts[:, 0], target
         else:
-            r_idx, j_idx = np.divmod(np.flatnonzero(np.arange(k) < made[:, None]), k)
+            r_idx, j_idx = np.divmod((np.arange(k) < made[:, None]).ravel().nonzero()[0], k)
             trial, at, start, on = rows[r_idx], slot[r_idx] + j_idx, starts[r_idx, j_idx], target[r_idx]
         at = cells(self.start, trial, at)
-        np.put(self.start, at, start)
-        np.put(self.target, at, on)
+        self.start.put(at, start)
+        self.target.put(at, on)
         self.mix.reshape(-1, 3)[at] = self._landings(on, rng)
         self.count[rows] = slot + made
 
@@ -183,7 +183,7 @@ class EyePlans:
         """Where fixations on ``target`` point (``mix``): ``landing_sd`` around an item's centre, on the face."""
         mix = np.zeros((len(target), 3))
         mix[:, 0] = 1.0
-        items = np.flatnonzero(target != self.face)
+        items = (target != self.face).nonzero()[0]
         if len(items):
             offset = rng.normal(0.0, self.config.landing_sd / math.sqrt(2.0), (len(items), 2))
             angle = np.sqrt(row_sum(offset * offset))

@@ -354,12 +354,12 @@ class _Block:
         weights = ls.weights.take(items, axis=0)
         chosen = np.full((m, 3), EMPTY, dtype=np.int64)
         for d in range(int(count.max(initial=0))):
-            cumulative = np.cumsum(weights, axis=1)
+            cumulative = weights.cumsum(axis=1)
             x = u[2 + d] * cumulative[:, -1]
             k = np.minimum(row_sum(cumulative <= x[:, None]), ls.vocab_len[items] - 1)
             take = count > d
             chosen[take, d] = ls.vocab[items[take], k[take]]
-            weights[np.flatnonzero(take), k[take]] = 0.0
+            weights[take.nonzero()[0], k[take]] = 0.0
         relational = (ls.landmark[items] != EMPTY) & (u[5] < c.p_relational) & ~deictic
         carrier, rel = len(ls.carrier), len(ls.relational)
         length = np.where(deictic, len(ls.deictic), carrier + count + relational * (rel + 1))
@@ -369,7 +369,7 @@ class _Block:
         words[deictic, : len(ls.deictic)] = ls.deictic
         r_idx, c_idx = nonzero_2d((np.arange(3)[None, :] < count[:, None]) & ~deictic[:, None])
         words[r_idx, carrier + c_idx] = chosen[r_idx, c_idx]
-        phrased = np.flatnonzero(relational)  # the landmark phrase after the item words
+        phrased = relational.nonzero()[0]  # the landmark phrase after the item words
         at = carrier + count[phrased]
         for j, word in enumerate(ls.relational):
             words[phrased, at + j] = word
@@ -428,12 +428,12 @@ class _Block:
         need = int((self.tail[rows] + counts).max(initial=0)) + 1  # and one unfilled slot (inf) behind
         if need > self.q_time.shape[1]:
             self._grow(need)
-        kept = np.flatnonzero(keep)
+        kept = keep.ravel().nonzero()[0]
         r_idx = kept // keep.shape[1]
-        at = cells(self.q_time, rows[r_idx], self.tail[rows][r_idx] + (np.cumsum(keep, axis=1) - 1).take(kept))
-        np.put(self.q_time, at, arrivals.take(kept))
-        np.put(self.q_word, at, words.take(kept))
-        np.put(self.q_made, at, made.take(kept))
+        at = cells(self.q_time, rows[r_idx], self.tail[rows][r_idx] + (keep.cumsum(axis=1) - 1).take(kept))
+        self.q_time.put(at, arrivals.take(kept))
+        self.q_word.put(at, words.take(kept))
+        self.q_made.put(at, made.take(kept))
         self.tail[rows] += counts
         self.next_word[rows] = self.q_time.take(cells(self.q_time, rows, self.head[rows]))
 
@@ -472,7 +472,7 @@ class _Block:
             return
         u = rng.random((4, m))
         assert ls.interpretation is not None  # a question was asked: the model has a feedback kind
-        cumulative = np.cumsum(ls.interpretation[kind, item], axis=1)  # (m, n)
+        cumulative = ls.interpretation[kind, item].cumsum(axis=1)  # (m, n)
         reading = np.minimum(row_sum(cumulative <= (u[0] * cumulative[:, -1])[:, None]), ls.n - 1)
         if self.eyes is not None:
             self.eyes.attend(rows, reading, self.desired[rows], now, rng)
@@ -514,7 +514,7 @@ class _Block:
         self.repeats(now)
         self.take_words(now)
         self.take_rays(now)
-        rows = np.flatnonzero(self.touched)
+        rows = self.touched.nonzero()[0]
         if len(rows):
             self.touched[rows] = False
             if ls.clock == "heard":
@@ -525,7 +525,7 @@ class _Block:
                     self.clear(rows[closed])
                     rows = rows[~closed]
             self.update(rows, now)
-        deciding = np.flatnonzero(self.decide_at <= now + EPSILON)
+        deciding = (self.decide_at <= now + EPSILON).nonzero()[0]
         if len(deciding):
             self.decide(deciding, now)
         self.end(now, timeout)
@@ -534,7 +534,7 @@ class _Block:
         """After ``repeat_after_s`` of silence the person repeats the request, one item word more."""
         limit = min(now, self.ls.config.timeout_s)
         while True:
-            rows = np.flatnonzero(self.repeat_at <= limit)
+            rows = (self.repeat_at <= limit).nonzero()[0]
             if not len(rows):
                 return
             self.request(rows, self.repeat_at[rows], first=False)
@@ -543,7 +543,7 @@ class _Block:
         """Every word heard by ``now``: its rows in the speech modalities' evidence of this tick."""
         table = self.ls.words
         while True:
-            rows = np.flatnonzero(self.next_word <= now)
+            rows = (self.next_word <= now).nonzero()[0]
             if not len(rows):
                 return
             slot = self.head[rows]
@@ -571,23 +571,25 @@ class _Block:
     def take_rays(self, now: float) -> None:
         """Every gesture frame made by ``now`` (``Segment.frames``), as rows of the gesture's evidence.
 
-        Rows are gathered with ``np.take`` (several times faster than fancy indexing on these sizes)."""
+        Rows are gathered with ``take`` (several times faster than fancy indexing on these sizes)."""
         ls = self.ls
         if ls.pointing is None:
             return
         period = ls.frame_period
-        at = np.flatnonzero(self.g_next <= now + 1e-9 * period)  # the gestures due, as flat (trial, column) indices
+        at = (
+            (self.g_next <= now + 1e-9 * period).ravel().nonzero()[0]
+        )  # the gestures due, as flat (trial, column) indices
         if not len(at):
             return
         nxt, end = self.g_next.ravel()[at], self.g_end.ravel()[at]
         before_end = np.ceil((end - nxt) / period - 1e-9).astype(np.int64)  # the frames it has left
         count = np.minimum(before_end, np.floor((now - nxt) / period + 1e-9).astype(np.int64) + 1)
         # a gesture with no frame left is over (one whose last frame time rounds a hair below its end too)
-        np.put(self.g_next, at, np.where(count < before_end, nxt + period * count, np.inf))
+        self.g_next.put(at, np.where(count < before_end, nxt + period * count, np.inf))
         if not count.all():
             at, count = at[count > 0], count[count > 0]
         trial_of = at // self.g_next.shape[1]
-        gesture = np.repeat(np.arange(len(at)), count)  # each frame's gesture, a gesture's frames in order
+        gesture = np.arange(len(at)).repeat(count)  # each frame's gesture, a gesture's frames in order
         trial = trial_of[gesture]
         item = self.desired[trial]
         jitter = ls.jitter[item] / np.sqrt(2.0)
@@ -606,7 +608,7 @@ class _Block:
             last = np.where(asked > 0, self.a_time[trial_of, np.maximum(asked - 1, 0)], -np.inf)
             heeded = now - last >= ignore
         self.gesture_seen[trial_of if heeded is None else trial_of[heeded]] = True
-        first = np.cumsum(count) - count  # each gesture's first frame
+        first = count.cumsum() - count  # each gesture's first frame
         for g0, g1 in whole_runs(count, RAY_CHUNK_FRAMES):
             frames = slice(first[g0], first[g1 - 1] + count[g1 - 1])
             self.add_frames(item[frames], offsets[frames], count[g0:g1], trial_of[g0:g1], heeded, g0)
@@ -631,7 +633,7 @@ class _Block:
         sums = run_sums(rows, count)  # per gesture
         if heeded is not None:
             sums[~heeded[g0 : g0 + len(count)]] = 0.0
-        first = np.flatnonzero(np.concatenate(([True], trial_of[1:] != trial_of[:-1])))  # ``trial_of`` is sorted
+        first = np.concatenate(([True], trial_of[1:] != trial_of[:-1])).nonzero()[0]  # ``trial_of`` is sorted
         if len(first) < len(trial_of):  # a trial holding two gestures at once: their sums added
             sums = run_sums(sums, np.diff(first, append=len(trial_of)))
             trial_of = trial_of[first]
@@ -648,7 +650,7 @@ class _Block:
         drift = drift_frames(last, shocks, math.exp(-self.ls.frame_period / r.drift_s))
         flat = drift.reshape(-1, 2)  # frame k of gesture j at k * g + j
         self.g_drift[np.divmod(at, self.g_drift.shape[1])] = flat.take((count - 1) * g + np.arange(g), axis=0)
-        frame = np.arange(len(gesture)) - (np.cumsum(count) - count)[gesture]  # each frame's index in its gesture
+        frame = np.arange(len(gesture)) - (count.cumsum() - count)[gesture]  # each frame's index in its gesture
         return flat.take(frame * g + gesture, axis=0)
 
     def clear(self, rows: np.ndarray) -> None:
@@ -739,13 +741,13 @@ class _Block:
     def end(self, now: float, timeout: bool) -> None:
         """``Floor.ended``: a pick once it is carried out, a timeout past ``timeout_s``."""
         ls = self.ls
-        rows = np.flatnonzero(self.end_at <= now + EPSILON)
+        rows = (self.end_at <= now + EPSILON).nonzero()[0]
         if len(rows):
             self.result_picked[rows] = self.picked[rows]
             self.result_time[rows] = np.minimum(self.action_end[rows], ls.timeout_s) - self.opened[rows]
             self.finish(rows)
         if timeout and now >= ls.timeout_s - EPSILON:
-            rows = np.flatnonzero(self.live & (self.picked == EMPTY))
+            rows = (self.live & (self.picked == EMPTY)).nonzero()[0]
             self.result_picked[rows] = EMPTY
             self.result_time[rows] = ls.timeout_s
             self.finish(rows)
