@@ -31,12 +31,18 @@ class BatchContext:
 
     ``kind[r]`` indexes ``kinds`` (-1: no question asked), ``item[r]`` is the item
     asked about and ``since[r]`` the seconds since the question.
+
+    ``groups``, when given, are these rows' contexts once per run: the rows are ``repeats``
+    consecutive copies of each of its rows (a planner's level: each parent and action's context
+    once for every sample). A modality may work out what a context says once per group and
+    broadcast it over the group's rows, instead of once per row.
     """
 
     kinds: tuple[str, ...]
     kind: np.ndarray
     item: np.ndarray
     since: np.ndarray
+    groups: BatchContext | None = None
 
     def __len__(self) -> int:
         return len(self.kind)
@@ -49,13 +55,18 @@ class BatchContext:
         changed after the batch is made."""
         return {}
 
+    @property
+    def repeats(self) -> int:
+        """How many consecutive rows share each of ``groups``' contexts (1 without groups)."""
+        return 1 if self.groups is None else len(self) // max(len(self.groups), 1)
+
     def row(self, r: int) -> StepContext:
         if self.kind[r] < 0:
             return StepContext()
         return StepContext(Question(self.kinds[self.kind[r]], int(self.item[r])), float(self.since[r]))
 
     def take(self, rows: np.ndarray) -> BatchContext:
-        """The contexts of the selected rows (a boolean mask or indices)."""
+        """The contexts of the selected rows (a boolean mask or indices), without groups."""
         return BatchContext(self.kinds, self.kind[rows], self.item[rows], self.since[rows])
 
     @classmethod

@@ -204,18 +204,17 @@ class Pomdp:
         return {}
 
     def _child_contexts(self, parent: BatchContext, width: int) -> BatchContext:
+        """The level's contexts, with each parent and action's context once as their ``groups``."""
         kind, item, asks = self._child_context_arrays
         wait_s = self.model.domain.actions.wait.duration_s
-        m, a = len(parent), len(kind)
-        shape = (m, a, width)
-        new_kind = np.where(asks[None, :], kind[None, :], parent.kind[:, None])
-        new_item = np.where(asks[None, :], item[None, :], parent.item[:, None])
-        new_since = np.where(asks[None, :], 0.0, parent.since[:, None] + wait_s)
+        new_kind = np.where(asks[None, :], kind[None, :], parent.kind[:, None]).reshape(-1)
+        new_item = np.where(asks[None, :], item[None, :], parent.item[:, None]).reshape(-1)
+        new_since = np.where(asks[None, :], 0.0, parent.since[:, None] + wait_s).reshape(-1)
+        groups = BatchContext(self.kinds, new_kind, new_item, new_since)
+        if width == 1:
+            return groups
         return BatchContext(
-            self.kinds,
-            np.broadcast_to(new_kind[:, :, None], shape).reshape(-1),
-            np.broadcast_to(new_item[:, :, None], shape).reshape(-1),
-            np.broadcast_to(new_since[:, :, None], shape).reshape(-1),
+            self.kinds, new_kind.repeat(width), new_item.repeat(width), new_since.repeat(width), groups=groups
         )
 
     @cached_property
@@ -433,7 +432,7 @@ class Pomdp:
                     if rows is not None:
                         factors.append(_Factor(name, rows, level.replies))
             elif modality.depends_on_context:
-                drawn = items.take(level.draw)
+                drawn = np.broadcast_to(items.reshape(m, 1, width), (m, a_x, width)).reshape(-1)  # ``level.draw``'s
                 factor = self._context_factor(name, modality, drawn, level.contexts, rng, (m, a_x, width, n))
                 if factor is not None:
                     factors.append(factor)
@@ -580,8 +579,18 @@ class _Level:
 
     def __init__(self, contexts: BatchContext, m: int, width: int):
         self.contexts, self.m, self.width = contexts, m, width
-        self.replies = Pomdp.replies(contexts)
-        self.any_reply = bool(self.replies.any())
+
+    @cached_property
+    def replies(self) -> np.ndarray:
+        """Which rows are a reply (worked out per group, where the rows come in groups)."""
+        groups = self.contexts.groups
+        if groups is None:
+            return Pomdp.replies(self.contexts)
+        return Pomdp.replies(groups).repeat(self.contexts.repeats)
+
+    @cached_property
+    def any_reply(self) -> bool:
+        return bool(self.replies.any())
 
     @cached_property
     def reply_contexts(self) -> BatchContext:

@@ -182,10 +182,13 @@ class CompiledResponse(CompiledModality):
             return None
         u = rng.random(len(items))
         bounds, (table, place) = self._flat_tables(batch.kinds)
-        first_cell, first_row = self._questions(batch, len(bounds[0]) // n - 1)
+        groups = batch if batch.groups is None else batch.groups
+        first_cell, first_row = self._questions(groups, len(bounds[0]) // n - 1)
+        runs = (len(groups), batch.repeats)  # a group's question, broadcast over its rows
+        cell = (first_cell[:, None] + items.reshape(runs)).reshape(-1)
         # the outcome, 0 yes, 1 no, 2 none (u < Pr(yes), else u < Pr(yes or no)), then its row
-        outcome = np.add.reduce(u >= bounds.take(first_cell + items, axis=1), axis=0)
-        return table, place.take(first_row + outcome)
+        outcome = np.add.reduce(u >= bounds.take(cell, axis=1), axis=0)
+        return table, place.take((first_row[:, None] + outcome.reshape(runs)).reshape(-1))
 
     def _questions(self, batch: BatchContext, unasked: int) -> tuple[np.ndarray, np.ndarray]:
         """Per row of ``batch``, where its question's cells begin in ``_flat_tables`` (question × n)
