@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from dialog.rowwise import row_sum
-
 
 def sample_cumulative(
     cumulative: np.ndarray, repeats: int, rng: np.random.Generator, normalised: bool = False
@@ -21,8 +19,9 @@ def sample_cumulative(
         u *= cumulative[:, -1:]
     if len(cumulative) == 1:  # one row (a tree's root): a binary search counts the same, since the row ascends
         draws = cumulative[0].searchsorted(u[0], side="left")
-    else:
-        draws = row_sum(cumulative[:, None, :] < u[:, :, None]).reshape(-1)
+    else:  # counted with the rows across (n, repeats, m): every comparison runs along contiguous memory
+        across = np.ascontiguousarray(cumulative.T)[:, None, :] < u.T
+        draws = np.add.reduce(across, axis=0).T.reshape(-1)
     return np.minimum(draws, cumulative.shape[1] - 1, out=draws)
 
 

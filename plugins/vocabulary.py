@@ -13,7 +13,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dialog.rowwise import row_sum
 from dialog.world import World
 
 
@@ -89,7 +88,7 @@ class WordSampler:
         x = u * self._total[items]
         first = self.words.item_ptr[items]
         if self._padded is not None:  # own words before x: each row's starts ascend, so a count
-            after = first + row_sum(self._padded[items] < x[:, None])
+            after = first + np.add.reduce(self._padded.take(items, axis=1) < x, axis=0)
         else:
             after = _first_at_least(self._start, first, self.words.item_ptr[items + 1], x)
         last = np.maximum(after - 1, 0)
@@ -105,16 +104,17 @@ PADDED_CELLS = 1 << 16  # items × their longest word list up to which a draw co
 
 
 def _padded_rows(values: np.ndarray, lengths: np.ndarray, owner: np.ndarray) -> np.ndarray | None:
-    """Each item's segment of ``values`` as a row (items, longest), padded with +inf, or None when
-    that table would be large: counting a row's values below x is then one gather and one
-    comparison, where the binary search (``_first_at_least``) takes about 30 numpy calls."""
+    """Each item's segment of ``values`` as a column (longest, items), padded with +inf, or None when
+    that table would be large: counting a column's values below x is then one gather and one
+    comparison, where the binary search (``_first_at_least``) takes about 30 numpy calls. Columns, so
+    that the gather, the comparison and the count each run along contiguous memory."""
     longest = int(lengths.max()) if len(lengths) else 0
     if longest == 0 or len(lengths) * longest > PADDED_CELLS:
         return None
-    rows = np.full((len(lengths), longest), np.inf)
+    columns = np.full((longest, len(lengths)), np.inf)
     position = np.arange(len(values)) - np.repeat(np.cumsum(lengths) - lengths, lengths)
-    rows[owner, position] = values
-    return rows
+    columns[position, owner] = values
+    return columns
 
 
 def _first_at_least(values: np.ndarray, lo: np.ndarray, hi: np.ndarray, x: np.ndarray) -> np.ndarray:
