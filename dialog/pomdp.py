@@ -24,7 +24,7 @@ from dialog.context import BatchContext, StepContext
 from dialog.guard import PluginFault
 from dialog.modality import CompiledModality, Outcomes
 from dialog.model import DialogModel
-from dialog.rowwise import row_max, row_sum
+from dialog.rowwise import row_max, row_max_sum, row_sum
 from dialog.sampling import sample_items
 from dialog.sensors import Sensors
 
@@ -475,7 +475,7 @@ class Pomdp:
         shared, rest = _shared_product(factors, prior)
         if m * a_x * width * n <= LEVEL_BLOCK_CELLS:  # one block
             posterior = _product(shared, rest, shape)
-            maxima, total = row_max(posterior), row_sum(posterior)
+            maxima, total = row_max_sum(posterior)
         else:
             distinct = _distinct_tops(shared, rest, shape)
             maxima, total = _blocked_tops(shared, rest, shape) if distinct is None else distinct
@@ -682,7 +682,7 @@ def _blocked_tops(
         rows = slice(*_block_rows(parents, actions, a_x, width))
         block_shape = (len(range(m)[parents]), len(range(a_x)[actions]), width, n)
         posterior = _product(shared[parents], part, block_shape, buffer)
-        maxima[rows], total[rows] = row_max(posterior), row_sum(posterior)
+        maxima[rows], total[rows] = row_max_sum(posterior)
     return maxima, total
 
 
