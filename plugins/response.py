@@ -186,8 +186,11 @@ class CompiledResponse(CompiledModality):
         first_cell, first_row = self._questions(groups, len(bounds[0]) // n - 1)
         runs = (len(groups), batch.repeats)  # a group's question, broadcast over its rows
         cell = (first_cell[:, None] + items.reshape(runs)).reshape(-1)
-        # the outcome, 0 yes, 1 no, 2 none (u < Pr(yes), else u < Pr(yes or no)), then its row
-        outcome = np.add.reduce(u >= bounds.take(cell, axis=1), axis=0)
+        # the outcome, 0 yes, 1 no, 2 none (u < Pr(yes), else u < Pr(yes or no)), then its row; the
+        # comparisons added as bytes (0 to 2), a quarter of the memory of integers
+        yes, either = bounds
+        outcome = (u >= yes.take(cell)).view(np.int8)
+        outcome += (u >= either.take(cell)).view(np.int8)
         return table, place.take((first_row[:, None] + outcome.reshape(runs)).reshape(-1))
 
     def _questions(self, batch: BatchContext, unasked: int) -> tuple[np.ndarray, np.ndarray]:
