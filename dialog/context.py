@@ -25,27 +25,54 @@ class StepContext:
     since_question: float = float("inf")
 
 
-@dataclass(frozen=True, eq=False)
 class BatchContext:
     """Step contexts for a batch of rows, as arrays (the planners sample many at once).
 
     ``kind[r]`` indexes ``kinds`` (-1: no question asked), ``item[r]`` is the item
-    asked about and ``since[r]`` the seconds since the question.
+    asked about and ``since[r]`` the seconds since the question. The arrays are never changed
+    after the batch is made.
 
-    ``groups``, when given, are these rows' contexts once per run: the rows are ``repeats``
-    consecutive copies of each of its rows (a planner's level: each parent and action's context
-    once for every sample). A modality may work out what a context says once per group and
-    broadcast it over the group's rows, instead of once per row.
+    A batch made by ``runs`` has ``groups``: its rows are ``repeats`` consecutive copies of each of
+    the groups' rows (a planner's level: each parent and action's context once for every sample),
+    and its own arrays are made from them when first read. A modality may work out what a context
+    says once per group and broadcast it over the group's rows, instead of once per row.
     """
 
-    kinds: tuple[str, ...]
-    kind: np.ndarray
-    item: np.ndarray
-    since: np.ndarray
-    groups: BatchContext | None = None
+    def __init__(self, kinds: tuple[str, ...], kind: np.ndarray, item: np.ndarray, since: np.ndarray):
+        self.kinds = kinds
+        self.groups: BatchContext | None = None
+        self._rows = len(kind)
+        self._arrays = {"kind": kind, "item": item, "since": since}
+
+    @classmethod
+    def runs(cls, groups: BatchContext, repeats: int) -> BatchContext:
+        """``repeats`` consecutive rows of each of ``groups``' contexts."""
+        batch = cls.__new__(cls)
+        batch.kinds, batch.groups, batch._rows, batch._arrays = groups.kinds, groups, len(groups) * repeats, {}
+        return batch
+
+    @property
+    def kind(self) -> np.ndarray:
+        return self._array("kind")
+
+    @property
+    def item(self) -> np.ndarray:
+        return self._array("item")
+
+    @property
+    def since(self) -> np.ndarray:
+        return self._array("since")
+
+    def _array(self, name: str) -> np.ndarray:
+        """One of the arrays, made from the groups' on first use where the batch has groups."""
+        array = self._arrays.get(name)
+        if array is None:
+            assert self.groups is not None
+            array = self._arrays[name] = self.groups._array(name).repeat(self.repeats)
+        return array
 
     def __len__(self) -> int:
-        return len(self.kind)
+        return self._rows
 
     @cached_property
     def derived(self) -> dict[Any, Any]:

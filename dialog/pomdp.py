@@ -211,11 +211,7 @@ class Pomdp:
         new_item = np.where(asks[None, :], item[None, :], parent.item[:, None]).reshape(-1)
         new_since = np.where(asks[None, :], 0.0, parent.since[:, None] + wait_s).reshape(-1)
         groups = BatchContext(self.kinds, new_kind, new_item, new_since)
-        if width == 1:
-            return groups
-        return BatchContext(
-            self.kinds, new_kind.repeat(width), new_item.repeat(width), new_since.repeat(width), groups=groups
-        )
+        return groups if width == 1 else BatchContext.runs(groups, width)
 
     @cached_property
     def _planned(self) -> tuple[tuple[str, CompiledModality, bool], ...]:
