@@ -630,7 +630,10 @@ def _shared_product(factors: list[_Factor], prior: np.ndarray) -> tuple[np.ndarr
     shared, rest = prior, []
     for factor in factors:
         if factor.mask is None and factor.places is None and factor.rows.shape[1] == 1:
-            shared = shared * factor.rows
+            if shared is prior:
+                shared = shared * factor.rows
+            else:  # the level's own product from the first factor on: in place
+                shared *= factor.rows
         else:
             rest.append(factor)
     return shared, rest

@@ -113,9 +113,11 @@ class SparseSamplingPolicy(Policy):
 
     def _stop_values(self, top: np.ndarray) -> np.ndarray:
         """V_1 of beliefs whose largest probabilities are ``top``: the best pick, or the best
-        constant reward (nothing but picks: no question kind, and waiting does not pay)."""
-        best_pick = top * self._gain + self._wrong
-        return best_pick if self._rest_max is None else np.maximum(best_pick, self._rest_max)
+        constant reward (nothing but picks: no question kind, and waiting does not pay). Made in
+        ``top``'s own memory (every caller's is a new array): a last level's rows are many."""
+        best_pick = np.multiply(top, self._gain, out=top)
+        best_pick += self._wrong
+        return best_pick if self._rest_max is None else np.maximum(best_pick, self._rest_max, out=best_pick)
 
     def _tops_only(self, depth: int) -> bool:
         """Whether V_depth reads each belief's top alone: at depth 1, or with nothing but picks."""
