@@ -70,4 +70,3 @@ def row_max_sum(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return row_max(rows), row_sum(rows)
     across = np.ascontiguousarray(rows.T)
     return np.maximum.reduce(across, axis=0), np.add.reduce(across, axis=0)
-

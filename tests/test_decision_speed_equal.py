@@ -11,7 +11,8 @@ that a level is cut both ways (by parents and by actions). The shortcuts are che
 general paths they stand for: a last level's tops against the full level's rows, its distinct rows
 against its blocks, one root's item draws against the many-row draws, numpy's own row reductions
 against the columns', one uniform call for a word and its arrival against two, the answers' table
-against their rows; and a table that is not one is a plugin's fault.
+against their rows, a level's contexts kept in runs against their rows, and one copy of a block's rows
+turned across reduced against the rows; and a table that is not one is a plugin's fault.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from dialog.context import BatchContext, Question, StepContext
 from dialog.domain import load_domain, parse_domain
 from dialog.model import compile_model
 from dialog.pomdp import Pomdp, compile_pomdp
-from dialog.rowwise import row_max, row_min, row_sum
+from dialog.rowwise import row_max, row_max_sum, row_min, row_sum
 from dialog.sampling import sample_items
 from dialog.sensors import Sensors
 from dialog.solver import solver_policy
@@ -212,6 +213,10 @@ def test_row_reductions_are_numpy_s_on_few_rows_and_on_many(n):
         np.testing.assert_array_equal(row_sum(x > 0.3), (x > 0.3).sum(axis=-1))
         cube = x.reshape(rows, 1, n)
         np.testing.assert_array_equal(row_sum(cube), np.add.reduce(cube, axis=-1))
+        for got, expected in zip(
+            row_max_sum(x), (np.maximum.reduce(x, axis=-1), np.add.reduce(x, axis=-1)), strict=True
+        ):
+            np.testing.assert_array_equal(got, expected)  # across (n, rows) below 8 items, else as above
 
 
 @pytest.mark.parametrize("model_name", ["fetch", "pvd"])
@@ -313,6 +318,30 @@ def test_the_answers_table_gives_the_answers_rows_with_the_same_draws(thirty, mo
     three = np.random.default_rng(6)
     assert answers.sample_likelihood_table(items, batch, three) is None
     assert three.random() == np.random.default_rng(6).random()
+
+
+def test_contexts_in_runs_are_their_groups_rows_repeated_and_answers_read_them_alike(thirty):
+    """``BatchContext.runs``: each group's context for ``repeats`` rows, its arrays made when read;
+    the answers' table from the groups is the table from the rows, from the same uniform numbers."""
+    answers = thirty.modalities["response"]
+    rng = np.random.default_rng(4)
+    _, groups = random_rows(tuple(thirty.feedback), 30, 60, rng)
+    runs = BatchContext.runs(groups, 7)
+    assert len(runs) == 420 and runs.repeats == 7 and runs.groups is groups
+    rows = BatchContext(groups.kinds, groups.kind.repeat(7), groups.item.repeat(7), groups.since.repeat(7))
+    items = rng.integers(0, 30, 420)
+    one, two = np.random.default_rng(8), np.random.default_rng(8)
+    for got, expected in zip(
+        answers.sample_likelihood_table(items, runs, one),
+        answers.sample_likelihood_table(items, rows, two),
+        strict=True,
+    ):
+        np.testing.assert_array_equal(got, expected)
+    assert one.random() == two.random()
+    for name in ("kind", "item", "since"):
+        np.testing.assert_array_equal(getattr(runs, name), getattr(rows, name))
+    taken = runs.take(np.arange(420) % 3 == 0)
+    assert taken.groups is None and taken.row(1) == rows.row(3)
 
 
 def _answers_table(table, index):
