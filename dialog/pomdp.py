@@ -428,7 +428,7 @@ class Pomdp:
                     if rows is not None:
                         factors.append(_Factor(name, rows, level.replies))
             elif modality.depends_on_context:
-                drawn = np.broadcast_to(items.reshape(m, 1, width), (m, a_x, width)).reshape(-1)  # ``level.draw``'s
+                drawn = level.drawn(items)
                 factor = self._context_factor(name, modality, drawn, level.contexts, rng, (m, a_x, width, n))
                 if factor is not None:
                     factors.append(factor)
@@ -592,13 +592,18 @@ class _Level:
     def reply_contexts(self) -> BatchContext:
         return self.contexts.take(self.replies)
 
+    def drawn(self, draws: np.ndarray) -> np.ndarray:
+        """Per row (parent, action, sample), the parents' draw ``parent * width + sample`` of
+        ``draws`` (m * width,): the same after every action."""
+        m, width = self.m, self.width
+        rows = np.empty((m, len(self.contexts) // max(m * width, 1), width), draws.dtype)
+        rows[...] = draws.reshape(m, 1, width)
+        return rows.reshape(-1)
+
     @cached_property
     def draw(self) -> np.ndarray:
         """Row (parent, action, sample) draws ``parent * width + sample``."""
-        m, width = self.m, self.width
-        actions = len(self.contexts) // max(m * width, 1)
-        draws = np.arange(m * width).reshape(m, 1, width)
-        return np.broadcast_to(draws, (m, actions, width)).reshape(-1)
+        return self.drawn(np.arange(self.m * self.width))
 
     @cached_property
     def reply_draw(self) -> np.ndarray:

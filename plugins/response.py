@@ -182,26 +182,28 @@ class CompiledResponse(CompiledModality):
             return None
         u = rng.random(len(items))
         bounds, (table, place) = self._flat_tables(batch.kinds)
-        groups = batch if batch.groups is None else batch.groups
-        first_cell, first_row = self._questions(groups, len(bounds[0]) // n - 1)
-        runs = (len(groups), batch.repeats)  # a group's question, broadcast over its rows
-        cell = (first_cell[:, None] + items.reshape(runs)).reshape(-1)
+        first_cell, first_row = self._questions(batch, len(bounds[0]) // n - 1)
+        cell = first_cell + items
         # the outcome, 0 yes, 1 no, 2 none (u < Pr(yes), else u < Pr(yes or no)), then its row; the
         # comparisons added as bytes (0 to 2), a quarter of the memory of integers
         yes, either = bounds
         outcome = (u >= yes.take(cell)).view(np.int8)
         outcome += (u >= either.take(cell)).view(np.int8)
-        return table, place.take((first_row[:, None] + outcome.reshape(runs)).reshape(-1))
+        return table, place.take(first_row + outcome)
 
     def _questions(self, batch: BatchContext, unasked: int) -> tuple[np.ndarray, np.ndarray]:
         """Per row of ``batch``, where its question's cells begin in ``_flat_tables`` (question × n)
-        and its rows (question × 3); the question is ``unasked`` where none is pending. Kept with
-        the batch: a planner's levels recur."""
+        and its rows (question × 3); the question is ``unasked`` where none is pending. Worked out
+        once per group where the rows come in groups (a planner's level), and kept with the batch:
+        a planner's levels recur."""
         found = batch.derived.get(self)
         if found is None:
-            n = self.world.n
-            question = np.where(batch.kind >= 0, batch.kind * n + batch.item, unasked)
-            found = batch.derived[self] = (question * n, question * 3)
+            n, groups = self.world.n, batch.groups or batch
+            question = np.where(groups.kind >= 0, groups.kind * n + groups.item, unasked)
+            cells, rows = question * n, question * 3
+            if groups is not batch:
+                cells, rows = cells.repeat(batch.repeats), rows.repeat(batch.repeats)
+            found = batch.derived[self] = (cells, rows)
         return found
 
     def _flat_tables(self, kinds: tuple[str, ...]) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
