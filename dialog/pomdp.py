@@ -421,6 +421,7 @@ class Pomdp:
                 self._shared_contexts.clear()
             shared_ctx = self._shared_contexts[m * width] = BatchContext.repeat(StepContext(), m * width, self.kinds)
         factors: list[_Factor] = []
+        drawn = None  # each level row's desired item, made for the first modality that reads the context
         for name, modality, always in self.planned:
             if not always:  # an answer in turns: only in the reply to a question
                 if level.any_reply:
@@ -428,7 +429,7 @@ class Pomdp:
                     if rows is not None:
                         factors.append(_Factor(name, rows, level.replies))
             elif modality.depends_on_context:
-                drawn = level.drawn(items)
+                drawn = level.drawn(items) if drawn is None else drawn  # one array for every such modality
                 factor = self._context_factor(name, modality, drawn, level.contexts, rng, (m, a_x, width, n))
                 if factor is not None:
                     factors.append(factor)

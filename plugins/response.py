@@ -185,10 +185,8 @@ class CompiledResponse(CompiledModality):
         first_cell, first_row = self._questions(batch, len(bounds[0]) // n - 1)
         cell = first_cell + items
         # the outcome, 0 yes, 1 no, 2 none (u < Pr(yes), else u < Pr(yes or no)), then its row; the
-        # comparisons added as bytes (0 to 2), a quarter of the memory of integers
-        yes, either = bounds
-        outcome = (u >= yes.take(cell)).view(np.int8)
-        outcome += (u >= either.take(cell)).view(np.int8)
+        # comparisons added as bytes (0 to 2), an eighth of the memory of integers
+        outcome = np.add.reduce(u >= bounds.take(cell, axis=1), axis=0, dtype=np.int8)
         return table, place.take(first_row + outcome)
 
     def _questions(self, batch: BatchContext, unasked: int) -> tuple[np.ndarray, np.ndarray]:
