@@ -183,10 +183,9 @@ class CompiledResponse(CompiledModality):
         u = rng.random(len(items))
         bounds, (table, place) = self._flat_tables(batch.kinds)
         first_cell, first_row = self._questions(batch, len(bounds[0]) // n - 1)
-        cell = first_cell + items
         # the outcome, 0 yes, 1 no, 2 none (u < Pr(yes), else u < Pr(yes or no)), then its row; the
         # comparisons added as bytes (0 to 2), an eighth of the memory of integers
-        outcome = np.add.reduce(u >= bounds.take(cell, axis=1), axis=0, dtype=np.int8)
+        outcome = np.add.reduce(u >= bounds.take(first_cell + items, axis=1), axis=0, dtype=np.int8)
         return table, place.take(first_row + outcome)
 
     def _questions(self, batch: BatchContext, unasked: int) -> tuple[np.ndarray, np.ndarray]:
@@ -196,7 +195,7 @@ class CompiledResponse(CompiledModality):
         a planner's levels recur."""
         found = batch.derived.get(self)
         if found is None:
-            n, groups = self.world.n, batch.groups or batch
+            n, groups = self.world.n, batch if batch.groups is None else batch.groups
             question = np.where(groups.kind >= 0, groups.kind * n + groups.item, unasked)
             cells, rows = question * n, question * 3
             if groups is not batch:
