@@ -24,7 +24,7 @@ from dialog.context import BatchContext, StepContext
 from dialog.guard import PluginFault
 from dialog.modality import CompiledModality, Outcomes
 from dialog.model import DialogModel
-from dialog.rowwise import row_max, row_sum
+from dialog.rowwise import row_max, row_max_sum, row_sum
 from dialog.sampling import sample_items
 from dialog.sensors import Sensors
 
@@ -204,19 +204,14 @@ class Pomdp:
         return {}
 
     def _child_contexts(self, parent: BatchContext, width: int) -> BatchContext:
+        """The level's contexts, with each parent and action's context once as their ``groups``."""
         kind, item, asks = self._child_context_arrays
         wait_s = self.model.domain.actions.wait.duration_s
-        m, a = len(parent), len(kind)
-        shape = (m, a, width)
-        new_kind = np.where(asks[None, :], kind[None, :], parent.kind[:, None])
-        new_item = np.where(asks[None, :], item[None, :], parent.item[:, None])
-        new_since = np.where(asks[None, :], 0.0, parent.since[:, None] + wait_s)
-        return BatchContext(
-            self.kinds,
-            np.broadcast_to(new_kind[:, :, None], shape).reshape(-1),
-            np.broadcast_to(new_item[:, :, None], shape).reshape(-1),
-            np.broadcast_to(new_since[:, :, None], shape).reshape(-1),
-        )
+        new_kind = np.where(asks[None, :], kind[None, :], parent.kind[:, None]).reshape(-1)
+        new_item = np.where(asks[None, :], item[None, :], parent.item[:, None]).reshape(-1)
+        new_since = np.where(asks[None, :], 0.0, parent.since[:, None] + wait_s).reshape(-1)
+        groups = BatchContext(self.kinds, new_kind, new_item, new_since)
+        return groups if width == 1 else BatchContext.runs(groups, width)
 
     @cached_property
     def _planned(self) -> tuple[tuple[str, CompiledModality, bool], ...]:
@@ -426,6 +421,7 @@ class Pomdp:
                 self._shared_contexts.clear()
             shared_ctx = self._shared_contexts[m * width] = BatchContext.repeat(StepContext(), m * width, self.kinds)
         factors: list[_Factor] = []
+        drawn = None  # each level row's desired item, made for the first modality that reads the context
         for name, modality, always in self.planned:
             if not always:  # an answer in turns: only in the reply to a question
                 if level.any_reply:
@@ -433,7 +429,7 @@ class Pomdp:
                     if rows is not None:
                         factors.append(_Factor(name, rows, level.replies))
             elif modality.depends_on_context:
-                drawn = items.take(level.draw)
+                drawn = level.drawn(items) if drawn is None else drawn  # one array for every such modality
                 factor = self._context_factor(name, modality, drawn, level.contexts, rng, (m, a_x, width, n))
                 if factor is not None:
                     factors.append(factor)
@@ -476,7 +472,7 @@ class Pomdp:
         shared, rest = _shared_product(factors, prior)
         if m * a_x * width * n <= LEVEL_BLOCK_CELLS:  # one block
             posterior = _product(shared, rest, shape)
-            maxima, total = row_max(posterior), row_sum(posterior)
+            maxima, total = row_max_sum(posterior)
         else:
             distinct = _distinct_tops(shared, rest, shape)
             maxima, total = _blocked_tops(shared, rest, shape) if distinct is None else distinct
@@ -580,20 +576,35 @@ class _Level:
 
     def __init__(self, contexts: BatchContext, m: int, width: int):
         self.contexts, self.m, self.width = contexts, m, width
-        self.replies = Pomdp.replies(contexts)
-        self.any_reply = bool(self.replies.any())
+
+    @cached_property
+    def replies(self) -> np.ndarray:
+        """Which rows are a reply (worked out per group, where the rows come in groups)."""
+        groups = self.contexts.groups
+        if groups is None:
+            return Pomdp.replies(self.contexts)
+        return Pomdp.replies(groups).repeat(self.contexts.repeats)
+
+    @cached_property
+    def any_reply(self) -> bool:
+        return bool(self.replies.any())
 
     @cached_property
     def reply_contexts(self) -> BatchContext:
         return self.contexts.take(self.replies)
 
+    def drawn(self, draws: np.ndarray) -> np.ndarray:
+        """Per row (parent, action, sample), the parents' draw ``parent * width + sample`` of
+        ``draws`` (m * width,): the same after every action."""
+        m, width = self.m, self.width
+        rows = np.empty((m, len(self.contexts) // max(m * width, 1), width), draws.dtype)
+        rows[...] = draws.reshape(m, 1, width)
+        return rows.reshape(-1)
+
     @cached_property
     def draw(self) -> np.ndarray:
         """Row (parent, action, sample) draws ``parent * width + sample``."""
-        m, width = self.m, self.width
-        actions = len(self.contexts) // max(m * width, 1)
-        draws = np.arange(m * width).reshape(m, 1, width)
-        return np.broadcast_to(draws, (m, actions, width)).reshape(-1)
+        return self.drawn(np.arange(self.m * self.width))
 
     @cached_property
     def reply_draw(self) -> np.ndarray:
@@ -625,7 +636,10 @@ def _shared_product(factors: list[_Factor], prior: np.ndarray) -> tuple[np.ndarr
     shared, rest = prior, []
     for factor in factors:
         if factor.mask is None and factor.places is None and factor.rows.shape[1] == 1:
-            shared = shared * factor.rows
+            if shared is prior:
+                shared = shared * factor.rows
+            else:  # the level's own product from the first factor on: in place
+                shared *= factor.rows
         else:
             rest.append(factor)
     return shared, rest
@@ -673,7 +687,7 @@ def _blocked_tops(
         rows = slice(*_block_rows(parents, actions, a_x, width))
         block_shape = (len(range(m)[parents]), len(range(a_x)[actions]), width, n)
         posterior = _product(shared[parents], part, block_shape, buffer)
-        maxima[rows], total[rows] = row_max(posterior), row_sum(posterior)
+        maxima[rows], total[rows] = row_max_sum(posterior)
     return maxima, total
 
 

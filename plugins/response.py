@@ -183,19 +183,24 @@ class CompiledResponse(CompiledModality):
         u = rng.random(len(items))
         bounds, (table, place) = self._flat_tables(batch.kinds)
         first_cell, first_row = self._questions(batch, len(bounds[0]) // n - 1)
-        # the outcome, 0 yes, 1 no, 2 none (u < Pr(yes), else u < Pr(yes or no)), then its row
-        outcome = np.add.reduce(u >= bounds.take(first_cell + items, axis=1), axis=0)
+        # the outcome, 0 yes, 1 no, 2 none (u < Pr(yes), else u < Pr(yes or no)), then its row; the
+        # comparisons added as bytes (0 to 2), an eighth of the memory of integers
+        outcome = np.add.reduce(u >= bounds.take(first_cell + items, axis=1), axis=0, dtype=np.int8)
         return table, place.take(first_row + outcome)
 
     def _questions(self, batch: BatchContext, unasked: int) -> tuple[np.ndarray, np.ndarray]:
         """Per row of ``batch``, where its question's cells begin in ``_flat_tables`` (question × n)
-        and its rows (question × 3); the question is ``unasked`` where none is pending. Kept with
-        the batch: a planner's levels recur."""
+        and its rows (question × 3); the question is ``unasked`` where none is pending. Worked out
+        once per group where the rows come in groups (a planner's level), and kept with the batch:
+        a planner's levels recur."""
         found = batch.derived.get(self)
         if found is None:
-            n = self.world.n
-            question = np.where(batch.kind >= 0, batch.kind * n + batch.item, unasked)
-            found = batch.derived[self] = (question * n, question * 3)
+            n, groups = self.world.n, batch if batch.groups is None else batch.groups
+            question = np.where(groups.kind >= 0, groups.kind * n + groups.item, unasked)
+            cells, rows = question * n, question * 3
+            if groups is not batch:
+                cells, rows = cells.repeat(batch.repeats), rows.repeat(batch.repeats)
+            found = batch.derived[self] = (cells, rows)
         return found
 
     def _flat_tables(self, kinds: tuple[str, ...]) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray]]:
