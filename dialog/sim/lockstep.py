@@ -55,7 +55,7 @@ from dialog.sim.trial import silence_is_neutral
 from dialog.solver import TIE
 from dialog.turns import EPSILON, TurnRules
 
-BLOCK = 16384  # trials per lockstep block: large enough that a tick's array calls are cheap per trial
+BLOCK = 32768  # trials per lockstep block: a tick's array calls shared by many (measured: docs/performance.md)
 # fewer trials than this run one by one (``dialog.sim.runner``): the lockstep gains little on them, and
 # each keeps its own numbers whatever the size of the run
 LOCKSTEP_MIN_TRIALS = 256
