@@ -4,7 +4,7 @@ The lockstep takes no gaze the person makes (``dialog.sim.lockstep.lockstep_prob
 tracker reports it), so the eyes matter to a trial through one thing: when a request's speech
 begins, ``eye_voice_s`` after the eyes land on the item for the last time, which depends on how
 long the saccades before take (the main sequence: the angle from where the eyes were). This keeps
-each trial's plan of fixations, their starts, targets and landing offsets in time order, and plans
+each trial's plan of fixations, their starts, targets and where they landed in time order, and plans
 looks as ``Eyes.look`` does, with the same draws from the same distributions: a look at time t cuts
 what was planned from t on and then saccades from the last fixation left. So the eyes are always
 "where the plan's last fixation points" when a look begins, and the ends of fixations are never
@@ -176,7 +176,7 @@ class EyePlans:
         at = cells(self.start, trial, at)
         self.start.put(at, start)
         self.target.put(at, on)
-        self.mix.reshape(-1, 3)[at] = self._landings(on, rng)
+        self.mix.reshape(-1, 3)[at] = self._landings(on, rng)  # a view: the plan's arrays are made C-contiguous
         self.count[rows] = slot + made
 
     def _landings(self, target, rng: np.random.Generator) -> np.ndarray:

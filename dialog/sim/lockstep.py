@@ -576,9 +576,8 @@ class _Block:
         if ls.pointing is None:
             return
         period = ls.frame_period
-        at = (
-            (self.g_next <= now + 1e-9 * period).ravel().nonzero()[0]
-        )  # the gestures due, as flat (trial, column) indices
+        # the gestures due, as flat (trial, column) indices
+        at = (self.g_next <= now + 1e-9 * period).ravel().nonzero()[0]
         if not len(at):
             return
         nxt, end = self.g_next.ravel()[at], self.g_end.ravel()[at]
