@@ -597,9 +597,7 @@ class _Level:
         """Per row (parent, action, sample), the parents' draw ``parent * width + sample`` of
         ``draws`` (m * width,): the same after every action."""
         m, width = self.m, self.width
-        rows = np.empty((m, len(self.contexts) // max(m * width, 1), width), draws.dtype)
-        rows[...] = draws.reshape(m, 1, width)
-        return rows.reshape(-1)
+        return _for_each_action(draws, m, len(self.contexts) // max(m * width, 1), width)
 
     @cached_property
     def draw(self) -> np.ndarray:
@@ -626,6 +624,14 @@ class _Factor(NamedTuple):
         if self.places is None:
             return self
         return _Factor(self.name, self.rows.take(self.places, axis=0).reshape(shape))
+
+
+def _for_each_action(per_sample: np.ndarray, m: int, a_x: int, width: int) -> np.ndarray:
+    """Per level row (parent, action, sample), ``per_sample``'s entry ``parent * width + sample``
+    (m * width,): the same after each of the a_x actions."""
+    rows = np.empty((m, a_x, width), per_sample.dtype)
+    rows[...] = per_sample.reshape(m, 1, width)
+    return rows.reshape(-1)
 
 
 def _shared_product(factors: list[_Factor], prior: np.ndarray) -> tuple[np.ndarray, list[_Factor]]:
@@ -713,7 +719,7 @@ def _distinct_tops(
     if keys > DISTINCT_KEYS_PER_ROW * rows or len(seen_rows) > rows // 4:
         return None
     # row (parent, action, sample) reads ``shared``'s row parent * width + sample
-    sample = np.broadcast_to(np.arange(m * width).reshape(m, 1, width), (m, a_x, width)).reshape(-1)
+    sample = _for_each_action(np.arange(m * width), m, a_x, width)
     key = sample * len(table) + index
     taken = np.zeros(keys, bool)
     taken[key] = True

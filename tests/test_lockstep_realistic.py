@@ -160,7 +160,10 @@ def test_a_held_gestures_drift_continues_across_the_ticks():
     for k in range(40):
         count = np.full(m, 2 + (k % 3 == 0))  # 2 or 3 frames a tick, as 30 Hz frames fall on 14 Hz ticks
         gesture = np.repeat(rows, count)
-        chunks.append(block.drift(rows * block.g_next.shape[1] + columns, count, gesture).reshape(m, int(count[0]), 2))
+        first = np.cumsum(count) - count
+        chunks.append(
+            block.drift(rows * block.g_next.shape[1] + columns, count, gesture, first).reshape(m, int(count[0]), 2)
+        )
         tick_starts.append(made)
         made += int(count[0])
     drift = np.concatenate(chunks, axis=1)[..., 0]  # (gestures, frames), one axis

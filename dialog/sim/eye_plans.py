@@ -57,7 +57,7 @@ class EyePlans:
         """``Eyes.look(target, time)``: a saccade, then one fixation. Returns when the eyes leave it.
         ``after_own``: ``time`` is when the plan's own last fixation ends, after it began, so the look
         cuts nothing (a request's and a question's looks after their first)."""
-        begin = self.arrival(rows, target, time) if after_own else self._saccade(rows, target, time)
+        begin = self._saccade(rows, target, time, cut=not after_own)
         duration = self._durations(len(rows), rng)
         self._fixate(rows, target, begin, rng)
         return begin + duration
@@ -100,8 +100,7 @@ class EyePlans:
     def look_on(self, rows, target, time, rng: np.random.Generator, after_own: bool = False) -> None:
         """``Eyes.look(target, time, until=inf)``: one fixation that lasts until the next plan (``after_own``: as
         ``look``'s)."""
-        begin = self.arrival(rows, target, time) if after_own else self._saccade(rows, target, time)
-        self._fixate(rows, target, begin, rng)
+        self._fixate(rows, target, self._saccade(rows, target, time, cut=not after_own), rng)
 
     def arrival(self, rows, target, time) -> np.ndarray:
         """``Eyes.arrival``: when a saccade from the plan's last fixation, begun at ``time``, lands on ``target``."""
@@ -143,16 +142,19 @@ class EyePlans:
         self.look_on(rows, np.full(len(rows), self.face), at, rng, after_own=True)
 
     # the plan --------------------------------------------------------------------------
-    def _saccade(self, rows, target, time) -> np.ndarray:
+    def _saccade(self, rows, target, time, cut: bool = True) -> np.ndarray:
         """Cut each plan at ``time`` (what starts then or later is dropped: the slots from ``count`` on are
-        never read again); when the eyes land on ``target``. Most looks begin after the whole plan: a plan's
-        starts are in time order (each look appends at or after its own time), so its last start says."""
-        cut = (time <= self.start.take(cells(self.start, rows, self.count[rows] - 1))).nonzero()[0]
-        if len(cut):
-            r, count = rows[cut], self.count[rows[cut]]
+        never read again; ``cut`` False: nothing can start then, see ``look``); when the eyes land on
+        ``target``. Most looks begin after the whole plan: a plan's starts are in time order (each look
+        appends at or after its own time), so its last start says."""
+        if not cut:
+            return self.arrival(rows, target, time)
+        cuts = (time <= self.start.take(cells(self.start, rows, self.count[rows] - 1))).nonzero()[0]
+        if len(cuts):
+            r, count = rows[cuts], self.count[rows[cuts]]
             width = int(count.max())
             planned = np.arange(width) < count[:, None]
-            self.count[r] = row_sum(planned & (self.start[r, :width] < time[cut, None]))
+            self.count[r] = row_sum(planned & (self.start[r, :width] < time[cuts, None]))
         return self.arrival(rows, target, time)
 
     def _fixate(self, rows, target, start, rng: np.random.Generator) -> None:

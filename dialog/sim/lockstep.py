@@ -589,13 +589,14 @@ class _Block:
             at, count = at[count > 0], count[count > 0]
         trial_of = at // self.g_next.shape[1]
         gesture = np.arange(len(at)).repeat(count)  # each frame's gesture, a gesture's frames in order
+        first = count.cumsum() - count  # each gesture's first frame
         trial = trial_of[gesture]
         item = self.desired[trial]
         jitter = ls.jitter[item] / np.sqrt(2.0)
         aim = self.g_aim.reshape(-1, 2).take(at, axis=0).take(gesture, axis=0)
         offsets = aim + self.rng.normal(0.0, 1.0, (len(gesture), 2)) * jitter[:, None]
         if ls.realistic:  # ``HeldGesture.offsets``: the gesture's drift (its held aim has the participant's offset)
-            offsets += self.drift(at, count, gesture)
+            offsets += self.drift(at, count, gesture, first)
         self.touched[trial_of] = True
         modality = ls.gesture
         if modality is None:  # the person points, but nothing reads it
@@ -603,11 +604,9 @@ class _Block:
         heeded = None
         ignore = modality.config.ignore_after_question_s
         if ignore > 0:  # a trial's frames are all heeded or all not: those not heeded add nothing
-            asked = self.asked[trial_of]
-            last = np.where(asked > 0, self.a_time[trial_of, np.maximum(asked - 1, 0)], -np.inf)
-            heeded = now - last >= ignore
+            asked, last = self.last_question(trial_of)
+            heeded = now - np.where(asked, self.a_time.take(last), -np.inf) >= ignore
         self.gesture_seen[trial_of if heeded is None else trial_of[heeded]] = True
-        first = count.cumsum() - count  # each gesture's first frame
         for g0, g1 in whole_runs(count, RAY_CHUNK_FRAMES):
             frames = slice(first[g0], first[g1 - 1] + count[g1 - 1])
             self.add_frames(item[frames], offsets[frames], count[g0:g1], trial_of[g0:g1], heeded, g0)
@@ -638,10 +637,10 @@ class _Block:
             trial_of = trial_of[first]
         self.gest[trial_of] += sums
 
-    def drift(self, at: np.ndarray, count: np.ndarray, gesture: np.ndarray) -> np.ndarray:
+    def drift(self, at: np.ndarray, count: np.ndarray, gesture: np.ndarray, first: np.ndarray) -> np.ndarray:
         """The realistic person's drift at each of this tick's frames (``gesture``: each frame's gesture,
-        a gesture's frames in order), ``count[j]`` frames of the gesture at flat index ``at[j]``,
-        continuing each gesture's drift so far."""
+        a gesture's frames in order, the first of gesture j at ``first[j]``), ``count[j]`` frames of the
+        gesture at flat index ``at[j]``, continuing each gesture's drift so far."""
         r = self.ls.config.realistic.gesture
         g, most = len(count), int(count.max(initial=0))
         shocks = self.rng.normal(0.0, r.drift_sd / np.sqrt(2.0), (most, g, 2))
@@ -649,8 +648,14 @@ class _Block:
         drift = drift_frames(last, shocks, math.exp(-self.ls.frame_period / r.drift_s))
         flat = drift.reshape(-1, 2)  # frame k of gesture j at k * g + j
         self.g_drift[np.divmod(at, self.g_drift.shape[1])] = flat.take((count - 1) * g + np.arange(g), axis=0)
-        frame = np.arange(len(gesture)) - (count.cumsum() - count)[gesture]  # each frame's index in its gesture
+        frame = np.arange(len(gesture)) - first[gesture]  # each frame's index in its gesture
         return flat.take(frame * g + gesture, axis=0)
+
+    def last_question(self, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Per row, whether the robot has asked, and the ``cells`` of its last question in ``a_time``,
+        ``a_kind`` and ``a_item`` (the first slot where it has not asked)."""
+        asked = self.asked[rows]
+        return asked > 0, cells(self.a_time, rows, np.maximum(asked - 1, 0))
 
     def clear(self, rows: np.ndarray) -> None:
         self.lang[rows] = self.resp[rows] = self.gest[rows] = 0.0
@@ -685,9 +690,7 @@ class _Block:
         probs = np.exp(self.log.take(rows, axis=0))
         n = ls.n
         if ls.sparse:
-            asked = self.asked[rows]
-            has = asked > 0
-            last = cells(self.a_time, rows, np.maximum(asked - 1, 0))
+            has, last = self.last_question(rows)
             kind = np.where(has, self.a_kind.take(last), -1)
             item = np.where(has, self.a_item.take(last), 0)
             since = np.where(has, now - self.a_time.take(last), np.inf)
