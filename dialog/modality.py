@@ -84,14 +84,23 @@ class Outcomes:
 
 
 class Commands(dict[str, ChatCommand]):
-    """The chat commands of a model's modalities, by name; ``dormant`` names, for each command an
-    installed modality the model does not use would add, that modality (``/tap`` without ``tap``)."""
+    """The chat commands of a model's modalities, by name; ``owners`` names the modality that
+    added each, and ``dormant``, for each command an installed modality the model does not use
+    would add, that modality (``/tap`` without ``tap``)."""
 
+    owners: dict[str, str]
     dormant: dict[str, str]
 
     def __init__(self) -> None:
         super().__init__()
+        self.owners = {}
         self.dormant = {}
+
+    def add(self, command: ChatCommand, modality: str) -> None:
+        """``command`` of ``modality``; the first modality to add a name keeps it."""
+        if command.name not in self:
+            self[command.name] = command
+            self.owners[command.name] = modality
 
 
 class CompiledModality:

@@ -17,7 +17,7 @@ from dialog.domain.schema import Domain
 from dialog.errors import UserError, first_validation_error
 from dialog.feedback import CompiledFeedback
 from dialog.guard import PluginFaults
-from dialog.modality import Commands, CompileContext, CompiledModality
+from dialog.modality import ChatCommand, Commands, CompileContext, CompiledModality
 from dialog.registry import Registry, UnknownComponent, default_registry
 from dialog.transition import CompiledTransition
 from dialog.world import World
@@ -72,6 +72,19 @@ def plugin_config(plugin: Any, options: dict[str, Any], where: str) -> Any:
         return plugin.Config.model_validate(options)
     except ValidationError as exc:
         raise ModelError(f"{where}.{first_validation_error(exc)}") from None
+
+
+def _chat_commands(name: str, plugin: Any) -> list[ChatCommand]:
+    """A modality plugin's chat commands; one that raises or lists something else is named in one
+    ``ModelError``."""
+    try:
+        commands = list(plugin.commands())
+    except Exception as exc:
+        raise ModelError(f"modality plugin {name!r} failed to list its chat commands: {exc!r}") from None
+    wrong = [command for command in commands if not isinstance(command, ChatCommand)]
+    if wrong:
+        raise ModelError(f"modality plugin {name!r}: commands() should give ChatCommand objects, not {wrong[0]!r}")
+    return commands
 
 
 def _dormant_commands(registry: Registry, used: set[str], commands: Commands, spatial: bool) -> dict[str, str]:
@@ -158,8 +171,8 @@ def compile_model(
             compiled.name = name
             compiled_modalities[name] = compiled
             reads[name] = tuple(plugin.reads)
-            for command in plugin.commands():
-                commands.setdefault(command.name, command)
+            for command in _chat_commands(name, plugin):
+                commands.add(command, name)
         commands.dormant = _dormant_commands(registry, set(sections), commands, world.spatial)
         transition_plugin = registry.get("transition", domain.transition.name)
         transition_config = plugin_config(transition_plugin, domain.transition.options, "transition")

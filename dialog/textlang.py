@@ -43,10 +43,7 @@ def parse_turn(
             if command is None:
                 raise TextInputError(_unknown_command(name, commands))
             args = _args_until_next_command(tokens[i + 1 :])
-            try:
-                observation, used = command.parse(args, world)
-            except (ChatCommandError, UnknownItem) as exc:
-                raise TextInputError(str(exc)) from None
+            observation, used = _run_command(name, command, args, world, commands)
             observations.append(Observation(observation.kind, observation.data, time, source))
             i += 1 + used
         else:
@@ -55,6 +52,30 @@ def parse_turn(
     if words:
         observations.insert(0, speech(words, time, source))
     return observations
+
+
+def _run_command(
+    name: str, command: ChatCommand, args: list[str], world: World, commands: Mapping[str, ChatCommand]
+) -> tuple[Observation, int]:
+    """``/name args`` through its plugin's ``parse``: bad arguments are the typist's error, and so
+    is a plugin that raises or answers with something else, named, so that only this turn is lost."""
+    try:
+        observation, used = command.parse(args, world)
+    except (ChatCommandError, UnknownItem) as exc:
+        raise TextInputError(str(exc)) from None
+    except Exception as exc:
+        raise TextInputError(f"/{name}: {_owner(name, commands)} failed to read its arguments: {exc!r}") from None
+    if not isinstance(observation, Observation) or type(used) is not int or not 0 <= used <= len(args):
+        raise TextInputError(
+            f"/{name}: {_owner(name, commands)} should answer (an Observation, how many of its "
+            f"{len(args)} arguments it used), not ({observation!r}, {used!r})"
+        )
+    return observation, used
+
+
+def _owner(name: str, commands: Mapping[str, ChatCommand]) -> str:
+    owner = commands.owners.get(name) if isinstance(commands, Commands) else None
+    return "its modality plugin" if owner is None else f"modality plugin {owner!r}"
 
 
 def _args_until_next_command(tokens: list[str]) -> list[str]:

@@ -1,4 +1,4 @@
-"""Plugins fail alone, on every path: the filter, the planner, the simulator and the live loop.
+"""Plugins fail alone, on every path: the filter, the planner, the simulator, the live loop and chat commands.
 
 A faulty modality (it raises while sampling for the planner, samples NaN, lists outcomes that
 are not a distribution, or sleeps through its likelihood) is named once, taken out of the
@@ -16,7 +16,7 @@ import pytest
 
 from dialog.commands import main
 from dialog.guard import PluginFault, PluginFaults
-from dialog.modality import CompiledModality, Modality, Outcomes
+from dialog.modality import ChatCommand, CompiledModality, Modality, Outcomes
 from dialog.observation import Observation
 
 FAULTS = ("raise", "nan", "outcomes", "slow")
@@ -53,6 +53,15 @@ class Faulty(CompiledModality):
         return None  # continuous: the planner samples it
 
 
+def tap_parse(fault: str):
+    """``/tap``'s ``parse``: raises, or answers with something else, as ``fault`` says."""
+    if fault == "parse":
+        raise RuntimeError("parse boom")
+    if fault == "parse answer":
+        return "tapped", 0
+    return Observation("tap", {}), 0
+
+
 def faulty_plugin(fault: str):
     import types
 
@@ -64,6 +73,11 @@ def faulty_plugin(fault: str):
 
         def compile(self, config, context):
             return Faulty(context.world.n, fault)
+
+        def commands(self):
+            if fault == "commands":
+                raise RuntimeError("commands boom")
+            return (ChatCommand("tap", "/tap", "a tap", lambda args, world: tap_parse(fault)),)
 
     module = types.ModuleType(f"faulty_{fault}")
     module.register_modalities = hookimpl(lambda register: register(Tap()))
@@ -99,6 +113,52 @@ def domain_with(tmp_path, monkeypatch):
         return str(path)
 
     return make
+
+
+def test_a_modality_whose_commands_raise_is_named_in_one_line(domain_with, capsys):
+    assert main(["script", domain_with("commands"), "glass"]) == 1
+    err = capsys.readouterr().err
+    assert (
+        err == "deixis: error: modality plugin 'tap' failed to list its chat commands: RuntimeError('commands boom')\n"
+    )
+
+
+@pytest.mark.parametrize(
+    ("fault", "why"),
+    [
+        ("parse", "failed to read its arguments: RuntimeError('parse boom')"),
+        ("parse answer", "should answer (an Observation, how many of its 1 arguments it used), not ('tapped', 0)"),
+    ],
+)
+def test_a_chat_command_that_fails_loses_only_its_turn(domain_with, fault, why, capsys):
+    """Its plugin named as the turn's error; the turns after it are taken in as usual."""
+    assert main(["script", domain_with(fault), "glass", "/tap duck", "duck"]) == 1
+    out = capsys.readouterr().out
+    assert f"error: /tap: modality plugin 'tap' {why}" in out
+    duck_rows = [float(line.split()[1].rstrip("%")) for line in out.splitlines() if line.split()[:1] == ["duck"]]
+    assert len(duck_rows) == 2 and duck_rows[1] > duck_rows[0]  # the last turn moved the belief
+
+
+def test_a_chat_command_that_raises_does_not_stop_a_text_source(domain_with, tmp_path):
+    """In a live session the text source reads on: the turn after the faulty one reaches the belief."""
+    from dialog.session.log import read_log
+    from dialog.session.setup import SessionSettings, assemble_session
+
+    turns = tmp_path / "turns.txt"
+    turns.write_text("@0.05 glass\n@0.1 /tap duck\n@0.15 duck\n")
+    log = tmp_path / "parse.jsonl"
+    assembled = assemble_session(
+        SessionSettings(domain_with("parse"), inputs=[f"text:{turns}"], rate_hz=20), [], str(log)
+    )
+    assembled.session.run()
+    assembled.writer.close()
+    events = read_log(log)[0]
+    errors = [e["message"] for e in events if e["event"] == "error"]
+    assert errors == [
+        "'/tap duck': /tap: modality plugin 'tap' failed to read its arguments: RuntimeError('parse boom')"
+    ]
+    words = [e["observation"]["data"].get("words") for e in events if e["event"] == "observation"]
+    assert ["duck"] in words
 
 
 @pytest.mark.parametrize("fault", ["raise", "nan", "outcomes"])
