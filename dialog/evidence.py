@@ -8,7 +8,7 @@ can tell the person what the robot did not understand instead of dropping it sil
 from __future__ import annotations
 
 from dialog.context import StepContext
-from dialog.observation import Observation
+from dialog.observation import Observation, item_words
 from dialog.world import World
 
 
@@ -17,7 +17,7 @@ def no_evidence_reason(observation: Observation, world: World, ctx: StepContext)
     if observation.kind == "speech":
         words = [str(w) for w in observation.data.get("words", ())]
         answers = [w for w in words if w in world.response_words]
-        known = [w for w in words if w in world.word_index and w not in world.response_words]
+        known = item_words([observation], world)
         if not known and not answers:
             return "no word the robot knows"
         if answers and not known and ctx.question is None:

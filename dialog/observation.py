@@ -108,3 +108,8 @@ def words_of(observations: Sequence[Observation]) -> list[str]:
 def answered(observations: Sequence[Observation], world: Any) -> bool:
     """Whether a spoken yes or no (the domain's response words) is among the observations."""
     return any(w in world.response_words for w in words_of(observations))
+
+
+def item_words(observations: Sequence[Observation], world: Any) -> list[str]:
+    """The spoken words that belong to an item's vocabulary (not a yes or a no)."""
+    return [w for w in words_of(observations) if w in world.word_index and w not in world.response_words]

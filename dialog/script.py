@@ -20,7 +20,7 @@ from dialog.hookspecs import StepRecord
 from dialog.model import DialogModel
 from dialog.sensors import Sensors
 from dialog.textlang import TextInputError, parse_turn
-from dialog.turns import Floor, Handovers, TurnRules, decide_and_act
+from dialog.turns import Floor, Handovers, TurnRules, decide_and_act, heard_in
 
 UNDECIDED_TURN_S = 1.0  # the time between turns the robot did not reply to (no policy, or nothing heard)
 
@@ -59,7 +59,7 @@ def run_script(
             yield TurnResult(turn, filt.belief, error=str(exc), time=now)
             continue
         step = filt.step(observations, now)
-        floor.heard(step.evidence, now, model.world)
+        floor.heard(heard_in(step, model.world), now, model.world)
         unmoved = tuple(
             (_typed(o), no_evidence_reason(o, model.world, filt.context_for(o, now))) for o in step.uninformative
         )

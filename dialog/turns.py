@@ -8,7 +8,9 @@ their inputs. The rules (docs/session.md):
   not ask about a uniform belief before anyone has said or shown anything it understands;
   7.4: a trial "began when the robot heard the user speak"), and whenever its last action
   is over. Observations that favour no item (an unknown word, a "no" with no question
-  pending) are shown as such and neither open a trial nor count as the person's turn.
+  pending) are shown as such and neither open a trial nor count as the person's turn,
+  except speech with a word of an item's vocabulary (``heard_in``): the person asked, even
+  where the word favours no item (every item shares it, or the domain has one item).
 - **How long an action keeps it busy.** A ``wait`` lasts ``actions.wait.duration_s``; a
   question its kind's ``duration_s`` and then, while the person's evidence streams, up to
   its ``answer_wait_s`` of listening; a pick ``actions.pick.duration_s``, and then the
@@ -46,14 +48,22 @@ from dialog.acting import carry_out, check_action
 from dialog.actions import PICK, WAIT, Action
 from dialog.belief import Belief
 from dialog.guard import PluginFault
-from dialog.observation import Observation, answered
+from dialog.observation import Observation, answered, item_words
 
 if TYPE_CHECKING:
-    from dialog.filter import BeliefFilter
+    from dialog.filter import BeliefFilter, StepResult
     from dialog.model import DialogModel
     from dialog.sensors import Sensors
 
 EPSILON = 1e-9  # seconds: times closer than this are the same time (a tick of a fake clock)
+
+
+def heard_in(step: StepResult, world: Any) -> tuple[Observation, ...]:
+    """What of a filter step is the person's turn for ``Floor.heard``: the observations that
+    moved the belief, and speech that names an item's word though it moved nothing (without it
+    a domain of one item, or of items the words cannot tell apart, would never open a trial)."""
+    named = tuple(o for o in step.uninformative if o.kind == "speech" and item_words([o], world))
+    return step.evidence + named
 
 
 @dataclass(frozen=True)
@@ -114,7 +124,7 @@ class Floor:
 
     # what happens -------------------------------------------------------------------
     def heard(self, observations: Sequence[Observation], now: float, world: Any) -> None:
-        """Observations that moved the belief (``StepResult.evidence``) were taken in at ``now``."""
+        """The person's observations (``heard_in``) were taken in at ``now``."""
         if not observations:
             return
         if self.addressed_at is None:

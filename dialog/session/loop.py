@@ -51,7 +51,7 @@ from dialog.model import DialogModel
 from dialog.observation import Observation, unusable
 from dialog.sensors import Sensors
 from dialog.session.events import event
-from dialog.turns import Floor, Handovers, TurnRules, decide_and_act
+from dialog.turns import Floor, Handovers, TurnRules, decide_and_act, heard_in
 
 Listener = Callable[[dict[str, Any]], None]
 
@@ -312,10 +312,11 @@ class Session:
             "action": None,
             "time_update": time_update,
         }
-        self.floor.heard(result.evidence, now, self.model.world)
+        heard = heard_in(result, self.model.world)
+        self.floor.heard(heard, now, self.model.world)
         if self.floor.may_decide(now):
             record["action"] = self._decide(now, step)
-        elif observations and not result.evidence:  # nothing understood: the person goes on
+        elif observations and not heard:  # nothing understood: the person goes on
             self._turn_offered = False
         if not self._turn_offered and self.floor.picked is None and now >= self.floor.action_end:
             self._turn_offered = True

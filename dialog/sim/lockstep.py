@@ -42,7 +42,7 @@ import numpy as np
 from dialog.context import BatchContext, Question, StepContext
 from dialog.filter import normalised_rows
 from dialog.model import DialogModel
-from dialog.observation import speech
+from dialog.observation import item_words, speech
 from dialog.rowwise import row_max, row_min, row_sum
 from dialog.sim.arrays import cells, nonzero_2d, run_sums, whole_runs
 from dialog.sim.config import SimulationConfig
@@ -138,6 +138,7 @@ class WordTable:
         self.polarity = np.array(
             [1 if w in world.positive_words else -1 if w in world.negative_words else 0 for w in words]
         )
+        self.names_item = np.array([bool(item_words([speech([w])], world)) for w in words])  # ``heard_in``
         self.language = np.zeros((len(words), n))
         self.kinds = model.feedback_kinds
         # answer rows per (kind, item asked about): [kind, item, 0] a positive word's, [..., 1] a negative's
@@ -330,6 +331,7 @@ class _Block:
         self.gest = np.zeros((b, n))
         self.touched = np.zeros(b, dtype=bool)
         self.speech_seen = np.zeros(b, dtype=bool)
+        self.named = np.zeros(b, dtype=bool)  # an item's word was heard
         self.answer_seen = np.zeros(b, dtype=bool)
         self.gesture_seen = np.zeros(b, dtype=bool)
         self.request(np.arange(b), np.zeros(b), first=True)
@@ -552,6 +554,7 @@ class _Block:
             self.head[rows] = slot + 1
             self.next_word[rows] = self.q_time.take(at + 1)
             self.touched[rows] = self.speech_seen[rows] = True
+            self.named[rows] |= table.names_item[word]
             self.lang[rows] += table.language.take(word, axis=0)
             polarity = table.polarity[word]
             answer = polarity != 0
@@ -659,13 +662,13 @@ class _Block:
 
     def clear(self, rows: np.ndarray) -> None:
         self.lang[rows] = self.resp[rows] = self.gest[rows] = 0.0
-        self.speech_seen[rows] = self.answer_seen[rows] = self.gesture_seen[rows] = False
+        self.speech_seen[rows] = self.named[rows] = self.answer_seen[rows] = self.gesture_seen[rows] = False
 
     # the filter, the turn, the decision ------------------------------------------------
     def update(self, rows: np.ndarray, now: float) -> None:
         """``BeliefFilter.step`` and ``Floor.heard`` for the trials that took something in."""
         lang, resp, gest = (evidence.take(rows, axis=0) for evidence in (self.lang, self.resp, self.gest))
-        speech_seen, answer_seen = self.speech_seen[rows], self.answer_seen[rows]
+        speech_seen, named, answer_seen = self.speech_seen[rows], self.named[rows], self.answer_seen[rows]
         gesture_seen = self.gesture_seen[rows]
         self.clear(rows)
         log, possible = normalised_rows(self.log.take(rows, axis=0) + lang + resp + gest)
@@ -673,7 +676,7 @@ class _Block:
             self.log[rows] = log
         else:  # every item impossible: the belief is kept
             self.log[rows[possible]] = log[possible]
-        speech = speech_seen & (_moves(lang) | _moves(resp))
+        speech = speech_seen & (_moves(lang) | _moves(resp) | named)  # ``heard_in``
         evidence = speech | (gesture_seen & _moves(gest))
         heard = rows[evidence]
         newly = heard[~self.addressed[heard]]

@@ -40,7 +40,7 @@ from dialog.filter import BeliefFilter
 from dialog.model import DialogModel
 from dialog.observation import Observation
 from dialog.pomdp import Pomdp
-from dialog.turns import EPSILON, Floor, TurnRules, decide_and_act
+from dialog.turns import EPSILON, Floor, TurnRules, decide_and_act, heard_in
 
 CLOCKS = ("start", "heard")
 CLOCK_TEXT = {  # what a trial's time counts from, as a report says it
@@ -126,7 +126,7 @@ class TrialRunner:
                 result = filt.step(observations, now)
                 for fault in result.errors:
                     errors.setdefault(fault.source, fault.message)
-                floor.heard(result.evidence, now, world)
+                floor.heard(heard_in(result, world), now, world)
             if floor.may_decide(now):
                 act = decide_and_act(model, filt, self.policy, floor, now)
                 for source, message in act.errors:
