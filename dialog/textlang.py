@@ -8,24 +8,17 @@ the arguments it needs and leaves the rest as speech.
 
 from __future__ import annotations
 
-import re
 from collections.abc import Mapping
 
 from dialog.errors import UserError
 from dialog.modality import ChatCommand, ChatCommandError, Commands
 from dialog.observation import Observation, speech
+from dialog.words import speech_words
 from dialog.world import UnknownItem, World
-
-WORD = re.compile(r"[^\W_]+(?:['-][^\W_]+)*", re.UNICODE)
 
 
 class TextInputError(UserError, ValueError):
     """A turn that cannot be understood; the message is meant for the person typing."""
-
-
-def speech_words(text: str) -> list[str]:
-    """Lower-cased words without punctuation: "The RED one!" -> ['the', 'red', 'one']."""
-    return [w.lower() for w in WORD.findall(text)]
 
 
 def parse_turn(

@@ -43,6 +43,17 @@ EXPECTED = {
     "probability_above_one": ["9: modalities.language.p_l: Input should be less than or equal to 1"],
     "layout_unknown_item": ["13: layouts.desk.items.mug: unknown item 'mug' (the items are: cup, pen)"],
     "layout_missing_item": ["10: layouts.desk.items: no position for item(s) pen"],
+    "unheard_words": [
+        "4: items.0.words.1: 'saw!' is not a word the robot can hear (it would hear ['saw']): "
+        "vocabulary entries are letters and digits, with ' or - inside",
+        "4: items.0.words.3: vocabulary entries are single words, not '[bold]saw[/bold]' "
+        "(the robot would hear ['bold', 'saw', 'bold'])",
+        "5: items.1.words.1: vocabulary entries are single words, not 'hand saw' (the robot would hear ['hand', 'saw'])",
+        "5: items.1.words.2: '_' is not a word the robot can hear (it would hear nothing): "
+        "vocabulary entries are letters and digits, with ' or - inside",
+        "7: response_words.positive.1: 'yes!' is not a word the robot can hear (it would hear ['yes']): "
+        "vocabulary entries are letters and digits, with ' or - inside",
+    ],
     "empty_vocabulary": ["7: items.1.words: empty vocabulary: an item needs at least one word that refers to it"],
     "unknown_plugin": [
         f"14: modalities.gestures: unknown modality plugin 'gestures'; did you mean 'gesture'? {KNOWN}",
@@ -200,6 +211,18 @@ def test_the_documented_example_is_valid():
     example = docs.split("## A small example", 1)[1].split("```yaml\n", 1)[1].split("```", 1)[0]
     domain = parse_domain(example, "docs/domains.md")
     assert domain.item_ids == ["pen_1", "pen_2", "mug"]
+
+
+def test_vocabulary_is_kept_as_the_robot_hears_it():
+    """Upper case is folded and repeats dropped, in items' words and the response words alike."""
+    from dialog.domain import parse_domain
+
+    domain = parse_domain(
+        "name: heard\nitems:\n  - {id: saw, words: [Saw, saw, s-a-w, \"o'clock\"]}\n"
+        "response_words: {positive: [Yes, YES, sure], negative: [No]}\n"
+    )
+    assert domain.items[0].words == ["saw", "s-a-w", "o'clock"]
+    assert domain.response_words.positive == ["yes", "sure"] and domain.response_words.negative == ["no"]
 
 
 def test_yes_and_no_are_words_not_booleans():

@@ -11,9 +11,10 @@ from __future__ import annotations
 
 from typing import Annotated, Any
 
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, PrivateAttr, field_validator
+from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, PrivateAttr, field_validator
 
 from dialog.domain.limits import MAX_COORDINATE_M, MAX_DURATION_S, MAX_REWARD, RATE_HZ
+from dialog.words import heard_word
 
 ID_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_\-]*$"
 
@@ -39,12 +40,18 @@ class Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
+# a vocabulary entry as the robot hears it (lower-cased); one no turn can give is refused, at its own index
+HeardWord = Annotated[str, Field(min_length=1), AfterValidator(heard_word)]
+
+
+def once_each(words: list[str]) -> list[str]:
+    return list(dict.fromkeys(words))  # ordered, and linear in the words (a list's ``in`` is quadratic)
+
+
 class Item(Strict):
     id: str = Field(pattern=ID_PATTERN, description="Identifier used in commands and logs.")
     name: str | None = Field(None, description="Display name; defaults to the id.")
-    words: list[Annotated[str, Field(min_length=1)]] = Field(
-        min_length=1, description="Vocabulary: the words that may refer to this item."
-    )
+    words: list[HeardWord] = Field(min_length=1, description="Vocabulary: the words that may refer to this item.")
     attributes: dict[str, str] = Field(
         default_factory=dict,
         description="Optional attributes (colour, type, ...) used to describe the item aloud.",
@@ -60,13 +67,7 @@ class Item(Strict):
     @field_validator("words")
     @classmethod
     def _normalise_words(cls, words: list[str]) -> list[str]:
-        cleaned: dict[str, None] = {}  # ordered, and linear in the words (a list's ``in`` is quadratic)
-        for word in words:
-            w = word.strip().lower()
-            if not w or " " in w:
-                raise ValueError(f"vocabulary entries are single words, not {word!r}")
-            cleaned[w] = None
-        return list(cleaned)
+        return once_each(words)
 
     @property
     def display_name(self) -> str:
@@ -107,8 +108,13 @@ class Actions(Strict):
 
 
 class ResponseWords(Strict):
-    positive: list[str] = Field(default_factory=lambda: ["yes", "yeah", "sure", "yup"], min_length=1)
-    negative: list[str] = Field(default_factory=lambda: ["no", "nope", "other", "not"], min_length=1)
+    positive: list[HeardWord] = Field(default_factory=lambda: ["yes", "yeah", "sure", "yup"], min_length=1)
+    negative: list[HeardWord] = Field(default_factory=lambda: ["no", "nope", "other", "not"], min_length=1)
+
+    @field_validator("positive", "negative")
+    @classmethod
+    def _normalise_words(cls, words: list[str]) -> list[str]:
+        return once_each(words)
 
     @property
     def all(self) -> frozenset[str]:
