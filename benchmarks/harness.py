@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import statistics
 import time
@@ -119,7 +118,7 @@ def row(
     }
     if baseline is not None and baseline_seconds is not None:
         base = statistics.median(float(s) for s in baseline_seconds)
-        result.update(baseline=baseline, baseline_median_s=base, ratio=result["median_s"] / base if base else math.nan)
+        result.update(baseline=baseline, baseline_median_s=base, ratio=result["median_s"] / base if base else None)
     result.update(extra)
     return result
 

@@ -30,6 +30,8 @@ def test_a_row_is_the_median_min_and_max_per_unit_with_its_ratio_to_the_baseline
     assert (r["baseline"], r["baseline_median_s"], r["depth"]) == ("by hand", 6.0, 2)
     assert r["ratio"] == pytest.approx(2.0 / 6.0)
     assert "baseline" not in harness.row("y", None, "run", [1.0])
+    instant = harness.row("z", 6, "decision", [1.0], "nothing at all", [0.0, 0.0])
+    assert instant["ratio"] is None  # JSON's null, not NaN, which JSON has not
 
 
 def test_per_unit_divides_each_repeat_by_its_units(harness):
