@@ -481,6 +481,7 @@ def test_each_session_is_logged_to_its_own_file(tmp_path):
 def test_deixis_alone_opens_the_tui_on_pvd_and_run_opens_it_on_any_domain(monkeypatch):
     opened = []
     monkeypatch.setattr(tui_app, "run_tui", lambda settings, log=None: opened.append((settings, log)) or 0)
+    monkeypatch.setattr("dialog.commands.run.on_a_terminal", lambda: True)
     assert main([]) == 0
     assert main(["run", "fetch", "--layout", "ambiguous", "--log", "x.jsonl"]) == 0
     assert main(["tui", "tabletop"]) == 0
@@ -488,6 +489,20 @@ def test_deixis_alone_opens_the_tui_on_pvd_and_run_opens_it_on_any_domain(monkey
     assert alone.domain == "pvd" and alone.inputs == ["text"]
     assert (fetch.domain, fetch.layout, log) == ("fetch", "ambiguous", "x.jsonl")
     assert tabletop.domain == "tabletop"
+
+
+def test_without_a_terminal_the_tui_says_to_run_headless_and_opens_nothing(monkeypatch, capsys):
+    """``deixis | cat`` or ``deixis < file``: one line instead of a TUI drawn into a pipe, waiting forever."""
+    opened = []
+    monkeypatch.setattr(tui_app, "run_tui", lambda settings, log=None: opened.append(settings) or 0)
+    monkeypatch.setattr("dialog.commands.run.on_a_terminal", lambda: False)
+    assert main([]) == 1 and main(["run", "fetch"]) == 1 and opened == []
+    err = capsys.readouterr().err.splitlines()
+    assert err[0] == (
+        "deixis: error: the TUI needs a terminal, and standard input or output is not one: for turns from "
+        "a pipe or a file use deixis run pvd --headless (--json for JSON lines)"
+    )
+    assert err[1].endswith("use deixis run fetch --headless (--json for JSON lines)")
 
 
 def test_importing_every_dialog_module_never_imports_textual():

@@ -10,6 +10,8 @@ out; piped or file input ends once its last turn has been answered.
 
 from __future__ import annotations
 
+import sys
+
 from dialog.commands import options
 from dialog.commands.common import add_model_arguments, add_policy_arguments, spec_from
 from dialog.errors import UserError
@@ -90,14 +92,22 @@ def settings_from(args) -> SessionSettings:
 def run(args) -> int:
     settings = settings_from(args)
     if not args.headless:
+        if not on_a_terminal():  # the TUI would write its screens into a pipe and wait for keys forever
+            raise UserError(
+                "the TUI needs a terminal, and standard input or output is not one: for turns from a pipe "
+                f"or a file use deixis run {settings.domain} --headless (--json for JSON lines)"
+            )
         from plugins.tui.app import run_tui
 
         return run_tui(settings, log=args.log)
     return run_headless(settings, log=args.log, json_lines=args.json)
 
 
+def on_a_terminal() -> bool:
+    return sys.stdin.isatty() and sys.stdout.isatty()
+
+
 def run_headless(settings: SessionSettings, log: str | None = None, json_lines: bool = False) -> int:
-    import sys
 
     from dialog.session.console import HeadlessPrinter, JsonPrinter
     from dialog.session.setup import assemble_session
