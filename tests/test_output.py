@@ -16,6 +16,7 @@ import subprocess
 import sys
 import types
 from pathlib import Path
+from unittest import mock
 
 import pytest
 import yaml
@@ -286,16 +287,25 @@ def test_plugins_prints_a_plugins_name_description_and_version_literally(monkeyp
 
 
 def test_transcribe_names_a_word_it_cannot_recognise_literally(tmp_path, capsys):
+    """A domain's words are letters and digits (dialog/words.py: a title sequence is refused), but
+    any letters: one the English model has not is named as it is."""
     pytest.importorskip("pocketsphinx")
 
     def add_word(data):
-        data["items"][0]["words"].append(f"{TITLE}quack")
+        data["items"][0]["words"].append("ノコギリ")
 
     domain = domain_with(tmp_path, add_word)
     wav = ROOT / "tests" / "fixtures" / "audio" / "en_yes.wav"
     assert main(["transcribe", str(wav), "--asr", "pocketsphinx", "--domain", str(domain)]) == 0
     _, err = out_and_err(capsys)
-    assert "deixis: warning: pocketsphinx's model cannot recognise: \\x1b]0;pwned\\x07quack\n" in err
+    assert "deixis: warning: pocketsphinx's model cannot recognise: ノコギリ\n" in err
+
+
+def test_a_hostile_vocabulary_word_is_refused_before_it_reaches_a_terminal(tmp_path, capsys):
+    domain = domain_with(tmp_path, lambda data: data["items"][0]["words"].append(f"{TITLE}quack"))
+    assert main(["validate", str(domain)]) == 1
+    out, _ = out_and_err(capsys)
+    assert "vocabulary entries are single words, not '\\x1b]0;pwned\\x07quack'" in out
 
 
 def test_simulate_and_study_print_a_hostile_domain_name_and_plot_name_literally(tmp_path, capsys):
@@ -447,6 +457,15 @@ def test_fuzz_the_headless_printer_prints_any_content_literally(values):
     a, b, c, d, e, f, g, h = values
     console = Console(record=True, width=120, file=io.StringIO())
     printer = HeadlessPrinter(console, top=2)
+    with mock.patch("dialog.session.console.SHOWN_CHARACTERS", 10**9):  # every value whole, to find it
+        print_all(printer, a, b, c, d, e, f, g, h)
+    shown = console.export_text()
+    assert not RAW.search(shown)
+    for value in (a, b, c, e, f, h):
+        assert squash(safe(value)) in squash(shown)
+
+
+def print_all(printer, a, b, c, d, e, f, g, h) -> None:
     for record in [
         {"event": "session", "domain": a, "layout": b, "policy": c, "feedback": [d], "rate_hz": 14},
         {
@@ -462,7 +481,20 @@ def test_fuzz_the_headless_printer_prints_any_content_literally(values):
         {"event": "end", "reason": a, "steps": 2, "idle_fraction": 0.5},
     ]:
         printer(record)
-    shown = console.export_text()
-    assert not RAW.search(shown)
-    for value in (a, b, c, e, f, h):
-        assert squash(safe(value)) in squash(shown)
+
+
+def test_a_pasted_page_is_one_shortened_line_on_the_terminal():
+    console = Console(record=True, width=400, file=io.StringIO())
+    printer = HeadlessPrinter(console)
+    page = "glass " * 2000
+    printer(
+        {
+            "event": "observation",
+            "t": 1.0,
+            "observation": {"kind": "speech", "data": {"words": page.split()}, "source": "text"},
+        }
+    )
+    printer({"event": "error", "t": 1.0, "source": "text", "message": f"unknown command /{page}"})
+    heard, error = console.export_text().splitlines()
+    assert heard == f"   1.00s heard {repr(page.strip())[:240]}… (12,001 characters) (text)"
+    assert error == f"error text: unknown command /{page[:223]}… (12,017 characters)"

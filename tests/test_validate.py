@@ -218,7 +218,7 @@ def test_vocabulary_is_kept_as_the_robot_hears_it():
     from dialog.domain import parse_domain
 
     domain = parse_domain(
-        "name: heard\nitems:\n  - {id: saw, words: [Saw, saw, s-a-w, \"o'clock\"]}\n"
+        'name: heard\nitems:\n  - {id: saw, words: [Saw, saw, s-a-w, "o\'clock"]}\n'
         "response_words: {positive: [Yes, YES, sure], negative: [No]}\n"
     )
     assert domain.items[0].words == ["saw", "s-a-w", "o'clock"]

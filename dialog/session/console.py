@@ -67,7 +67,7 @@ class HeadlessPrinter:
                 styled(at, (f"trial {record['trial']} {outcome}", "bold"), f" after {record['duration_s']:.1f} s")
             )
         elif kind == "error":
-            self.console.print(styled(("error", "red"), f" {record['source']}: {record['message']}"))
+            self.console.print(styled(("error", "red"), f" {record['source']}: {_shortened(record['message'])}"))
         elif kind == "end":
             self.console.print(
                 styled(
@@ -79,9 +79,19 @@ class HeadlessPrinter:
             )
 
 
+SHOWN_CHARACTERS = 240  # of one observation's data or one error on the terminal; the log keeps all of it
+
+
 def _describe(observation: dict[str, Any]) -> tuple[tuple[str, str], str]:
     """What was heard or seen, as parts for ``styled``: the kind in green, then the data and its source."""
     data = observation["data"]
     if observation["kind"] == "speech":
-        return ("heard", "green"), f" {' '.join(data.get('words', []))!r} ({observation['source']})"
-    return (observation["kind"], "green"), f" {json.dumps(data)} ({observation['source']})"
+        return ("heard", "green"), f" {_shortened(repr(' '.join(data.get('words', []))))} ({observation['source']})"
+    return (observation["kind"], "green"), f" {_shortened(json.dumps(data))} ({observation['source']})"
+
+
+def _shortened(text: str) -> str:
+    """``text``, or its start and how long it is: a pasted page is one line here, not a screenful."""
+    if len(text) <= SHOWN_CHARACTERS:
+        return text
+    return f"{text[:SHOWN_CHARACTERS]}… ({len(text):,} characters)"
