@@ -192,11 +192,12 @@ def test_a_killed_session_with_a_new_one_appended_replays_both(tmp_path, capsys,
     assert status == 0
     assert out.splitlines() == [
         f"{path}:1: session 1: {count(first, 'belief')} steps and {count(first, 'action')} decisions replayed; "
-        "every step matches",
+        "every step matches, but the session has no 'end' event (killed, or the log was cut)",
         f"{path}:{cut + 2}: session 2: {count(second, 'belief')} steps and {count(second, 'action')} decisions "
         "replayed; every step matches",
     ]
-    assert len(err) == 1 and err[0].startswith(f"{path}:{cut + 1}: ") and "torn last line" in err[0]
+    assert len(err) == 2 and err[0].startswith(f"{path}:{cut + 1}: ") and "torn last line" in err[0]
+    assert err[1].startswith(f"{path}:{cut}: the session of line 1 has no 'end' event after this line")
 
 
 def test_sessions_in_one_file_are_replayed_one_by_one(tmp_path, capsys, recorded):
@@ -216,8 +217,9 @@ def test_the_json_result_reports_each_session(tmp_path, capsys, recorded):
     path = write(tmp_path / "log.jsonl", [*recorded, *recorded[:-1], '{"event": "bel'], end="")
     status, out, _ = replay_cli(capsys, path, "--json")
     result = json.loads(out)
-    assert status == 0 and result["ok"] and len(result["notes"]) == 1
+    assert status == 0 and result["ok"] and len(result["notes"]) == 2  # the torn line, the second session's end
     assert [s["line"] for s in result["sessions"]] == [1, len(recorded) + 1]
+    assert [s["ended"] for s in result["sessions"]] == [True, False]
     assert result["steps"] == sum(s["steps"] for s in result["sessions"])
 
 

@@ -4,8 +4,9 @@ Each session in the log (``--log`` appends) is replayed on its own and gets one 
 its steps and decisions when every step matches, else the first step that differs.
 A damaged line (unreadable, malformed or out of place) fails its session with one line
 on standard error naming the log and the line; only a torn last line (a session
-killed mid-write) is skipped, with a note. The exit status is 0 only when every
-session matched and nothing but a torn last line was damaged.
+killed mid-write) is skipped, with a note. A session with no ``end`` event (killed, or
+the log cut) is replayed up to its last event, and its line and a note say so. The exit
+status is 0 only when every session matched and nothing but a torn last line was damaged.
 """
 
 from __future__ import annotations
@@ -48,8 +49,12 @@ def _print(result: LogReplay) -> None:
         if session.mismatch:
             print(safe(f"{where}: {session.mismatch}"))
         else:
+            cut = "" if session.ended else ", but the session has no 'end' event (killed, or the log was cut)"
             print(
-                safe(f"{where}: {session.steps} steps and {session.decisions} decisions replayed; every step matches")
+                safe(
+                    f"{where}: {session.steps} steps and {session.decisions} decisions replayed; "
+                    f"every step matches{cut}"
+                )
             )
 
 
@@ -73,4 +78,5 @@ def _session_json(session: ReplayResult) -> dict:
         "decisions": session.decisions,
         "mismatch": session.mismatch,
         "error": session.error,
+        "ended": session.ended,
     }

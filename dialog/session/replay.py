@@ -15,6 +15,14 @@ match, as must the trial under way: none when the last trial ended the session, 
 the input ran out). A line that is not is a damaged log, named by its line: the session fails, and
 the sessions after it are still replayed. Only a torn last line (a session killed
 mid-write) is skipped, with a note.
+
+A session with no ``end`` event is what a session killed with SIGKILL leaves, or a log cut
+short (``head -n``): it is replayed up to its last event, and a note says the session has
+no end after that line (``ReplayResult.ended`` is False). That is not damage, as a torn
+last line is not: every event written was replayed. A header with nothing after it is a
+session killed or cut right after it when it is the log's last line, else a duplicated
+header, which is damage (the two cannot be told apart in the middle of a log: a session
+restarted with the same settings writes the same header).
 """
 
 from __future__ import annotations
@@ -46,6 +54,7 @@ class ReplayResult:
     decisions: int = 0
     mismatch: str | None = None
     error: str | None = None  # "LOG:LINE: why", when a line of the session cannot be replayed
+    ended: bool = True  # False: the log stops before the session's 'end' event (killed, or the log was cut)
 
     @property
     def ok(self) -> bool:
@@ -59,7 +68,7 @@ class LogReplay:
     path: str
     sessions: list[ReplayResult] = field(default_factory=list)
     error: str | None = None
-    notes: list[str] = field(default_factory=list)  # torn last lines, skipped
+    notes: list[str] = field(default_factory=list)  # torn last lines, skipped; sessions with no end
 
     @property
     def ok(self) -> bool:
@@ -86,7 +95,7 @@ def replay(path: str) -> LogReplay:
     for line in read_lines(path):
         if line.kind == "session":
             if session is not None:
-                log.sessions.append(session.finish())
+                log.sessions.append(session.finish(last=False))
             session = _SessionReplay(path, line, log.notes)
         elif session is not None:
             session.feed(line)
@@ -96,7 +105,7 @@ def replay(path: str) -> LogReplay:
             why = line.problem or f"the log must begin with a 'session' event, not {line.kind!r}"
             log.error = f"{path}:{line.number}: {why}"
     if session is not None:
-        log.sessions.append(session.finish())
+        log.sessions.append(session.finish(last=True))
     elif log.error is None:
         log.error = f"{path}: not a session log (no 'session' event)"
     return log
@@ -109,6 +118,7 @@ class _SessionReplay:
         assert header.record is not None
         self.path, self.notes = path, notes
         self.result = ReplayResult(line=header.number)
+        self.last_line = header.number  # the session's last event read, torn lines aside
         self.header = header.record
         self.order = EventOrder()
         try:
@@ -133,6 +143,7 @@ class _SessionReplay:
         if line.torn:
             self.notes.append(f"{self.path}:{line.number}: {line.problem}; skipped")
             return
+        self.last_line = line.number
         record = line.record
         if record is None:
             self._fail(line, line.problem or "unreadable")
@@ -158,11 +169,19 @@ class _SessionReplay:
             return
         self.filter.use_sensors(sensors)
 
-    def finish(self) -> ReplayResult:
-        if not self.done:
-            problem = self.order.at_end()
-            if problem:
-                self.result.error = f"{self.path}:{self.result.line}: {problem}"
+    def finish(self, last: bool) -> ReplayResult:
+        """The result, once the session's lines are over; ``last``: the log's lines are over too."""
+        if self.done:
+            return self.result
+        problem = self.order.at_end()
+        if problem and not last:  # the log's last header with nothing after it is a session killed right after it
+            self.result.error = f"{self.path}:{self.result.line}: {problem}"
+        elif not self.order.ended:
+            self.result.ended = False
+            self.notes.append(
+                f"{self.path}:{self.last_line}: the session of line {self.result.line} has no 'end' event after "
+                "this line: the session was killed or the log was cut; replayed up to here"
+            )
         return self.result
 
     def _fail(self, line: LogLine, problem: str) -> None:
