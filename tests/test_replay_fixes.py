@@ -1,4 +1,4 @@
-"""Replay of a log with no 'end' event (a killed session, a log cut at a line)."""
+"""Replay of a log with no 'end' event (a killed session, a log cut at a line), and every event field's type."""
 
 from __future__ import annotations
 
@@ -6,6 +6,7 @@ import json
 
 import pytest
 
+from dialog.session.log import SHOWN_CHARS
 from tests.test_log_replay import count, index_of, replaced, replay_cli, write
 from tests.test_log_replay import recorded as recorded  # noqa: F401 (the fixture)
 
@@ -79,3 +80,140 @@ def test_a_damaged_session_with_no_end_is_a_failure_not_a_note(tmp_path, capsys,
     lines = replaced(recorded[: index + 3], index, lambda r: r.update(step="4"))
     status, out, err = replay_cli(capsys, write(tmp_path / "log.jsonl", lines))
     assert status == 1 and out == "" and len(err) == 1 and "step: Input should be a valid integer" in err[0]
+
+
+# every field's type ----------------------------------------------------------------------------
+
+
+def observation_data(nth: int, **fields):
+    """A change to the ``nth`` observation's data (``nth`` 0: "the glass"; 3: the ray at the duck)."""
+    return ("observation", nth, lambda r: r["observation"]["data"].update(fields))
+
+
+# (which line, what is done to it, what the one line on standard error says after "LOG:LINE: ")
+FIELDS = {
+    "words as a string": (
+        *observation_data(0, words="the glass"),
+        "the 'observation' event is malformed: observation.data.words: Input should be a valid list, "
+        'not a string "the glass"',
+    ),
+    "a word that is a number": (
+        *observation_data(0, words=["the", 7]),
+        "observation.data.words.1: Input should be a valid string, not an integer 7",
+    ),
+    "a confidence that is not one per word": (
+        *observation_data(0, confidence=[0.9]),
+        "observation.data: Value error, one confidence per word (2), not 1",
+    ),
+    "a confidence above 1": (
+        *observation_data(0, confidence=[0.9, 1.5]),
+        "observation.data.confidence.1: Input should be less than or equal to 1, not 1.5",
+    ),
+    "made_at as a string": (
+        *observation_data(0, made_at="0.04"),
+        'observation.data.made_at: Input should be a valid number, not a string "0.04"',
+    ),
+    "a ray of two numbers": (
+        *observation_data(3, origin=[0.1, 0.2]),
+        "observation.data.origin: List should have at least 3 items after validation, not 2",
+    ),
+    "a ray with a string in it": (
+        *observation_data(3, direction=[0.1, "up", 0.3]),
+        'observation.data.direction.1: Input should be a valid number, not a string "up"',
+    ),
+    "a ray with no direction": (
+        "observation",
+        3,
+        lambda r: r["observation"]["data"].pop("direction"),
+        "observation.data.direction: Field required",
+    ),
+    "an observation of no kind": (
+        "observation",
+        0,
+        lambda r: r["observation"].update(kind=""),
+        "observation.kind: String should have at least 1 character",
+    ),
+    "data that is a list": (
+        "observation",
+        0,
+        lambda r: r["observation"].update(data=["the", "glass"]),
+        "observation.data: Input should be a valid dictionary, not a list",
+    ),
+    "an observation that is a string": (
+        "observation",
+        0,
+        lambda r: r.update(observation="the glass"),
+        'observation: Input should be a valid dictionary, not a string "the glass"',
+    ),
+    "an action's text that is a number": ("action", 0, lambda r: r.update(text=3), "text: Input should be a valid"),
+    "an action's values that are strings": (
+        "action",
+        0,
+        lambda r: r.update(values={"wait": "-1"}),
+        'values.wait: Input should be a valid number, not a string "-1"',
+    ),
+    "a negative decision time": (
+        "action",
+        0,
+        lambda r: r.update(decision_ms=-0.5),
+        "decision_ms: Input should be greater than or equal to 0, not -0.5",
+    ),
+    "what the robot waits for as a list": (
+        "action",
+        0,
+        lambda r: r.update(waiting_for=["your answer"]),
+        'waiting_for: Input should be a valid string, not a list ["your answer"]',
+    ),
+    "a trial's duration as a string": (
+        "trial",
+        1,
+        lambda r: r.update(duration_s="0.8"),
+        'duration_s: Input should be a valid number, not a string "0.8"',
+    ),
+    "a trial's prior as a number": ("trial", 0, lambda r: r.update(prior=1), "prior: Input should be a valid string"),
+    "an unknown trial status": (
+        "trial",
+        1,
+        lambda r: r.update(status="done"),
+        "status: Input should be 'started', 'picked', 'timeout' or 'abandoned', not \"done\"",
+    ),
+    "a boolean time_update that is 0": (
+        "belief",
+        2,
+        lambda r: r.update(time_update=0),
+        "time_update: Input should be a valid boolean, not an integer 0",
+    ),
+    "an idle fraction above 1": (
+        "end",
+        0,
+        lambda r: r.update(idle_fraction=98.7),
+        "idle_fraction: Input should be less than or equal to 1, not 98.7",
+    ),
+    "a null step count": ("end", 0, lambda r: r.update(steps=None), "steps: Input should be a valid integer, not null"),
+}
+
+
+@pytest.mark.parametrize("case", list(FIELDS))
+def test_a_field_of_the_wrong_type_is_named_with_what_it_holds(tmp_path, capsys, recorded, case):
+    kind, nth, change, message = FIELDS[case]
+    index = index_of(recorded, kind, nth)
+    path = write(tmp_path / "log.jsonl", replaced(recorded, index, change))
+    status, out, err = replay_cli(capsys, path)
+    assert status == 1 and out == "" and "differs" not in "".join(err)
+    assert len(err) == 1 and err[0].startswith(f"{path}:{index + 1}: ") and message in err[0], err
+
+
+def test_a_long_wrong_value_is_shown_cut_short(tmp_path, capsys, recorded):
+    index = index_of(recorded, "observation")
+    path = write(tmp_path / "log.jsonl", replaced(recorded, index, lambda r: r["observation"].update(data="x" * 500)))
+    _, _, err = replay_cli(capsys, path)
+    shown = '"' + "x" * (SHOWN_CHARS - 2) + "…"  # the first characters of the value as JSON, and an ellipsis
+    assert len(err) == 1 and err[0].endswith(f"not a string {shown}")
+
+
+def test_the_optional_fields_of_an_observation_replay_when_well_formed(tmp_path, capsys, recorded):
+    """A recogniser's confidences and audio times, as the wav and mic sources log them, are not damage."""
+    index = index_of(recorded, "observation")
+    lines = replaced(recorded, index, lambda r: r["observation"]["data"].update(confidence=[0.9, 0.8], audio_s=0.4))
+    status, out, err = replay_cli(capsys, write(tmp_path / "log.jsonl", lines))
+    assert status == 0 and err == [] and out.endswith("every step matches\n")

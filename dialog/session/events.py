@@ -15,17 +15,21 @@
   overran its budget: ``dialog.guard``); replay takes it out at the same place
 - ``end``: why the session ended
 
-The models below are what a replay accepts of each event read back from a log: the
-fields it reads, with their types (strict: a seed is an integer, not ``"7"`` or
-``7.0``) and ranges (every number finite; a probability within [0, 1]). Fields
-they do not name are left alone.
+The models below are what a replay (and ``deixis fit``) accepts of each event read back
+from a log: every field the writers put there, with its type (strict: a seed is an
+integer, not ``"7"`` or ``7.0``; words a list of strings, not a string) and range (every
+number finite; a probability within [0, 1]). An optional field may be absent or null.
+An observation's ``data`` is checked by its kind (``PAYLOADS``: the built-in kinds of
+``dialog.observation``); a third-party kind's data is its modality's business, but for
+``made_at``, which any observation may carry. Fields the models do not name are left
+alone.
 """
 
 from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator, model_validator
 
 from dialog.bounds import SEED_LIMIT
 
@@ -38,10 +42,12 @@ def event(kind: str, **fields: Any) -> dict[str, Any]:
 
 
 Finite = Annotated[float, Field(allow_inf_nan=False)]
-Seconds = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+Seconds = NonNegative
 Count = Annotated[int, Field(ge=0)]
 Index = Annotated[int, Field(ge=1)]  # steps and trials count from 1
 Probability = Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)]
+Vector = Annotated[list[Finite], Field(min_length=3, max_length=3)]  # x, y, z in metres
 
 
 class LoggedEvent(BaseModel):
@@ -73,13 +79,49 @@ class TrialEvent(LoggedEvent):
     status: Literal["started", "picked", "timeout", "abandoned"]
     t: Seconds
     item: str | None = None
+    prior: str | None = None  # a started trial's prior, in words ("uniform", ...)
+    duration_s: Seconds | None = None  # an ended trial's
+    desired: str | None = None  # the item the simulated person wanted (``deixis simulate --log``)
+
+
+class Payload(LoggedEvent):
+    """What any observation's data may carry: when the person made it (``dialog.observation.MADE_AT``)."""
+
+    made_at: Finite | None = None
+
+
+class SpeechPayload(Payload):
+    words: list[str]
+    confidence: list[Probability] | None = None  # one per word, when the recogniser gives them
+    audio_s: Seconds | None = None  # the word's end in the audio
+
+    @model_validator(mode="after")
+    def _one_confidence_per_word(self) -> SpeechPayload:
+        if self.confidence is not None and len(self.confidence) != len(self.words):
+            raise ValueError(f"one confidence per word ({len(self.words)}), not {len(self.confidence)}")
+        return self
+
+
+class RayPayload(Payload):
+    origin: Vector
+    direction: Vector
+
+
+PAYLOADS: dict[str, type[Payload]] = {"speech": SpeechPayload, "gesture": RayPayload, "gaze": RayPayload}
 
 
 class LoggedObservation(LoggedEvent):
-    kind: str
+    kind: Annotated[str, Field(min_length=1)]
     data: dict[str, Any]
     time: Finite
     source: str = ""
+
+    @field_validator("data")
+    @classmethod
+    def _payload_of_its_kind(cls, data: dict[str, Any], info: ValidationInfo) -> dict[str, Any]:
+        """The data checked by the observation's kind; a ValidationError here is located under ``data``."""
+        PAYLOADS.get(info.data.get("kind", ""), Payload).model_validate(data)
+        return data
 
 
 class ObservationEvent(LoggedEvent):
@@ -109,6 +151,10 @@ class ActionEvent(LoggedEvent):
     trial: Index
     t: Seconds
     action: LoggedAction
+    text: str | None = None
+    values: dict[str, Finite] | None = None  # every candidate action's value; none for a wait that brings nothing
+    decision_ms: NonNegative | None = None
+    waiting_for: str | None = None
 
 
 class ErrorEvent(LoggedEvent):
@@ -144,6 +190,7 @@ class EndEvent(LoggedEvent):
     reason: str
     t: Seconds
     steps: Count
+    idle_fraction: Probability | None = None
 
 
 EVENT_MODELS: dict[str, type[LoggedEvent]] = {
