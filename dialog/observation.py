@@ -25,6 +25,8 @@ from typing import Any
 
 import numpy as np
 
+from dialog.payloads import payload_problem
+
 
 @dataclass(frozen=True)
 class Observation:
@@ -46,16 +48,19 @@ class Observation:
 
 def unusable(observation: Observation) -> str | None:
     """Why an observation cannot enter a session (and its log), or None: its kind must be a
-    non-empty string, its time a finite number, and its data JSON with finite numbers only."""
+    non-empty string, its time a finite number, and its data JSON with finite numbers only, of
+    the shape its kind carries (``dialog.payloads``: what replay reads back)."""
     if not isinstance(observation.kind, str) or not observation.kind:
         return f"its kind {observation.kind!r} is not a non-empty string"
     if not isinstance(observation.time, (int, float)) or not math.isfinite(observation.time):
         return f"its time {observation.time!r} is not a finite number"
+    data = _plain(observation.data)
     try:
-        json.dumps(_plain(observation.data), allow_nan=False)
+        json.dumps(data, allow_nan=False)
     except (TypeError, ValueError) as exc:
         return f"its data is not JSON with finite numbers ({exc})"
-    return None
+    problem = payload_problem(observation.kind, data) if isinstance(data, dict) else "its data is not a mapping"
+    return None if problem is None else f"its data is not what a {observation.kind} observation carries: {problem}"
 
 
 MADE_AT = "made_at"

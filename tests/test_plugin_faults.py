@@ -261,7 +261,7 @@ def test_the_live_loop_keeps_its_rate_past_a_slow_likelihood(domain_with, tmp_pa
 
 def test_a_garbled_observation_from_a_source_is_refused_at_the_door_and_the_log_stays_json(tmp_path):
     from dialog.inputs import STREAMED, RunningSource
-    from dialog.observation import ray, speech
+    from dialog.observation import MADE_AT, ray
     from dialog.session.log import read_log
     from dialog.session.loop import Session
     from dialog.session.replay import replay
@@ -274,7 +274,9 @@ def test_a_garbled_observation_from_a_source_is_refused_at_the_door_and_the_log_
             emit(ray("gesture", [0.0, 2.0, 1.0], [float("nan"), 0.0, 0.0], 0.01, "garbled"))
             emit(Observation("speech", {"words": ["duck"], "confidence": [float("inf")]}, 0.02, "garbled"))
             emit("not an observation")
-            emit(speech(["the", "duck"], 0.03, "garbled"))
+            emit(Observation("speech", {"words": "the duck"}, 0.02, "garbled"))  # not a list: what replay refuses
+            emit(Observation("gaze", {"origin": [0.0, 2.0], "direction": [0.0, -1.0, 0.0]}, 0.02, "garbled"))
+            emit(Observation("speech", {"words": ["the", "duck"], MADE_AT: "soon"}, 0.03, "garbled"))  # ignored
             stop.wait(0.5)
 
     log = tmp_path / "garbled.jsonl"
@@ -285,6 +287,11 @@ def test_a_garbled_observation_from_a_source_is_refused_at_the_door_and_the_log_
     assembled.writer.close()
     events = read_log(log)[0]
     ignored = [e["message"] for e in events if e["event"] == "error" and "was ignored" in e["message"]]
-    assert len(ignored) == 3 and "finite numbers" in ignored[0]
+    assert len(ignored) == 5 and "finite numbers" in ignored[0]
+    assert ignored[3] == (
+        "an observation was ignored: its data is not what a speech observation carries: words: Input "
+        'should be a valid list, not a string "the duck"'
+    )
+    assert "its data is not what a gaze observation carries: origin: List should have at least 3 items" in ignored[4]
     assert any(e["event"] == "trial" and e["status"] == "picked" for e in events)  # the session went on
     assert replay(str(log)).ok

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from dialog.session.log import SHOWN_CHARS
+from dialog.payloads import SHOWN_CHARS
 from tests.test_log_replay import count, index_of, replaced, replay_cli, write
 from tests.test_log_replay import recorded as recorded  # noqa: F401 (the fixture)
 
@@ -108,10 +108,6 @@ FIELDS = {
     "a confidence above 1": (
         *observation_data(0, confidence=[0.9, 1.5]),
         "observation.data.confidence.1: Input should be less than or equal to 1, not 1.5",
-    ),
-    "made_at as a string": (
-        *observation_data(0, made_at="0.04"),
-        'observation.data.made_at: Input should be a valid number, not a string "0.04"',
     ),
     "a ray of two numbers": (
         *observation_data(3, origin=[0.1, 0.2]),
@@ -215,5 +211,13 @@ def test_the_optional_fields_of_an_observation_replay_when_well_formed(tmp_path,
     """A recogniser's confidences and audio times, as the wav and mic sources log them, are not damage."""
     index = index_of(recorded, "observation")
     lines = replaced(recorded, index, lambda r: r["observation"]["data"].update(confidence=[0.9, 0.8], audio_s=0.4))
+    status, out, err = replay_cli(capsys, write(tmp_path / "log.jsonl", lines))
+    assert status == 0 and err == [] and out.endswith("every step matches\n")
+
+
+def test_a_made_at_that_is_not_a_number_is_ignored_as_the_live_session_ignores_it(tmp_path, capsys, recorded):
+    """``dialog.observation.made_at``: the observation counts as made when it was taken in."""
+    index = index_of(recorded, "observation")
+    lines = replaced(recorded, index, lambda r: r["observation"]["data"].update(made_at="0.04"))
     status, out, err = replay_cli(capsys, write(tmp_path / "log.jsonl", lines))
     assert status == 0 and err == [] and out.endswith("every step matches\n")

@@ -29,9 +29,10 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
 
 from dialog.bounds import SEED_LIMIT
+from dialog.payloads import PAYLOADS, Finite, NonNegative, Payload, Probability
 
 FORMAT = "deixis-session"
 VERSION = 1
@@ -41,13 +42,9 @@ def event(kind: str, **fields: Any) -> dict[str, Any]:
     return {"event": kind, **fields}
 
 
-Finite = Annotated[float, Field(allow_inf_nan=False)]
-NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
 Seconds = NonNegative
 Count = Annotated[int, Field(ge=0)]
 Index = Annotated[int, Field(ge=1)]  # steps and trials count from 1
-Probability = Annotated[float, Field(ge=0, le=1, allow_inf_nan=False)]
-Vector = Annotated[list[Finite], Field(min_length=3, max_length=3)]  # x, y, z in metres
 
 
 class LoggedEvent(BaseModel):
@@ -82,32 +79,6 @@ class TrialEvent(LoggedEvent):
     prior: str | None = None  # a started trial's prior, in words ("uniform", ...)
     duration_s: Seconds | None = None  # an ended trial's
     desired: str | None = None  # the item the simulated person wanted (``deixis simulate --log``)
-
-
-class Payload(LoggedEvent):
-    """What any observation's data may carry: when the person made it (``dialog.observation.MADE_AT``)."""
-
-    made_at: Finite | None = None
-
-
-class SpeechPayload(Payload):
-    words: list[str]
-    confidence: list[Probability] | None = None  # one per word, when the recogniser gives them
-    audio_s: Seconds | None = None  # the word's end in the audio
-
-    @model_validator(mode="after")
-    def _one_confidence_per_word(self) -> SpeechPayload:
-        if self.confidence is not None and len(self.confidence) != len(self.words):
-            raise ValueError(f"one confidence per word ({len(self.words)}), not {len(self.confidence)}")
-        return self
-
-
-class RayPayload(Payload):
-    origin: Vector
-    direction: Vector
-
-
-PAYLOADS: dict[str, type[Payload]] = {"speech": SpeechPayload, "gesture": RayPayload, "gaze": RayPayload}
 
 
 class LoggedObservation(LoggedEvent):

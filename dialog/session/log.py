@@ -34,6 +34,7 @@ from typing import IO, Any, NoReturn
 from pydantic import ValidationError
 
 from dialog.errors import UserError
+from dialog.payloads import field_problem
 from dialog.session.events import EVENT_MODELS
 
 MAX_LOG_BYTES = 2 * 1024**3  # 2 GiB: some 150 hours of a 6-item session at 14 Hz (about 13 MB an hour)
@@ -237,46 +238,8 @@ def _parse(number: int, raw: bytes | None) -> LogLine:
     try:
         EVENT_MODELS[kind].model_validate(record)
     except ValidationError as exc:
-        return LogLine(number, None, f"the {kind!r} event is malformed: {_field_problem(exc)}")
+        return LogLine(number, None, f"the {kind!r} event is malformed: {field_problem(exc)}")
     return LogLine(number, record)
-
-
-# pydantic's errors about a value of the wrong type or out of range; the message says what the value was
-_SAYS_THE_VALUE = ("literal_error", "greater_than", "greater_than_equal", "less_than", "less_than_equal")
-_JSON_TYPES = {
-    str: "a string",
-    bool: "a boolean",
-    int: "an integer",
-    float: "a number",
-    list: "a list",
-    dict: "an object",
-}
-SHOWN_CHARS = 40  # of a wrong value, in a message
-
-
-def _field_problem(exc: ValidationError) -> str:
-    """The first problem as one line, ``key.path: message, not VALUE``: what the field holds, where
-    pydantic's message does not say (``words: Input should be a valid list, not a string "the glass"``)."""
-    first = exc.errors()[0]
-    says = first["msg"].replace(f" or instance of {first.get('ctx', {}).get('class_name')}", "")  # a model's name
-    message = f"{'.'.join(map(str, first['loc']))}: {says}"
-    if first["type"].endswith("_type"):
-        return f"{message}, not {_described(first['input'])}"
-    if first["type"] in _SAYS_THE_VALUE:
-        return f"{message}, not {_shown(first['input'])}"
-    return message
-
-
-def _described(value: Any) -> str:
-    """A JSON value by its type, and itself: 'a string "the glass"', 'null'."""
-    if value is None:
-        return "null"
-    return f"{_JSON_TYPES.get(type(value), type(value).__name__)} {_shown(value)}"
-
-
-def _shown(value: Any) -> str:
-    text = json.dumps(value, ensure_ascii=False)
-    return text if len(text) <= SHOWN_CHARS else text[: SHOWN_CHARS - 1] + "…"
 
 
 def _stops_early(raw: bytes) -> bool:
