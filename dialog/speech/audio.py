@@ -3,7 +3,8 @@
 Speech input is mono 16-bit signed PCM at 16 kHz, what both engines' models expect.
 A WAV file that is anything else is refused with one sentence that says what was
 found and the sox command that converts it; the microphone is opened at that format
-directly.
+directly. A file cut short (its data shorter than its header declares) is refused too,
+naming the bytes declared and found: read as it is, it would be silence after the cut.
 """
 
 from __future__ import annotations
@@ -85,7 +86,29 @@ def check_wav(path: str | Path) -> WavInfo:
         raise WavError(f"{path} is {info.describe()}; speech input needs {expected}: {fix}")
     if info.frames == 0:
         raise WavError(f"{path} holds no audio (a WAV header with 0 samples)")
+    declared, found = _data_sizes(path)
+    if found < declared:
+        raise WavError(
+            f"{path} is cut short: its header declares {declared:,} bytes of audio data, but only {found:,} follow it"
+        )
     return info
+
+
+def _data_sizes(path: Path) -> tuple[int, int]:
+    """The size of the ``data`` chunk its header declares, and the bytes the file holds after that header.
+
+    ``wave`` trusts the declared size and reads what is there, so a truncated file would pass
+    as a shorter recording. Called on a file ``wave`` opened, which has a ``data`` chunk.
+    """
+    with path.open("rb") as file:
+        size = file.seek(0, 2)
+        file.seek(12)  # past RIFF, its size and WAVE
+        while len(header := file.read(8)) == 8:
+            chunk, length = header[:4], int.from_bytes(header[4:], "little")
+            if chunk == b"data":
+                return length, size - file.tell()
+            file.seek(length + (length & 1), 1)  # chunks are padded to an even size
+    raise WavError(f"{path} has no data chunk (it changed while it was read)")
 
 
 def wav_chunks(path: str | Path, chunk_s: float = CHUNK_S) -> Iterator[bytes]:
