@@ -19,6 +19,7 @@ import numpy as np
 
 from dialog import hookimpl
 from dialog.actions import Action
+from dialog.bounds import SEED_LIMIT
 from dialog.errors import UserError
 from dialog.inputs import ANY_KIND, Delivery, InputError, InputSource, RunningSource, SourceContext
 from dialog.observation import Observation
@@ -70,10 +71,12 @@ class SimInput(InputSource):
             if len(parts) > 1:
                 raise ValueError
             seed = int(parts[0]) if parts else int(context.options.get("seed", 0))
+            if not 0 <= seed < SEED_LIMIT:
+                raise ValueError
         except ValueError:
             raise InputError(
-                f"sim:{argument}: the argument is a random seed (a whole number), a person "
-                f"({', '.join(PEOPLE)}), or PERSON:SEED"
+                f"sim:{argument}: the argument is a random seed (a whole number from 0 to {SEED_LIMIT - 1:,}), "
+                f"a person ({', '.join(PEOPLE)}), or PERSON:SEED"
             ) from None
         try:
             return RunningPerson(context, seed, person)
