@@ -4,12 +4,14 @@ the accuracy's Wilson interval stays within [0, 1]."""
 
 from __future__ import annotations
 
+import json
 import re
 
 import pytest
 
 from dialog.commands import main
 from dialog.domain import load_domain
+from dialog.errors import UserError
 from dialog.inputs import InputError, SourceContext
 from dialog.model import compile_model
 from plugins.sim_input import SimInput
@@ -34,3 +36,53 @@ def test_run_input_sim_with_a_negative_seed_is_one_line(capsys):
     captured = capsys.readouterr()
     assert captured.out == ""
     assert captured.err.startswith(f"deixis: error: sim:-3: {SIM_USAGE}") and captured.err.count("\n") == 1
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["simulate", "fetch", "--trials", "10"],
+        ["study", "fetch", "--trials", "10"],
+        ["study", "kitchen", "--trials", "10"],
+        ["bench", "--quick"],
+    ],
+)
+def test_a_plot_into_a_missing_directory_is_refused_before_anything_runs(argv, tmp_path, capsys):
+    target = tmp_path / "missing" / "x.png"
+    with pytest.raises(SystemExit) as stop:
+        main([*argv, "--plot", str(target)])
+    assert stop.value.code == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    assert captured.err == (
+        f"deixis {argv[0]}: error: argument --plot: '{target}': no such directory '{target.parent}'\n"
+    )
+
+
+def test_a_plot_that_is_a_directory_or_without_matplotlib_is_refused(tmp_path, capsys, monkeypatch):
+    with pytest.raises(SystemExit):
+        main(["simulate", "fetch", "--trials", "2", "--plot", str(tmp_path)])
+    assert capsys.readouterr().err.endswith(f"'{tmp_path}' is a directory, not a file to draw to\n")
+    monkeypatch.setattr("importlib.util.find_spec", lambda name: None)
+    with pytest.raises(SystemExit):
+        main(["simulate", "fetch", "--trials", "2", "--plot", str(tmp_path / "x.png")])
+    assert capsys.readouterr().err == (
+        "deixis simulate: error: argument --plot: needs matplotlib: pip install 'deixis[plot]'\n"
+    )
+
+
+@pytest.mark.parametrize("json_output", [False, True])
+def test_a_plot_that_fails_after_the_trials_comes_after_their_results(json_output, tmp_path, capsys, monkeypatch):
+    def full_disk(groups, path, title):
+        raise UserError(f"cannot write {path}: No space left on device")
+
+    monkeypatch.setattr("dialog.commands.simulate.plot_participants", full_disk)
+    target = tmp_path / "x.png"
+    argv = ["simulate", "fetch", "--trials", "4", "--workers", "1", "--plot", str(target)]
+    assert main(argv + ["--json"] * json_output) == 1
+    captured = capsys.readouterr()
+    assert captured.err == f"deixis: error: cannot write {target}: No space left on device\n"
+    if json_output:
+        assert json.loads(captured.out)["trials"] == 4
+    else:
+        assert "accuracy [95 % CI]" in captured.out and "wrote" not in captured.out

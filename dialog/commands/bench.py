@@ -15,6 +15,7 @@ import sys
 from pathlib import Path
 from types import ModuleType
 
+from dialog.commands import options
 from dialog.display import safe
 from dialog.errors import UserError
 
@@ -35,7 +36,12 @@ def add_arguments(parser) -> None:
         "--quick", action="store_true", help="fewer, shorter repeats: every benchmark in under a minute"
     )
     parser.add_argument("--json", action="store_true", help="print every row as one JSON list instead of the tables")
-    parser.add_argument("--plot", metavar="FILE", help="draw how each cost grows (items, depth, width, trials) to FILE")
+    parser.add_argument(
+        "--plot",
+        type=options.plot_file,
+        metavar="FILE",
+        help="draw how each cost grows (items, depth, width, trials) to FILE",
+    )
 
 
 def load(name: str, path: Path) -> ModuleType:
@@ -66,8 +72,6 @@ def run(args) -> int:
     unknown = [n for n in args.names if n not in benches]
     if unknown:
         raise UserError(f"unknown benchmark {unknown[0]!r} (known: {', '.join(benches)})")
-    if args.plot:
-        plot_check(args.plot)
     harness = load_harness()
     rows: list[dict] = []
     for name in args.names or list(benches):
@@ -87,13 +91,3 @@ def run(args) -> int:
         harness.plot(rows, args.plot)
         print(safe(f"plot: {args.plot}"), file=sys.stderr)
     return 0
-
-
-def plot_check(path: str) -> None:
-    """Refuse ``--plot`` before minutes of measuring when matplotlib cannot be had."""
-    try:
-        import matplotlib  # noqa: F401
-    except ImportError:
-        raise UserError("--plot needs matplotlib: pip install -e '.[plot]'") from None
-    if not Path(path).resolve().parent.is_dir():
-        raise UserError(f"--plot {path}: no such directory")

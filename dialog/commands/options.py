@@ -1,4 +1,5 @@
-"""The kinds of numeric option the commands take, as argparse ``type=`` functions with their bounds.
+"""The kinds of option the commands take, as argparse ``type=`` functions: numbers with their bounds, and
+``--plot``'s file.
 
 Each checks its value at parse time: a mistake is argparse's usage error naming the
 option (``argument --seed: ...``, exit status 2), before any file is read or worker
@@ -9,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 from dataclasses import dataclass
 
 from dialog.bounds import MAX_TRIALS, RATE_HZ, SEED_LIMIT
@@ -63,3 +65,20 @@ def parse_list_option(text: str | None) -> list[str] | None:
     if text.strip().lower() in {"none", ""}:
         return []
     return [k.strip() for k in text.split(",") if k.strip()]
+
+
+def plot_file(text: str) -> str:
+    """``--plot FILE``: refused before minutes of trials or measuring when it could not be drawn at the end,
+    because matplotlib is not installed or FILE's directory does not exist or cannot be written."""
+    from importlib.util import find_spec
+
+    if find_spec("matplotlib") is None:
+        raise argparse.ArgumentTypeError("needs matplotlib: pip install 'deixis[plot]'")
+    folder = os.path.dirname(text) or "."
+    if os.path.isdir(text):  # os.path's checks are False, never an error, for a name too long or with a NUL
+        raise argparse.ArgumentTypeError(f"{text!r} is a directory, not a file to draw to")
+    if not os.path.isdir(folder):
+        raise argparse.ArgumentTypeError(f"{text!r}: no such directory {folder!r}")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise argparse.ArgumentTypeError(f"{text!r}: cannot write in the directory {folder!r}")
+    return text

@@ -64,31 +64,36 @@ def run(args) -> int:
             trials = run_trials(spec, args.trials, workers_from(args), args.executor, args.address, advance)
     summary = summarise(trials, model.world.n)
     policy = args.policy or domain.policy.name
-    if args.plot:
-        label = f"{policy}, {model.world.layout_name}" if model.world.layout_name else policy
-        groups = {label: participants(trials, participant_size(model.world.n))}
-        plot_participants(groups, args.plot, safe(f"{domain.name}: accuracy and time per simulated participant"))
-        plot_one_trial(spec, args.plot, safe(f"{domain.name}, {label}"))
     status = report_faults(trials.faults)
     if args.json:
         described = model.describe()
         faults = {"plugin_faults": dict(trials.faults)} if trials.faults else {}
         settings = {"policy": policy, "seed": args.seed, "person": args.person, "clock": args.clock}
         settings["engine"] = trials.engine
-        print(json.dumps({**summary.to_json(), **described, **settings, **faults}))
-        return status
+        print(json.dumps({**summary.to_json(), **described, **settings, **faults}), flush=True)
+    else:
+        print_table(args, model, summary, policy, trials.engine)
+    if args.plot:  # after the results: a plot that cannot be written (a full disk) does not take them with it
+        label = f"{policy}, {model.world.layout_name}" if model.world.layout_name else policy
+        groups = {label: participants(trials, participant_size(model.world.n))}
+        plot_participants(groups, args.plot, safe(f"{domain.name}: accuracy and time per simulated participant"))
+        plot_one_trial(spec, args.plot, safe(f"{domain.name}, {label}"))
+        if not args.json:
+            console = Console(highlight=False)
+            console.print(text(f"wrote {traces_path(args.plot)}"))
+            console.print(text(f"wrote {args.plot}"))
+    return status
+
+
+def print_table(args, model, summary, policy: str, engine: str) -> None:
     console = Console(highlight=False)
     kinds = ", ".join(model.feedback_kinds) or "none"
     console.print(
         styled(
-            (domain.name, "bold"),
+            (model.domain.name, "bold"),
             f" · layout {model.world.layout_name or '—'} · policy {policy} · feedback {kinds} · seed {args.seed}",
         )
     )
     console.print(rich_table(SUMMARY_HEADER, [summary_cells(summary)]))
-    engine = "; run in lockstep (the per-trial runner's results in distribution)" if trials.engine == "lockstep" else ""
-    console.print(text(f"the {args.person} person (docs/simulation.md); {CLOCK_TEXT[args.clock]}{engine}"))
-    if args.plot:
-        console.print(text(f"wrote {traces_path(args.plot)}"))
-        console.print(text(f"wrote {args.plot}"))
-    return status
+    lockstep = "; run in lockstep (the per-trial runner's results in distribution)" if engine == "lockstep" else ""
+    console.print(text(f"the {args.person} person (docs/simulation.md); {CLOCK_TEXT[args.clock]}{lockstep}"))

@@ -45,6 +45,7 @@ def add_run_arguments(parser) -> None:
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
     parser.add_argument(
         "--plot",
+        type=options.plot_file,
         metavar="FILE.png",
         help="draw accuracy against time per simulated participant, and one trial's gaze and pointing "
         "(FILE-traces.png)",
@@ -64,7 +65,9 @@ def workers_from(args) -> int | None:
 
 @contextmanager
 def progress_bar(total: int, label: str) -> Iterator:
-    """A rich progress bar on standard error; yields ``advance(k)``."""
+    """A rich progress bar on standard error; yields ``advance(k)``. Not drawn when standard error is not a
+    terminal: there it would leave only a blank line, before the results or an error."""
+    console = Console(stderr=True)
     progress = Progress(
         TextColumn("{task.description}"),
         BarColumn(),
@@ -72,8 +75,9 @@ def progress_bar(total: int, label: str) -> Iterator:
         TextColumn("trials"),
         TimeElapsedColumn(),
         TimeRemainingColumn(),
-        console=Console(stderr=True),
+        console=console,
         transient=True,
+        disable=not console.is_terminal,
     )
     task = progress.add_task(label, total=total)
     with progress:
