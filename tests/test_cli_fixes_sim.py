@@ -71,18 +71,33 @@ def test_a_plot_that_is_a_directory_or_without_matplotlib_is_refused(tmp_path, c
     )
 
 
-@pytest.mark.parametrize("json_output", [False, True])
-def test_a_plot_that_fails_after_the_trials_comes_after_their_results(json_output, tmp_path, capsys, monkeypatch):
-    def full_disk(groups, path, title):
-        raise UserError(f"cannot write {path}: No space left on device")
+RESULTS_THEN_PLOT = [
+    (["simulate", "fetch", "--trials", "4", "--workers", "1"], "dialog.commands.simulate.plot_participants"),
+    (
+        ["study", "pvd", "--trials", "2", "--conditions", "control", "--workers", "1"],
+        "dialog.commands.study.plot_participants",
+    ),
+    (["study", "kitchen", "--trials", "20"], "dialog.sim.kitchen_report.plot"),
+]
 
-    monkeypatch.setattr("dialog.commands.simulate.plot_participants", full_disk)
+
+@pytest.mark.parametrize("output", ["table", "--json", "--markdown"])
+@pytest.mark.parametrize(("argv", "plotter"), RESULTS_THEN_PLOT)
+def test_a_plot_that_fails_after_the_trials_comes_after_their_results(
+    argv, plotter, output, tmp_path, capsys, monkeypatch
+):
+    if output == "--markdown" and argv[0] == "simulate":
+        pytest.skip("simulate has no --markdown")
+
+    def full_disk(*args):
+        raise UserError(f"cannot write {target}: No space left on device")
+
+    monkeypatch.setattr(plotter, full_disk)
     target = tmp_path / "x.png"
-    argv = ["simulate", "fetch", "--trials", "4", "--workers", "1", "--plot", str(target)]
-    assert main(argv + ["--json"] * json_output) == 1
+    assert main([*argv, "--plot", str(target)] + [output] * (output != "table")) == 1
     captured = capsys.readouterr()
     assert captured.err == f"deixis: error: cannot write {target}: No space left on device\n"
-    if json_output:
-        assert json.loads(captured.out)["trials"] == 4
+    if output == "--json":
+        assert json.loads(captured.out)
     else:
-        assert "accuracy [95 % CI]" in captured.out and "wrote" not in captured.out
+        assert "95 %" in captured.out and "wrote" not in captured.out  # the table (or Markdown) and its interval

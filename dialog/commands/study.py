@@ -93,25 +93,22 @@ def run(args) -> int:
         )
     checks = check_claims(study, results)
     status = report_faults({k: v for r in results for k, v in r.trials.faults.items()})
-    if args.plot:
-        plot_participants(
-            participant_groups(results),
-            args.plot,
-            f"{study.name.upper()} study, simulated: accuracy and time per participant",
-        )
-        shown = max(results, key=lambda r: r.summary.mean_questions)  # the condition that asks most
-        label = (
-            shown.condition.name
-            if shown.condition.layout is None
-            else f"{shown.condition.name}, {shown.condition.layout}"
-        )
-        plot_one_trial(shown.spec, args.plot, f"{study.name.upper()} study, {label}")
     if args.json:
-        print(json.dumps([condition_json(r) for r in results], indent=2))
-        return status
-    if args.markdown:
-        print(study_markdown(study, results, checks), end="")
-        return status
+        print(json.dumps([condition_json(r) for r in results], indent=2), flush=True)
+    elif args.markdown:
+        print(study_markdown(study, results, checks), end="", flush=True)
+    else:
+        print_tables(study, results, checks)
+    if args.plot:  # after the results: a plot that cannot be written (a full disk) does not take them with it
+        plot(study, results, args.plot)
+        if not (args.json or args.markdown):
+            console = Console(highlight=False)
+            console.print(text(f"wrote {traces_path(args.plot)}"))
+            console.print(text(f"wrote {args.plot}"))
+    return status
+
+
+def print_tables(study, results, checks) -> None:
     console = Console(highlight=False)
     console.print(rich_table(STUDY_HEADER, study_rows(results), title=f"{study.description}: simulated and thesis"))
     console.print(text(run_description(study, results)))
@@ -124,10 +121,18 @@ def run(args) -> int:
         console.print()
         console.print(rich_table(ORDERING_HEADER, orderings, title="orderings the thesis reports"))
         console.print(text(ORDERING_RULE))
-    if args.plot:
-        console.print(text(f"wrote {traces_path(args.plot)}"))
-        console.print(text(f"wrote {args.plot}"))
-    return status
+
+
+def plot(study, results, path: str) -> None:
+    """The participants of every condition, and one trial of the condition that asks most."""
+    plot_participants(
+        participant_groups(results), path, f"{study.name.upper()} study, simulated: accuracy and time per participant"
+    )
+    shown = max(results, key=lambda r: r.summary.mean_questions)
+    label = (
+        shown.condition.name if shown.condition.layout is None else f"{shown.condition.name}, {shown.condition.layout}"
+    )
+    plot_one_trial(shown.spec, path, f"{study.name.upper()} study, {label}")
 
 
 def condition_json(result) -> dict:

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 from rich.console import Console
 
+from dialog.display import text
 from dialog.errors import UserError
 from dialog.sim.cli import progress_bar
 from dialog.sim.kitchen_study import LANGUAGES, MODELS, SIZES, Cell, request_count, run_kitchen_study
@@ -142,21 +143,20 @@ def run_command(args) -> int:
         check_trials(args.trials)
     with progress_bar(request_count(args.trials), "study kitchen") as advance:
         cells = run_kitchen_study(args.trials, args.seed, advance)
-    if args.plot:
-        plot(cells, args.plot)
     if args.json:
-        print(json.dumps([c.to_json() for c in cells], indent=2))
-        return 0
-    if args.markdown:
-        print(markdown(cells, args.trials, args.seed), end="")
-        return 0
-    console = Console(highlight=False)
-    for language in LANGUAGES:
-        title = f"Kitchen (thesis 3.4.1, Table 3.2) {TITLES[language]}: ours [95 % CI] (thesis)"
-        console.print(rich_table(HEADER, table_rows(cells, language), title=title))
-        console.print()
-    for c in comparisons(cells):
-        console.print(c.line(), markup=False)
-    if args.plot:
-        console.print(f"wrote {args.plot}", markup=False)
+        print(json.dumps([c.to_json() for c in cells], indent=2), flush=True)
+    elif args.markdown:
+        print(markdown(cells, args.trials, args.seed), end="", flush=True)
+    else:
+        console = Console(highlight=False)
+        for language in LANGUAGES:
+            title = f"Kitchen (thesis 3.4.1, Table 3.2) {TITLES[language]}: ours [95 % CI] (thesis)"
+            console.print(rich_table(HEADER, table_rows(cells, language), title=title))
+            console.print()
+        for c in comparisons(cells):
+            console.print(c.line(), markup=False)
+    if args.plot:  # after the results: a plot that cannot be written (a full disk) does not take them with it
+        plot(cells, args.plot)
+        if not (args.json or args.markdown):
+            Console(highlight=False).print(text(f"wrote {args.plot}"))
     return 0
