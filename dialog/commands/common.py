@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dialog.commands import options
+from dialog.errors import UserError
 from dialog.spec import ModelSpec
 
 
@@ -22,7 +23,10 @@ def add_model_arguments(parser, default_domain: str | None = None) -> None:
         help="feedback kinds the robot may use, a comma list or 'none' (default: the domain's)",
     )
     parser.add_argument(
-        "--modalities", metavar="NAMES", help="use only these of the domain's modalities, a comma list (default: all)"
+        "--modalities",
+        metavar="NAMES",
+        help="the modalities to use, a comma list: the domain's, or installed ones it lacks, with their defaults "
+        "(default: the domain's)",
     )
 
 
@@ -40,7 +44,21 @@ def add_policy_arguments(parser) -> None:
 def spec_from(args, policy: bool = True) -> ModelSpec:
     """The model (``add_model_arguments``) and, with ``policy``, the policy and seed
     (``add_policy_arguments``) the options name."""
-    feedback, modalities = options.parse_list_option(args.feedback), options.parse_list_option(args.modalities)
+    feedback, modalities = options.parse_list_option(args.feedback), modalities_from(args.modalities, args.domain)
     if not policy:
         return ModelSpec(args.domain, args.layout, feedback, modalities)
     return ModelSpec(args.domain, args.layout, feedback, modalities, args.policy, args.seed)
+
+
+def modalities_from(text: str | None, domain: str) -> list[str] | None:
+    """``--modalities`` of a command on ``domain`` (a file or a shipped name); None keeps the domain's. A list
+    that names none (``''``, ``','``, ``none``) is refused, naming the domain's own: a robot with no modality
+    takes nothing in, and every trial would time out."""
+    names = options.parse_list_option(text)
+    if names == []:
+        own = ", ".join(ModelSpec(domain).loaded.modalities)
+        raise UserError(
+            f"--modalities {text!r} names no modality: give one or more, a comma list (the domain's: {own}), "
+            "or leave it out for all of them"
+        )
+    return names

@@ -17,6 +17,7 @@ from rich.console import Console
 
 from dialog.bounds import MAX_TRIALS
 from dialog.commands import options
+from dialog.commands.common import modalities_from
 from dialog.display import text
 from dialog.errors import UserError
 from dialog.sim.cli import add_run_arguments, progress_bar, report_faults, workers_from
@@ -77,6 +78,7 @@ def run(args) -> int:
         return run_command(args)
     study = get_study(args.study)
     conditions = select(study, options.parse_list_option(args.conditions))
+    modalities = modalities_from(args.modalities, study.domain)
     total = sum(condition_trials(study, c, args.trials) for c in conditions)
     with progress_bar(total, f"study {study.name}") as advance:
         results = run_study(
@@ -89,7 +91,7 @@ def run(args) -> int:
             args.address,
             advance,
             person=args.person,
-            modalities=options.parse_list_option(args.modalities),
+            modalities=modalities,
         )
     checks = check_claims(study, results)
     status = report_faults({k: v for r in results for k, v in r.trials.faults.items()})
