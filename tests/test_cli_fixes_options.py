@@ -1,11 +1,12 @@
 """``--modalities`` that names no modality is refused in one line naming the domain's own, by every command
-that has the option."""
+that has the option; the DOMAIN help names the domains ``domains/`` ships."""
 
 from __future__ import annotations
 
 import pytest
 
 from dialog.commands import build_parser, main
+from domains import DIRECTORY
 
 NO_MODALITY = (
     "deixis: error: --modalities {text!r} names no modality: give one or more, a comma list "
@@ -45,3 +46,11 @@ def test_the_help_says_an_installed_modality_the_domain_lacks_may_be_added():
     for name in ("script", "simulate", "run", "solve"):
         action = next(a for a in build_parser(name)[1][name]._actions if "--modalities" in a.option_strings)
         assert "installed ones it lacks" in action.help and "only these of the domain's" not in action.help
+
+
+@pytest.mark.parametrize("command", ["script", "simulate", "run", "solve"])
+def test_the_domain_help_names_every_shipped_domain(command):
+    shipped = sorted(path.stem for path in DIRECTORY.glob("*.yaml"))
+    assert "kitchen" in shipped
+    domain = next(a for a in build_parser(command)[1][command]._actions if a.dest == "domain")
+    assert domain.help.startswith(f"a domain YAML file, or a shipped name: {', '.join(shipped)}")

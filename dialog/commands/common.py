@@ -9,7 +9,7 @@ from dialog.spec import ModelSpec
 
 def add_model_arguments(parser, default_domain: str | None = None) -> None:
     """DOMAIN and the options that shape the model; with ``default_domain`` DOMAIN may be left out."""
-    help = "a domain YAML file, or a shipped name: fetch, pvd, tabletop"
+    help = f"a domain YAML file, or a shipped name: {', '.join(shipped_domains())}"
     if default_domain is None:
         parser.add_argument("domain", metavar="DOMAIN", help=help)
     else:
@@ -28,6 +28,13 @@ def add_model_arguments(parser, default_domain: str | None = None) -> None:
         help="the modalities to use, a comma list: the domain's, or installed ones it lacks, with their defaults "
         "(default: the domain's)",
     )
+
+
+def shipped_domains() -> list[str]:
+    """The names of the domains shipped in ``domains/`` (what a bare DOMAIN may name), from its files."""
+    from domains import DIRECTORY
+
+    return sorted(path.stem for path in DIRECTORY.glob("*.yaml"))
 
 
 def add_policy_arguments(parser) -> None:
