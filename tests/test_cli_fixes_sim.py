@@ -1,6 +1,6 @@
 """``--input sim:SEED`` refuses a seed out of range as it refuses one that is not a number; ``--plot`` into a
 missing directory is refused before trials run, and a plot that fails after them comes after the results;
-the accuracy's Wilson interval stays within [0, 1]."""
+the accuracy's Wilson interval stays within [0, 1], and is 0 (1) exactly at no (every) success."""
 
 from __future__ import annotations
 
@@ -8,12 +8,15 @@ import json
 import re
 
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from dialog.commands import main
 from dialog.domain import load_domain
 from dialog.errors import UserError
 from dialog.inputs import InputError, SourceContext
 from dialog.model import compile_model
+from dialog.sim.report import wilson
 from plugins.sim_input import SimInput
 
 SIM_USAGE = "the argument is a random seed (a whole number from 0 to 9,223,372,036,854,775,807), a person"
@@ -101,3 +104,19 @@ def test_a_plot_that_fails_after_the_trials_comes_after_their_results(
         assert json.loads(captured.out)
     else:
         assert "95 %" in captured.out and "wrote" not in captured.out  # the table (or Markdown) and its interval
+
+
+@given(st.integers(1, 10**7).flatmap(lambda n: st.tuples(st.integers(0, n), st.just(n))))
+def test_the_wilson_interval_holds_the_proportion_within_0_and_1(counts):
+    successes, n = counts
+    low, high = wilson(successes, n)
+    assert 0.0 <= low <= successes / n <= high <= 1.0
+    assert (low == 0.0) == (successes == 0) and (high == 1.0) == (successes == n)
+
+
+def test_simulate_json_with_no_trial_right_has_an_interval_from_exactly_0(capsys):
+    """FETCH's simulation has no eye tracker (gaze is off by default): a robot reading only gaze times out each trial."""
+    argv = ["simulate", "fetch", "--trials", "3", "--workers", "1", "--modalities", "gaze", "--json"]
+    assert main(argv) == 0
+    found = json.loads(capsys.readouterr().out)
+    assert found["accuracy"] == 0.0 and found["accuracy_ci95"][0] == 0.0

@@ -20,13 +20,18 @@ Z95 = 1.959963984540054  # the 97.5 % point of the standard normal
 
 
 def wilson(successes: int, n: int, z: float = Z95) -> tuple[float, float]:
-    """Wilson's score interval for a binomial proportion (95 % by default)."""
+    """Wilson's score interval for a binomial proportion (95 % by default), within [0, 1].
+
+    With no successes the lower bound is 0 (``centre`` and ``half`` are equal, though their rounding is not:
+    5.6e-17 for 0 of 3), and with all successes the upper bound is 1, so both are set there exactly."""
     if n == 0:
         return (0.0, 1.0)
     p = successes / n
     centre = (p + z * z / (2 * n)) / (1 + z * z / n)
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return (max(0.0, centre - half), min(1.0, centre + half))
+    low = 0.0 if successes == 0 else max(0.0, centre - half)
+    high = 1.0 if successes == n else min(1.0, centre + half)
+    return (low, high)
 
 
 def participants(trials: Trials, size: int) -> tuple[np.ndarray, np.ndarray]:
