@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import sys
 
+from dialog.commands.common import shipped_domains
 from dialog.display import safe
 from dialog.domain import DomainError, load_domain
 from dialog.domain.suggest import listing
@@ -18,7 +19,7 @@ HELP = "check domain files and report every problem with its file and line"
 
 def add_arguments(parser) -> None:
     parser.add_argument(
-        "files", nargs="+", metavar="FILE", help="domain YAML files (or shipped names: fetch, pvd, tabletop)"
+        "files", nargs="+", metavar="FILE", help=f"domain YAML files (or shipped names: {', '.join(shipped_domains())})"
     )
 
 
