@@ -52,6 +52,18 @@ def test_simulate_json_has_the_summary_fields(capsys):
     assert low <= result["accuracy"] <= high
 
 
+def test_a_modality_the_simulated_person_makes_nothing_for_is_named(capsys):
+    """FETCH has no eye tracker: a robot given gaze plans for it (the thesis's model) and is told why it waits."""
+    status, _, err = run(capsys, "simulate", "fetch", "--modalities", "language,gaze", "--trials", "4", "--json")
+    assert status == 0
+    assert err.splitlines() == [
+        "deixis: note: the simulated person makes no gaze (simulation.gaze.enabled is false), but the robot "
+        "plans for modality gaze at every step, as the thesis's robots did, and may wait for it: track it "
+        "(simulation.gaze.enabled: true) or leave gaze out (--modalities)"
+    ]
+    assert run(capsys, "simulate", "pvd", "--trials", "4", "--json")[2] == ""  # PVD's person is tracked
+
+
 def test_study_json_has_one_object_per_condition(capsys):
     status, out, _ = run(capsys, "study", "pvd", "--trials", "6", "--workers", "1", "--json")
     assert status == 0

@@ -18,6 +18,7 @@ from dialog.commands import options
 from dialog.commands.common import add_model_arguments, add_policy_arguments, spec_from
 from dialog.display import markup, safe, styled, text
 from dialog.sim.cli import add_run_arguments, progress_bar, report_faults, workers_from
+from dialog.sim.people import unmade_modalities
 from dialog.sim.report import participant_size, participants, plot_participants, summarise
 from dialog.sim.runner import RunSpec, run_trials, worker_for
 from dialog.sim.tables import SUMMARY_HEADER, rich_table, summary_cells
@@ -52,7 +53,18 @@ def add_arguments(parser) -> None:
 
 def run(args) -> int:
     spec = RunSpec.of(spec_from(args), person=args.person, clock=args.clock)
-    model, domain = worker_for(spec).model, spec.domain
+    worker = worker_for(spec)
+    model, domain = worker.model, spec.domain
+    for name in unmade_modalities(model, worker.config):
+        kinds = "/".join(model.reads[name])
+        print(
+            safe(
+                f"deixis: note: the simulated person makes no {kinds} (simulation.{kinds}.enabled is false), "
+                f"but the robot plans for modality {name} at every step, as the thesis's robots did, and may "
+                f"wait for it: track it (simulation.{kinds}.enabled: true) or leave {name} out (--modalities)"
+            ),
+            file=sys.stderr,
+        )
     with progress_bar(args.trials, markup(f"simulate {domain.name}")) as advance:
         if args.log:
             from dialog.sim.log import run_logged
