@@ -22,7 +22,7 @@ if __package__ in (None, ""):  # run as a script from a checkout, or by `deixis 
     sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import numpy as np
-from harness import FULL, Budget, calls, cli, per_unit, row
+from harness import FULL, Budget, calls, cli, per_unit, row, times_as_fast
 
 from dialog.belief import Belief
 from dialog.context import BatchContext
@@ -210,7 +210,7 @@ def table(rows: list[dict]) -> str:
             continue
         lines.append(
             f"| {r['domain']} | {r['depth']} | {r['sensors']} | {r['median_s'] * 1000:.3f} | "
-            f"{r['baseline_median_s'] * 1000:.2f} | {1 / r['ratio']:.0f}× | {r['target_s'] * 1000:g} |"
+            f"{r['baseline_median_s'] * 1000:.2f} | {times_as_fast(r['ratio'])} | {r['target_s'] * 1000:g} |"
         )
     lines += ["", "How a decision's cost grows (ms):", "", "| varies | value | sensors | ms |", "|---|---|---|---|"]
     for r in rows:

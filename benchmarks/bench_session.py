@@ -27,7 +27,7 @@ if __package__ in (None, ""):  # run as a script from a checkout, or by `deixis 
     sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import numpy as np
-from harness import FULL, Budget, calls, cli, per_unit, row
+from harness import FULL, Budget, calls, cli, per_unit, ratio_text, row
 
 from dialog.domain import load_domain
 from dialog.filter import BeliefFilter
@@ -153,7 +153,7 @@ def table(rows: list[dict]) -> str:
     for step, word in zip(steps, words, strict=True):
         lines.append(
             f"| {step['domain']} | {step['rate']} | {step['pace']} | {step['steps_per_s']:.1f} | {step['idle']:.1%} | "
-            f"{step['median_s'] * 1000:.3f} | {step['ratio']:.1f} | {word['mean_s'] * 1000:.1f} / {word['max_s'] * 1000:.1f} |"
+            f"{step['median_s'] * 1000:.3f} | {ratio_text(step['ratio'])} | {word['mean_s'] * 1000:.1f} / {word['max_s'] * 1000:.1f} |"
         )
     return "\n".join(lines)
 

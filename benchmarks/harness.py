@@ -123,6 +123,16 @@ def row(
     return result
 
 
+def ratio_text(ratio: float | None) -> str:
+    """A row's ``ratio`` for a table ("—" where the baseline took no time)."""
+    return "—" if ratio is None else f"{ratio:.1f}"
+
+
+def times_as_fast(ratio: float | None) -> str:
+    """How many times as fast as its baseline a row is, for a table ("—" where the baseline took no time)."""
+    return "—" if not ratio else f"{1 / ratio:.0f}×"
+
+
 def one_core() -> Callable[[], None]:
     """Pin the process to one CPU; returns a function that restores the old affinity."""
     if not hasattr(os, "sched_getaffinity"):

@@ -117,4 +117,8 @@ def answered(observations: Sequence[Observation], world: Any) -> bool:
 
 def item_words(observations: Sequence[Observation], world: Any) -> list[str]:
     """The spoken words that belong to an item's vocabulary (not a yes or a no)."""
-    return [w for w in words_of(observations) if w in world.word_index and w not in world.response_words]
+    return [
+        w
+        for w in words_of(observations)
+        if isinstance(w, str) and w in world.word_index and w not in world.response_words
+    ]

@@ -76,7 +76,7 @@ def field_problem(exc: ValidationError) -> str:
     pydantic's message does not say (``words: Input should be a valid list, not a string "the glass"``)."""
     first = exc.errors()[0]
     says = first["msg"].replace(f" or instance of {first.get('ctx', {}).get('class_name')}", "")  # a model's name
-    message = f"{'.'.join(map(str, first['loc']))}: {says}"
+    message = f"{'.'.join(map(str, first['loc']))}: {says}" if first["loc"] else says
     if first["type"].endswith("_type"):
         return f"{message}, not {_described(first['input'])}"
     if first["type"] in _SAYS_THE_VALUE:

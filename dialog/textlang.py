@@ -9,10 +9,11 @@ the arguments it needs and leaves the rest as speech.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from numbers import Integral
 
 from dialog.errors import UserError
 from dialog.modality import ChatCommand, ChatCommandError, Commands
-from dialog.observation import Observation, speech
+from dialog.observation import Observation, speech, unusable
 from dialog.words import speech_words
 from dialog.world import UnknownItem, World
 
@@ -58,12 +59,18 @@ def _run_command(
         raise TextInputError(str(exc)) from None
     except Exception as exc:
         raise TextInputError(f"/{name}: {_owner(name, commands)} failed to read its arguments: {exc!r}") from None
-    if not isinstance(observation, Observation) or type(used) is not int or not 0 <= used <= len(args):
+    count = used if isinstance(used, Integral) and not isinstance(used, bool) else None  # numpy's integers too
+    if not isinstance(observation, Observation) or count is None or not 0 <= count <= len(args):
         raise TextInputError(
             f"/{name}: {_owner(name, commands)} should answer (an Observation, how many of its "
             f"{len(args)} arguments it used), not ({observation!r}, {used!r})"
         )
-    return observation, used
+    problem = unusable(Observation(observation.kind, observation.data))
+    if problem is not None:
+        raise TextInputError(
+            f"/{name}: {_owner(name, commands)} answered an observation that cannot be used: {problem}"
+        )
+    return observation, int(count)
 
 
 def _owner(name: str, commands: Mapping[str, ChatCommand]) -> str:

@@ -32,6 +32,8 @@ def test_a_row_is_the_median_min_and_max_per_unit_with_its_ratio_to_the_baseline
     assert "baseline" not in harness.row("y", None, "run", [1.0])
     instant = harness.row("z", 6, "decision", [1.0], "nothing at all", [0.0, 0.0])
     assert instant["ratio"] is None  # JSON's null, not NaN, which JSON has not
+    assert harness.times_as_fast(instant["ratio"]) == harness.ratio_text(None) == "—"  # and the tables say so
+    assert (harness.times_as_fast(0.02), harness.ratio_text(2.0)) == ("50×", "2.0")
 
 
 def test_per_unit_divides_each_repeat_by_its_units(harness):

@@ -78,3 +78,18 @@ def test_the_commands_refuse_a_cut_wav_in_one_line(argv, tmp_path, capsys):
     assert captured.err == (
         f"deixis: error: {path} is cut short: its header declares 32,000 bytes of audio data, but only 956 follow it\n"
     )
+
+
+@pytest.mark.parametrize("declared", [0xFFFFFFFF, 0x7FFFFFFF])
+def test_a_wav_written_to_a_pipe_is_read_to_its_end(tmp_path, declared):
+    """A recorder writing to a pipe (ffmpeg, arecord) cannot know the length and declares the most:
+    not a cut file; the audio is what the file holds."""
+    path = whole_wav(tmp_path / "piped.wav")
+    data = bytearray(path.read_bytes())
+    at = data.index(b"data") + 4
+    data[at : at + 4] = declared.to_bytes(4, "little")
+    path.write_bytes(bytes(data))
+    check_wav(path)
+    from dialog.speech.audio import wav_chunks
+
+    assert sum(len(chunk) for chunk in wav_chunks(path)) == DATA_BYTES

@@ -421,6 +421,13 @@ def test_one_trial_one_session_and_the_logs_modalities_in_the_header(tmp_path, c
         "deixis fit: the logs ran with --modalities language,gesture, the domain has language, response, gesture: "
         "run the fitted file with --modalities language,gesture for the model that was fitted"
     )
+    from dialog.commands.fit import _modalities_note
+
+    _modalities_note([], ["language"])  # an older log's robot, run with --modalities '': nothing to run it with
+    assert one_error_line(capsys) == (
+        "deixis fit: the logs ran with --modalities none, the domain has language: their robot perceived "
+        "nothing, and no modality was fitted"
+    )
 
 
 def test_a_log_given_twice_is_fitted_once_and_an_empty_params_is_an_error(tmp_path, capsys):

@@ -59,7 +59,9 @@ def tap_parse(fault: str):
         raise RuntimeError("parse boom")
     if fault == "parse answer":
         return "tapped", 0
-    return Observation("tap", {}), 0
+    if fault == "parse data":  # words that are not strings: what the live session's door refuses
+        return Observation("speech", {"words": [["glass"]]}), 0
+    return Observation("tap", {}), np.int64(1)  # a count from numpy is a count
 
 
 def faulty_plugin(fault: str):
@@ -128,6 +130,11 @@ def test_a_modality_whose_commands_raise_is_named_in_one_line(domain_with, capsy
     [
         ("parse", "failed to read its arguments: RuntimeError('parse boom')"),
         ("parse answer", "should answer (an Observation, how many of its 1 arguments it used), not ('tapped', 0)"),
+        (
+            "parse data",
+            "answered an observation that cannot be used: its data is not what a speech observation carries: "
+            'words.0: Input should be a valid string, not a list ["glass"]',
+        ),
     ],
 )
 def test_a_chat_command_that_fails_loses_only_its_turn(domain_with, fault, why, capsys):
@@ -137,6 +144,11 @@ def test_a_chat_command_that_fails_loses_only_its_turn(domain_with, fault, why, 
     assert f"error: /tap: modality plugin 'tap' {why}" in out
     duck_rows = [float(line.split()[1].rstrip("%")) for line in out.splitlines() if line.split()[:1] == ["duck"]]
     assert len(duck_rows) == 2 and duck_rows[1] > duck_rows[0]  # the last turn moved the belief
+
+
+def test_a_chat_command_may_count_its_arguments_with_a_numpy_integer(domain_with, capsys):
+    assert main(["script", domain_with("numpy count"), "glass /tap duck"]) == 0
+    assert "error:" not in capsys.readouterr().out
 
 
 def test_a_chat_command_that_raises_does_not_stop_a_text_source(domain_with, tmp_path):

@@ -78,8 +78,14 @@ def test_a_header_with_nothing_after_it_before_another_session_is_still_a_duplic
 def test_a_damaged_session_with_no_end_is_a_failure_not_a_note(tmp_path, capsys, recorded):
     index = index_of(recorded, "belief", 3)
     lines = replaced(recorded[: index + 3], index, lambda r: r.update(step="4"))
-    status, out, err = replay_cli(capsys, write(tmp_path / "log.jsonl", lines))
+    path = write(tmp_path / "log.jsonl", lines)
+    status, out, err = replay_cli(capsys, path)
     assert status == 1 and out == "" and len(err) == 1 and "step: Input should be a valid integer" in err[0]
+    from dialog.commands import main
+
+    assert main(["replay", path, "--json"]) == 1
+    (session,) = json.loads(capsys.readouterr().out)["sessions"]
+    assert session["ended"] is None  # not known: what came after the damaged line was not read
 
 
 # every field's type ----------------------------------------------------------------------------
@@ -221,3 +227,12 @@ def test_a_made_at_that_is_not_a_number_is_ignored_as_the_live_session_ignores_i
     lines = replaced(recorded, index, lambda r: r["observation"]["data"].update(made_at="0.04"))
     status, out, err = replay_cli(capsys, write(tmp_path / "log.jsonl", lines))
     assert status == 0 and err == [] and out.endswith("every step matches\n")
+
+
+def test_a_problem_of_the_whole_payload_has_no_empty_key_path():
+    from dialog.payloads import payload_problem
+
+    assert payload_problem("speech", {"words": ["a", "b"], "confidence": [0.5]}) == (
+        "Value error, one confidence per word (2), not 1"
+    )
+    assert payload_problem("speech", {"words": ["a"]}) is None and payload_problem("nod", {"x": 1}) is None

@@ -9,7 +9,8 @@ from dialog.context import StepContext
 from dialog.filter import BeliefFilter
 from dialog.modality import ChatCommand, ChatCommandError
 from dialog.observation import Observation
-from dialog.textlang import TextInputError, parse_turn, speech_words
+from dialog.textlang import TextInputError, parse_turn
+from dialog.words import speech_words
 
 DOMAIN = """
 name: chat

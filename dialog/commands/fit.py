@@ -72,11 +72,15 @@ def count(n: int, noun: str) -> str:
 def _modalities_note(logged: list[str], domain: list[str]) -> None:
     """Standard error says so when the logs ran with other modalities than the domain's own."""
     if set(logged) != set(domain):
+        advice = (
+            f"run the fitted file with --modalities {','.join(logged)} for the model that was fitted"
+            if logged
+            else "their robot perceived nothing, and no modality was fitted"
+        )
         print(
             safe(
                 f"deixis fit: the logs ran with --modalities {','.join(logged) or 'none'}, the domain has "
-                f"{', '.join(domain) or 'none'}: run the fitted file with --modalities {','.join(logged)} "
-                "for the model that was fitted"
+                f"{', '.join(domain) or 'none'}: {advice}"
             ),
             file=sys.stderr,
         )

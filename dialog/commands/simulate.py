@@ -17,7 +17,7 @@ from dialog.bounds import MAX_TRIALS
 from dialog.commands import options
 from dialog.commands.common import add_model_arguments, add_policy_arguments, spec_from
 from dialog.display import markup, safe, styled, text
-from dialog.sim.cli import add_run_arguments, progress_bar, report_faults, workers_from
+from dialog.sim.cli import add_run_arguments, print_written, progress_bar, report_faults, workers_from
 from dialog.sim.people import unmade_modalities
 from dialog.sim.report import participant_size, participants, plot_participants, summarise
 from dialog.sim.runner import RunSpec, run_trials, worker_for
@@ -91,9 +91,7 @@ def run(args) -> int:
         plot_participants(groups, args.plot, safe(f"{domain.name}: accuracy and time per simulated participant"))
         plot_one_trial(spec, args.plot, safe(f"{domain.name}, {label}"))
         if not args.json:
-            console = Console(highlight=False)
-            console.print(text(f"wrote {traces_path(args.plot)}"))
-            console.print(text(f"wrote {args.plot}"))
+            print_written(traces_path(args.plot), args.plot)
     return status
 
 

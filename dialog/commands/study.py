@@ -20,7 +20,7 @@ from dialog.commands import options
 from dialog.commands.common import modalities_from
 from dialog.display import text
 from dialog.errors import UserError
-from dialog.sim.cli import add_run_arguments, progress_bar, report_faults, workers_from
+from dialog.sim.cli import add_run_arguments, print_written, progress_bar, report_faults, workers_from
 from dialog.sim.report import plot_participants
 from dialog.sim.study import (
     ORDERING_RULE,
@@ -104,9 +104,7 @@ def run(args) -> int:
     if args.plot:  # after the results: a plot that cannot be written (a full disk) does not take them with it
         plot(study, results, args.plot)
         if not (args.json or args.markdown):
-            console = Console(highlight=False)
-            console.print(text(f"wrote {traces_path(args.plot)}"))
-            console.print(text(f"wrote {args.plot}"))
+            print_written(traces_path(args.plot), args.plot)
     return status
 
 

@@ -40,18 +40,19 @@ class Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
-# a vocabulary entry as the robot hears it (lower-cased); one no turn can give is refused, at its own index
-HeardWord = Annotated[str, Field(min_length=1), AfterValidator(heard_word)]
-
-
 def once_each(words: list[str]) -> list[str]:
     return list(dict.fromkeys(words))  # ordered, and linear in the words (a list's ``in`` is quadratic)
+
+
+# vocabulary entries as the robot hears them (lower-cased), each once; one no turn can give is
+# refused, at its own index
+HeardWords = Annotated[list[Annotated[str, Field(min_length=1), AfterValidator(heard_word)]], AfterValidator(once_each)]
 
 
 class Item(Strict):
     id: str = Field(pattern=ID_PATTERN, description="Identifier used in commands and logs.")
     name: str | None = Field(None, description="Display name; defaults to the id.")
-    words: list[HeardWord] = Field(min_length=1, description="Vocabulary: the words that may refer to this item.")
+    words: HeardWords = Field(min_length=1, description="Vocabulary: the words that may refer to this item.")
     attributes: dict[str, str] = Field(
         default_factory=dict,
         description="Optional attributes (colour, type, ...) used to describe the item aloud.",
@@ -63,11 +64,6 @@ class Item(Strict):
         if isinstance(words, list) and not words:
             raise ValueError("empty vocabulary: an item needs at least one word that refers to it")
         return words
-
-    @field_validator("words")
-    @classmethod
-    def _normalise_words(cls, words: list[str]) -> list[str]:
-        return once_each(words)
 
     @property
     def display_name(self) -> str:
@@ -108,13 +104,8 @@ class Actions(Strict):
 
 
 class ResponseWords(Strict):
-    positive: list[HeardWord] = Field(default_factory=lambda: ["yes", "yeah", "sure", "yup"], min_length=1)
-    negative: list[HeardWord] = Field(default_factory=lambda: ["no", "nope", "other", "not"], min_length=1)
-
-    @field_validator("positive", "negative")
-    @classmethod
-    def _normalise_words(cls, words: list[str]) -> list[str]:
-        return once_each(words)
+    positive: HeardWords = Field(default_factory=lambda: ["yes", "yeah", "sure", "yup"], min_length=1)
+    negative: HeardWords = Field(default_factory=lambda: ["no", "nope", "other", "not"], min_length=1)
 
     @property
     def all(self) -> frozenset[str]:

@@ -19,10 +19,10 @@ The models below are what a replay (and ``deixis fit``) accepts of each event re
 from a log: every field the writers put there, with its type (strict: a seed is an
 integer, not ``"7"`` or ``7.0``; words a list of strings, not a string) and range (every
 number finite; a probability within [0, 1]). An optional field may be absent or null.
-An observation's ``data`` is checked by its kind (``PAYLOADS``: the built-in kinds of
-``dialog.observation``); a third-party kind's data is its modality's business, but for
-``made_at``, which any observation may carry. Fields the models do not name are left
-alone.
+An observation's ``data`` is checked by its kind (``dialog.payloads``: the built-in kinds,
+as the live session checks them where they come in); a third-party kind's data is its
+modality's business, and a ``made_at`` that is not a number is ignored, for any kind, as
+the session ignores it. Fields the models do not name are left alone.
 """
 
 from __future__ import annotations

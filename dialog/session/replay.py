@@ -54,7 +54,9 @@ class ReplayResult:
     decisions: int = 0
     mismatch: str | None = None
     error: str | None = None  # "LOG:LINE: why", when a line of the session cannot be replayed
-    ended: bool = True  # False: the log stops before the session's 'end' event (killed, or the log was cut)
+    # False: the log stops before the session's 'end' event (killed, or the log was cut); None: not
+    # known, the session failed before its end
+    ended: bool | None = True
 
     @property
     def ok(self) -> bool:
@@ -171,7 +173,8 @@ class _SessionReplay:
 
     def finish(self, last: bool) -> ReplayResult:
         """The result, once the session's lines are over; ``last``: the log's lines are over too."""
-        if self.done:
+        if self.done:  # failed: its lines after the failure were not read
+            self.result.ended = None
             return self.result
         problem = self.order.at_end()
         if problem and not last:  # the log's last header with nothing after it is a session killed right after it

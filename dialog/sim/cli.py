@@ -17,7 +17,7 @@ from rich.progress import (
 )
 
 from dialog.commands import options
-from dialog.display import safe
+from dialog.display import safe, text
 from dialog.sim.people import DEFAULT_PERSON, PEOPLE
 from dialog.sim.runner import EXECUTORS, default_workers, local_workers
 
@@ -90,3 +90,10 @@ def report_faults(faults: Mapping[str, str]) -> int:
     for source, message in sorted(faults.items()):
         print(safe(f"deixis: plugin {source}: {message}; the trials after it ran without it"), file=sys.stderr)
     return 1 if faults else 0
+
+
+def print_written(*paths: str) -> None:
+    """One ``wrote FILE`` line for each file a command wrote (a path is data: printed as it is)."""
+    console = Console(highlight=False)
+    for path in paths:
+        console.print(text(f"wrote {path}"))

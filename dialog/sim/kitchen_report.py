@@ -7,9 +7,8 @@ from dataclasses import dataclass
 
 from rich.console import Console
 
-from dialog.display import text
 from dialog.errors import UserError
-from dialog.sim.cli import progress_bar
+from dialog.sim.cli import print_written, progress_bar
 from dialog.sim.kitchen_study import LANGUAGES, MODELS, SIZES, Cell, request_count, run_kitchen_study
 from dialog.sim.runner import check_trials
 from dialog.sim.tables import markdown_table, rich_table
@@ -158,5 +157,5 @@ def run_command(args) -> int:
     if args.plot:  # after the results: a plot that cannot be written (a full disk) does not take them with it
         plot(cells, args.plot)
         if not (args.json or args.markdown):
-            Console(highlight=False).print(text(f"wrote {args.plot}"))
+            print_written(args.plot)
     return 0

@@ -46,8 +46,8 @@ from dialog.model import DialogModel, compile_model
 from dialog.observation import Observation, ray, speech
 from dialog.sim.report import wilson
 from dialog.sim.study import merged
-from dialog.textlang import speech_words
 from dialog.transition import CompiledTransition, trial_prior
+from dialog.words import speech_words
 from dialog.world import World
 
 DOMAIN = "kitchen"

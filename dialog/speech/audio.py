@@ -87,11 +87,15 @@ def check_wav(path: str | Path) -> WavInfo:
     if info.frames == 0:
         raise WavError(f"{path} holds no audio (a WAV header with 0 samples)")
     declared, found = _data_sizes(path)
-    if found < declared:
+    if found < declared and declared not in STREAMED_SIZES:
         raise WavError(
             f"{path} is cut short: its header declares {declared:,} bytes of audio data, but only {found:,} follow it"
         )
     return info
+
+
+# what a recorder writing to a pipe puts in the header, not knowing the length (ffmpeg, arecord): the rest of the file
+STREAMED_SIZES = (0xFFFFFFFF, 0x7FFFFFFF)
 
 
 def _data_sizes(path: Path) -> tuple[int, int]:

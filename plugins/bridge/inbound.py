@@ -29,7 +29,8 @@ from pydantic import BaseModel, ValidationError
 from dialog.errors import first_validation_error
 from dialog.model import DialogModel
 from dialog.observation import Observation
-from dialog.textlang import TextInputError, parse_turn, speech_words
+from dialog.textlang import TextInputError, parse_turn
+from dialog.words import speech_words
 from plugins.bridge import messages
 from plugins.bridge.protocol import Refused
 
