@@ -251,12 +251,18 @@ DAMAGE = {
 
 @pytest.mark.parametrize("case", list(DAMAGE))
 def test_a_malformed_event_is_one_line_naming_the_log_and_the_line(tmp_path, capsys, recorded, case):
-    kind, nth, change, message = DAMAGE[case]
+    fails_at_its_line(tmp_path, capsys, recorded, *DAMAGE[case])
+
+
+def fails_at_its_line(tmp_path, capsys, recorded, kind: str, nth: int, change, message: str) -> list[str]:
+    """Replay of the log with its ``nth`` ``kind`` event changed fails in one line, naming that line
+    and saying ``message``; the lines on standard error."""
     index = index_of(recorded, kind, nth)
     path = write(tmp_path / "log.jsonl", replaced(recorded, index, change))
     status, out, err = replay_cli(capsys, path)
     assert status == 1 and out == ""
     assert len(err) == 1 and err[0].startswith(f"{path}:{index + 1}: ") and message in err[0], err
+    return err
 
 
 @pytest.mark.parametrize(

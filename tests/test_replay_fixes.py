@@ -7,7 +7,7 @@ import json
 import pytest
 
 from dialog.payloads import SHOWN_CHARS
-from tests.test_log_replay import count, index_of, replaced, replay_cli, write
+from tests.test_log_replay import count, fails_at_its_line, index_of, replaced, replay_cli, write
 from tests.test_log_replay import recorded as recorded  # noqa: F401 (the fixture)
 
 NO_END = "has no 'end' event after this line: the session was killed or the log was cut; replayed up to here"
@@ -197,12 +197,8 @@ FIELDS = {
 
 @pytest.mark.parametrize("case", list(FIELDS))
 def test_a_field_of_the_wrong_type_is_named_with_what_it_holds(tmp_path, capsys, recorded, case):
-    kind, nth, change, message = FIELDS[case]
-    index = index_of(recorded, kind, nth)
-    path = write(tmp_path / "log.jsonl", replaced(recorded, index, change))
-    status, out, err = replay_cli(capsys, path)
-    assert status == 1 and out == "" and "differs" not in "".join(err)
-    assert len(err) == 1 and err[0].startswith(f"{path}:{index + 1}: ") and message in err[0], err
+    err = fails_at_its_line(tmp_path, capsys, recorded, *FIELDS[case])
+    assert "differs" not in "".join(err)  # named as malformed, not found out by a belief that differs
 
 
 def test_a_long_wrong_value_is_shown_cut_short(tmp_path, capsys, recorded):
