@@ -307,3 +307,12 @@ def test_a_garbled_observation_from_a_source_is_refused_at_the_door_and_the_log_
     assert "its data is not what a gaze observation carries: origin: List should have at least 3 items" in ignored[4]
     assert any(e["event"] == "trial" and e["status"] == "picked" for e in events)  # the session went on
     assert replay(str(log)).ok
+
+
+@pytest.mark.parametrize(("rate_hz", "budget_s"), [(14, 0.25), (50, 0.25), (2, 0.5)])
+def test_a_live_call_s_budget_is_a_step_but_never_under_a_quarter_second(rate_hz, budget_s):
+    """A busy machine can keep a thread waiting longer than a 71 ms step: not a reason to lose a modality."""
+    from dialog.session.setup import SessionSettings, assemble_session
+
+    assembled = assemble_session(SessionSettings("pvd", inputs=["text:/dev/null"], rate_hz=rate_hz), [], None)
+    assert assembled.session.model.faults.budget_s == budget_s

@@ -25,8 +25,9 @@ robot has acted on everything it heard.
 
 Every event goes to the listeners (the log, ``--json``, the headless printer, the TUI);
 a listener or plugin that raises is reported and dropped, and the session goes on. A
-modality or transition call that takes longer than ``plugin_budget_s`` (one step period
-by default) is abandoned and its plugin disabled, so the loop keeps its rate. A
+modality or transition call that takes longer than ``plugin_budget_s`` (one step period,
+but at least ``MIN_PLUGIN_BUDGET_S``, by default) is abandoned and its plugin disabled, so
+the loop keeps its rate. A
 listener marked ``essential`` (the log) that fails stops the session instead
 (``end_reason`` says why), and a dropped listener is also reported on standard error, so
 that no printer is ever lost silently.
@@ -54,6 +55,12 @@ from dialog.session.events import event
 from dialog.turns import Floor, Handovers, TurnRules, decide_and_act, heard_in
 
 Listener = Callable[[dict[str, Any]], None]
+
+# A built-in likelihood takes well under a millisecond, but a busy machine can keep its thread
+# waiting longer than a 71 ms step (seen in CI: the response modality disabled for the rest of a
+# TUI session by one such wait). A quarter of a second stalls the loop once for a plugin that
+# hangs, which a person barely notices; a modality lost for the session costs far more.
+MIN_PLUGIN_BUDGET_S = 0.25
 
 
 @dataclass
@@ -101,7 +108,7 @@ class Session:
         self.listeners = list(listeners)
         self.rate_hz = rate_hz or model.domain.rate_hz
         # a plugin call that takes longer than a step is abandoned and its plugin disabled (dialog.guard)
-        model.faults.budget_s = plugin_budget_s or 1.0 / self.rate_hz
+        model.faults.budget_s = plugin_budget_s or max(1.0 / self.rate_hz, MIN_PLUGIN_BUDGET_S)
         self.trials = trials
         self.policy_for = policy_for  # the policy for other sensors (a source redeclared what it delivers)
         self._redeclared = threading.Event()
