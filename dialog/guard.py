@@ -17,8 +17,10 @@ commands (scripts, simulations, replay) have no budget and call plugins directly
 
 from __future__ import annotations
 
+import gc
 import queue
 import threading
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -69,6 +71,7 @@ class _Watchdog:
 
     def __init__(self) -> None:
         self._requests: queue.SimpleQueue | None = None
+        self._collections = _collections()
 
     def run(self, fn: Callable[..., Any], args: tuple, budget_s: float) -> Any:
         if self._requests is None:
@@ -76,8 +79,9 @@ class _Watchdog:
             threading.Thread(target=_serve, args=(self._requests,), name="plugin-watchdog", daemon=True).start()
         done = threading.Event()
         outcome: list = []
+        collected = self._collections.seconds
         self._requests.put((fn, args, done, outcome))
-        if not done.wait(budget_s):
+        if not _waited(done, budget_s, self._collections, collected):
             self._requests.put(None)  # the helper stops once the call it is stuck in returns
             self._requests = None  # the next call gets a fresh helper
             raise PluginFault(f"took longer than its {budget_s * 1000:.0f} ms budget per call")
@@ -85,6 +89,43 @@ class _Watchdog:
         if not ok:
             raise PluginFault(f"raised {value!r}")
         return value
+
+
+def _waited(done: threading.Event, budget_s: float, collections: _Collections, collected: float) -> bool:
+    """Whether the call was done within ``budget_s`` of its own time: the cyclic garbage collector's
+    pauses meanwhile (which stop every thread, and can outlast a step in a large process) are not
+    the plugin's, and extend the wait."""
+    began = time.perf_counter()
+    while True:
+        left = began + budget_s + (collections.seconds - collected) - time.perf_counter()
+        if left <= 0:
+            return done.is_set()
+        if done.wait(left):
+            return True
+
+
+class _Collections:
+    """The seconds the cyclic garbage collector has run in this process (``gc.callbacks``: two clock reads a collection)."""
+
+    def __init__(self) -> None:
+        self.seconds = 0.0
+        self._began = 0.0
+        gc.callbacks.append(self._timed)
+
+    def _timed(self, phase: str, info: dict) -> None:
+        if phase == "start":
+            self._began = time.perf_counter()
+        else:
+            self.seconds += time.perf_counter() - self._began
+
+
+_timing: list[_Collections] = []  # the one timer, made when a live session first guards a call
+
+
+def _collections() -> _Collections:
+    if not _timing:
+        _timing.append(_Collections())
+    return _timing[0]
 
 
 def _serve(requests: queue.SimpleQueue) -> None:

@@ -250,6 +250,7 @@ def test_the_live_loop_keeps_its_rate_past_a_slow_likelihood(domain_with, tmp_pa
         log = tmp_path / "slow.jsonl"
         settings = SessionSettings(domain, inputs=[f"text:{turns}"], rate_hz=20)
         assembled = assemble_session(settings, [], str(log))
+        assembled.session.model.faults.budget_s = 0.05  # one step, under the default's half second
         assembled.session.run()
         assembled.writer.close()
     finally:
@@ -309,10 +310,34 @@ def test_a_garbled_observation_from_a_source_is_refused_at_the_door_and_the_log_
     assert replay(str(log)).ok
 
 
-@pytest.mark.parametrize(("rate_hz", "budget_s"), [(14, 0.25), (50, 0.25), (2, 0.5)])
-def test_a_live_call_s_budget_is_a_step_but_never_under_a_quarter_second(rate_hz, budget_s):
+@pytest.mark.parametrize(("rate_hz", "budget_s"), [(14, 0.5), (50, 0.5), (1, 1.0)])
+def test_a_live_call_s_budget_is_a_step_but_never_under_half_a_second(rate_hz, budget_s):
     """A busy machine can keep a thread waiting longer than a 71 ms step: not a reason to lose a modality."""
     from dialog.session.setup import SessionSettings, assemble_session
 
     assembled = assemble_session(SessionSettings("pvd", inputs=["text:/dev/null"], rate_hz=rate_hz), [], None)
     assert assembled.session.model.faults.budget_s == budget_s
+
+
+class FakeCollections:
+    seconds = 0.0
+
+
+@pytest.mark.parametrize("paused_s", [0.0, 1.0])
+def test_the_garbage_collector_s_pause_during_a_call_is_not_the_plugin_s(paused_s):
+    """A call done 0.3 s after it began, with a 0.1 s budget: over it, unless the collector stopped
+    every thread for a second meanwhile (a large process's full collection can outlast a step)."""
+    import threading
+
+    from dialog.guard import _waited
+
+    done, collections = threading.Event(), FakeCollections()
+
+    def call() -> None:
+        collections.seconds += paused_s
+        time.sleep(0.3)
+        done.set()
+
+    threading.Thread(target=call).start()
+    assert _waited(done, 0.1, collections, 0.0) == (paused_s > 0)
+    done.wait()

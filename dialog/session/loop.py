@@ -57,10 +57,11 @@ from dialog.turns import Floor, Handovers, TurnRules, decide_and_act, heard_in
 Listener = Callable[[dict[str, Any]], None]
 
 # A built-in likelihood takes well under a millisecond, but a busy machine can keep its thread
-# waiting longer than a 71 ms step (seen in CI: the response modality disabled for the rest of a
-# TUI session by one such wait). A quarter of a second stalls the loop once for a plugin that
-# hangs, which a person barely notices; a modality lost for the session costs far more.
-MIN_PLUGIN_BUDGET_S = 0.25
+# waiting longer than a 71 ms step, or 250 ms (seen in CI: PVD's response, then its language,
+# disabled for the rest of a TUI session by one such wait; the garbage collector's pauses are
+# not counted, ``dialog.guard``). Half a second stalls the loop once for a plugin that hangs,
+# which a person barely notices; a modality lost for the session costs far more.
+MIN_PLUGIN_BUDGET_S = 0.5
 
 
 @dataclass
