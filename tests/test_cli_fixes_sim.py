@@ -84,13 +84,18 @@ RESULTS_THEN_PLOT = [
 ]
 
 
-@pytest.mark.parametrize("output", ["table", "--json", "--markdown"])
-@pytest.mark.parametrize(("argv", "plotter"), RESULTS_THEN_PLOT)
+@pytest.mark.parametrize(
+    ("argv", "plotter", "output"),
+    [
+        (argv, plotter, output)
+        for argv, plotter in RESULTS_THEN_PLOT
+        for output in ("table", "--json", "--markdown")
+        if not (output == "--markdown" and argv[0] == "simulate")  # simulate has no --markdown
+    ],
+)
 def test_a_plot_that_fails_after_the_trials_comes_after_their_results(
     argv, plotter, output, tmp_path, capsys, monkeypatch
 ):
-    if output == "--markdown" and argv[0] == "simulate":
-        pytest.skip("simulate has no --markdown")
 
     def full_disk(*args):
         raise UserError(f"cannot write {target}: No space left on device")
