@@ -93,8 +93,8 @@ def _dormant_commands(registry: Registry, used: set[str], commands: Commands, sp
         if component.name in used or (component.obj.spatial and not spatial):
             continue
         try:
-            names = [command.name for command in component.obj.commands()]
-        except Exception:  # a plugin's bug: it is reported when the modality is used
+            names = [command.name for command in _chat_commands(component.name, component.obj)]
+        except ModelError:  # a plugin's bug: it is reported when the modality is used
             continue
         for command in names:
             if command not in commands:

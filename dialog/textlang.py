@@ -38,7 +38,7 @@ def parse_turn(
                 raise TextInputError(_unknown_command(name, commands))
             args = _args_until_next_command(tokens[i + 1 :])
             observation, used = _run_command(name, command, args, world, commands)
-            observations.append(Observation(observation.kind, observation.data, time, source))
+            observations.append(Observation(observation.kind, observation.data, time, source))  # typed now
             i += 1 + used
         else:
             words.extend(speech_words(token))
@@ -65,7 +65,7 @@ def _run_command(
             f"/{name}: {_owner(name, commands)} should answer (an Observation, how many of its "
             f"{len(args)} arguments it used), not ({observation!r}, {used!r})"
         )
-    problem = unusable(Observation(observation.kind, observation.data))
+    problem = unusable(Observation(observation.kind, observation.data))  # its data: the time is the turn's
     if problem is not None:
         raise TextInputError(
             f"/{name}: {_owner(name, commands)} answered an observation that cannot be used: {problem}"
