@@ -202,18 +202,41 @@ class PomcpPolicy(Policy):
                 if action.kind == ctx.question.kind and action.item == ctx.question.item
             )
             fresh = ctx.since_question == 0.0
+        return Decision(p.actions[self._plan(belief.probs, asked, fresh)[0]])
+
+    def _plan(self, probs: np.ndarray, asked: int = -1, fresh: bool = False) -> tuple[int, dict[int, float]]:
+        """The action index POMCP chooses from particles of ``probs``, and its root's value of each action."""
         random.seed(int(self.rng.integers(2**32)))
-        desired = self.rng.choice(p.n, size=PARTICLES, p=belief.probs)
+        desired = self.rng.choice(self.pomdp.n, size=PARTICLES, p=probs)
         particles = self.pomdp_py.Particles([self.State(int(i), asked, fresh) for i in desired])
         agent = self.pomdp_py.Agent(particles, self.rollout, self.transition, self.observation, self.reward)
         planner = self.pomdp_py.POMCP(
             max_depth=MAX_DEPTH,
-            discount_factor=p.discount,
+            discount_factor=self.pomdp.discount,
             num_sims=self.sims,
             exploration_const=self.exploration,
             rollout_policy=self.rollout,
         )
-        return Decision(p.actions[planner.plan(agent).index])
+        chosen = planner.plan(agent).index
+        return chosen, {action.index: agent.tree[action].value for action in agent.tree.children}
+
+    def first_root(self, plans: int = 5) -> dict[str, float]:
+        """What POMCP's root makes of the episode's first decision, taken before anything is
+        observed (the uniform belief), over ``plans`` fresh trees: the mean value of its best
+        pick and of waiting, and how often it picks."""
+        kinds = [action.kind for action in self.pomdp.actions]
+        wait = kinds.index(WAIT)
+        picks, best_pick, waits = 0, [], []
+        for _ in range(plans):
+            chosen, values = self._plan(np.full(self.pomdp.n, 1.0 / self.pomdp.n))
+            picks += kinds[chosen] == PICK
+            best_pick.append(max(v for a, v in values.items() if kinds[a] == PICK))
+            waits.append(values[wait])
+        return {
+            "first_root_pick_value": float(np.mean(best_pick)),
+            "first_root_wait_value": float(np.mean(waits)),
+            "first_root_picks": picks / plans,
+        }
 
 
 class Counted(Policy):
@@ -273,19 +296,18 @@ def results(budget: Budget = FULL, episodes: int | None = None, seed: int = 1) -
         runs = episodes if count < 10000 else max(1, episodes // 4)
         settings = f"{count} simulations, c = {spread:g}, depth {MAX_DEPTH}, {PARTICLES} particles, random rollout"
         policy = PomcpPolicy(pomdp, tables, count, spread, seed)
-        rows.append(
-            run(
-                pomdp,
-                f"pomdp_py POMCP {count}",
-                policy,
-                runs,
-                seed,
-                settings,
-                vary="sims",
-                x=count,
-                series="POMCP decision",
-            )
+        measured = run(
+            pomdp,
+            f"pomdp_py POMCP {count}",
+            policy,
+            runs,
+            seed,
+            settings,
+            vary="sims",
+            x=count,
+            series="POMCP decision",
         )
+        rows.append(measured | policy.first_root())
     default = PomcpPolicy(pomdp, tables, 1000, math.sqrt(2), seed)
     settings = (
         f"1000 simulations, c = √2 (pomdp_py's default), depth {MAX_DEPTH}, {PARTICLES} particles, random rollout"
@@ -298,14 +320,23 @@ def table(rows: list[dict]) -> str:
     lines = [
         "FETCH ambiguous, every modality streamed; the same episodes (dialog.evaluate.simulate_return, seed 1)",
         "",
-        "| planner | settings | decision ms (median) | return (± s.e.) | accuracy | questions / episode | episodes |",
-        "|---|---|---|---|---|---|---|",
+        "| planner | settings | decision ms (median) | return (± s.e.) | accuracy | questions / episode "
+        "| decisions / episode | episodes |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(
             f"| {r['planner']} | {r['settings']} | {r['median_s'] * 1000:.3f} | {r['return_mean']:.3f} ± {r['return_stderr']:.3f} | "
-            f"{r['accuracy']:.1%} | {r['questions_per_episode']:.2f} | {r['episodes']} |"
+            f"{r['accuracy']:.1%} | {r['questions_per_episode']:.2f} | {r['decisions_per_episode']:.2f} | {r['episodes']} |"
         )
+    roots = [r for r in rows if "first_root_pick_value" in r]
+    if roots:
+        lines += ["", "POMCP's root at an episode's first decision (before anything is observed: the uniform belief):"]
+        lines += [
+            f"- {r['planner']}: best pick {r['first_root_pick_value']:.2f}, wait {r['first_root_wait_value']:.2f}, "
+            f"picks in {r['first_root_picks']:.0%} of fresh trees"
+            for r in roots
+        ]
     return "\n".join(lines)
 
 

@@ -154,3 +154,29 @@ def test_the_batched_belief_updates_are_the_filters(monkeypatch, n):
         for k, filt in enumerate(filters):
             filt.step(pool[k], 0.0)
             np.testing.assert_allclose(np.exp(beliefs[k]), filt.belief.probs, rtol=0, atol=1e-12)
+
+
+def test_the_peer_s_table_says_what_pomcp_s_root_made_of_the_first_decision(monkeypatch):
+    """Rows as ``bench_peer.results`` makes them (pomdp_py itself is in the ``bench`` extra)."""
+    from dialog.commands.bench import load
+
+    monkeypatch.syspath_prepend(str(BENCHMARKS))
+    peer = load("peer", BENCHMARKS / "bench_peer.py")
+    common = dict(median_s=0.001, return_mean=-8.0, return_stderr=0.5, questions_per_episode=0.0, episodes=20)
+    rows = [
+        dict(planner="sparse sampling", settings="d = 2", accuracy=0.95, decisions_per_episode=4.05, **common),
+        dict(
+            planner="pomdp_py POMCP 100",
+            settings="100 simulations",
+            accuracy=0.3,
+            decisions_per_episode=1.0,
+            first_root_pick_value=-6.75,
+            first_root_wait_value=-17.7,
+            first_root_picks=1.0,
+            **common,
+        ),
+    ]
+    text = peer.table(rows)
+    assert "| sparse sampling | d = 2 | 1.000 | -8.000 ± 0.500 | 95.0% | 0.00 | 4.05 | 20 |" in text
+    assert "- pomdp_py POMCP 100: best pick -6.75, wait -17.70, picks in 100% of fresh trees" in text
+    assert "first decision" not in peer.table(rows[:1])
