@@ -37,6 +37,7 @@ def check_references(part: Partial, file: str, lines: Lines, registry: Any = Non
         problems.append(Problem(file, lines.line(loc), dotted(loc), message))
 
     _check_items(part, report)
+    _check_answers(part, report)
     _check_layouts(part, report)
     spatial_needed = "needs item positions, but the domain has no layouts (add a layout or remove it)"
     for section, kind in (("modalities", "modality"), ("feedback", "feedback")):
@@ -141,6 +142,21 @@ def _check_items(part: Partial, report: Report) -> None:
         for word in item.words:
             if word in response:
                 report(("items", row, "words"), f"{word!r} is a response word (response_words); it cannot name an item")
+
+
+def _check_answers(part: Partial, report: Report) -> None:
+    """A word may be a positive or a negative answer, not both (it would be read as yes)."""
+    if not part.response_words:
+        return
+    answers = part.domain.response_words
+    positive = {word: k for k, word in enumerate(answers.positive)}
+    for k, word in enumerate(answers.negative):
+        if word in positive:
+            report(
+                ("response_words", "negative", k),
+                f"{word!r} is a positive response word too (response_words.positive.{positive[word]}): "
+                "an answer cannot mean both yes and no",
+            )
 
 
 def _check_layouts(part: Partial, report: Report) -> None:

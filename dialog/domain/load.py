@@ -48,14 +48,28 @@ def problems_from_validation(
             message = message.removeprefix("Value error, ")  # our validators' own words
         elif detail["type"] == "string_pattern_mismatch":
             message = (
-                f"{detail['input']!r} is not an id: use letters, digits, '_' and '-', starting with a letter or digit"
+                f"{detail['input']!r} is not an id: use ASCII letters (a-z, A-Z), digits, '_' and '-', "
+                "starting with a letter or digit"
             )
         elif detail["type"] == "finite_number" and isinstance(detail["input"], float):
             continue  # a YAML .nan or .inf: check_text reported it wherever it stands
         elif detail["type"] in {"model_type", "dict_type", "model_attributes_type"}:
-            message = "should be a mapping of keys to values, e.g. {name: sticky, stay: 0.9995}"
+            message = f"should be a mapping of keys to values, not {_kind_of(detail['input'])}"
         problems.append(Problem(file, lines.line(loc), dotted(loc), message))
     return problems
+
+
+def _kind_of(value: Any) -> str:
+    """What a file holds where a mapping should be, for a message: "the text 'apple'", "a list"."""
+    if isinstance(value, str):
+        return f"the text {_short(value)!r}"
+    if isinstance(value, list):
+        return "a list"
+    return f"{value!r}" if value is None or isinstance(value, bool | int | float) else type(value).__name__
+
+
+def _short(text: str, limit: int = 40) -> str:
+    return text if len(text) <= limit else text[: limit - 1] + "…"
 
 
 _TYPE_NAME = re.compile(r"[A-Za-z_][\w.]*\[.*\]")  # 'tuple[float, float, float]', 'list[str]'
