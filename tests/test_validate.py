@@ -54,6 +54,15 @@ EXPECTED = {
         "7: response_words.positive.1: 'yes!' is not a word the robot can hear (it would hear ['yes']): "
         "vocabulary entries are letters and digits, with ' or - inside",
     ],
+    "items_not_mappings": [
+        "3: items.0: should be a mapping of keys to values, not the text 'bread'",
+        "3: items.1.id: 'brötchen' is not an id: use ASCII letters (a-z, A-Z), digits, '_' and '-', "
+        "starting with a letter or digit",
+    ],
+    "answer_both_ways": [
+        "8: response_words.negative.1: 'ok' is a positive response word too (response_words.positive.1): "
+        "an answer cannot mean both yes and no",
+    ],
     "empty_vocabulary": ["7: items.1.words: empty vocabulary: an item needs at least one word that refers to it"],
     "unknown_plugin": [
         f"14: modalities.gestures: unknown modality plugin 'gestures'; did you mean 'gesture'? {KNOWN}",
