@@ -57,7 +57,7 @@ class DialogModel:
         }
 
 
-def _enabled_feedback_configs(domain: Domain, registry: Registry) -> dict[str, Any]:
+def enabled_feedback_configs(domain: Domain, registry: Registry) -> dict[str, Any]:
     """The feedback kinds the domain enables, with their validated configs (every kind is validated)."""
     configs = {}
     for name, options in domain.feedback.items():
@@ -188,7 +188,7 @@ def _compile_feedback(
     domain: Domain, world: World, override: Sequence[str] | None, registry: Registry
 ) -> dict[str, CompiledFeedback]:
     if override is None:  # the domain's enabled kinds, validated once, all before any is compiled
-        configs = _enabled_feedback_configs(domain, registry)
+        configs = enabled_feedback_configs(domain, registry)
         names = list(configs)
     else:
         configs, names = {}, list(override)

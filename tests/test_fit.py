@@ -352,6 +352,34 @@ def test_simulate_log_replays_and_fits(tmp_path, capsys):
         assert f"(first: {error})" in capsys.readouterr().err
 
 
+VOICE_ONLY = """\
+name: counter
+items:
+  - {id: latte, words: [latte, coffee]}
+  - {id: espresso, words: [espresso, coffee]}
+  - {id: tea, words: [tea]}
+modalities:
+  language: {model: unigram}
+  response: {model: pvd}
+feedback:
+  speak: {}
+  point: {enabled: false}
+"""
+
+
+def test_a_domain_with_a_spatial_kind_switched_off_and_no_layouts_fits(tmp_path, capsys):
+    """``point: {enabled: false}`` may stay in a voice-only domain (docs/domains.md); the fit too
+    compiles only the kinds the domain enables (it compiled point, which needs positions)."""
+    domain = tmp_path / "counter.yaml"
+    domain.write_text(VOICE_ONLY)
+    log = tmp_path / "sim.jsonl"
+    assert main(["simulate", str(domain), "--trials", "20", "--log", str(log)]) == 0
+    capsys.readouterr()
+    out = tmp_path / "fitted.yaml"
+    assert run_fit(str(log), "--params", "language.p_l", "-o", str(out)) == 0, capsys.readouterr().err
+    assert load_domain(out).name == "counter"
+
+
 def test_simulate_will_not_log_a_domain_whose_trials_start_from_a_context_prior(tmp_path, capsys):
     log = tmp_path / "kitchen.jsonl"
     assert main(["simulate", "kitchen", "--trials", "2", "--log", str(log)]) == 1

@@ -14,7 +14,8 @@ from dialog.fit.estimate import Estimate, fit
 from dialog.fit.intervals import intervals
 from dialog.fit.problem import FitFault, Problem, build
 from dialog.fit.records import OUTCOMES, Evidence, ForeignLog, header_domain, read_evidence
-from dialog.model import DialogModel, compile_model
+from dialog.model import DialogModel, compile_model, enabled_feedback_configs
+from dialog.registry import default_registry
 from dialog.session.log import read_lines
 from dialog.spec import ModelSpec
 
@@ -53,18 +54,14 @@ def evidence_of(
     else:
         base, file, text = logged, header.domain_file or where, header.domain_text
         layout = header.layout if layout is None else layout
-    registry_kinds = [*header.feedback, *base.feedback]
-    evidence = Evidence(base, text, file, layout, list(dict.fromkeys(registry_kinds)), list(header.modalities))
-    model = compile_model(base, layout, _installed(evidence.feedback, registry), registry, evidence.modalities)
+    registry = registry or default_registry()
+    # the kinds the log used and those the domain enables (one it switches off may need what it lacks: positions)
+    kinds = [*header.feedback, *enabled_feedback_configs(base, registry)]
+    evidence = Evidence(base, text, file, layout, list(dict.fromkeys(kinds)), list(header.modalities))
+    installed = [k for k in evidence.feedback if registry.has("feedback", k)]
+    model = compile_model(base, layout, installed, registry, evidence.modalities)
     read_evidence(list(paths), model, evidence)
     return evidence, model
-
-
-def _installed(kinds: list[str], registry: Any) -> list[str]:
-    from dialog.registry import default_registry
-
-    registry = registry or default_registry()
-    return [k for k in kinds if registry.has("feedback", k)]
 
 
 def fit_logs(
