@@ -310,6 +310,18 @@ def test_an_empty_log_and_an_unknown_parameter_are_one_line_each(tmp_path, capsy
     assert "gesture.sigma" in line
 
 
+def test_a_log_whose_header_is_malformed_names_that_line_as_replay_does(tmp_path, capsys):
+    events = session_events()
+    events[0]["seed"] = "7"
+    log = write(tmp_path / "log.jsonl", events)
+    assert run_fit(log, "-o", str(tmp_path / "f.yaml")) == 1
+    assert one_error_line(capsys) == (
+        f"deixis: error: no session in the log that can be read (first: {log}:1: the 'session' event is malformed: "
+        'seed: Input should be a valid integer, not a string "7")'
+    )
+    assert not (tmp_path / "f.yaml").exists()
+
+
 def test_a_log_whose_only_trials_are_damaged_names_the_first_damaged_line(tmp_path, capsys):
     """Found in review: damage inside the first trial skips the rest of its session, so nothing is
     left to fit; the error says so and names the line, not only "no trial with observations"."""

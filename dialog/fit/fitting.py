@@ -34,10 +34,15 @@ class FitResult:
 
 
 def _first_header(path: str) -> tuple[dict, str]:
+    damaged = None  # the first line that could not be read, which may have been the header
     for line in read_lines(path):
         if line.kind == "session":
             assert line.record is not None
             return line.record, f"{path}:{line.number}"
+        if line.problem is not None and damaged is None:
+            damaged = f"{path}:{line.number}: {line.problem}"
+    if damaged is not None:
+        raise ForeignLog(f"no session in the log that can be read (first: {damaged})")
     raise ForeignLog(f"{path}: no session in the log (not a session log, or empty)")
 
 
