@@ -2,7 +2,9 @@
 
 ``text`` reads standard input (or, in the TUI, the chat box); ``text:FILE`` reads a
 file. A line may start with ``@SECONDS`` to be delivered that many seconds after the
-session started (a script of timed turns): ``@1.5 the red one /point marker_2``.
+session started (a script of timed turns): ``@1.5 the red one /point marker_2``; any other line
+that starts with ``@`` is reported and skipped, and a time earlier than a line above's is
+delivered at once, with a note.
 Lines that are not typed live (a pipe, a file) and carry no time take turns with the
 robot, as a script does: each waits until the robot has acted on the previous one and
 its action is over (``person_turn``), or ``PACE_S`` seconds at most. A line that cannot
@@ -24,7 +26,8 @@ from dialog import hookimpl
 from dialog.inputs import ANY_KIND, IN_TURNS, Emit, InputError, InputSource, RunningSource, SourceContext
 from dialog.textlang import TextInputError, parse_turn
 
-TIMED = re.compile(r"^@(\d+(?:\.\d*)?)\s+(.*)$")
+TIMED = re.compile(r"^@(\d+(?:\.\d*)?)\s+(\S.*)$")
+TIMED_FORM = "a line that starts with @ is a timed turn: @SECONDS, a space and the turn (@1.5 the red one)"
 PACE_S = 30.0  # a paced line waits this long at most for the robot to give the turn back
 
 
@@ -41,15 +44,24 @@ class TextSource(RunningSource):
         # a paced line waits for the robot to give the turn: the first for the one it gives as the
         # trial starts (taken before it, the first line would find that turn waiting when the second came)
         waiting = self.paced
-        for raw in self.lines:
+        latest = 0.0  # the latest time a line asked for
+        for number, raw in enumerate(self.lines, 1):
             if stop.is_set():
                 return
             line = raw.strip()
             if not line or line.startswith("#"):
                 continue
             timed = TIMED.match(line)
+            if line.startswith("@") and not timed:
+                self.context.report(f"line {number}: {line!r}: {TIMED_FORM}; it was skipped")
+                continue
             if timed:
                 due, line = float(timed.group(1)), timed.group(2)
+                if due < latest:
+                    self.context.report(
+                        f"line {number}: @{timed.group(1)} is before the @{latest:g} of a line above: it is delivered now"
+                    )
+                latest = max(latest, due)
                 if stop.wait(max(0.0, due - self.context.clock())):
                     return
             elif self.paced and waiting:

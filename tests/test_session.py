@@ -117,6 +117,23 @@ def test_bad_turns_are_reported_and_the_session_goes_on(tmp_path):
     assert [e["item"] for e in events_of(log, "trial") if e["status"] == "picked"] == ["duck"]
 
 
+def test_a_malformed_or_late_time_is_named_by_its_line_and_the_turns_go_on(tmp_path):
+    """``@1.5s ...``, ``@ 0.5 ...``, ``@nan ...`` were spoken words ('1 5s the glass'); a time before
+    a line above's is delivered at once, with a note."""
+    log = tmp_path / "session.jsonl"
+    source = timed_turns(tmp_path, "@0.1s the glass", "@ 0.2 the glass", "@nan duck", "@0.3 marker", "@0.1 duck")
+    settings = SessionSettings("pvd", inputs=[source], trials=1, rate_hz=20)
+    assert run_headless(settings, log=str(log)) == 0
+    errors = [e["message"] for e in events_of(log, "error")]
+    assert [m.split(":")[0] for m in errors] == ["line 1", "line 2", "line 3", "line 5"]
+    assert all("a line that starts with @ is a timed turn" in m for m in errors[:3])
+    assert errors[3] == "line 5: @0.1 is before the @0.3 of a line above: it is delivered now"
+    heard = [
+        e["observation"]["data"]["words"] for e in events_of(log, "observation") if e["observation"]["kind"] == "speech"
+    ]
+    assert heard == [["marker"], ["duck"]]
+
+
 @pytest.mark.parametrize(
     "argv, message",
     [
