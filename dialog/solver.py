@@ -13,7 +13,7 @@ policies ``to_payload() -> dict`` and itself ``load_policy(pomdp, payload) -> Po
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, ClassVar
 
@@ -86,14 +86,21 @@ def solver_policy(pomdp: Pomdp, name: str, options: dict[str, Any], seed: int = 
 TIE = 1e-9  # relative: values this close are equal
 
 
-def best_index(q: np.ndarray) -> int:
-    """The first action whose value is within rounding of the best. Actions of equal value (a
-    question about either of two identical glasses) then go to the first in the action order,
-    on every machine, instead of to the last bit of floating-point noise."""
+def best_index(q: np.ndarray, probs: np.ndarray | None = None, actions: Sequence[Action] | None = None) -> int:
+    """The action to take of those whose value is within rounding of the best: of the first in the
+    action order's kind, the one about the likeliest item (given the belief ``probs`` and the
+    ``actions``), and of those the first. A question about either of two pens, the one the person
+    pointed at likelier, asks about that one; one about either of two identical glasses goes to
+    the first, on every machine, instead of to the last bit of floating-point noise."""
     values = q.tolist()  # a handful to a few thousand actions: plain floats beat array calls here
     top = max(values)
     floor = top - TIE * max(1.0, abs(top))
-    return next(i for i, v in enumerate(values) if v >= floor)
+    first = next(i for i, v in enumerate(values) if v >= floor)
+    if probs is None or actions is None or actions[first].item is None:
+        return first
+    kind = actions[first].kind
+    tied = [i for i in range(first, len(values)) if values[i] >= floor and actions[i].kind == kind]
+    return max(tied, key=lambda i: (probs[actions[i].item], -i))
 
 
 def values_dict(pomdp: Pomdp, q: np.ndarray) -> dict[str, float]:

@@ -218,3 +218,63 @@ def test_a_tree_that_grows_past_the_budget_with_feedback_from_the_command_line_i
     model = compile_model(load_domain("pvd"), feedback=["point", "look", "highlight", "speak"])
     with pytest.raises(UserError, match="over memory_mb 1"):
         solver_policy(compile_pomdp(model, Sensors.streaming(model)), "sparse-sampling", {"depth": 3, "memory_mb": 1})
+
+
+def test_tied_questions_ask_about_the_likelier_item_and_the_lockstep_chooses_alike():
+    """best_index by hand: point at item 0 and at item 1 are worth the same; the belief favours 1."""
+    from dialog.sim.lockstep import likeliest_tied
+    from dialog.solver import best_index
+
+    n = 3
+    ask = [Action("point", i) for i in range(n)] + [Action("look", i) for i in range(n)]
+    acts = [Action("wait"), *(Action("pick", i) for i in range(n)), *ask]
+    q = np.array([0.0, -5.0, -5.0, -5.0, 2.37, 2.37, 1.0, 2.37, 2.37, 2.37])
+    probs = np.array([0.319, 0.638, 0.043])
+    assert best_index(q) == 4  # without the belief: the first of the tied
+    assert best_index(q, probs, acts) == 5  # point(1): of the first's kind, the likeliest item
+    assert best_index(q, np.array([0.5, 0.5, 0.0]), acts) == 4  # equal beliefs: the first
+    q[0] = 2.37  # wait tied first: wait
+    assert best_index(q, probs, acts) == 0
+    rng = np.random.default_rng(0)
+    for _ in range(2000):  # the lockstep's rule, row by row, is best_index's
+        q = rng.integers(0, 3, size=len(acts)).astype(float)
+        p = rng.dirichlet(np.ones(n))
+        p[1] = p[0] if rng.random() < 0.3 else p[1]
+        tied = (q >= q.max())[None, :]
+        assert int(likeliest_tied(tied, p[None, :], n)[0]) == best_index(q, p, acts)
+
+
+DESK = """\
+name: desk
+items:
+  - {id: pen_1, name: blue pen, words: [pen, blue], attributes: {colour: blue, type: pen}}
+  - {id: pen_2, name: black pen, words: [pen, black], attributes: {colour: black, type: pen}}
+  - {id: mug, words: [mug, cup], attributes: {colour: white, type: mug}}
+layouts:
+  desk:
+    items: {pen_1: [-0.10, 0.50, 0.01], pen_2: [0.10, 0.50, 0.01], mug: [0.30, 0.60, 0.05]}
+    person: {head: [0.0, 2.00, 0.90], hand: [-0.13, 1.50, 0.50]}
+    robot: {face: [0.0, 0.0, 0.90]}
+modalities:
+  language: {model: unigram, alpha: 0.2, p_l: 0.95}
+  response: {model: fetch}
+  gesture: {sigma: 0.15, p_g: 0.1, origin: hand}
+feedback:
+  point: {reward: -6.0, duration_s: 2.5}
+"""
+
+
+def test_after_pointing_at_one_of_two_pens_the_robot_asks_about_that_pen(tmp_path, capsys):
+    """In a chat, asking about either pen is worth the same (a yes or a no settles both); it asked
+    about the first pen, the one the person did not point at."""
+    import json
+
+    from dialog.commands import main
+
+    domain = tmp_path / "desk.yaml"
+    domain.write_text(DESK)
+    for pen in ("pen_1", "pen_2"):
+        assert main(["script", str(domain), "the pen", f"/point {pen}", "--json"]) == 0
+        last = json.loads(capsys.readouterr().out.splitlines()[-1])  # a JSON line a turn
+        assert last["values"][f"point({pen})"] == pytest.approx(max(last["values"].values()), rel=1e-12)  # the tie
+        assert last["action"] == {"kind": "point", "item": pen}

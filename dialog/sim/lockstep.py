@@ -699,7 +699,7 @@ class _Block:
             since = np.where(has, now - self.a_time.take(last), np.inf)
             q = ls.policy.q_values(probs, BatchContext(ls.kinds, kind, item, since), ls.policy.depth)
             top = row_max(q)
-            action = (q >= (top - TIE * np.maximum(1.0, np.abs(top)))[:, None]).argmax(axis=1)
+            action = likeliest_tied(q >= (top - TIE * np.maximum(1.0, np.abs(top)))[:, None], probs, n)
             wait = action == 0
             pick = (action >= 1) & (action <= n)
             ask = action > n
@@ -766,3 +766,18 @@ class _Block:
 def _moves(rows: np.ndarray) -> np.ndarray:
     """Per row, whether it favours some item over another (``dialog.filter._flat``, negated)."""
     return (row_max(rows) - row_min(rows)) >= 1e-12
+
+
+def likeliest_tied(tied: np.ndarray, probs: np.ndarray, n: int) -> np.ndarray:
+    """``dialog.solver.best_index`` across rows, from each row's actions tied for the best: of the
+    first tied action's kind (wait, or a block of n actions, one an item: the picks, then each
+    kind of question), the tied one about the likeliest item, the first of equals."""
+    first = tied.argmax(axis=1)
+    rows = (first > 0).nonzero()[0]
+    if not len(rows):
+        return first
+    chosen = first.take(rows)
+    start = np.where(chosen <= n, 1, chosen - (chosen - 1 - n) % n)
+    block = np.take_along_axis(tied.take(rows, axis=0), start[:, None] + np.arange(n), axis=1)
+    first[rows] = start + np.where(block, probs.take(rows, axis=0), -1.0).argmax(axis=1)
+    return first

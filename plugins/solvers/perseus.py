@@ -302,7 +302,7 @@ class PerseusPolicy(Policy):
     def decide(self, belief: Belief, ctx: StepContext) -> Decision:
         q = self.q_values(belief, ctx)
         pomdp = self.model.pomdp
-        return Decision(pomdp.actions[best_index(q)], values_dict(pomdp, q))
+        return Decision(pomdp.actions[best_index(q, belief.probs, pomdp.actions)], values_dict(pomdp, q))
 
     @property
     def stats(self) -> dict[str, Any]:

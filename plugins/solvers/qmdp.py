@@ -26,7 +26,7 @@ class QmdpPolicy(Policy):
 
     def decide(self, belief: Belief, ctx: StepContext) -> Decision:
         q = self.q_matrix @ belief.probs
-        return Decision(self.pomdp.actions[best_index(q)], values_dict(self.pomdp, q))
+        return Decision(self.pomdp.actions[best_index(q, belief.probs, self.pomdp.actions)], values_dict(self.pomdp, q))
 
 
 class Qmdp(Solver):

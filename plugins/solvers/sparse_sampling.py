@@ -149,7 +149,7 @@ class SparseSamplingPolicy(Policy):
 
     def decide(self, belief: Belief, ctx: StepContext) -> Decision:
         q = self.q_values(belief.probs[None, :], self.pomdp.root_batch(ctx), self.depth)[0]
-        best = best_index(q)
+        best = best_index(q, belief.probs, self.pomdp.actions)
         return Decision(self.pomdp.actions[best], values_dict(self.pomdp, q))
 
 
