@@ -519,3 +519,15 @@ def test_control_characters_from_a_log_are_shown_not_sent_to_the_terminal(tmp_pa
     path = write(tmp_path / "log.jsonl", replaced(recorded, index, lambda r: r["belief"].update({"\x1b[2J": "x"})))
     status, _, err = replay_cli(capsys, path)
     assert status == 1 and len(err) == 1 and "\x1b" not in err[0] and "\\x1b[2J" in err[0]
+
+
+def test_a_belief_missing_an_item_or_with_one_too_many_names_just_those(tmp_path, capsys, recorded):
+    at = index_of(recorded, "belief")
+    missing = replaced(recorded, at, lambda r: r["belief"].pop("duck"))
+    status, out, _ = replay_cli(capsys, write(tmp_path / "missing.jsonl", missing))
+    assert status == 1 and out.rstrip().endswith("belief differs: the logged belief lacks duck")
+    extra = replaced(recorded, at, lambda r: r["belief"].update(ghost=0.0))
+    status, out, _ = replay_cli(capsys, write(tmp_path / "extra.jsonl", extra))
+    assert status == 1 and out.rstrip().endswith(
+        "belief differs: the logged belief has 'ghost', not an item of the model"
+    )

@@ -307,7 +307,10 @@ def action_problem(record: dict[str, Any], model) -> str | None:
 
 def _belief_difference(logged: dict[str, Any], recomputed: dict[str, float]) -> str | None:
     if set(logged) != set(recomputed):
-        return f"logged items {sorted(logged)}, model items {sorted(recomputed)}"
+        missing, extra = sorted(set(recomputed) - set(logged)), sorted(set(logged) - set(recomputed))
+        said = [f"lacks {', '.join(missing)}"] if missing else []
+        said += [f"has {', '.join(map(repr, extra))}, not an item of the model"] if extra else []
+        return f"the logged belief {' and '.join(said)}"
     ids = sorted(logged)
     a = np.array([logged[i] for i in ids])
     b = np.array([recomputed[i] for i in ids])
