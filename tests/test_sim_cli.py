@@ -73,6 +73,16 @@ def test_study_json_has_one_object_per_condition(capsys):
     assert rows[0]["mean_questions"] == 0  # the control robot asks nothing
 
 
+def test_a_condition_of_the_domain_s_own_layout_and_feedback_says_which(capsys):
+    """PVD's conditions keep the domain's layout, FETCH's its feedback: the table and the JSON name
+    them (they said '—' and null)."""
+    status, out, _ = run(capsys, "study", "pvd", "--trials", "6", "--workers", "1", "--conditions", "control")
+    assert status == 0
+    assert [line.split()[:2] for line in out.splitlines() if "control" in line.split()[:2]] == [["table", "control"]]
+    status, out, _ = run(capsys, "study", "fetch", "--trials", "6", "--workers", "1", "--conditions", "pomdp", "--json")
+    assert status == 0 and [r["feedback"] for r in json.loads(out)] == [["point"], ["point"]]
+
+
 def test_study_plot_writes_a_png(capsys, tmp_path):
     pytest.importorskip("matplotlib")
     target = tmp_path / "fetch.png"

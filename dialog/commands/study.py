@@ -136,6 +136,9 @@ def plot(study, results, path: str) -> None:
 
 
 def condition_json(result) -> dict:
+    from dialog.model import enabled_feedback_configs
+    from dialog.registry import default_registry
+
     c, spec = result.condition, result.spec
     domain, thesis = spec.loaded, c.thesis
     return {
@@ -144,7 +147,9 @@ def condition_json(result) -> dict:
         "layout": c.layout or domain.layout_name(),
         "domain": domain.name,
         "policy": c.policy or domain.policy.name,
-        "feedback": list(c.feedback) if c.feedback is not None else None,
+        "feedback": list(
+            c.feedback if c.feedback is not None else enabled_feedback_configs(domain, default_registry())
+        ),
         "modalities": list(spec.modalities if spec.modalities is not None else domain.modalities),
         "seed": spec.seed,
         "person": spec.person,

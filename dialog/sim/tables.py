@@ -66,7 +66,8 @@ def study_rows(results: list[ConditionResult]) -> list[tuple[str, ...]]:
     for r in results:
         s, thesis = r.summary, r.condition.thesis
         cells = (str(s.trials), accuracy_text(s), time_text(s), f"{s.mean_questions:.2f}")
-        rows.append((r.condition.layout or "—", r.condition.name, *cells, *thesis_cells(thesis), time_ratio(s, thesis)))
+        layout = r.condition.layout or r.spec.loaded.layout_name() or "—"  # None: the domain's default, if it has one
+        rows.append((layout, r.condition.name, *cells, *thesis_cells(thesis), time_ratio(s, thesis)))
     return rows
 
 
