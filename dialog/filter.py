@@ -55,6 +55,8 @@ class StepResult:
     ignored: tuple[Observation, ...] = ()  # observations no modality reads
     uninformative: tuple[Observation, ...] = ()  # observations that favoured no item over another
     evidence: tuple[Observation, ...] = ()  # the others that some modality read: they moved the belief
+    # of the uninformative ones, those a modality says refer to an item all the same (``refers_to_an_item``)
+    referring: tuple[Observation, ...] = ()
 
 
 def check_likelihood(values: object, n: int, log: bool) -> str | None:
@@ -195,6 +197,7 @@ class BeliefFilter:
         parts: list[tuple[str, np.ndarray]] = []
         total = None
         informative: set[str] = set()  # kinds some modality read with evidence this step
+        referring: set[str] = set()  # kinds a modality read flat, but as referring to an item
         for name, modality, kinds, uses_log in self._modalities:
             if name in faults.disabled:
                 continue
@@ -214,6 +217,8 @@ class BeliefFilter:
                 continue
             if mine and not _flat(values):
                 informative.update(kinds)
+            elif mine and self._refers(name, modality, mine, ctx):
+                referring.update(kinds)
             if not mine:
                 self._silences[name] = values
             elif not time_update and name in self._silences:
@@ -229,7 +234,21 @@ class BeliefFilter:
         ignored = tuple(o for o in observations if o.kind not in self._read)
         uninformative = tuple(o for o in observations if o.kind in self._read and o.kind not in informative)
         evidence = tuple(o for o in observations if o.kind in informative)
-        return StepResult(belief, tuple(errors), ignored, uninformative, evidence)
+        referred = tuple(o for o in uninformative if o.kind in referring)
+        return StepResult(belief, tuple(errors), ignored, uninformative, evidence, referred)
+
+    def _refers(self, name: str, modality, mine: list[Observation], ctx: StepContext) -> bool:
+        """``refers_to_an_item``, guarded: a plugin that raises, or answers with no bool, is taken out."""
+        faults = self.model.faults
+        try:
+            answer = faults.call(name, modality.refers_to_an_item, mine, ctx)
+        except PluginFault as fault:
+            faults.disable(name, str(fault))
+            return False
+        if not isinstance(answer, bool | np.bool_):
+            faults.disable(name, f"refers_to_an_item returned {type(answer).__name__}, not True or False")
+            return False
+        return bool(answer)
 
     def _predicted(self, belief: Belief) -> Belief:
         """The time update; a transition plugin that fails is reported and skipped from then on."""

@@ -124,6 +124,14 @@ class CompiledModality:
         """``Pr(o | i_d = k)`` for every item k; ``observations`` are this step's, of the kinds read."""
         return np.exp(self.log_likelihood(observations, ctx))
 
+    def refers_to_an_item(self, observations: Sequence[Observation], ctx: StepContext) -> bool:
+        """Whether this step's observations, though they favour no item over another, show the
+        person referring to an item all the same: a ray at the only item of a one-item domain, or
+        at items that stand in one line from the person. Such a step is the person's turn and
+        opens the trial (``dialog.turns.heard_in``), as a word of an item's vocabulary does.
+        Called only for observations whose likelihoods came out flat; the default: they do not."""
+        return False
+
     def log_likelihood(self, observations: Sequence[Observation], ctx: StepContext) -> np.ndarray:
         with np.errstate(divide="ignore"):
             return np.log(self.likelihood(observations, ctx))

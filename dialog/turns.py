@@ -60,10 +60,14 @@ EPSILON = 1e-9  # seconds: times closer than this are the same time (a tick of a
 
 def heard_in(step: StepResult, world: Any) -> tuple[Observation, ...]:
     """What of a filter step is the person's turn for ``Floor.heard``: the observations that
-    moved the belief, and speech that names an item's word though it moved nothing (without it
-    a domain of one item, or of items the words cannot tell apart, would never open a trial)."""
-    named = tuple(o for o in step.uninformative if o.kind == "speech" and item_words([o], world))
-    return step.evidence + named
+    moved the belief, speech that names an item's word though it moved nothing, and what a
+    modality says refers to an item though it moved nothing (a ray at the only item:
+    ``CompiledModality.refers_to_an_item``). Without them a domain of one item, or of items the
+    words or rays cannot tell apart, would never open a trial."""
+    named = tuple(
+        o for o in step.uninformative if o.kind == "speech" and o not in step.referring and item_words([o], world)
+    )
+    return step.evidence + named + step.referring
 
 
 @dataclass(frozen=True)

@@ -289,19 +289,37 @@ class CompiledRay(CompiledModality):
         theta = np.arccos(cos)
         return self._log_peak - theta * theta * self._half_precision, far
 
-    def _log_ray(self, origin: Sequence[float], direction: Sequence[float]) -> np.ndarray:
-        """One ray's log-likelihood row. A ray with no usable direction or origin (zero, NaN) is no ray."""
+    def refers_to_an_item(self, observations: Sequence[Observation], ctx: StepContext) -> bool:
+        """A ray within ``threshold`` of an item is a gesture at it (4.3.2), however alike the items
+        look along it; one the question's window ignores is not heeded at all."""
+        if self._ignored(ctx):
+            return False
+        for observation in observations:
+            cos = self._cosines(observation.data["origin"], observation.data["direction"])
+            if cos is not None and cos.max() >= self._far_cos:
+                return True
+        return False
+
+    def _cosines(self, origin: Sequence[float], direction: Sequence[float]) -> np.ndarray | None:
+        """The cosines of a ray's angles to every item; None for a ray with no usable direction or
+        origin (zero, NaN), which is no ray."""
         dx, dy, dz = direction
         length = math.hypot(dx, dy, dz)
         if not 0.0 < length < math.inf:
-            return self._none
+            return None
         units = self._units.get(tuple(origin))  # a float and a numpy float of one value hash alike
         if units is None:  # a ray from anywhere else (a tracked skeleton)
             start = np.asarray(origin, dtype=float)
             if not np.all(np.isfinite(start)):
-                return self._none
+                return None
             units = _unit_rows(self.positions - start)
-        cos = units.dot((dx / length, dy / length, dz / length))
+        return units.dot((dx / length, dy / length, dz / length))
+
+    def _log_ray(self, origin: Sequence[float], direction: Sequence[float]) -> np.ndarray:
+        """One ray's log-likelihood row."""
+        cos = self._cosines(origin, direction)
+        if cos is None:
+            return self._none
         top = cos.max()
         if top < self._far_cos:
             return self._none  # more than the threshold from every item: no gesture (4.3.2)

@@ -1,10 +1,11 @@
 """What opens a trial and counts as the person's turn (``dialog.turns.heard_in``).
 
-The observations that moved the belief, and speech with a word of an item's vocabulary that
-moved nothing: the person asked. Without the second, a domain of one item, or of items no word
-tells apart, never opened a trial (every trial timed out in ``deixis simulate``, and the robot of
-``deixis script`` never acted). Unknown words and a yes or no with no question pending still
-open nothing.
+The observations that moved the belief, speech with a word of an item's vocabulary that moved
+nothing, and a ray at an item that moved nothing (``refers_to_an_item``): the person asked.
+Without the last two, a domain of one item, or of items no word tells apart, never opened a trial
+(every trial timed out in ``deixis simulate``, and the robot of ``deixis script`` never acted).
+Unknown words, a ray far from every item and a yes or no with no question pending still open
+nothing.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from dialog.sensors import Sensors
 from dialog.sim.lockstep import LOCKSTEP_MIN_TRIALS
 from dialog.sim.runner import RunSpec, Worker
 from dialog.solver import solver_policy
+from dialog.textlang import parse_turn
 from dialog.turns import heard_in
 
 ONE = """
@@ -92,3 +94,47 @@ def test_items_no_word_tells_apart_are_guessed_not_timed_out(lockstep):
     desired, picked = trials[:, 0], trials[:, 1]
     assert np.all(picked >= 0)  # no timeouts: every trial picked an item
     assert 0.2 < np.mean(picked == desired) < 0.8  # a guess between two items no word tells apart
+
+
+POINTED = """
+name: pointed
+items:
+  - {id: wrench, words: [wrench]}
+layouts:
+  bench:
+    items: {wrench: [0.0, 0.5, 0.02]}
+    person: {head: [0.0, 1.8, 1.0], hand: [0.1, 1.4, 0.6]}
+    robot: {face: [0.0, 0.0, 0.9]}
+modalities:
+  gesture: {sigma: 0.1}
+feedback:
+  point: {}
+"""
+
+
+def test_a_point_at_the_only_item_is_the_persons_turn_and_one_elsewhere_is_not(build):
+    """A ray at an item refers to it (``refers_to_an_item``) though one item leaves it flat."""
+    model = build(POINTED)
+    policy, sensors = policy_for(model)
+    (at,) = run_script(model, ["/point wrench"], policy, sensors)
+    assert at.action is not None and at.action.label(model.item_ids) == "pick(wrench)"
+    (away,) = run_script(model, ["/point 0 -5 0"], policy, sensors)  # behind the person: no gesture (4.3.2)
+    assert away.action is None
+    turn = parse_turn("/point wrench", model.commands, model.world, 0.0, "text")
+    step = BeliefFilter(model).step(turn, 0.0)
+    assert step.evidence == () and step.referring == step.uninformative and len(step.referring) == 1
+
+
+def test_both_simulators_open_a_trial_at_a_point_at_the_only_item():
+    """Gestures alone, one item: every trial used to time out trial by trial (and the lockstep,
+    which counted words no modality reads, took 4 s). Both pick at once now, in one distribution."""
+    worker = Worker(RunSpec(parse_domain(POINTED), None, seed=1))
+    assert worker.lockstep is not None
+    fast, _ = worker.run(range(4 * LOCKSTEP_MIN_TRIALS))
+    worker.lockstep = None
+    slow, _ = worker.run(range(200))
+    for trials in (fast, slow):
+        assert np.all(trials[:, 1] == 0)  # every trial picked the wrench: none timed out
+    a, b = fast[:, 2], slow[:, 2]
+    z = (a.mean() - b.mean()) / np.sqrt(a.var(ddof=1) / len(a) + b.var(ddof=1) / len(b))
+    assert abs(z) < 3.4 and b.mean() < 5.0, (a.mean(), b.mean())

@@ -138,7 +138,9 @@ class WordTable:
         self.polarity = np.array(
             [1 if w in world.positive_words else -1 if w in world.negative_words else 0 for w in words]
         )
-        self.names_item = np.array([bool(item_words([speech([w])], world)) for w in words])  # ``heard_in``
+        # ``heard_in``: a word of an item's vocabulary, read by some modality (one no modality reads is ignored)
+        heard = any("speech" in kinds for kinds in model.reads.values())
+        self.names_item = np.array([heard and bool(item_words([speech([w])], world)) for w in words])
         self.language = np.zeros((len(words), n))
         self.kinds = model.feedback_kinds
         # answer rows per (kind, item asked about): [kind, item, 0] a positive word's, [..., 1] a negative's
@@ -334,6 +336,7 @@ class _Block:
         self.named = np.zeros(b, dtype=bool)  # an item's word was heard
         self.answer_seen = np.zeros(b, dtype=bool)
         self.gesture_seen = np.zeros(b, dtype=bool)
+        self.near = np.zeros(b, dtype=bool)  # a heeded frame within the gesture's threshold of an item
         self.request(np.arange(b), np.zeros(b), first=True)
 
     # the person ---------------------------------------------------------------------
@@ -632,8 +635,11 @@ class _Block:
         if modality.frame_weight != 1.0:
             rows *= modality.frame_weight
         sums = run_sums(rows, count)  # per gesture
+        near = run_sums((~far).astype(np.float64)[:, None], count)[:, 0] > 0  # ``refers_to_an_item``
         if heeded is not None:
             sums[~heeded[g0 : g0 + len(count)]] = 0.0
+            near &= heeded[g0 : g0 + len(count)]
+        self.near[trial_of[near]] = True
         first = np.concatenate(([True], trial_of[1:] != trial_of[:-1])).nonzero()[0]  # ``trial_of`` is sorted
         if len(first) < len(trial_of):  # a trial holding two gestures at once: their sums added
             sums = run_sums(sums, np.diff(first, append=len(trial_of)))
@@ -663,13 +669,14 @@ class _Block:
     def clear(self, rows: np.ndarray) -> None:
         self.lang[rows] = self.resp[rows] = self.gest[rows] = 0.0
         self.speech_seen[rows] = self.named[rows] = self.answer_seen[rows] = self.gesture_seen[rows] = False
+        self.near[rows] = False
 
     # the filter, the turn, the decision ------------------------------------------------
     def update(self, rows: np.ndarray, now: float) -> None:
         """``BeliefFilter.step`` and ``Floor.heard`` for the trials that took something in."""
         lang, resp, gest = (evidence.take(rows, axis=0) for evidence in (self.lang, self.resp, self.gest))
         speech_seen, named, answer_seen = self.speech_seen[rows], self.named[rows], self.answer_seen[rows]
-        gesture_seen = self.gesture_seen[rows]
+        gesture_seen, near = self.gesture_seen[rows], self.near[rows]
         self.clear(rows)
         log, possible = normalised_rows(self.log.take(rows, axis=0) + lang + resp + gest)
         if possible.all():
@@ -677,7 +684,7 @@ class _Block:
         else:  # every item impossible: the belief is kept
             self.log[rows[possible]] = log[possible]
         speech = speech_seen & (_moves(lang) | _moves(resp) | named)  # ``heard_in``
-        evidence = speech | (gesture_seen & _moves(gest))
+        evidence = speech | (gesture_seen & (_moves(gest) | near))
         heard = rows[evidence]
         newly = heard[~self.addressed[heard]]
         self.addressed[newly] = True
