@@ -53,6 +53,11 @@ _EMOJI_CODE = re.compile(r":(?=\S*?:)")  # where rich's emoji pattern ``:(\S*?):
 _JSON_ESCAPES = {code: f"\\u{code:04x}" for code in _UNSAFE if code >= 0x20}
 
 
+def count(n: int, noun: str) -> str:
+    """``1 trial``, ``2 trials``, ``1,000 trials``."""
+    return f"{n:,} {noun}{'' if n == 1 else 's'}"
+
+
 def safe(value: object) -> str:
     """``str(value)`` with every control character made visible: safe to print as plain text."""
     return str(value).translate(_VISIBLE)

@@ -206,3 +206,77 @@ def test_a_domain_whose_counts_are_missing_can_still_be_fitted(tmp_path, capsys)
     write(tmp_path / "pantry.yaml", text.replace("name: pantry", "name: pantry\nrate_hz: -1"))
     assert main(["context", "fit", corpus, "--domain", domain, "-o", str(out)]) == 1
     assert "rate_hz" in capsys.readouterr().err
+
+
+def test_no_output_replaces_an_input(tmp_path, capsys):
+    """-o or --heldout naming the corpus, the domain file or a shipped domain is refused, as ``deixis fit`` refuses
+    its own inputs; nothing is read or written."""
+    from domains import DIRECTORY
+
+    domain = write(tmp_path / "pantry.yaml", PANTRY)
+    corpus = write(tmp_path / "c.txt", "salt, eggs\nsalt, eggs, cinnamon\n")
+    shipped = str(DIRECTORY / "kitchen.yaml")
+    before = {path: Path(path).read_bytes() for path in (domain, corpus, shipped)}
+    refusals = [
+        (["-o", domain], f"-o {domain} is the --domain file: the fit never overwrites a domain; name another file"),
+        (["-o", corpus], f"-o {corpus} is the corpus: the fit never changes its input; name another file"),
+        (["-o", shipped], f"-o {shipped} is the shipped domain file {shipped}: name another file"),
+        (["-o", str(tmp_path / "o.json"), "--heldout", corpus], f"--heldout {corpus} is the corpus"),
+        (["-o", str(tmp_path / "o.json"), "--heldout", str(tmp_path / "o.json")], "is the -o file"),
+    ]
+    for options, message in refusals:
+        assert main(["context", "fit", corpus, "--domain", domain, *options]) == 1
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and message in err, err
+    # the default held-out file beside -o is checked too: a corpus that is a former held-out file
+    held = write(tmp_path / "pantry.heldout.txt", "salt, eggs\n")
+    assert main(["context", "fit", held, "--domain", domain, "-o", str(tmp_path / "pantry.counts.json")]) == 1
+    assert "the held-out file (--heldout)" in capsys.readouterr().err
+    assert Path(held).read_text() == "salt, eggs\n" and not (tmp_path / "pantry.counts.json").exists()
+    assert all(Path(path).read_bytes() == text for path, text in before.items())
+    assert not (tmp_path / "o.json").exists()
+
+
+def test_a_fit_with_nothing_to_count_is_an_error(tmp_path, capsys):
+    """No name maps to an item, or the hold-out takes every sequence: one line, exit 1, nothing written."""
+    domain = write(tmp_path / "pantry.yaml", PANTRY)
+    out = tmp_path / "p.counts.json"
+    unknown = write(tmp_path / "unknown.txt", "water, yeast\nwater, sugar\n")
+    assert main(["context", "fit", unknown, "--domain", domain, "-o", str(out), "--holdout", "0"]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert "no name in the 2 sequences fitted (4 names) maps to an item of pantry (the commonest: water," in err
+    one = write(tmp_path / "one.txt", "salt, eggs\n")
+    key = split(read_corpus(Path(one)), 0.5)
+    assert key[0] == []  # this one line is held out at 0.5
+    assert main(["context", "fit", one, "--domain", domain, "-o", str(out), "--holdout", "0.5"]) == 1
+    assert "--holdout 0.5 holds out every sequence of" in capsys.readouterr().err
+    assert not out.exists() and not (tmp_path / "p.heldout.txt").exists()
+
+
+def test_the_rebuild_command_works_from_the_counts_files_folder(tmp_path, capsys, monkeypatch):
+    """The recorded command names every file relative to the counts file's folder (a shipped domain by name)."""
+    import shlex
+
+    (tmp_path / "data").mkdir()
+    (tmp_path / "out").mkdir()
+    write(tmp_path / "data" / "pantry.yaml", PANTRY)
+    write(tmp_path / "data" / "c.txt", "salt, eggs\nsalt, eggs, cinnamon\n")
+    monkeypatch.chdir(tmp_path)
+    assert (
+        main(["context", "fit", "data/c.txt", "--domain", "data/pantry.yaml", "-o", "out/p.json", "--holdout", "0"])
+        == 0
+    )
+    rebuild = json.loads((tmp_path / "out" / "p.json").read_text())["source"]["rebuild"]
+    assert rebuild == "deixis context fit ../data/c.txt --domain ../data/pantry.yaml -o p.json --holdout 0"
+    first = (tmp_path / "out" / "p.json").read_text()
+    monkeypatch.chdir(tmp_path / "out")
+    (tmp_path / "out" / "p.json").unlink()
+    capsys.readouterr()
+    assert main(shlex.split(rebuild)[1:]) == 0
+    assert (tmp_path / "out" / "p.json").read_text() == first
+    kitchen = write(tmp_path / "k.txt", "white sugar, eggs\n")
+    assert main(["context", "fit", kitchen, "--domain", "kitchen", "-o", "k.json", "--holdout", "0"]) == 0
+    assert json.loads(Path("k.json").read_text())["source"]["rebuild"].startswith(
+        "deixis context fit ../k.txt --domain kitchen -o k.json"
+    )

@@ -26,7 +26,7 @@ from dialog.display import safe
 from dialog.errors import UserError
 
 BUILTIN = tuple(sorted(info.name for info in pkgutil.iter_modules(__path__) if not info.name.startswith("_")))
-LIBRARY = {"common", "options"}  # helper modules here that are not commands
+LIBRARY = {"common", "options", "outputs"}  # helper modules here that are not commands
 
 
 def _builtin(name: str):

@@ -11,10 +11,14 @@ plain-text file beside it for ``deixis study kitchen``.
 from __future__ import annotations
 
 import json
+import os
+import shlex
 from pathlib import Path
 
 from dialog.commands import options
+from dialog.commands.outputs import domain_file, not_a_domain, not_an_input, same_file
 from dialog.corpus import MappingReport, NameMap, map_sequences, read_corpus, split, write_sequences
+from dialog.display import count
 from dialog.domain import Domain, DomainError, load_domain
 from dialog.domain.load import read_domain_file
 from dialog.domain.yamltree import read_document
@@ -70,18 +74,24 @@ def domain_to_fit(name: str) -> Domain:
 
 
 def run(args) -> int:
+    corpus, output = Path(args.corpus), Path(args.output)
+    held_file = Path(args.heldout) if args.heldout else heldout_path(output)
+    _outputs_are_not_inputs(args, output, held_file)
     domain = domain_to_fit(args.domain)
-    corpus = Path(args.corpus)
     sequences = read_corpus(corpus, args.field)
     if not sequences:
         raise UserError(f"{corpus}: no sequences in the corpus")
     fitted, held = split(sequences, args.holdout)
+    if not fitted:
+        raise UserError(
+            f"--holdout {args.holdout:g} holds out every sequence of {corpus} ({count(len(sequences), 'sequence')}) "
+            "and leaves none to fit: give a smaller share (0 fits them all); nothing written"
+        )
     names = NameMap(domain.items)
-    report = MappingReport()
-    fitted_ids, report = map_sequences((s.names for s in fitted), names, report)
+    fitted_ids, report = map_sequences((s.names for s in fitted), names)
+    if not report.mapped:
+        raise UserError(_nothing_mapped(corpus, domain, report, len(fitted)))
     held_ids, report = map_sequences((s.names for s in held), names, report)
-    output = Path(args.output)
-    held_file = Path(args.heldout) if args.heldout else heldout_path(output)
     source = {
         "corpus": corpus.name,
         "field": args.field,
@@ -92,7 +102,7 @@ def run(args) -> int:
         "held_out_file": held_file.name if held else None,
         "occurrences": report.occurrences,
         "mapped": report.mapped,
-        "rebuild": f"deixis context fit {corpus.name} --domain {domain.name} -o {output.name} --holdout {args.holdout}",
+        "rebuild": rebuild_command(args, output),
     }
     counts = NgramCounts.from_sequences(fitted_ids, domain.name, domain.item_ids, source)
     written = _write(output, counts, held_file, held_ids, domain.item_ids, held, source)
@@ -106,6 +116,49 @@ def run(args) -> int:
     return 0
 
 
+def _outputs_are_not_inputs(args, output: Path, held_file: Path) -> None:
+    """``UserError`` before anything is read when the counts or the held-out file would replace the corpus,
+    the domain file or a shipped domain (``dialog.commands.outputs``, as ``deixis fit`` refuses), or each other."""
+    held_option = "--heldout" if args.heldout else "the held-out file (--heldout)"
+    domain = domain_file(args.domain)
+    for option, path in (("-o", str(output)), (held_option, str(held_file))):
+        not_an_input(option, path, args.corpus, "the corpus")
+        not_a_domain(option, path, domain, "the --domain file")
+    if os.path.abspath(held_file) == os.path.abspath(output) or same_file(str(held_file), str(output)):
+        raise UserError(
+            f"{held_option} {held_file} is the -o file: the counts and the held-out sequences need a file each"
+        )
+
+
+def _nothing_mapped(corpus: Path, domain: Domain, report: MappingReport, fitted: int) -> str:
+    """Why no count could be made: every name the fitted sequences have fits no item, or several."""
+    commonest = ", ".join(shown(name) for name, _ in (report.unknown + report.ambiguous).most_common(5))
+    return (
+        f"{corpus}: no name in the {count(fitted, 'sequence')} fitted ({count(report.occurrences, 'name')}) maps "
+        f"to an item of {domain.name} (the commonest: {commonest or 'none'}; docs/context.md, 'Names to items'); "
+        "nothing written"
+    )
+
+
+def rebuild_command(args, output: Path) -> str:
+    """The command that makes the counts file again, run in the counts file's folder: every path relative to
+    it (a shipped domain by its name), so it still works when the folder is moved or copied with its files."""
+    folder = os.path.dirname(os.path.abspath(output))
+
+    def path(name: str) -> str:
+        try:
+            return os.path.relpath(os.path.abspath(name), folder)
+        except ValueError:  # another drive (Windows)
+            return os.path.abspath(name)
+
+    shipped = domain_file(args.domain) not in (None, args.domain)  # a bare name that names a shipped domain
+    words = ["deixis", "context", "fit", path(args.corpus), "--domain", args.domain if shipped else path(args.domain)]
+    words += ["-o", path(str(output)), "--holdout", f"{args.holdout:g}"]
+    words += ["--heldout", path(args.heldout)] if args.heldout else []
+    words += ["--field", args.field] if args.field != "ingredients" else []
+    return shlex.join(words)
+
+
 def _write(output, counts, held_file, held_ids, item_ids, held, source) -> list[str]:
     try:
         counts.write(output)
@@ -113,7 +166,7 @@ def _write(output, counts, held_file, held_ids, item_ids, held, source) -> list[
         if held:
             header = (
                 f"Held-out sequences of {source['corpus']} (item ids, in order), not in {output.name}'s counts.\n"
-                f"Rebuild: {source['rebuild']}"
+                f"Rebuild (in the folder of {output.name}): {source['rebuild']}"
             )
             write_sequences(held_file, ([item_ids[i] for i in s] for s in held_ids), header)
             written.append(str(held_file))

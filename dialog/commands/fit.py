@@ -24,9 +24,9 @@ import sys
 from typing import TYPE_CHECKING
 
 from dialog.commands import options
-from dialog.display import safe
+from dialog.commands.outputs import domain_file, not_a_domain, not_an_input, same_file
+from dialog.display import count, safe
 from dialog.domain import DomainError
-from dialog.domain.load import read_domain_file
 from dialog.errors import UserError
 from dialog.fit.output import MovedPaths, check_at
 from dialog.fit.records import OUTCOMES
@@ -64,11 +64,6 @@ def add_arguments(parser) -> None:
     parser.add_argument("--json", action="store_true", help="print the result as one JSON object")
 
 
-def count(n: int, noun: str) -> str:
-    """``1 trial``, ``2 trials``, ``1,000 trials``."""
-    return f"{n:,} {noun}{'' if n == 1 else 's'}"
-
-
 def _modalities_note(logged: list[str], domain: list[str]) -> None:
     """Standard error says so when the logs ran with other modalities than the domain's own."""
     if set(logged) != set(domain):
@@ -90,38 +85,12 @@ def _distinct(logs: list[str]) -> list[str]:
     """The logs, each file once: one given twice would count its trials twice (a note says so)."""
     kept: list[str] = []
     for log in logs:
-        twin = next((k for k in kept if k == log or _same_file(k, log)), None)
+        twin = next((k for k in kept if k == log or same_file(k, log)), None)
         if twin is None:
             kept.append(log)
         else:
             print(safe(f"deixis fit: {log} is {twin}, given before; fitted once"), file=sys.stderr)
     return kept
-
-
-def _domain_file(domain: str) -> str | None:
-    """The file ``--domain`` names (a path, or a shipped domain's name); None when it names none."""
-    try:
-        return read_domain_file(domain)[1]
-    except DomainError:
-        return None  # the fit says why in its own words
-
-
-def _not_a_domain(output: str, domain: str | None, what: str) -> None:
-    """``UserError`` when ``-o`` would overwrite ``domain`` or a shipped domain file."""
-    from domains import DIRECTORY
-
-    if domain is not None and _same_file(output, domain):
-        raise UserError(f"-o {output} is {what}: the fit never overwrites a domain; name another file")
-    shipped = next((f for f in sorted(DIRECTORY.glob("*.yaml")) if _same_file(output, str(f))), None)
-    if shipped is not None:
-        raise UserError(f"-o {output} is the shipped domain file {shipped}: name another file")
-
-
-def _same_file(a: str, b: str) -> bool:
-    try:
-        return os.path.samefile(a, b)
-    except OSError:
-        return False
 
 
 def run(args) -> int:
@@ -134,15 +103,14 @@ def run(args) -> int:
 
     logs = _distinct(args.logs)
     for log in logs:
-        if _same_file(log, args.output):
-            raise UserError(f"-o {args.output} is one of the logs: the fit never changes its input")
+        not_an_input("-o", args.output, log, "one of the logs")
     if args.domain is not None:
-        _not_a_domain(args.output, _domain_file(args.domain), "the --domain file")
+        not_a_domain("-o", args.output, domain_file(args.domain), "the --domain file")
     params = options.parse_list_option(args.params)
     if params == []:
         raise UserError(f"--params {args.params!r} names no parameter (leave --params out to fit them all)")
     result = fit_logs(logs, args.domain, args.layout, params, args.holdout, args.outcomes, args.seed, args.level)
-    _not_a_domain(args.output, result.evidence.file, "the domain file the logs were made with")
+    not_a_domain("-o", args.output, result.evidence.file, "the domain file the logs were made with")
     header = [
         f"Fitted by deixis fit from {count(len(result.evidence.trials), 'trial')} of "
         f"{count(result.evidence.sessions, 'session')} in:",
