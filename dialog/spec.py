@@ -78,6 +78,7 @@ class ModelSpec:
         return {
             "domain": model.domain.name,
             "domain_file": file,
+            "domain_folder": model.domain.folder,
             "domain_text": text,
             "layout": model.world.layout_name,
             "feedback": list(model.feedback),

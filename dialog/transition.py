@@ -25,6 +25,8 @@ if TYPE_CHECKING:
     from dialog.domain.schema import Domain
     from dialog.world import World
 
+COUNTS_KEY = "transition.counts"  # the key a context model's counts file is named at, relative to the domain's folder
+
 
 class CompiledTransition:
     """``predict(probs)`` maps a belief (n,) to the predicted belief (n,).

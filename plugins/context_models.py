@@ -63,8 +63,10 @@ def outside_reason(value: str) -> str | None:
 def domain_folder(domain: Any) -> Path:
     """The folder a domain's relative paths start from.
 
-    The domain file's own folder (``Domain.folder``); a domain read from no file (built in code,
-    or from a log) uses the shipped domains' folder, where the shipped ``kitchen`` keeps its counts.
+    The domain file's own folder (``Domain.folder``; a logged domain's: the folder the session's
+    file was in, as its log records it); a domain read from no file (built in code, or from a log
+    made before logs recorded the folder) uses the shipped domains' folder, where the shipped
+    ``kitchen`` keeps its counts.
     """
     folder = domain.folder
     if folder is not None:

@@ -40,8 +40,8 @@ def bakery_counts(domain="bakery", items=ITEMS) -> NgramCounts:
 
 @pytest.fixture
 def folder(tmp_path, monkeypatch):
-    """A domain folder: relative counts paths resolve in ``tmp_path`` (the loader does not record a
-    domain file's folder yet, see ``domain_folder``)."""
+    """A domain folder: relative counts paths resolve in ``tmp_path`` for every domain, one built in code
+    (no folder of its own) too."""
     monkeypatch.setattr(context_models, "domain_folder", lambda domain: tmp_path)
     bakery_counts().write(tmp_path / "bakery.counts.json")
     return tmp_path
@@ -193,3 +193,52 @@ def test_a_domain_s_counts_are_found_beside_its_own_file(tmp_path):
         load_domain(tmp_path / "kitchen.yaml")
     shutil.copy(DIRECTORY / "kitchen.counts.json", tmp_path / "kitchen.counts.json")
     assert load_domain(tmp_path / "kitchen.yaml").folder == str(tmp_path.resolve())
+
+
+def test_a_log_of_a_domain_kept_outside_domains_replays_and_fits(tmp_path, capsys, monkeypatch):
+    """The session header records the domain's folder: replay and fit find its counts there, from any folder;
+    without them, one line names the file and what to do, and --json's top level carries the error."""
+    import json
+
+    from dialog.commands.run import run_headless
+    from dialog.session.setup import SessionSettings
+
+    folder = tmp_path / "bench"
+    folder.mkdir()
+    (folder / "bakery.yaml").write_text(domain_text())
+    bakery_counts().write(folder / "bakery.counts.json")
+    turns = tmp_path / "turns.txt"
+    turns.write_text("flour\nyes\nsugar\nyes\n")
+    log = tmp_path / "log.jsonl"
+    monkeypatch.chdir(folder)
+    settings = SessionSettings("bakery.yaml", inputs=[f"text:{turns}"], trials=2, rate_hz=40, seed=3)
+    assert run_headless(settings, log=str(log)) == 0
+    lines = log.read_text().splitlines()
+    header = json.loads(lines[0])
+    assert (header["domain_file"], header["domain_folder"]) == ("bakery.yaml", str(folder.resolve()))
+    monkeypatch.chdir(tmp_path)  # not the session's folder
+    capsys.readouterr()
+    assert main(["replay", str(log)]) == 0
+    assert main(["fit", str(log), "--holdout", "0", "-o", str(folder / "fitted.yaml")]) == 0
+    assert main(["fit", str(log), "--holdout", "0", "--domain", str(folder / "bakery.yaml"), "-o", "f.yaml"]) == 1
+    assert "the fitted domain's relative paths start at its own folder" in capsys.readouterr().err  # no counts here
+    before = (folder / "bakery.yaml").read_text()
+    assert main(["fit", str(log), "-o", str(folder / "bakery.yaml")]) == 1  # the session's file, wherever run from
+    assert "is the domain file the logs were made with" in capsys.readouterr().err
+    assert (folder / "bakery.yaml").read_text() == before
+
+    (folder / "bakery.counts.json").unlink()
+    assert main(["replay", str(log), "--json"]) == 1
+    result = json.loads(capsys.readouterr().out)
+    assert result["error"] == result["sessions"][0]["error"] and not result["ok"]
+    assert f"transition.counts: no counts file {folder.resolve() / 'bakery.counts.json'} " in result["error"]
+    assert (
+        f"the session's domain was in {folder.resolve()}: put the counts file the session used there"
+        in (result["error"])
+    )
+    assert main(["fit", str(log), "-o", str(folder / "fitted.yaml")]) == 1
+    assert capsys.readouterr().err.count("\n") == 1
+    older = {key: value for key, value in header.items() if key != "domain_folder"}  # a log made before the folder
+    log.write_text("\n".join([json.dumps(older), *lines[1:]]) + "\n")
+    assert main(["replay", str(log)]) == 1
+    assert "(an older log): the shipped domains' is used" in capsys.readouterr().err

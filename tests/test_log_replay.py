@@ -223,6 +223,20 @@ def test_the_json_result_reports_each_session(tmp_path, capsys, recorded):
     assert result["steps"] == sum(s["steps"] for s in result["sessions"])
 
 
+def test_the_json_result_s_top_level_error_is_the_first_sessions_damage(tmp_path, capsys, recorded):
+    """A session that failed leaves no top level that looks like success: ``error`` is the first damage, as
+    ``mismatch`` is the first mismatch."""
+    index = index_of(recorded, "belief", 3)
+    damaged = [*recorded[:index], recorded[index][:40], *recorded[index + 1 :]]
+    path = write(tmp_path / "log.jsonl", [*recorded, *damaged])
+    status, out, _ = replay_cli(capsys, path, "--json")
+    result = json.loads(out)
+    assert status == 1 and not result["ok"] and result["mismatch"] is None
+    assert [s["error"] is None for s in result["sessions"]] == [True, False]
+    assert result["error"] == result["sessions"][1]["error"]
+    assert result["error"].startswith(f"{path}:{len(recorded) + index + 1}: not a JSON event")
+
+
 def set_action(value):
     return lambda r: r.update(action=value)
 

@@ -24,9 +24,9 @@ from dialog.domain.load import read_domain_file
 from dialog.domain.yamltree import read_document
 from dialog.errors import UserError
 from dialog.ngram import ORDERS, NgramCounts, NgramModel, perplexity
+from dialog.transition import COUNTS_KEY
 
 NAME = "context"
-COUNTS_KEY = "transition.counts"
 HELP = "fit context models (unigram, bigram, trigram counts) from a corpus of ordered sequences"
 
 

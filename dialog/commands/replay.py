@@ -64,7 +64,7 @@ def _json(result: LogReplay) -> dict:
         "steps": result.steps,
         "decisions": result.decisions,
         "mismatch": result.mismatch,
-        "error": result.error,
+        "error": result.first_error,
         "sessions": [_session_json(s) for s in result.sessions],
         "notes": result.notes,
     }

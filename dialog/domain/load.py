@@ -85,8 +85,11 @@ def non_finite(value: Any, loc: tuple[Any, ...] = ()) -> Iterator[tuple[tuple[An
             stack.extend((loc + (index,), child) for index, child in reversed(list(enumerate(value))))
 
 
-def check_text(text: str, file: str = "<string>", registry: Any = None) -> tuple[Domain | None, list[Problem]]:
-    """Every problem of a domain's text, in file order, and the domain when there are none."""
+def check_text(
+    text: str, file: str = "<string>", registry: Any = None, folder: str | None = None
+) -> tuple[Domain | None, list[Problem]]:
+    """Every problem of a domain's text, in file order, and the domain when there are none; its relative
+    paths start at ``folder`` when given (a logged domain: where its session's file was), else at ``file``'s."""
     from dialog.domain.crossref import check_references  # crossref imports this module
 
     data, lines, problems = read_document(text, file)
@@ -96,23 +99,23 @@ def check_text(text: str, file: str = "<string>", registry: Any = None) -> tuple
     ]
     domain: Domain | None
     try:
-        domain = Domain.model_validate(data).located(file)
+        domain = Domain.model_validate(data).located(file, folder)
         part: Partial | None = Partial.whole(domain)
     except ValidationError as exc:
         domain = None
         problems += problems_from_validation(exc, file, lines, model=Domain)
         part = salvage(data, exc)
         if part is not None:
-            part.domain.located(file)
+            part.domain.located(file, folder)
     if part is not None:
         problems += check_references(part, file, lines, registry)
     problems.sort(key=lambda problem: problem.line or 0)
     return (None if problems else domain), problems
 
 
-def parse_domain(text: str, file: str = "<string>", registry: Any = None) -> Domain:
-    """Validate a domain's text (schema, then cross-references) and return the model."""
-    domain, problems = check_text(text, file, registry)
+def parse_domain(text: str, file: str = "<string>", registry: Any = None, folder: str | None = None) -> Domain:
+    """Validate a domain's text (schema, then cross-references) and return the model (``folder``: ``check_text``)."""
+    domain, problems = check_text(text, file, registry, folder)
     if domain is None:
         raise DomainError(problems)
     return domain

@@ -143,15 +143,17 @@ class Domain(Strict):
     @property
     def folder(self) -> str | None:
         """The folder of the file the domain was read from: where its relative paths start (a
-        context model's counts). None for a domain built in code or read from a log."""
+        context model's counts). For a domain read from a log, the folder its session's file was
+        in, as the log records it; None for a domain built in code or read from an older log."""
         return self._folder
 
-    def located(self, file: str) -> Domain:
-        """This domain, read from ``file`` (a real path: its folder is recorded)."""
+    def located(self, file: str, folder: str | None = None) -> Domain:
+        """This domain, read from ``file`` (a real path: its folder is recorded), or from a log whose
+        session read it in ``folder``."""
         from pathlib import Path
 
         path = Path(file)
-        self._folder = str(path.resolve().parent) if path.is_file() else None
+        self._folder = folder if folder is not None else str(path.resolve().parent) if path.is_file() else None
         return self
 
     description: str = ""

@@ -51,7 +51,7 @@ def evidence_of(
         base, (file, text) = spec.loaded, spec.source
         layout = base.layout_name(layout)
     else:
-        base, file, text = logged, header.domain_file or where, header.domain_text
+        base, file, text = logged, header.domain_path or where, header.domain_text
         layout = header.layout if layout is None else layout
     registry_kinds = [*header.feedback, *base.feedback]
     evidence = Evidence(base, text, file, layout, list(dict.fromkeys(registry_kinds)), list(header.modalities))

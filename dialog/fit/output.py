@@ -12,6 +12,7 @@ that ``deixis validate`` accepts.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterable, Mapping
 
 import yaml
@@ -98,15 +99,20 @@ def comment(line: str) -> str:
 
 def check_at(text: str, file: str, origin: str) -> None:
     """``DomainError`` unless ``text`` is a valid domain read as ``file``; ``MovedPaths`` when it is
-    one read as ``origin`` (the original's file): a path relative to the domain's folder."""
+    one read as ``origin`` (the original's file): a path relative to the domain's folder. Each is read
+    in its file's folder, whether or not the file is there yet (``file`` is checked before it is written)."""
     try:
-        parse_domain(text, file)
+        parse_domain(text, file, folder=_folder(file))
     except DomainError as exc:
         try:
-            parse_domain(text, origin)
+            parse_domain(text, origin, folder=_folder(origin))
         except DomainError:
             raise exc from None
         raise MovedPaths(exc.problems) from None
+
+
+def _folder(file: str) -> str:
+    return os.path.dirname(os.path.abspath(file))
 
 
 def in_place(text: str, values: Mapping[Key, float]) -> tuple[str, bool]:

@@ -35,7 +35,6 @@ from pydantic import ValidationError
 from dialog.actions import PICK, Action
 from dialog.context import Question, StepContext
 from dialog.domain.errors import DomainError
-from dialog.domain.load import parse_domain
 from dialog.domain.schema import Domain
 from dialog.errors import UserError, first_validation_error
 from dialog.filter import BeliefFilter
@@ -44,7 +43,7 @@ from dialog.observation import Observation
 from dialog.session.events import FORMAT, VERSION, SessionHeader
 from dialog.session.log import LogLine, read_lines
 from dialog.session.replay import EventOrder, action_problem
-from dialog.session.setup import record_sensors
+from dialog.session.setup import logged_domain, record_sensors
 
 CORRECTION_S = 3.0  # a "no" this soon after a pick corrects it (assumption: the answer window's 2 s and a reaction)
 
@@ -105,7 +104,7 @@ def header_domain(record: dict[str, Any], where: str, registry: Any = None) -> t
     except ValidationError as exc:
         raise ForeignLog(f"{where}: the 'session' event is malformed: {first_validation_error(exc)}") from None
     try:
-        return header, parse_domain(header.domain_text, f"{where} (logged domain)", registry)
+        return header, logged_domain(header, where, registry)
     except DomainError as exc:
         raise ForeignLog(str(exc.problems[0])) from None
 

@@ -89,6 +89,11 @@ class LogReplay:
         """The first step that differs, in any session."""
         return next((s.mismatch for s in self.sessions if s.mismatch), None)
 
+    @property
+    def first_error(self) -> str | None:
+        """The first damage: the log's own (a line before any session), else any session's."""
+        return self.error or next((s.error for s in self.sessions if s.error), None)
+
 
 def replay(path: str) -> LogReplay:
     """Replay every session of the log at ``path``; ``UserError`` when it cannot be read at all."""

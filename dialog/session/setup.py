@@ -10,6 +10,7 @@ sensors, the policy spec and the seed.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -17,8 +18,8 @@ from typing import Any, Literal
 
 from pydantic import ValidationError
 
-from dialog.domain import parse_domain
-from dialog.domain.errors import DomainError
+from dialog.domain import Domain, parse_domain
+from dialog.domain.errors import DomainError, Problem
 from dialog.errors import UserError, first_validation_error
 from dialog.inputs import InputError, RunningSource, SourceContext, split_spec
 from dialog.model import DialogModel
@@ -28,6 +29,7 @@ from dialog.session.log import LogWriter
 from dialog.session.loop import Session
 from dialog.sim.config import SimulationConfig
 from dialog.spec import ModelSpec
+from dialog.transition import COUNTS_KEY
 
 DEFAULT: Literal["default"] = "default"
 
@@ -171,6 +173,29 @@ def assemble_session(
     return Assembled(session, writer, failed)
 
 
+def logged_domain(header: SessionHeader, where: str, registry: Any = None) -> Domain:
+    """The domain a logged session ran with, parsed from the log's text as ``LOG:LINE (logged domain)``,
+    its relative paths (a context model's counts) starting in the folder the session's file was in.
+
+    A counts file that is not there (any more) is named with what to do; a log made before the header
+    recorded the folder looks in the shipped domains' folder, as every domain once did."""
+    try:
+        return parse_domain(header.domain_text, f"{where} (logged domain)", registry, header.domain_folder)
+    except DomainError as exc:
+        raise DomainError([_with_folder(problem, header) for problem in exc.problems]) from None
+
+
+def _with_folder(problem: Problem, header: SessionHeader) -> Problem:
+    if problem.path != COUNTS_KEY:
+        return problem
+    if header.domain_folder is None:
+        note = "the log does not record the folder of the session's domain (an older log): the shipped domains' is used"
+    else:
+        note = f"the session's domain was in {header.domain_folder}"
+    advice = "put the counts file the session used there (the command in its source.rebuild makes it again)"
+    return dataclasses.replace(problem, message=f"{problem.message}; {note}: {advice} to replay or fit this log")
+
+
 def model_from_record(record: dict[str, Any], where: str = "<log>") -> tuple[DialogModel, Any]:
     """The model and policy a logged session ran with; ``where`` (``LOG:LINE``) names the header.
 
@@ -188,7 +213,7 @@ def model_from_record(record: dict[str, Any], where: str = "<log>") -> tuple[Dia
     except ValidationError as exc:
         raise UserError(f"{where}: the 'session' event is malformed: {first_validation_error(exc)}") from None
     try:
-        spec = ModelSpec.from_record(parse_domain(header.domain_text, f"{where} (logged domain)"), header)
+        spec = ModelSpec.from_record(logged_domain(header, where), header)
         model = spec.compile()
         policy = spec.policy_for(model, record_sensors(record, model))
     except DomainError as exc:
