@@ -246,7 +246,7 @@ def _table(result: FitResult, output: str) -> str:
     if held:
         b, a = result.before, result.after
         lines.append(
-            f"held out ({held:,} trials, {a.known:,} known): log-likelihood a trial {b.log_likelihood:.3f} → "
+            f"held out ({count(held, 'trial')}, {a.known:,} known): log-likelihood a trial {b.log_likelihood:.3f} → "
             f"{a.log_likelihood:.3f}; pick accuracy {_percent(b.accuracy)} → {_percent(a.accuracy)}"
         )
     lines.append(f"wrote {output}")
