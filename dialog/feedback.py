@@ -50,6 +50,46 @@ class CompiledFeedback:
         return self.phrases[item]
 
 
+ROW_SUM_TOLERANCE = 1e-6  # a row of Pr(k | j) may miss 1 by rounding, not by more
+
+
+def compiled_feedback_problem(compiled: Any, n: int) -> str | None:
+    """What is wrong with what a feedback kind's ``compile`` gave for ``n`` items, or None.
+
+    Everything the response modality, the planner and every front end read from it is checked
+    here, once, so that a kind's mistake is named at start-up instead of surfacing later as a
+    fault of the built-in modality that reads its matrix (docs/plugins.md).
+    """
+    from dialog.domain.limits import MAX_REWARD
+
+    if not isinstance(compiled, CompiledFeedback):
+        return f"compile should give a CompiledFeedback, not {compiled!r:.80}"
+    for field, value in (("reward", compiled.reward), ("duration_s", compiled.duration_s)):
+        if not isinstance(value, (int, float)) or not np.isfinite(value):
+            return f"its {field} is not a finite number: {value!r:.40}"
+    if abs(compiled.reward) > MAX_REWARD:
+        return f"its reward {compiled.reward:g} is beyond ±{MAX_REWARD:g}"
+    if not isinstance(compiled.answer_wait_s, (int, float)) or not 0 <= compiled.answer_wait_s < np.inf:
+        return f"its answer_wait_s is not a finite number of seconds: {compiled.answer_wait_s!r:.40}"
+    if compiled.duration_s < 0:
+        return f"its duration_s is negative: {compiled.duration_s:g}"
+    matrix = compiled.interpretation
+    if not isinstance(matrix, np.ndarray) or matrix.shape != (n, n) or not np.issubdtype(matrix.dtype, np.number):
+        shape = getattr(matrix, "shape", type(matrix).__name__)
+        return f"its interpretation should be a ({n}, {n}) array of numbers (one row per item), not {shape}"
+    if not np.all(np.isfinite(matrix)) or matrix.min(initial=0.0) < 0:
+        return "its interpretation holds NaN, infinite or negative probabilities"
+    worst = float(np.abs(matrix.sum(axis=1) - 1.0).max(initial=0.0))
+    if worst > ROW_SUM_TOLERANCE:
+        return f"its interpretation's rows should each sum to 1 (Pr(k | j)); one is off by {worst:.3g}"
+    for field, texts in (("phrases", compiled.phrases), ("spoken", compiled.spoken)):
+        if field == "spoken" and texts == ():
+            continue  # optional: only a kind said aloud has them
+        if not isinstance(texts, (tuple, list)) or len(texts) != n or not all(isinstance(t, str) for t in texts):
+            return f"its {field} should be {n} strings, one per item, not {texts!r:.80}"
+    return None
+
+
 class FeedbackKind:
     name: ClassVar[str]
     spatial: ClassVar[bool] = True

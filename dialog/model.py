@@ -15,7 +15,7 @@ from pydantic import ValidationError
 
 from dialog.domain.schema import Domain
 from dialog.errors import UserError, first_validation_error
-from dialog.feedback import CompiledFeedback
+from dialog.feedback import CompiledFeedback, compiled_feedback_problem
 from dialog.guard import PluginFaults
 from dialog.modality import ChatCommand, Commands, CompileContext, CompiledModality
 from dialog.registry import Registry, UnknownComponent, default_registry
@@ -116,14 +116,25 @@ def default_config(plugin: Any, name: str) -> Any:
         ) from None
 
 
-def compile_plugin(kind: str, name: str, compile: Any, *args: Any) -> Any:
-    """Call a plugin's ``compile``; a plugin that raises is named in one ``ModelError``."""
+def component_label(registry: Registry, kind: str, name: str) -> str:
+    """A component and the plugin (distribution) that registered it, for a line that names a
+    fault: ``solver 'greedy' (plugin deixis-greedy)``."""
+    component = registry.components.get((kind, name))
+    return f"{kind} {name!r}" if component is None else f"{kind} {name!r} (plugin {component.plugin})"
+
+
+def compile_plugin(kind: str, name: str, compile: Any, *args: Any, gives: type | None = None) -> Any:
+    """Call a plugin's ``compile``; a plugin that raises, or gives something other than a ``gives``,
+    is named in one ``ModelError``."""
     try:
-        return compile(*args)
+        compiled = compile(*args)
     except ModelError:
         raise
     except Exception as exc:
         raise ModelError(f"{kind} plugin {name!r} failed to compile the domain: {exc}") from None
+    if gives is not None and not isinstance(compiled, gives):
+        raise ModelError(f"{kind} plugin {name!r}: compile should give a {gives.__name__}, not {compiled!r:.80}")
+    return compiled
 
 
 def compile_model(
@@ -167,7 +178,7 @@ def compile_model(
                 config = default_config(plugin, name)
             else:
                 config = plugin_config(plugin, options, f"modalities.{name}")
-            compiled = compile_plugin("modality", name, plugin.compile, config, context)
+            compiled = compile_plugin("modality", name, plugin.compile, config, context, gives=CompiledModality)
             compiled.name = name
             compiled_modalities[name] = compiled
             reads[name] = tuple(plugin.reads)
@@ -177,7 +188,12 @@ def compile_model(
         transition_plugin = registry.get("transition", domain.transition.name)
         transition_config = plugin_config(transition_plugin, domain.transition.options, "transition")
         transition = compile_plugin(
-            "transition", domain.transition.name, transition_plugin.compile, transition_config, world
+            "transition",
+            domain.transition.name,
+            transition_plugin.compile,
+            transition_config,
+            world,
+            gives=CompiledTransition,
         )
     except UnknownComponent as exc:
         raise ModelError(str(exc)) from None
@@ -201,4 +217,7 @@ def _compile_feedback(
         if config is None:  # a kind of the override: validated here, as it comes
             config = plugin_config(plugin, domain.feedback.get(name, {}), f"feedback.{name}")
         compiled[name] = compile_plugin("feedback", name, plugin.compile, config, world)
+        problem = compiled_feedback_problem(compiled[name], world.n)
+        if problem:
+            raise ModelError(f"{component_label(registry, 'feedback', name)} failed to compile the domain: {problem}")
     return compiled

@@ -248,7 +248,9 @@ class Pomdp:
         says what is wrong with the rows; the planner's own levels check the sign here and the
         rest on their totals (``_checked_totals``)."""
         rows = self._plugin_call(name, SAMPLING, modality.sample_likelihoods, items, batch, rng)
-        return None if rows is None else self._usable(name, rows, len(items), check or _bad_rows)
+        if rows is None and name in self.model.faults.disabled:  # it raised or overran, and was named
+            return None
+        return self._usable(name, rows, len(items), check or _bad_rows)  # a None it returned is its fault
 
     def _sampled_rows(
         self, name: str, modality: CompiledModality, items, batch: BatchContext, rng

@@ -25,6 +25,7 @@ from dialog.belief import Belief
 from dialog.context import StepContext
 from dialog.errors import UserError, first_validation_error
 from dialog.modality import NoOptions
+from dialog.model import component_label
 from dialog.pomdp import Pomdp
 
 if TYPE_CHECKING:
@@ -38,6 +39,8 @@ class Decision:
 
 
 class Policy:
+    made_by: str = "policy"  # the solver and its plugin, for a line naming a fault (set by ``solver_policy``)
+
     def decide(self, belief: Belief, ctx: StepContext) -> Decision:
         raise NotImplementedError
 
@@ -80,7 +83,19 @@ def solver_policy(pomdp: Pomdp, name: str, options: dict[str, Any], seed: int = 
         config = solver.Config.model_validate(options)
     except ValidationError as exc:
         raise UserError(f"solver {name!r}: {first_validation_error(exc)}") from None
-    return solver.solve(pomdp, config, np.random.default_rng(seed))
+    label = component_label(pomdp.model.registry, "solver", name)
+    try:
+        policy = solver.solve(pomdp, config, np.random.default_rng(seed))
+    except UserError:  # a solver's own refusal (a budget that cannot fit), meant for a person
+        raise
+    except Exception as exc:  # a plugin's bug: named in one line
+        raise UserError(f"{label} failed to make a policy: solve raised {exc!r}") from None
+    if not isinstance(policy, Policy):
+        raise UserError(
+            f"{label} failed to make a policy: solve should give a dialog.solver.Policy, not {policy!r:.80}"
+        )
+    object.__setattr__(policy, "made_by", label)  # a frozen dataclass's too
+    return policy
 
 
 TIE = 1e-9  # relative: values this close are equal

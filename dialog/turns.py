@@ -29,10 +29,12 @@ their inputs. The rules (docs/session.md):
   context models of thesis 3.8-3.10; uniform for ``static`` and ``sticky``).
 
 ``decide_and_act`` is the one decide-and-act step: it asks the policy (a policy that
-raises or returns an action the model does not have is reported, and the robot waits),
-updates the known part of the state through ``dialog.acting.carry_out`` (a feedback
-plugin that fails to carry a question out is reported; the question stays a line of
-text) and tells the ``Floor`` what the robot is now busy with.
+raises or returns an action the model does not have is reported, and the robot waits; one
+that overruns a live session's budget is taken out, and the session stops), updates the
+known part of the state through ``dialog.acting.carry_out`` (in a live session a feedback
+plugin whose ``perform`` fails is named once, and its questions stay their line of text)
+and tells the ``Floor`` what the robot is now busy with. Every plugin call goes through the
+model's guard (``dialog.guard``).
 """
 
 from __future__ import annotations
@@ -44,10 +46,11 @@ from dataclasses import dataclass
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
 
-from dialog.acting import carry_out, check_action
+from dialog.acting import InvalidAction, carry_out, checked_action
 from dialog.actions import PICK, WAIT, Action
 from dialog.belief import Belief
-from dialog.guard import PluginFault
+from dialog.guard import PluginFault, PluginOverrun
+from dialog.model import component_label
 from dialog.observation import Observation, answered, item_words
 
 if TYPE_CHECKING:
@@ -272,26 +275,69 @@ def decide_and_act(
 ) -> Act:
     """Decide (or take ``action``, a decision made elsewhere: a replayed log) and act at ``now``.
 
-    With ``perform`` the feedback plugin carries a question out (the live session).
+    With ``perform`` the feedback plugin carries a question out (the live session). Both calls
+    go through the model's guard (``dialog.guard``): in a live session within its budget.
     """
     errors: list[tuple[str, str]] = []
     values = None
     started = time.perf_counter()
     if action is None:
-        try:
-            decision = policy.decide(filt.belief, filt.context(now))
-            check_action(model, decision.action)
-            action, values = decision.action, _finite_values(decision.values)
-        except Exception as exc:  # a policy's bug: report it and wait (once, not every tick)
-            errors.append(("policy", f"{exc!r}; waiting"))
-            action = Action(WAIT)
+        action, values = _decided(model, filt, policy, now, errors)
     elapsed = time.perf_counter() - started
-    try:
-        text = carry_out(model, filt, action, now, perform=perform)
-    except Exception as exc:  # the feedback plugin failed: the question stays a line of text
-        errors.append((action.kind, f"perform raised {exc!r}"))
-        text = carry_out(model, filt, action, now)
+    text = carry_out(model, filt, action, now)
+    if perform and action.is_question:
+        text = _performed(model, action, text)
     if floor is not None:
         floor.acted(action, now)
-    errors += model.faults.drain()  # a plugin the planner had to take out while deciding
+    errors += model.faults.drain()  # a plugin taken out while deciding or acting
     return Act(action, text, values, elapsed, tuple(errors))
+
+
+def _decided(
+    model: DialogModel, filt: BeliefFilter, policy: Any, now: float, errors: list[tuple[str, str]]
+) -> tuple[Action, dict[str, float] | None]:
+    """The policy's action and values; a policy that raises or gives something that is not one of
+    the model's actions is reported and the robot waits (once, not every tick). One that overruns
+    its budget is taken out (``PluginFaults.disabled``): the live loop then stops the session."""
+    from dialog.solver import Decision
+
+    who = getattr(policy, "made_by", "policy")  # ``solver_policy`` names its solver and plugin
+    faults = model.faults
+    if who in faults.disabled:
+        return Action(WAIT), None
+    try:
+        decision = faults.call(who, policy.decide, filt.belief, filt.context(now))
+    except PluginOverrun as fault:
+        faults.disable(who, f"decide {fault}", what="policy")
+        return Action(WAIT), None
+    except PluginFault as fault:
+        errors.append((who, f"decide {fault}; the robot waits instead"))
+        return Action(WAIT), None
+    try:
+        if not isinstance(decision, Decision):
+            raise InvalidAction(f"decide should give a dialog.solver.Decision, not {decision!r:.80}")
+        return checked_action(model, decision.action), _finite_values(decision.values)
+    except InvalidAction as exc:
+        errors.append((who, f"{exc}; the robot waits instead"))
+        return Action(WAIT), None
+
+
+def _performed(model: DialogModel, action: Action, text: str) -> str:
+    """The line of text the feedback plugin's ``perform`` gives for the question ``action``; one
+    that raises, overruns or gives something else is named, and its questions stay their line of
+    text (``text``, the kind's phrase) for the rest of the session."""
+    faults, kind = model.faults, action.kind
+    who = component_label(model.registry, "feedback", kind)
+    if who in faults.disabled:
+        return text
+    plugin = model.registry.get("feedback", kind)
+    try:
+        performed = faults.call(who, plugin.perform, model.feedback[kind], action.item, model.world)
+    except PluginFault as fault:
+        faults.disable(who, f"perform {fault}", what="its perform")
+        return text
+    if not isinstance(performed, str):
+        problem = f"perform should give the question as a line of text, not {performed!r:.60}"
+        faults.disable(who, problem, what="its perform")
+        return text
+    return performed

@@ -41,6 +41,8 @@ class Faulty(CompiledModality):
     def sample_likelihoods(self, items, batch, rng):
         if self.fault == "raise":
             raise RuntimeError("planner boom")
+        if self.fault == "none":  # a forgotten return
+            return None
         if self.fault == "nan":
             return np.full((len(items), self.n), np.nan)
         return np.ones((len(items), self.n))
@@ -51,6 +53,12 @@ class Faulty(CompiledModality):
         if self.fault == "outcomes":  # probabilities that do not sum to 1
             return Outcomes(np.full((1, 2, self.n), 0.9), np.ones((1, 2, self.n)))
         return None  # continuous: the planner samples it
+
+
+class ContextFree(Faulty):
+    """Sampled for the planner by ``sample_likelihoods`` itself (a modality that reads no context)."""
+
+    depends_on_context = False
 
 
 def tap_parse(fault: str):
@@ -74,7 +82,9 @@ def faulty_plugin(fault: str):
         reads = ("tap",)
 
         def compile(self, config, context):
-            return Faulty(context.world.n, fault)
+            if fault == "compile type":
+                return "not compiled"
+            return (ContextFree if fault == "none" else Faulty)(context.world.n, fault)
 
         def commands(self):
             if fault == "commands":
@@ -83,7 +93,69 @@ def faulty_plugin(fault: str):
 
     module = types.ModuleType(f"faulty_{fault}")
     module.register_modalities = hookimpl(lambda register: register(Tap()))
+    for kind, component in odd_components(fault).items():
+        setattr(module, f"register_{kind}", hookimpl(lambda register, component=component: register(component)))
     return module
+
+
+def odd_components(fault: str) -> dict[str, object]:
+    """A feedback kind ``odd``, a solver ``odd`` and an input ``odd`` that misbehave as ``fault`` says."""
+    from dialog.actions import PICK, Action
+    from dialog.feedback import CompiledFeedback, FeedbackKind
+    from dialog.inputs import InputSource
+    from dialog.solver import Decision, Policy, Solver
+
+    class OddPolicy(Policy):
+        def decide(self, belief, ctx):
+            if fault == "decide raise":
+                raise RuntimeError("decide boom")
+            if fault == "decide slow":
+                time.sleep(2.0)
+            top = int(np.argmax(belief.probs))
+            if fault == "decide numpy":
+                return Decision(Action(PICK, np.int64(top)))
+            return Decision(Action(PICK, top) if belief.probs[top] > 0.9 else Action("odd", top))
+
+    class OddSolver(Solver):
+        name = "odd"
+
+        def solve(self, pomdp, config, rng):
+            if fault == "solve raise":
+                raise RuntimeError("solve boom")
+            return None if fault == "solve none" else OddPolicy()
+
+    class OddFeedback(FeedbackKind):
+        name, spatial = "odd", False
+
+        def compile(self, config, world):
+            n = world.n
+            matrix, phrases, reward = np.eye(n), tuple(f"odd {j}?" for j in range(n)), config.reward
+            if fault == "compile none":
+                return None
+            if fault == "compile nan":
+                matrix = np.full((n, n), np.nan)
+            if fault == "compile shape":
+                matrix = np.eye(n + 1)
+            if fault == "compile sum":
+                matrix = 3 * np.eye(n)
+            if fault == "compile phrases":
+                phrases = ("only one",)
+            if fault == "compile reward":
+                reward = float("nan")
+            return CompiledFeedback("odd", reward, config.duration_s, matrix, phrases)
+
+        def perform(self, feedback, item, world):
+            if fault == "perform slow":
+                time.sleep(2.0)
+            return 42 if fault == "perform int" else feedback.describe(item)
+
+    class OddInput(InputSource):
+        name, delivers = "odd", {}
+
+        def open(self, argument, context):
+            return None  # a forgotten return
+
+    return {"feedback": OddFeedback(), "solvers": OddSolver(), "inputs": OddInput()}
 
 
 DOMAIN = """
@@ -341,3 +413,141 @@ def test_the_garbage_collector_s_pause_during_a_call_is_not_the_plugin_s(paused_
     threading.Thread(target=call).start()
     assert _waited(done, 0.1, collections, 0.0) == (paused_s > 0)
     done.wait()
+
+
+@pytest.mark.parametrize(
+    ("fault", "problem"),
+    [
+        ("compile none", "compile should give a CompiledFeedback, not None"),
+        ("compile nan", "its interpretation holds NaN, infinite or negative probabilities"),
+        ("compile shape", "its interpretation should be a (3, 3) array of numbers (one row per item), not (4, 4)"),
+        ("compile sum", "its interpretation's rows should each sum to 1 (Pr(k | j)); one is off by 2"),
+        ("compile phrases", "its phrases should be 3 strings, one per item, not ('only one',)"),
+        ("compile reward", "its reward is not a finite number: nan"),
+    ],
+)
+def test_a_feedback_kind_that_compiles_garbage_is_named_at_start_up(domain_with, fault, problem, capsys):
+    """Not blamed on the response modality that reads its matrix, nor found later as a traceback."""
+    assert main(["script", domain_with(fault), "--feedback", "odd", "glass", "no"]) == 1
+    err = capsys.readouterr().err
+    assert err == f"deixis: error: feedback 'odd' (plugin faulty_{fault}) failed to compile the domain: {problem}\n"
+
+
+@pytest.mark.parametrize(
+    ("fault", "problem"),
+    [
+        ("solve raise", "solve raised RuntimeError('solve boom')"),
+        ("solve none", "solve should give a dialog.solver.Policy, not None"),
+    ],
+)
+@pytest.mark.parametrize("command", ["script", "simulate"])
+def test_a_solver_that_fails_to_make_a_policy_is_one_line(domain_with, fault, problem, command, capsys):
+    args = ["glass"] if command == "script" else ["--trials", "2", "--workers", "1"]
+    assert main([command, domain_with(fault), "--policy", "odd", *args]) == 1
+    err = capsys.readouterr().err
+    assert err == f"deixis: error: solver 'odd' (plugin faulty_{fault}) failed to make a policy: {problem}\n"
+
+
+def test_a_modality_or_input_that_gives_the_wrong_type_is_named(domain_with, capsys):
+    from dialog.errors import UserError
+    from dialog.session.setup import SessionSettings, assemble_session
+
+    assert main(["script", domain_with("compile type"), "glass"]) == 1
+    assert capsys.readouterr().err == (
+        "deixis: error: modality plugin 'tap': compile should give a CompiledModality, not 'not compiled'\n"
+    )
+    with pytest.raises(
+        UserError, match=r"^input 'odd' \(plugin faulty_x\): open should give a RunningSource, not None$"
+    ):
+        assemble_session(SessionSettings(domain_with("x"), inputs=["odd"]), [], None)
+
+
+def test_a_policy_fault_names_its_solver_and_a_numpy_item_is_an_item(domain_with, capsys):
+    assert main(["script", domain_with("decide raise"), "--policy", "odd", "glass"]) == 0
+    out = capsys.readouterr().out
+    assert (
+        "plugin error: solver 'odd' (plugin faulty_decide raise): decide raised RuntimeError('decide boom'); "
+        "the robot waits instead" in out
+    )
+    assert main(["script", domain_with("decide numpy"), "--policy", "odd", "duck"]) == 0
+    assert "robot: pick(duck)" in capsys.readouterr().out
+
+
+def test_simulate_says_what_a_failing_policy_did(domain_with, capsys):
+    """The robot waited where its policy failed: the trials did not run 'without' it."""
+    assert main(["simulate", domain_with("decide raise"), "--policy", "odd", "--trials", "2", "--workers", "1"]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith(
+        "deixis: solver 'odd' (plugin faulty_decide raise): decide raised RuntimeError('decide boom')"
+    )
+    assert "the robot waits instead (from trial 1)" in err and "without it" not in err
+
+
+def test_a_forgotten_return_in_planner_sampling_takes_the_modality_out(domain_with, capsys):
+    assert main(["simulate", domain_with("none"), "--trials", "4", "--workers", "1"]) == 1
+    err = capsys.readouterr().err
+    assert "deixis: plugin tap: sampled likelihoods were a NoneType, not an array" in err
+    assert "the trials after it ran without it" in err
+
+
+def live_session(domain: str, tmp_path, *args: str, budget_s: float = 0.05):
+    """``deixis run`` of ``domain`` on the timed turns ``args``, with a plugin budget of ``budget_s``;
+    the session and its log's events (which must replay)."""
+    from dialog.session.log import read_log
+    from dialog.session.replay import replay
+    from dialog.session.setup import SessionSettings, assemble_session
+
+    turns = tmp_path / "turns.txt"
+    turns.write_text("\n".join(args) + "\n")
+    log = tmp_path / "live.jsonl"
+    settings = SessionSettings(domain, inputs=[f"text:{turns}"], rate_hz=20, **{"feedback": ["odd"], "policy": "odd"})
+    assembled = assemble_session(settings, [], str(log))
+    assembled.session.model.faults.budget_s = budget_s
+    assembled.session.run()
+    assembled.writer.close()
+    assert replay(str(log)).ok  # a session never writes a log it cannot replay
+    return assembled.session, read_log(log)[0]
+
+
+def test_a_policy_over_its_budget_stops_the_live_session_in_one_line(domain_with, tmp_path):
+    started = time.perf_counter()
+    session, events = live_session(domain_with("decide slow"), tmp_path, "@0.05 glass", "@0.3 duck")
+    assert time.perf_counter() - started < 1.5  # not the 2 s the policy sleeps
+    who = "solver 'odd' (plugin faulty_decide slow)"
+    errors = [(e["source"], e["message"]) for e in events if e["event"] == "error"]
+    assert errors == [(who, "decide took longer than its 50 ms budget per call; policy disabled")]
+    assert session.lost_policy == who
+    assert events[-1]["reason"] == f"{who}: decide took longer than its 50 ms budget per call; the session stops"
+    action = next(e for e in events if e["event"] == "action")
+    assert action["action"]["kind"] == "wait" and action["decision_ms"] < 1000
+
+
+@pytest.mark.parametrize(
+    ("fault", "problem"),
+    [
+        ("perform slow", "took longer than its 50 ms budget per call"),
+        ("perform int", "should give the question as a line of text, not 42"),
+    ],
+)
+def test_a_feedback_kind_whose_perform_fails_is_named_once_and_its_questions_stay_text(
+    domain_with, tmp_path, fault, problem
+):
+    session, events = live_session(domain_with(fault), tmp_path, "@0.05 glass", "@0.9 no", "@1.5 glass")
+    errors = [(e["source"], e["message"]) for e in events if e["event"] == "error"]
+    assert errors == [(f"feedback 'odd' (plugin faulty_{fault})", f"perform {problem}; its perform disabled")]
+    texts = [e["text"] for e in events if e["event"] == "action" and e["action"]["kind"] == "odd"]
+    assert texts and all(text.startswith("odd ") for text in texts)  # the kind's phrase, never 42
+    end = events[-1]
+    assert end["steps"] >= 0.6 * 20 * end["t"]  # the loop kept its rate
+
+
+def test_a_guarded_call_inside_a_guarded_call_is_timed_apart():
+    """A policy whose ``decide`` waits on a slow modality: the modality overruns, not the policy."""
+    faults = PluginFaults(budget_s=0.2)
+
+    def decide():
+        with pytest.raises(PluginFault, match="budget"):
+            faults.call("modality", time.sleep, 1.0)
+        return "decided"
+
+    assert faults.call("policy", decide) == "decided"

@@ -127,4 +127,4 @@ def run_headless(settings: SessionSettings, log: str | None = None, json_lines: 
             f"deixis: {stats.periods_per_s:.1f} Hz, {stats.steps:,} steps, {stats.idle_fraction:.1%} idle",
             file=sys.stderr,
         )
-    return 1 if session.lost_listeners else 0  # a lost printer or log is reported, and never success
+    return 1 if session.lost_listeners or session.lost_policy else 0  # reported, and never success

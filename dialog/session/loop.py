@@ -25,9 +25,11 @@ robot has acted on everything it heard.
 
 Every event goes to the listeners (the log, ``--json``, the headless printer, the TUI);
 a listener or plugin that raises is reported and dropped, and the session goes on. A
-modality or transition call that takes longer than ``plugin_budget_s`` (one step period,
-but at least ``MIN_PLUGIN_BUDGET_S``, by default) is abandoned and its plugin disabled, so
-the loop keeps its rate. A
+plugin call (a modality, the transition, the policy's ``decide``, a feedback kind's
+``perform``) that takes longer than ``plugin_budget_s`` (one step period, but at least
+``MIN_PLUGIN_BUDGET_S``, by default) is abandoned and its plugin disabled, so the loop keeps
+its rate; a session whose policy is taken out so has no robot to decide, and stops (its
+``end_reason`` names the policy, and ``deixis run`` exits 1). A
 listener marked ``essential`` (the log) that fails stops the session instead
 (``end_reason`` says why), and a dropped listener is also reported on standard error, so
 that no printer is ever lost silently.
@@ -132,6 +134,7 @@ class Session:
         self._turn_offered = True
         self.end_reason = "stopped"
         self.lost_listeners: list[str] = []  # listeners that raised and were dropped (a front end exits non-zero)
+        self.lost_policy: str | None = None  # the policy taken out (it overran its budget): the session stopped
         self._disabled_told: set[str] = set()  # the plugins taken out whose ``disabled`` event is out
 
     @property
@@ -360,6 +363,11 @@ class Session:
         )
         self._turn_offered = act.action.kind == PICK  # a pick's trial ends; the next trial offers the turn
         self._tell_sources("robot_acted", act.action, act.text, now)
+        who = getattr(self.policy, "made_by", "policy")
+        if who in self.model.faults.disabled:  # it overran its budget: no robot decides any more
+            self.lost_policy = who
+            self.end_reason = f"{who}: {self.model.faults.disabled[who]}; the session stops"
+            self.stop_event.set()
         return act.action
 
     def _next_trial_or_stop(self, now: float) -> None:

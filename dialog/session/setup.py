@@ -21,7 +21,7 @@ from dialog.domain import parse_domain
 from dialog.domain.errors import DomainError
 from dialog.errors import UserError, first_validation_error
 from dialog.inputs import InputError, RunningSource, SourceContext, split_spec
-from dialog.model import DialogModel
+from dialog.model import DialogModel, component_label
 from dialog.sensors import Sensors
 from dialog.session.events import FORMAT, VERSION, SessionHeader
 from dialog.session.log import LogWriter
@@ -82,6 +82,9 @@ def open_source(spec: str, context: SourceContext) -> RunningSource:
         raise
     except Exception as exc:  # a plugin's bug: named, as every plugin failure is
         raise InputError(f"input {spec!r} failed to open: {exc!r}") from None
+    if not isinstance(source, RunningSource):
+        label = component_label(registry, "input", name)
+        raise InputError(f"{label}: open should give a RunningSource, not {source!r:.80}")
     source.name = source.name or spec
     if not source.delivers:
         source.delivers = plugin.delivers

@@ -88,7 +88,10 @@ def report_faults(faults: Mapping[str, str]) -> int:
     """Say on standard error which plugins a run had to disable, one line each; the exit status:
     1 when there were any (the results are not of the model asked for), else 0."""
     for source, message in sorted(faults.items()):
-        print(safe(f"deixis: plugin {source}: {message}; the trials after it ran without it"), file=sys.stderr)
+        who = source if " (plugin " in source else f"plugin {source}"  # a policy's names its solver's plugin
+        # a plugin disabled is left out from then on; a policy that failed is asked again (the robot waited)
+        after = "; the trials after it ran without it" if message.split(" (from trial")[0].endswith("disabled") else ""
+        print(safe(f"deixis: {who}: {message}{after}"), file=sys.stderr)
     return 1 if faults else 0
 
 
