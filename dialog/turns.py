@@ -52,6 +52,7 @@ from dialog.belief import Belief
 from dialog.guard import PluginFault, PluginOverrun
 from dialog.model import component_label
 from dialog.observation import Observation, answered, item_words
+from dialog.solver import Decision
 
 if TYPE_CHECKING:
     from dialog.filter import BeliefFilter, StepResult
@@ -299,8 +300,6 @@ def _decided(
     """The policy's action and values; a policy that raises or gives something that is not one of
     the model's actions is reported and the robot waits (once, not every tick). One that overruns
     its budget is taken out (``PluginFaults.disabled``): the live loop then stops the session."""
-    from dialog.solver import Decision
-
     who = getattr(policy, "made_by", "policy")  # ``solver_policy`` names its solver and plugin
     faults = model.faults
     if who in faults.disabled:
