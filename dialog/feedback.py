@@ -60,15 +60,11 @@ def compiled_feedback_problem(compiled: Any, n: int) -> str | None:
     here, once, so that a kind's mistake is named at start-up instead of surfacing later as a
     fault of the built-in modality that reads its matrix (docs/plugins.md).
     """
-    from dialog.domain.limits import MAX_REWARD
-
     if not isinstance(compiled, CompiledFeedback):
         return f"compile should give a CompiledFeedback, not {compiled!r:.80}"
     for field, value in (("reward", compiled.reward), ("duration_s", compiled.duration_s)):
         if not isinstance(value, (int, float)) or not np.isfinite(value):
             return f"its {field} is not a finite number: {value!r:.40}"
-    if abs(compiled.reward) > MAX_REWARD:
-        return f"its reward {compiled.reward:g} is beyond ±{MAX_REWARD:g}"
     if not isinstance(compiled.answer_wait_s, (int, float)) or not 0 <= compiled.answer_wait_s < np.inf:
         return f"its answer_wait_s is not a finite number of seconds: {compiled.answer_wait_s!r:.40}"
     if compiled.duration_s < 0:
