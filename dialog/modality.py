@@ -86,19 +86,25 @@ class Outcomes:
 class Commands(dict[str, ChatCommand]):
     """The chat commands of a model's modalities, by name; ``owners`` names the modality that
     added each, and ``dormant``, for each command an installed modality the model does not use
-    would add, that modality (``/tap`` without ``tap``)."""
+    would add, that modality (``/tap`` without ``tap``).
+
+    ``claims`` maps a name to the installed modality it belongs to (``Registry.command_claims``:
+    the first to list it, built-ins first); another modality's command of that name is left out
+    (the registry reported it), so a plugin never takes ``/point`` over, used with gesture or not.
+    """
 
     owners: dict[str, str]
     dormant: dict[str, str]
 
-    def __init__(self) -> None:
+    def __init__(self, claims: Mapping[str, str] | None = None) -> None:
         super().__init__()
         self.owners = {}
         self.dormant = {}
+        self.claims = dict(claims or {})
 
     def add(self, command: ChatCommand, modality: str) -> None:
-        """``command`` of ``modality``; the first modality to add a name keeps it."""
-        if command.name not in self:
+        """``command`` of ``modality``, unless its name is claimed by another; the first to add a name keeps it."""
+        if command.name not in self and self.claims.get(command.name, modality) == modality:
             self[command.name] = command
             self.owners[command.name] = modality
 

@@ -97,7 +97,7 @@ def _dormant_commands(registry: Registry, used: set[str], commands: Commands, sp
         except ModelError:  # a plugin's bug: it is reported when the modality is used
             continue
         for command in names:
-            if command not in commands:
+            if command not in commands and commands.claims.get(command, component.name) == component.name:
                 dormant.setdefault(command, component.name)
     return dormant
 
@@ -158,7 +158,7 @@ def compile_model(
         context = CompileContext(world, compiled_feedback)
         compiled_modalities: dict[str, CompiledModality] = {}
         reads: dict[str, tuple[str, ...]] = {}
-        commands = Commands()
+        commands = Commands(registry.command_claims())
         for name, options in sections.items():
             plugin = registry.get("modality", name)
             if plugin.spatial and not world.spatial:

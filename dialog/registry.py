@@ -16,6 +16,7 @@ module name: ``deixis-nod``, ``plugins.speech_vosk``), to find which one breaks 
 from __future__ import annotations
 
 import importlib
+import inspect
 import os
 import reprlib
 import sys
@@ -120,7 +121,11 @@ class Registry:
     versions: dict[str, str] = field(default_factory=dict)
     trace: bool = False
     disabled: set[str] = field(default_factory=set)  # plugins taken out of the lifecycle hooks
-    blocked: set[str] = field(default_factory=set)  # plugins DEIXIS_DISABLE_PLUGINS left out
+    blocked: set[str] = field(default_factory=set)  # the names DEIXIS_DISABLE_PLUGINS gives
+    left_out: set[str] = field(default_factory=set)  # the plugins it left out, by the name each was found by
+    plugin_names: set[str] = field(default_factory=set)  # every name a plugin could be left out by
+    # chat command name -> (plugin, modality) of the first modality to list it (docs/plugins.md)
+    chat_commands: dict[str, tuple[str, str]] = field(default_factory=dict)
 
     def get(self, kind: str, name: str) -> Any:
         try:
@@ -188,6 +193,46 @@ class Registry:
                 file=sys.stderr,
                 flush=True,
             )
+
+    def leaves_out(self, names: set[str]) -> bool:
+        """Whether ``DEIXIS_DISABLE_PLUGINS`` names a plugin known by ``names``; remembers them all."""
+        self.plugin_names |= names
+        matched = names & self.blocked
+        self.left_out |= matched
+        return bool(matched)
+
+    def unmatched_blocked(self) -> list[str]:
+        """The names ``DEIXIS_DISABLE_PLUGINS`` gives that no plugin has (a misspelling, most likely)."""
+        return sorted(self.blocked - self.left_out)
+
+    def command_claims(self) -> dict[str, str]:
+        """Chat command name -> the modality it belongs to (``dialog.modality.Commands``)."""
+        return {name: modality for name, (_, modality) in self.chat_commands.items()}
+
+    def _claim_chat_commands(self) -> None:
+        """Give each chat command name to the first modality that lists it, in load order (built-ins,
+        then entry points), and report a later modality's command of that name, naming both plugins.
+
+        A modality's ``commands()`` that raises or lists garbage is reported when the modality is used
+        (``dialog.model``), not here: the registry serves commands that never compile a model.
+        """
+        for component in self.components.values():  # in load order
+            if component.kind != "modality":
+                continue
+            try:
+                names = [command.name for command in component.obj.commands()]
+            except Exception:
+                continue
+            for name in names:
+                if not isinstance(name, str):
+                    continue
+                owner = self.chat_commands.setdefault(name, (component.plugin, component.name))
+                if owner != (component.plugin, component.name):
+                    message = (
+                        f"chat command /{name} of modality {component.name!r} is already provided by {owner[0]} "
+                        f"(modality {owner[1]!r}); skipped"
+                    )
+                    self.failures.append(PluginFailure(component.plugin, message))
 
     def _collect(self) -> None:
         """Call every plugin's component hooks, plugin by plugin in load order.
@@ -269,7 +314,7 @@ def build_registry(extra_modules: Iterable[ModuleType] = (), entry_points: bool 
     registry = Registry(manager, trace=bool(os.environ.get(TRACE_ENV)))
     registry.blocked = {name.strip() for name in os.environ.get(DISABLE_ENV, "").split(",") if name.strip()}
     for module_name in BUILTIN:
-        if module_name in registry.blocked or module_name.removeprefix("plugins.") in registry.blocked:
+        if registry.leaves_out({module_name, module_name.removeprefix("plugins.")}):
             continue
         try:
             module = importlib.import_module(module_name)
@@ -285,6 +330,7 @@ def build_registry(extra_modules: Iterable[ModuleType] = (), entry_points: bool 
     if registry.trace:
         _trace_direct_calls(manager)
     registry._collect()
+    registry._claim_chat_commands()
     return registry
 
 
@@ -300,6 +346,35 @@ def _register(registry: Registry, plugin: Any, name: str, version: str) -> None:
         detail = str(exc).replace("\n", "; ")
         raise PluginStartupError(f"plugin {name}: {detail}") from None
     registry.versions[name] = version
+    problem = _does_nothing(manager, plugin, name)
+    if problem is not None:
+        registry.failures.append(PluginFailure(name, problem))
+
+
+def _does_nothing(manager: pluggy.PluginManager, plugin: Any, name: str) -> str | None:
+    """Why a registered plugin will load and do nothing, or None: functions of its module named like
+    hooks (or nearly: ``register_modalitis``) but not marked ``@hookimpl``, which pluggy never calls,
+    or no hook implemented at all. The misspelled-hook rule is there for the same silence."""
+    implemented = manager.get_hookcallers(plugin) or []
+    unmarked = []
+    if isinstance(plugin, ModuleType):
+        import difflib  # only for a plugin's own function names, a handful
+
+        known = hook_names()
+        for attribute, value in vars(plugin).items():
+            own = inspect.isfunction(value) and value.__module__ == plugin.__name__
+            if (
+                own
+                and not hasattr(value, f"{PROJECT}_impl")
+                and difflib.get_close_matches(attribute, known, n=1, cutoff=0.85)
+            ):
+                unmarked.append(attribute)
+    if unmarked:
+        listed = ", ".join(f"{function}()" for function in unmarked)
+        return f"{listed} not marked @hookimpl, so never called; mark {'it' if len(unmarked) == 1 else 'them'} with @dialog.hookimpl"
+    if not implemented:
+        return "implements no hook (none is marked @dialog.hookimpl), so it does nothing"
+    return None
 
 
 def _check_hook_names(manager: pluggy.PluginManager) -> None:
@@ -367,7 +442,7 @@ def _load_entry_points(registry: Registry) -> None:
     for entry_point in _entry_points():
         dist = entry_point.dist
         label = dist.metadata["Name"] if dist is not None else entry_point.name
-        if {label, entry_point.name, entry_point.value.split(":")[0]} & registry.blocked:
+        if registry.leaves_out({label, entry_point.name, entry_point.value.split(":")[0]}):
             continue
         if registry.manager.has_plugin(label):  # a second entry point of the same distribution
             label = f"{label}:{entry_point.name}"
@@ -386,6 +461,19 @@ def _load_entry_points(registry: Registry) -> None:
         )
 
 
+def _blocked_notes(registry: Registry) -> list[str]:
+    """What ``DEIXIS_DISABLE_PLUGINS`` did: the plugins it left out, and each name that matched none."""
+    from dialog.domain.suggest import did_you_mean
+
+    notes = []
+    if registry.left_out:
+        notes.append(f"{DISABLE_ENV} leaves out {', '.join(sorted(registry.left_out))}")
+    for name in registry.unmatched_blocked():
+        hint = did_you_mean(name, sorted(registry.plugin_names))
+        notes.append(f"{DISABLE_ENV} names {name!r}, but no plugin is called that{hint}")
+    return notes
+
+
 _default: Registry | None = None
 
 
@@ -400,7 +488,6 @@ def default_registry() -> Registry:
         if workers is None or workers.parent_process() is None:
             for failure in _default.failures:
                 print(safe(f"deixis: warning: {failure}"), file=sys.stderr)
-            if _default.blocked:
-                names = ", ".join(sorted(_default.blocked))
-                print(safe(f"deixis: note: {DISABLE_ENV} leaves out {names}"), file=sys.stderr)
+            for line in _blocked_notes(_default):
+                print(safe(f"deixis: note: {line}"), file=sys.stderr)
     return _default

@@ -245,6 +245,16 @@ def test_deixis_disable_plugins_leaves_plugins_out_by_name():
     assert ("asr", "vosk") not in names and ("feedback", "point") not in names and ("asr", "pocketsphinx") in names
 
 
+def test_deixis_disable_plugins_says_which_names_match_no_plugin():
+    done = deixis("plugins", "--json", env={"DEIXIS_DISABLE_PLUGINS": "nosuchplugin,speech_vsk,plugins.feedback"})
+    notes = [line for line in done.stderr.splitlines() if line.startswith("deixis: note:")]
+    assert notes == [
+        "deixis: note: DEIXIS_DISABLE_PLUGINS leaves out plugins.feedback",
+        "deixis: note: DEIXIS_DISABLE_PLUGINS names 'nosuchplugin', but no plugin is called that",
+        "deixis: note: DEIXIS_DISABLE_PLUGINS names 'speech_vsk', but no plugin is called that; did you mean 'speech_vosk'?",
+    ]
+
+
 def test_hook_session_started():
     seen = []
     reg = registry(plugin("watch_plugin", session_started=lambda session: seen.append(session)))
@@ -327,8 +337,59 @@ def test_duplicate_component_names_are_reported_and_the_first_kept():
     assert reg.components[("modality", "language")].plugin == "plugins.language"
 
 
+def pointing_modality(name: str, command: str):
+    """A modality ``name`` with one chat command ``/command``."""
+    from dialog.modality import ChatCommand, CompiledModality, Modality
+    from dialog.observation import Observation
+
+    class Stealer(Modality):
+        reads = (name,)
+
+        def commands(self):
+            return (ChatCommand(command, f"/{command} ITEM", "steals", lambda args, world: (Observation(name), 0)),)
+
+        def compile(self, config, context):
+            return CompiledModality()  # never asked for a likelihood here
+
+    Stealer.name = name
+    return Stealer()
+
+
+def test_a_chat_command_another_modality_has_is_reported_naming_both_and_the_first_keeps_it():
+    from dialog.domain.load import load_domain
+    from dialog.model import compile_model
+
+    reg = registry(plugin("thief_plugin", register_modalities=registers(pointing_modality("thief", "point"))))
+    assert failures_of(reg, "thief_plugin") == [
+        "chat command /point of modality 'thief' is already provided by plugins.pointing (modality 'gesture'); skipped"
+    ]
+    pvd = load_domain(ROOT / "domains" / "pvd.yaml")
+    with_gesture = compile_model(pvd, registry=reg, modalities=["language", "gesture", "thief"])
+    assert with_gesture.commands.owners["point"] == "gesture"
+    without = compile_model(pvd, registry=reg, modalities=["language", "thief"])
+    assert "point" not in without.commands and without.commands.dormant["point"] == "gesture"
+
+
+def test_a_plugin_that_would_load_and_do_nothing_is_reported_in_one_line():
+    unmarked = types.ModuleType("unmarked_plugin")
+    exec(
+        "def register_modalitis(register): pass\ndef register_solvers(register): pass\ndef helper(): pass",
+        vars(unmarked),
+    )
+    empty = types.ModuleType("empty_plugin")
+    reg = registry(unmarked, empty)
+    assert failures_of(reg, "unmarked_plugin") == [
+        "register_modalitis(), register_solvers() not marked @hookimpl, so never called; mark them with @dialog.hookimpl"
+    ]
+    assert failures_of(reg, "empty_plugin") == [
+        "implements no hook (none is marked @dialog.hookimpl), so it does nothing"
+    ]
+    assert not [f for f in reg.failures if f.plugin.startswith("plugins.")]  # no false alarm for a built-in
+
+
 def test_two_plugins_with_one_name_are_reported():
-    reg = registry(plugin("same_name"), plugin("same_name", register_inputs=registers(thing("input", "echo"))))
+    first = plugin("same_name", register_solvers=registers(thing("solver", "first")))
+    reg = registry(first, plugin("same_name", register_inputs=registers(thing("input", "echo"))))
     assert failures_of(reg, "same_name") == ["a plugin of that name is already loaded; skipped"]
     assert not reg.has("input", "echo")
 
