@@ -12,6 +12,10 @@ clock, if that is earlier than when it reached the robot (a recognised word: its
 recogniser's delay and the word's own length before the word is heard). The filter reads
 it in the context of that moment (docs/model.md §5d); without it, an observation was made
 when the filter takes it in.
+
+An observation from a typed turn also keeps ``typed``, the text it came from (``/point
+wrench``, ``the red one``), so that a front end can quote the person when it tells them the
+observation moved nothing; it is not part of the observation's value (equality, ``to_json``).
 """
 
 from __future__ import annotations
@@ -34,6 +38,7 @@ class Observation:
     data: Mapping[str, Any] = field(default_factory=dict)
     time: float = 0.0
     source: str = ""
+    typed: str = field(default="", compare=False)  # the text of the turn it came from, as typed
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "data", MappingProxyType(dict(self.data)))

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 from dialog.actions import PICK, Action
 from dialog.belief import Belief
-from dialog.evidence import no_evidence_reason
+from dialog.evidence import moved_nothing, no_evidence_reason, said
 from dialog.filter import BeliefFilter, FilterError
 from dialog.hookspecs import StepRecord
 from dialog.model import DialogModel
@@ -60,9 +60,7 @@ def run_script(
             continue
         step = filt.step(observations, now)
         floor.heard(heard_in(step, model.world), now, model.world)
-        unmoved = tuple(
-            (_typed(o), no_evidence_reason(o, model.world, filt.context_for(o, now))) for o in step.uninformative
-        )
+        unmoved = tuple((said(o), no_evidence_reason(o, model, filt.context_for(o, now))) for o in moved_nothing(step))
         act = None
         if policy is not None and floor.may_decide(now):
             act = decide_and_act(model, filt, policy, floor, now)
@@ -101,10 +99,3 @@ def run_script(
             handovers.handed(act.action.item)
             filt.reset(handovers.prior()[0])
             floor = Floor(rules, now)
-
-
-def _typed(observation) -> str:
-    """An observation as the person typed it: its words, or its command and payload."""
-    if observation.kind == "speech":
-        return " ".join(str(w) for w in observation.data.get("words", ()))
-    return f"/{observation.kind}"

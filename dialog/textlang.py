@@ -28,6 +28,7 @@ def parse_turn(
     tokens = text.split()
     observations: list[Observation] = []
     words: list[str] = []
+    spoken: list[str] = []  # the tokens the words came from, as typed
     i = 0
     while i < len(tokens):
         token = tokens[i]
@@ -38,13 +39,16 @@ def parse_turn(
                 raise TextInputError(_unknown_command(name, commands))
             args = _args_until_next_command(tokens[i + 1 :])
             observation, used = _run_command(name, command, args, world, commands)
-            observations.append(Observation(observation.kind, observation.data, time, source))  # typed now
+            typed = " ".join(tokens[i : i + 1 + used])
+            observations.append(Observation(observation.kind, observation.data, time, source, typed))  # typed now
             i += 1 + used
         else:
             words.extend(speech_words(token))
+            spoken.append(token)
             i += 1
     if words:
-        observations.insert(0, speech(words, time, source))
+        said = speech(words, time, source)
+        observations.insert(0, Observation(said.kind, said.data, time, source, " ".join(spoken)))
     return observations
 
 

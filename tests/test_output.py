@@ -119,9 +119,9 @@ def test_a_closing_tag_turn_is_printed_and_the_later_turns_are_not_lost(capsys):
     lines = out.splitlines()
     turns = [line for line in lines if line.startswith("> ")]
     assert turns == ["> [/bold]", "> the glass", "> [link=https://x]click[/link]"]
-    # the markup turns carry no word the robot knows, and say so; "the glass" is answered
-    assert lines[1] == "  no evidence: 'bold': no word the robot knows"
-    assert lines[lines.index(turns[2]) + 1] == "  no evidence: 'link https x click link': no word the robot knows"
+    # the markup turns carry no word the robot knows, and say so, quoted as typed; "the glass" is answered
+    assert lines[1] == "  no evidence: '[/bold]': no word the robot knows"
+    assert lines[lines.index(turns[2]) + 1] == "  no evidence: '[link=https://x]click[/link]': no word the robot knows"
     glass = lines.index("> the glass")
     assert lines[glass + 7].startswith("  robot: highlight(glass_")
 

@@ -15,6 +15,7 @@ from typing import Any
 from rich.console import Console
 
 from dialog.display import styled
+from dialog.session.events import TRIAL_ENDINGS
 
 
 class JsonPrinter:
@@ -36,6 +37,7 @@ class HeadlessPrinter:
         self.console = console or Console(highlight=False)
         self.top = top
         self._show_belief = False
+        self._waiting_for: str | None = None  # what the robot's last wait shown waits for
 
     def __call__(self, record: dict[str, Any]) -> None:
         kind, t = record["event"], record.get("t", 0.0)
@@ -45,7 +47,7 @@ class HeadlessPrinter:
             self.console.print(
                 styled(
                     (record["domain"], "bold"),
-                    f" layout={record['layout']} policy={record['policy']} feedback={feedback}",
+                    f" layout={record['layout'] or 'none (no positions)'} policy={record['policy']} feedback={feedback}",
                     f" at {record['rate_hz']:g} Hz",
                 )
             )
@@ -56,13 +58,18 @@ class HeadlessPrinter:
             top = sorted(record["belief"].items(), key=lambda kv: -kv[1])[: self.top]
             self.console.print(styled("         " + "  ".join(f"{item} {p:.0%}" for item, p in top)))
             self._show_belief = False
-        elif kind == "action" and record["action"]["kind"] != "wait":
-            self.console.print(styled(at, (f"robot {record['text']}", "cyan")))
+        elif kind == "action":
+            self._acted(at, record)
         elif kind == "no_evidence":
-            said, rest = _describe(record["observation"])
-            self.console.print(styled(at, ("moved nothing ", "yellow"), said, rest, f": {record['reason']}"))
-        elif kind == "trial" and record["status"] != "started":
-            outcome = f"picked {record['item']}" if record["status"] == "picked" else "timed out"
+            observation = record["observation"]
+            said = record.get("said")  # older logs: the observation, described
+            what = (f"{_shortened(repr(said))} ({observation['source']})",) if said else _describe(observation)
+            self.console.print(styled(at, ("moved nothing ", "yellow"), *what, f": {record['reason']}"))
+        elif kind == "trial" and record["status"] == "started":
+            self._waiting_for = None
+        elif kind == "trial":
+            status = record["status"]
+            outcome = TRIAL_ENDINGS.get(status, status) + (f" {record['item']}" if status == "picked" else "")
             self.console.print(
                 styled(at, (f"trial {record['trial']} {outcome}", "bold"), f" after {record['duration_s']:.1f} s")
             )
@@ -77,6 +84,17 @@ class HeadlessPrinter:
                     )
                 )
             )
+
+    def _acted(self, at: tuple[str, str], record: dict[str, Any]) -> None:
+        """The robot's action; a wait only when what it waits for changes (not a line per step)."""
+        if record["action"]["kind"] != "wait":
+            self._waiting_for = None
+            self.console.print(styled(at, (f"robot {record['text']}", "cyan")))
+            return
+        waiting_for = record.get("waiting_for")
+        if waiting_for and waiting_for != self._waiting_for:
+            self.console.print(styled(at, (f"robot waits for {waiting_for}", "dim cyan")))
+        self._waiting_for = waiting_for
 
 
 SHOWN_CHARACTERS = 240  # of one observation's data or one error on the terminal; the log keeps all of it

@@ -8,7 +8,9 @@
 - ``action``: a decision, ``{"kind": ..., "item": ...}`` with every action's value, the
   decision time and what the robot waits for now; the robot decides when the rules of a
   turn let it (``dialog.turns``)
-- ``no_evidence``: an observation that favoured no item over another, with the reason
+- ``no_evidence``: an observation that favoured no item over another, or that a person said or
+  typed but no modality of the session reads, with the reason and what the person ``said`` (the
+  turn's text as typed: ``/point wrench``)
 - ``sensors``: a source changed what it delivers, and the robot plans with these sensors from now on
 - ``error``: a plugin or source that failed, by name; the session goes on
 - ``disabled``: a plugin taken out of the session from here on (it raised, returned garbage or
@@ -36,6 +38,10 @@ from dialog.payloads import PAYLOADS, Finite, NonNegative, Payload, Probability
 
 FORMAT = "deixis-session"
 VERSION = 1
+
+
+TRIAL_ENDINGS: dict[str, str] = {"picked": "picked", "timeout": "timed out", "abandoned": "abandoned"}
+"""How a trial that ended with each status is said (a new trial asked for abandons the one under way)."""
 
 
 def event(kind: str, **fields: Any) -> dict[str, Any]:
@@ -148,6 +154,7 @@ class NoEvidenceEvent(LoggedEvent):
     t: Seconds
     observation: LoggedObservation
     reason: str
+    said: str | None = None  # the person's words or command as typed (older logs: none)
 
 
 class SensorsEvent(LoggedEvent):

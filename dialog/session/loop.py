@@ -44,7 +44,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from dialog.actions import PICK
-from dialog.evidence import no_evidence_reason
+from dialog.evidence import moved_nothing, no_evidence_reason, said
 from dialog.filter import BeliefFilter
 from dialog.hookspecs import StepRecord
 from dialog.inputs import RunningSource
@@ -302,12 +302,17 @@ class Session:
         for err in result.errors:
             self.error(err.source, err.message)
         self._tell_disabled(now)
+        told = moved_nothing(result)
         for obs in result.ignored:
-            self.error(obs.source or "input", f"no modality reads observations of kind {obs.kind!r}; ignored")
-        for obs in result.uninformative:
+            if obs not in told:
+                self.error(obs.source or "input", f"no modality reads observations of kind {obs.kind!r}; ignored")
+        for obs in told:
             # read in the question pending when it was made, as the filter read it (docs/model.md §5d)
-            reason = no_evidence_reason(obs, self.model.world, self.filter.context_for(obs, now))
-            self.emit(event("no_evidence", step=step, t=round(now, 6), observation=obs.to_json(), reason=reason))
+            reason = no_evidence_reason(obs, self.model, self.filter.context_for(obs, now))
+            observation = obs.to_json()
+            self.emit(
+                event("no_evidence", step=step, t=round(now, 6), observation=observation, said=said(obs), reason=reason)
+            )
         belief = event("belief", step=step, trial=self.trial, t=round(now, 6), belief=result.belief.as_dict())
         if not time_update:
             belief["time_update"] = False

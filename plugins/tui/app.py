@@ -21,7 +21,9 @@ from textual.worker import Worker, WorkerState
 from dialog.actions import PICK, WAIT
 from dialog.display import safe
 from dialog.errors import UserError
+from dialog.modality import ChatCommand
 from dialog.model import DialogModel
+from dialog.session.events import TRIAL_ENDINGS
 from dialog.session.setup import SessionSettings
 from dialog.textlang import TextInputError, parse_turn
 from plugins.tui.belief import BeliefBars
@@ -41,8 +43,15 @@ SESSION_KEYS = {"new_trial", "next_layout", "next_policy", "feedback", "micropho
 
 def chat_hint(model: DialogModel) -> str:
     """What the chat box says while it is empty: the turns this domain understands."""
-    turns = ["type words", *(f"/{name} ITEM" for name in sorted(model.commands)), "yes or no"]
+    turns = ["type words", *(short_usage(model.commands[name]) for name in sorted(model.commands)), "yes or no"]
     return safe(f"{', '.join(turns)} · f1 help")  # command names come from plugins
+
+
+def short_usage(command: ChatCommand) -> str:
+    """A command's usage, its first form only (``/point ITEM`` of ``/point ITEM | /point X Y Z``): the
+    help (f1) lists them all. A usage that does not start with the command is the command alone."""
+    first = command.usage.split("|")[0].strip()
+    return first if first.split(" ")[0] == f"/{command.name}" else f"/{command.name}"
 
 
 class DeixisApp(App[int]):
@@ -194,7 +203,7 @@ class DeixisApp(App[int]):
             self.beliefs.show_prior(prior)
             self.map.show_prior(prior)
             return
-        outcome = {"picked": "done", "timeout": "timed out"}.get(message.status, message.status)
+        outcome = {**TRIAL_ENDINGS, "picked": "done"}.get(message.status, message.status)
         took = "" if self.steady or message.duration_s is None else f" in {message.duration_s:.1f} s"
         self.transcript.say("trial", f"{message.trial} {outcome}{took}")
 

@@ -14,6 +14,8 @@ from typing import Any
 from textual.message import Message
 from textual.message_pump import MessagePump
 
+from dialog.evidence import said
+from dialog.observation import Observation
 from plugins.tui.messages import (
     BeliefUpdated,
     Decided,
@@ -48,10 +50,7 @@ def event_message(record: dict[str, Any]) -> Message | None:
         observation = record["observation"]
         return Observed(observation["kind"], observation["data"], observation["source"])
     if kind == "no_evidence":
-        observation = record["observation"]
-        words = observation["data"].get("words") if observation["kind"] == "speech" else None
-        said = " ".join(map(str, words)) if words else f"/{observation['kind']}"
-        return NoEvidence(said, record["reason"])
+        return NoEvidence(record.get("said") or said(Observation.from_json(record["observation"])), record["reason"])
     if kind == "error":
         return Problem(record["source"], record["message"])
     if kind == "end" and record["reason"] != "stopped":  # "stopped" is the screen's own doing
