@@ -5,7 +5,10 @@ come from the ``deixis`` entry-point group. Each component hook is called once p
 plugin with a ``register`` callback bound to that plugin, so a plugin that fails to
 import or whose hook raises is reported by name and skipped while the others still
 load. A hook name that no hookspec defines (a misspelling) stops start-up with
-``PluginStartupError`` (tox's ``check_pending``). Lifecycle hooks go through
+``PluginStartupError`` (tox's ``check_pending``); a module function named like a hook but not
+marked ``@hookimpl``, or a plugin with no hook at all, is reported (it would load and do nothing).
+A chat command name belongs to the first modality that lists it (built-ins first); a later
+modality's command of that name is reported and left out. Lifecycle hooks go through
 ``Registry.notify``, which takes a plugin that raises out of the loop.
 
 Set ``DEIXIS_TRACE_HOOKS=1`` to print every hook call to standard error, and
