@@ -361,17 +361,15 @@ def _does_nothing(manager: pluggy.PluginManager, plugin: Any, name: str) -> str 
     implemented = manager.get_hookcallers(plugin) or []
     unmarked = []
     if isinstance(plugin, ModuleType):
-        import difflib  # only for a plugin's own function names, a handful
-
         known = hook_names()
+        starts = {hook[:3] for hook in known}  # a cheap first sieve: difflib is loaded for a likely hook only
         for attribute, value in vars(plugin).items():
             own = inspect.isfunction(value) and value.__module__ == plugin.__name__
-            if (
-                own
-                and not hasattr(value, f"{PROJECT}_impl")
-                and difflib.get_close_matches(attribute, known, n=1, cutoff=0.85)
-            ):
-                unmarked.append(attribute)
+            if own and attribute[:3] in starts and not hasattr(value, f"{PROJECT}_impl"):
+                import difflib
+
+                if difflib.get_close_matches(attribute, known, n=1, cutoff=0.85):
+                    unmarked.append(attribute)
     if unmarked:
         listed = ", ".join(f"{function}()" for function in unmarked)
         return f"{listed} not marked @hookimpl, so never called; mark {'it' if len(unmarked) == 1 else 'them'} with @dialog.hookimpl"
