@@ -13,13 +13,19 @@ actions). The solver named in the file rebuilds the policy with ``load_policy(po
 and writes it with ``policy.to_payload()``. A file is refused, with one sentence naming what
 differs, when it was made for another domain (name or contents), layout, feedback set,
 set of modalities (``--modalities``), sensors (``deixis solve --input``: a policy planned for
-the thesis's streams does not fit a chat) or format version, or when it is not a policy file at all.
+the thesis's streams does not fit a chat; the refusal names the ``deixis solve`` that fits) or
+format version, or when it is not a policy file at all. Every field is checked before it is
+used: the options against the solver's own ``Config`` (the limits ``deixis solve --option``
+enforces), the sensors against the modes there are, and the solver's ``policy`` data by the
+solver's ``load_policy``, whose failure of any kind is one line naming the file.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+import shlex
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -30,6 +36,7 @@ from dialog.model import DialogModel
 from dialog.pomdp import compile_pomdp
 from dialog.registry import UnknownComponent
 from dialog.sensors import Sensors
+from dialog.spec import ModelSpec
 
 FORMAT = "deixis-policy"
 VERSION = 1
@@ -92,9 +99,12 @@ def _kinds(kinds: list[str]) -> str:
     return ", ".join(kinds) if kinds else "none"
 
 
-def read_policy_file(path: str | Path, model: DialogModel, sensors: Sensors | None = None):
+def read_policy_file(
+    path: str | Path, model: DialogModel, sensors: Sensors | None = None, command: Sequence[str] | None = None
+):
     """The policy in ``path``, for ``model`` observed by ``sensors`` (None: all streamed);
-    ``UserError`` when the file does not fit them."""
+    ``UserError`` when the file does not fit them. ``command``: DOMAIN and the model's options
+    as the user gave them, for the ``deixis solve`` the refusal names (None: spelled out from ``model``)."""
     sensors = sensors or Sensors.streaming(model)
     try:
         text = Path(path).read_text()
@@ -114,21 +124,29 @@ def read_policy_file(path: str | Path, model: DialogModel, sensors: Sensors | No
         envelope = PolicyEnvelope.model_validate(raw)
     except ValidationError as exc:
         raise UserError(f"{path} is not a valid policy file: {first_validation_error(exc)}") from None
-    _check_fits(path, envelope, model, sensors)
+    _check_fits(path, envelope, model, sensors, command)
     try:
         solver = model.registry.get("solver", envelope.solver)
     except UnknownComponent:
         raise UserError(f"{path} was solved by {envelope.solver!r}, a solver that is not installed") from None
+    try:
+        solver.Config.model_validate(envelope.options)
+    except ValidationError as exc:
+        raise UserError(f"{path} is not a valid policy file: options.{first_validation_error(exc)}") from None
     try:
         return solver.load_policy(compile_pomdp(model, sensors), envelope.policy)
     except UserError as exc:  # it cannot load policy files
         raise UserError(f"{path} was solved by {envelope.solver!r}: {exc}") from None
     except ValueError as exc:
         raise UserError(f"{path} is not a valid {envelope.solver} policy: {exc}") from None
+    except Exception as exc:  # a solver plugin's bug, or data its load_policy did not check: one line, no traceback
+        raise UserError(f"{path}: solver {envelope.solver!r} failed to load its policy: {exc!r}") from None
 
 
-def _check_fits(path, envelope: PolicyEnvelope, model: DialogModel, sensors: Sensors) -> None:
-    """Refuse a file solved for another domain, domain version, layout, feedback, modalities or sensors."""
+def _check_fits(
+    path, envelope: PolicyEnvelope, model: DialogModel, sensors: Sensors, command: Sequence[str] | None
+) -> None:
+    """Refuse a file solved for another domain, domain version, layout, feedback, modalities, items or sensors."""
     if envelope.domain.name != model.domain.name:
         raise UserError(f"{path} was solved for domain {envelope.domain.name!r}, not {model.domain.name!r}")
     if envelope.domain.fingerprint != fingerprint(model):
@@ -145,12 +163,30 @@ def _check_fits(path, envelope: PolicyEnvelope, model: DialogModel, sensors: Sen
         raise UserError(
             f"{path} was solved with modalities {_kinds(envelope.modalities)}, not {_kinds(list(model.modalities))} (use --modalities)"
         )
-    solved_for = envelope.sensors or Sensors.streaming(model).to_json()
-    if solved_for != sensors.to_json():
-        found = (
-            Sensors.with_modes(model, solved_for).describe() if set(solved_for) == set(model.modalities) else solved_for
-        )
+    if envelope.items != list(model.item_ids):  # the α-vectors' entries are in this order
+        raise UserError(f"{path} is not a valid policy file: items: not this domain's, {', '.join(model.item_ids)}")
+    try:
+        solved_for = Sensors.with_modes(model, envelope.sensors) if envelope.sensors else Sensors.streaming(model)
+    except ValueError as exc:
+        raise UserError(f"{path} is not a valid policy file: sensors: {exc}") from None
+    if solved_for != sensors:
         raise UserError(
-            f"{path} was solved for sensors ({found}), not this session's ({sensors.describe()}): "
-            "solve it again with the same --input"
+            f"{path} was solved for sensors ({solved_for.describe()}), not this session's ({sensors.describe()}): "
+            + _solve_advice(path, model, sensors, command)
         )
+
+
+def _solve_advice(path, model: DialogModel, sensors: Sensors, command: Sequence[str] | None) -> str:
+    """The ``deixis solve`` that writes a policy for ``sensors`` to ``path``, or what to do when none can."""
+    from dialog.session.setup import inputs_for
+
+    inputs = inputs_for(model, sensors)
+    if inputs is None:
+        return (
+            "no deixis solve --input gives these sensors; use --policy perseus to solve for them as the session starts"
+        )
+    if command is None:
+        spelled = ModelSpec(model.domain.name, model.world.layout_name, model.feedback_kinds, list(model.modalities))
+        command = spelled.command_arguments()
+    inputs_args = [arg for name in inputs for arg in ("--input", name)]
+    return "make one with: " + shlex.join(["deixis", "solve", *command, *inputs_args, "-o", str(path)])

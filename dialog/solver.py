@@ -103,7 +103,7 @@ def values_dict(pomdp: Pomdp, q: np.ndarray) -> dict[str, float]:
     return {label: v for label, v in zip(pomdp.labels, q.tolist(), strict=True) if v > -math.inf}
 
 
-def load_policy_file(path: str, model, sensors=None) -> Policy:
+def load_policy_file(path: str, model, sensors=None, command=None) -> Policy:
     from dialog.policy_file import read_policy_file
 
-    return read_policy_file(path, model, sensors)
+    return read_policy_file(path, model, sensors, command)

@@ -70,7 +70,19 @@ class ModelSpec:
         """The policy of ``policy`` and ``seed`` for ``model``, planning for ``sensors`` (None: all streamed)."""
         from dialog.policy import resolve_policy
 
-        return resolve_policy(model, self.policy, seed=self.seed, sensors=sensors)
+        return resolve_policy(model, self.policy, seed=self.seed, sensors=sensors, command=self.command_arguments())
+
+    def command_arguments(self) -> list[str]:
+        """``DOMAIN`` and the ``--layout``, ``--feedback`` and ``--modalities`` this spec sets, as a
+        command takes them (a refused policy file's advice names the ``deixis solve`` to run)."""
+        args = [self.domain if isinstance(self.domain, str) else self.domain.name]
+        if self.layout is not None:
+            args += ["--layout", self.layout]
+        if self.feedback is not None:
+            args += ["--feedback", ",".join(self.feedback) or "none"]
+        if self.modalities is not None:
+            args += ["--modalities", ",".join(self.modalities)]
+        return args
 
     def record(self, model: DialogModel) -> dict[str, Any]:
         """The fields a session log records about the model and the policy."""

@@ -3,16 +3,26 @@
 from __future__ import annotations
 
 import json
+import shlex
+from pathlib import Path
 
 import pytest
+from pydantic import BaseModel, ConfigDict, Field
 
+from dialog.actions import WAIT, Action
 from dialog.belief import Belief
 from dialog.commands import main
 from dialog.context import Question, StepContext
 from dialog.errors import UserError
 from dialog.policy_file import read_policy_file, write_policy_file
 from dialog.pomdp import compile_pomdp
-from dialog.solver import solver_policy
+from dialog.sensors import Sensors
+from dialog.session.setup import inputs_for
+from dialog.solver import Decision, Policy, Solver, solver_policy
+from tests.conftest import make_registry
+from tests.test_plugins import plugin, registers
+
+ROOT = Path(__file__).resolve().parents[1]
 
 DOMAIN = """
 name: pair
@@ -219,3 +229,132 @@ def test_deixis_solve_refuses_an_online_solver(tmp_path, capsys):
     domain.write_text(DOMAIN)
     assert main(["solve", str(domain), "--solver", "sparse-sampling", "-o", str(tmp_path / "x.json")]) == 1
     assert "decides online" in capsys.readouterr().err
+
+
+def test_a_refused_policy_names_the_solve_that_fits_and_that_command_works(tmp_path, capsys):
+    domain = tmp_path / "pair.yaml"
+    domain.write_text(DOMAIN)
+    streams = tmp_path / "streams.json"
+    small = ["--option", "beliefs=150", "--option", "samples_per_item=16"]
+    assert main(["solve", str(domain), "--layout", "wide", "-o", str(streams), *small]) == 0
+    capsys.readouterr()
+    assert main(["script", str(domain), "--layout", "wide", "--policy", str(streams), "cup"]) == 1
+    err = capsys.readouterr().err.strip()
+    advice = f"make one with: deixis solve {domain} --layout wide --input text -o {streams}"
+    assert err.endswith(advice), err
+    assert main([*shlex.split(advice.removeprefix("make one with: deixis ")), *small]) == 0
+    assert main(["script", str(domain), "--layout", "wide", "--policy", str(streams), "--json", "cup"]) == 0
+    capsys.readouterr()
+    # and the chat's file, used by a simulation (every modality streamed), names --input sim
+    assert main(["simulate", str(domain), "--layout", "wide", "--policy", str(streams), "--trials", "2"]) == 1
+    assert f"--layout wide --input sim -o {streams}" in capsys.readouterr().err
+
+
+def test_the_advice_spells_out_the_model_and_the_inputs_of_any_sensors(solved, build):
+    model, _, path = solved
+    speech = Sensors.with_modes(model, {"language": "streamed", "response": "streamed", "gesture": "turns"})
+    assert inputs_for(model, speech) == ["text", "mic"]
+    assert inputs_for(model, Sensors.streaming(model)) == ["sim"] and inputs_for(model, Sensors.chat(model)) == ["text"]
+    with pytest.raises(UserError) as exc:
+        read_policy_file(path, model, speech)
+    says = "make one with: deixis solve pair --layout near --feedback highlight --modalities language,response,gesture"
+    assert f"{says} --input text --input mic -o {path}" in str(exc.value)
+    ray = Sensors.with_modes(model, {"language": "turns", "response": "turns", "gesture": "streamed"})
+    assert inputs_for(model, ray) is None
+    with pytest.raises(UserError) as exc:
+        read_policy_file(path, model, ray)
+    assert "no deixis solve --input gives these sensors; use --policy perseus" in str(exc.value)
+
+
+PERSEUS_BLOCK = ROOT / "docs" / "perseus.md"
+
+
+def test_the_perseus_docs_commands_work_as_written(tmp_path, monkeypatch, capsys):
+    """The first code block of docs/perseus.md, in order, with smaller numbers so that it is quick."""
+    text = PERSEUS_BLOCK.read_text()
+    block = text.split("```\n", 2)[1]
+    monkeypatch.chdir(tmp_path)
+    for line in block.splitlines():
+        args = shlex.split(line.split("#")[0])
+        assert args[0] == "deixis"
+        args = [a.replace("5000", "300") for a in args[1:]]
+        if args[0] == "solve":
+            args += ["--option", "beliefs=150", "--option", "samples_per_item=16"]
+        if "--trials" in args:
+            args[args.index("--trials") + 1] = "3"
+        assert main(args) == 0, (line, capsys.readouterr().err)
+
+
+def bad_field(solved, tmp_path, edit) -> str:
+    model, _, path = solved
+    return refusal(rewrite(path, tmp_path, edit), model)
+
+
+@pytest.mark.parametrize(
+    "edit, says",
+    [
+        (
+            lambda d: d["options"].update(samples_per_item=10**9),
+            "is not a valid policy file: options.samples_per_item: Input should be less than or equal to 4096",
+        ),
+        (lambda d: d["options"].update(depth=3), "is not a valid policy file: options.depth: Extra inputs"),
+        (
+            lambda d: d["policy"].update(samples_per_item=4097),
+            "is not a valid perseus policy: samples_per_item: Input should be less than or equal to 4096",
+        ),
+        (lambda d: d["policy"].update(observation_seed=2**63), "observation_seed: Input should be less than"),
+        (lambda d: d["policy"].update(settling_age=3), "settling_age: 3, but this model's is "),
+        (lambda d: d["policy"]["sets"][0]["vectors"][0].__setitem__(0, 1e300), "within ±"),
+        (lambda d: d["sensors"].update(gesture="bogus"), "is not a valid policy file: sensors: unknown sensor mode"),
+        (lambda d: d["items"].reverse(), "is not a valid policy file: items: not this domain's, left, right, far"),
+    ],
+)
+def test_every_field_is_checked_before_it_is_used(solved, tmp_path, edit, says):
+    assert says in bad_field(solved, tmp_path, edit)
+
+
+class Table(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    rows: int = Field(4, ge=1, le=64)
+
+
+class TablePolicy(Policy):
+    """A third-party offline solver's policy: it always waits, and saves its table's size."""
+
+    def __init__(self, rows: int):
+        self.rows = rows
+
+    def decide(self, belief, ctx):
+        return Decision(Action(WAIT))
+
+    def to_payload(self):
+        return {"rows": self.rows}
+
+
+class TableSolver(Solver):
+    name = "table"
+    Config = Table
+
+    def solve(self, pomdp, config, rng):
+        return TablePolicy(config.rows)
+
+    def load_policy(self, pomdp, payload):
+        return TablePolicy(payload["rows"])  # a KeyError on a damaged file: its bug, reported in one line
+
+
+@pytest.fixture(scope="module")
+def third_party(build, tmp_path_factory):
+    model = build(DOMAIN, registry=make_registry(plugin("table_plugin", register_solvers=registers(TableSolver()))))
+    path = tmp_path_factory.mktemp("table") / "table.json"
+    write_policy_file(path, model, "table", {"rows": 4}, solver_policy(compile_pomdp(model), "table", {}))
+    return model, None, path  # shaped as ``solved``, for ``bad_field``
+
+
+def test_a_third_party_solvers_file_is_checked_by_the_same_rules(third_party, tmp_path):
+    model, _, path = third_party
+    assert isinstance(read_policy_file(path, model), TablePolicy)
+    assert "is not a valid policy file: options.rows: Input should be less than or equal to 64" in bad_field(
+        third_party, tmp_path, lambda d: d["options"].update(rows=10**9)
+    )
+    says = bad_field(third_party, tmp_path, lambda d: d["policy"].clear())
+    assert says.endswith("edited.json: solver 'table' failed to load its policy: KeyError('rows')")

@@ -41,7 +41,7 @@ def add_arguments(parser) -> None:
         metavar="SOURCE",
         dest="inputs",
         help="the inputs the policy will run with, as for deixis run: it plans for their sensors "
-        "(default sim: every modality streamed, the thesis's lab; text: a chat)",
+        "(default sim: every modality streamed, for simulate; text: a chat, for script, the TUI and run)",
     )
     parser.add_argument(
         "--option",

@@ -10,6 +10,7 @@ sensors, the policy spec and the seed.
 
 from __future__ import annotations
 
+import itertools
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -95,6 +96,22 @@ def declared_sensors(model: DialogModel, inputs: list[str]) -> Sensors:
         if not registry.has("input", split_spec(spec)[0]):
             raise UserError(f"unknown input {split_spec(spec)[0]!r} (known: {', '.join(registry.names('input'))})")
     return Sensors.of(model, [registry.get("input", split_spec(spec)[0]).delivers for spec in inputs])
+
+
+SOLVE_DEFAULTS = ("sim", "text")  # the inputs docs/perseus.md solves for: tried first
+MOST_INPUTS = 3  # the most --input options a suggested ``deixis solve`` combines
+
+
+def inputs_for(model: DialogModel, sensors: Sensors) -> list[str] | None:
+    """The fewest installed inputs whose declarations give ``sensors`` (``declared_sensors``), as
+    ``deixis solve --input`` takes them; None when no combination does (a bridge client's own streams)."""
+    installed = model.registry.names("input")
+    names = [n for n in SOLVE_DEFAULTS if n in installed] + [n for n in installed if n not in SOLVE_DEFAULTS]
+    for size in range(1, MOST_INPUTS + 1):
+        for combination in itertools.combinations(names, size):
+            if declared_sensors(model, list(combination)) == sensors:
+                return list(combination)
+    return None
 
 
 @dataclass

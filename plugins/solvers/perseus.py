@@ -23,13 +23,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from dialog.actions import Action
 from dialog.belief import Belief
+from dialog.bounds import SEED_LIMIT
 from dialog.context import BatchContext, Question, StepContext
 from dialog.errors import first_validation_error
 from dialog.pomdp import Pomdp
@@ -41,9 +42,13 @@ BATCH_FRACTION = 0.25  # share of the not-yet-improved points backed up in one a
 CHUNK = 2_000_000  # array elements per projection chunk
 
 
+# K: its limits bound both ``--option samples_per_item`` and a policy file's K, which loading re-draws
+SamplesPerItem = Annotated[int, Field(ge=1, le=4096, description="Observations K drawn per item and context.")]
+
+
 class PerseusConfig(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
-    samples_per_item: int = Field(64, ge=1, le=4096, description="Observations K drawn per item and context.")
+    samples_per_item: SamplesPerItem = 64
     beliefs: int = Field(3000, ge=1, le=100_000, description="Belief points collected by random exploration.")
     steps: int = Field(10, ge=1, le=200, description="Steps of each exploration trajectory.")
     iterations: int = Field(300, ge=1, le=10_000, description="Most Perseus stages.")
@@ -349,8 +354,8 @@ class _SetJson(BaseModel):
 
 class _PayloadJson(BaseModel):
     model_config = ConfigDict(extra="forbid")
-    samples_per_item: int = Field(ge=1)
-    observation_seed: int = Field(ge=0)
+    samples_per_item: SamplesPerItem
+    observation_seed: int = Field(ge=0, lt=SEED_LIMIT)
     settling_age: int = Field(ge=0, le=MAX_AGE)
     sets: list[_SetJson]
 
@@ -373,13 +378,28 @@ def _describe(entry: _SetJson) -> str:
     return f"the α-vector set for {entry.question.kind}({entry.question.item}), {age}"
 
 
+def value_limit(pomdp: Pomdp) -> float:
+    """The most ``|α(s)|`` of any policy can be: ``max |R| / (1 - γ)`` (a backup is a reward plus γ
+    times a convex combination of α entries), with room for rounding; unbounded when γ = 1."""
+    if pomdp.discount >= 1.0:
+        return math.inf
+    return float(np.abs(pomdp.reward_matrix).max()) / (1.0 - pomdp.discount) * (1 + 1e-9) + 1e-9
+
+
 def load_payload(pomdp: Pomdp, payload: Any) -> PerseusPolicy:
     """Rebuild a policy from ``to_payload``'s data; ``ValueError`` says what is wrong with it."""
     try:
         data = _PayloadJson.model_validate(payload)
     except ValidationError as exc:
         raise ValueError(first_validation_error(exc)) from None
+    settles = settling_age(pomdp)
+    if data.settling_age != settles:
+        raise ValueError(
+            f"settling_age: {data.settling_age}, but this model's is {settles} (the wait steps after a question"
+            " until its observations stop depending on the question's age)"
+        )
     contexts = Contexts(pomdp, data.settling_age)
+    limit = value_limit(pomdp)
     vectors: list[np.ndarray | None] = [None] * contexts.count
     actions: list[np.ndarray | None] = [None] * contexts.count
     for entry in data.sets:
@@ -401,8 +421,11 @@ def load_payload(pomdp: Pomdp, payload: Any) -> PerseusPolicy:
         if vectors[c] is not None:
             raise ValueError(f"{_describe(entry)}: given twice")
         ragged = any(len(row) != pomdp.n for row in entry.vectors) or len(entry.actions) != len(entry.vectors)
-        if ragged or not np.all(np.isfinite(entry.vectors)):
-            raise ValueError(f"{_describe(entry)}: needs one action per vector and vectors of {pomdp.n} finite numbers")
+        if ragged or not np.all(np.isfinite(entry.vectors) & (np.abs(entry.vectors) <= limit)):
+            raise ValueError(
+                f"{_describe(entry)}: needs one action per vector and vectors of {pomdp.n} finite numbers"
+                f" within ±{limit:.6g} (max |R| / (1 - γ), the most any value can be)"
+            )
         vectors[c] = np.array(entry.vectors, dtype=float)
         actions[c] = np.array([_action_index(pomdp, a, "any") for a in entry.actions])
     if any(v is None for v in vectors):
