@@ -316,6 +316,16 @@ def test_a_belief_says_whether_its_step_made_the_period_s_time_update(pvd):
     }
 
 
+def test_a_no_evidence_message_quotes_what_the_person_typed(pvd):
+    from plugins.bridge.outbound import messages as outbound
+
+    observation = {"kind": "gesture", "time": 0.1, "data": {}}
+    record = {"event": "no_evidence", "step": 2, "t": 0.2, "observation": observation, "reason": "r"}
+    ((topic, message),) = outbound({**record, "said": "/point duck"}, pvd)
+    assert topic == "/deixis/no_evidence" and message["said"] == "/point duck"
+    assert outbound(record, pvd)[0][1]["said"] is None  # a log from before the field
+
+
 def test_advertising_a_streamed_topic_streams_its_kind_until_it_is_unadvertised_or_the_client_leaves(pvd):
     hub, clock, observed, reports, streams = make_hub(pvd)
     eye, other = hub.connect("a", True), hub.connect("b", True)

@@ -184,3 +184,10 @@ def test_the_chat_hint_uses_each_commands_own_usage():
     assert short_usage(ChatCommand("nod", "/nod", "a nod", parse)) == "/nod"
     assert short_usage(ChatCommand("nod", "nod your head", "a nod", parse)) == "/nod"
     assert short_usage(ChatCommand("tap", "/tap ITEM [FORCE]", "a tap", parse)) == "/tap ITEM [FORCE]"
+
+
+def test_the_chat_hint_offers_words_and_answers_only_where_a_modality_reads_them(tmp_path):
+    gestures = compile_model(load_domain(pvd_with(tmp_path, {"gesture": {}})))
+    assert chat_hint(gestures) == "/point ITEM · f1 help"
+    words = compile_model(load_domain(pvd_with(tmp_path, {"language": {}, "gesture": {}})))
+    assert chat_hint(words) == "type words, /point ITEM · f1 help"  # nothing reads a yes or a no

@@ -113,6 +113,7 @@ def messages(record: dict[str, Any], model: DialogModel) -> list[tuple[str, dict
         return [("/deixis/observation", {**record["observation"], "step": record["step"]})]
     if kind == "no_evidence":
         message = {"observation": record["observation"], "reason": record["reason"], "step": record["step"], "time": t}
+        message["said"] = record.get("said")  # what the person typed or said, as the front ends quote it
         return [("/deixis/no_evidence", message)]
     if kind == "sensors":
         return [("/deixis/sensors", {"sensors": record["sensors"], "time": t})]

@@ -42,8 +42,15 @@ SESSION_KEYS = {"new_trial", "next_layout", "next_policy", "feedback", "micropho
 
 
 def chat_hint(model: DialogModel) -> str:
-    """What the chat box says while it is empty: the turns this domain understands."""
-    turns = ["type words", *(short_usage(model.commands[name]) for name in sorted(model.commands)), "yes or no"]
+    """What the chat box says while it is empty: the turns this domain understands (words only if a
+    modality reads speech, yes or no only if one answers the robot's questions with it)."""
+    hearing = [name for name, kinds in model.reads.items() if "speech" in kinds]
+    answering = model.feedback and any(model.modalities[name].answers_questions for name in hearing)
+    turns = [
+        *(["type words"] if hearing else []),
+        *(short_usage(model.commands[name]) for name in sorted(model.commands)),
+    ]
+    turns += ["yes or no"] if answering else []
     return safe(f"{', '.join(turns)} · f1 help")  # command names come from plugins
 
 
