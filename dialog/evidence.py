@@ -40,9 +40,10 @@ def said(observation: Observation) -> str:
     return f"/{observation.kind}"
 
 
-def no_evidence_reason(observation: Observation, model: DialogModel, ctx: StepContext) -> str:
+def no_evidence_reason(observation: Observation, model: DialogModel, ctx: StepContext, taken: bool = False) -> str:
     """A short reason: nothing here reads it, unknown words, an answer with nothing to read it or
-    no question pending, or the general case."""
+    no question pending, or the general case; ``taken``: the observation is the person's turn
+    all the same (``dialog.turns.heard_in``: a word of an item's vocabulary, a point at an item)."""
     world = model.world
     read = {kind for kinds in model.reads.values() for kind in kinds}
     if observation.kind not in read:
@@ -60,4 +61,6 @@ def no_evidence_reason(observation: Observation, model: DialogModel, ctx: StepCo
                 return "an answer, but this session has no response modality"
             if ctx.question is None:
                 return "an answer, but no question is pending"
+    if taken:
+        return "it favours no item over another, but the robot takes it as the request"
     return "it favours no item over another"

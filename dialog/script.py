@@ -59,8 +59,12 @@ def run_script(
             yield TurnResult(turn, filt.belief, error=str(exc), time=now)
             continue
         step = filt.step(observations, now)
-        floor.heard(heard_in(step, model.world), now, model.world)
-        unmoved = tuple((said(o), no_evidence_reason(o, model, filt.context_for(o, now))) for o in moved_nothing(step))
+        heard = heard_in(step, model.world)
+        floor.heard(heard, now, model.world)
+        unmoved = tuple(
+            (said(o), no_evidence_reason(o, model, filt.context_for(o, now), taken=o in heard))
+            for o in moved_nothing(step)
+        )
         act = None
         if policy is not None and floor.may_decide(now):
             act = decide_and_act(model, filt, policy, floor, now)

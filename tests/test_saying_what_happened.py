@@ -89,7 +89,8 @@ def test_script_quotes_a_command_that_moved_nothing_as_it_was_typed(capsys, tmp_
     )
     assert main(["script", str(single), "/POINT   wrench the"]) == 0
     out = capsys.readouterr().out
-    assert "no evidence: '/POINT wrench': it favours no item over another" in out
+    # a point at the only item tells no item apart, but it is the request (``refers_to_an_item``)
+    assert "no evidence: '/POINT wrench': it favours no item over another, but the robot takes it as the request" in out
     assert "no evidence: 'the': no word the robot knows" in out
 
 

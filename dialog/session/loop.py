@@ -306,12 +306,13 @@ class Session:
             self.error(err.source, err.message)
         self._tell_disabled(now)
         told = moved_nothing(result)
+        heard = heard_in(result, self.model.world)
         for obs in result.ignored:
             if obs not in told:
                 self.error(obs.source or "input", f"no modality reads observations of kind {obs.kind!r}; ignored")
         for obs in told:
             # read in the question pending when it was made, as the filter read it (docs/model.md §5d)
-            reason = no_evidence_reason(obs, self.model, self.filter.context_for(obs, now))
+            reason = no_evidence_reason(obs, self.model, self.filter.context_for(obs, now), taken=obs in heard)
             observation = obs.to_json()
             self.emit(
                 event("no_evidence", step=step, t=round(now, 6), observation=observation, said=said(obs), reason=reason)
@@ -328,7 +329,6 @@ class Session:
             "action": None,
             "time_update": time_update,
         }
-        heard = heard_in(result, self.model.world)
         self.floor.heard(heard, now, self.model.world)
         if self.floor.may_decide(now):
             record["action"] = self._decide(now, step)
