@@ -217,8 +217,10 @@ class BeliefFilter:
                 continue
             if mine and not _flat(values):
                 informative.update(kinds)
-            elif mine and self._refers(name, modality, mine, ctx):
+            elif mine and self._refers(name, modality, kinds, mine, ctx, groups):
                 referring.update(kinds)
+            if name in faults.disabled:  # taken out while asked whether it refers: its values go too
+                continue
             if not mine:
                 self._silences[name] = values
             elif not time_update and name in self._silences:
@@ -237,18 +239,25 @@ class BeliefFilter:
         referred = tuple(o for o in uninformative if o.kind in referring)
         return StepResult(belief, tuple(errors), ignored, uninformative, evidence, referred)
 
-    def _refers(self, name: str, modality, mine: list[Observation], ctx: StepContext) -> bool:
-        """``refers_to_an_item``, guarded: a plugin that raises, or answers with no bool, is taken out."""
+    def _refers(self, name: str, modality, kinds, mine: list[Observation], ctx: StepContext, groups) -> bool:
+        """``refers_to_an_item``, asked in the context each observation was read in (``groups``, as
+        the likelihood was), guarded: a plugin that raises, or answers with no bool, is taken out."""
         faults = self.model.faults
-        try:
-            answer = faults.call(name, modality.refers_to_an_item, mine, ctx)
-        except PluginFault as fault:
-            faults.disable(name, str(fault))
-            return False
-        if not isinstance(answer, bool | np.bool_):
-            faults.disable(name, f"refers_to_an_item returned {type(answer).__name__}, not True or False")
-            return False
-        return bool(answer)
+        asked = [(ctx, mine)] if groups is None else [(c, [o for o in g if o.kind in kinds]) for c, g in groups]
+        for context, group in asked:
+            if not group:
+                continue
+            try:
+                answer = faults.call(name, modality.refers_to_an_item, group, context)
+            except PluginFault as fault:
+                faults.disable(name, str(fault))
+                return False
+            if not isinstance(answer, bool | np.bool_):
+                faults.disable(name, f"refers_to_an_item returned {type(answer).__name__}, not True or False")
+                return False
+            if answer:
+                return True
+        return False
 
     def _predicted(self, belief: Belief) -> Belief:
         """The time update; a transition plugin that fails is reported and skipped from then on."""

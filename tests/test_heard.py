@@ -138,3 +138,20 @@ def test_both_simulators_open_a_trial_at_a_point_at_the_only_item():
     a, b = fast[:, 2], slow[:, 2]
     z = (a.mean() - b.mean()) / np.sqrt(a.var(ddof=1) / len(a) + b.var(ddof=1) / len(b))
     assert abs(z) < 3.4 and b.mean() < 5.0, (a.mean(), b.mean())
+
+
+@pytest.mark.parametrize("answer", [RuntimeError("boom"), "yes"])
+def test_a_refers_to_an_item_that_raises_or_answers_no_bool_takes_its_modality_out(build, answer):
+    model = build(POINTED)
+    gesture = model.modalities["gesture"]
+
+    def refers(observations, ctx):
+        if isinstance(answer, Exception):
+            raise answer
+        return answer
+
+    gesture.refers_to_an_item = refers  # this compiled modality only
+    filt = BeliefFilter(model)
+    step = filt.step(parse_turn("/point wrench", model.commands, model.world, 0.0, "text"), 0.0)
+    assert step.referring == () and "gesture" in model.faults.disabled
+    assert [e.source for e in step.errors] == ["gesture"]
