@@ -91,6 +91,7 @@ class ModelSpec:
             "domain": model.domain.name,
             "domain_file": file,
             "domain_folder": model.domain.folder,
+            "domain_path": model.domain.path,
             "domain_text": text,
             "layout": model.world.layout_name,
             "feedback": list(model.feedback),

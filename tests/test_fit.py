@@ -550,3 +550,21 @@ def test_a_measurement_step_reads_the_silences_as_the_filter_does(tmp_path):
     assert gesture_groups(tmp_path, [(0.2, said("left"), False)]) == (4, 2)
     # a ray after a period's step that read the gesture's silence: that silence is taken back
     assert gesture_groups(tmp_path, [(0.2, said("left"), True), (0.25, ray(0.1), False)]) == (4, 3)
+
+
+def test_the_output_may_not_be_the_logged_domain_file_through_a_link_of_another_name(tmp_path, capsys):
+    """The header records the domain file itself (links followed): ``-o`` naming the link or the
+    file it points to is refused (it was passed when the link and the file had different names)."""
+    real = tmp_path / "data" / "counter.yaml"
+    real.parent.mkdir()
+    real.write_text(VOICE_ONLY)
+    link = tmp_path / "mine.yaml"
+    link.symlink_to(real)
+    log = tmp_path / "sim.jsonl"
+    assert main(["simulate", str(link), "--trials", "8", "--log", str(log)]) == 0
+    capsys.readouterr()
+    assert json.loads(log.read_text().splitlines()[0])["domain_path"] == str(real.resolve())
+    for output in (link, real):
+        assert run_fit(str(log), "--params", "language.p_l", "-o", str(output)) == 1
+        assert "is the domain file the logs were made with" in one_error_line(capsys)
+    assert real.read_text() == VOICE_ONLY

@@ -139,6 +139,7 @@ def _default_modalities() -> dict[str, dict[str, Any]]:
 class Domain(Strict):
     name: str = Field(min_length=1, description="Short name of the domain.")
     _folder: str | None = PrivateAttr(None)  # the file's folder, set by the loader
+    _path: str | None = PrivateAttr(None)  # the file, links followed
 
     @property
     def folder(self) -> str | None:
@@ -147,13 +148,23 @@ class Domain(Strict):
         in, as the log records it; None for a domain built in code or read from an older log."""
         return self._folder
 
+    @property
+    def path(self) -> str | None:
+        """The file the domain was read from, links followed (a fit refuses to write over it); None
+        for a domain read from a log or built in code."""
+        return self._path
+
     def located(self, file: str, folder: str | None = None) -> Domain:
         """This domain, read from ``file`` (a real path: its folder is recorded), or from a log whose
         session read it in ``folder``."""
         from pathlib import Path
 
         path = Path(file)
-        self._folder = folder if folder is not None else str(path.resolve().parent) if path.is_file() else None
+        if folder is not None:
+            self._folder = folder
+        elif path.is_file():
+            self._path = str(path.resolve())
+            self._folder = str(Path(self._path).parent)
         return self
 
     description: str = ""

@@ -29,7 +29,6 @@ the session ignores it. Fields the models do not name are left alone.
 
 from __future__ import annotations
 
-import os
 from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
@@ -66,6 +65,7 @@ class SessionHeader(LoggedEvent):
     domain: str
     domain_file: str | None = None
     domain_folder: str | None = None  # where the domain's relative paths started (None: an older log)
+    domain_path: str | None = None  # the domain file itself, links followed (None: an older log, or no file)
     domain_text: str
     layout: str | None
     feedback: list[str]
@@ -76,13 +76,6 @@ class SessionHeader(LoggedEvent):
     timeout_s: Annotated[float, Field(gt=0, allow_inf_nan=False)] | None  # None: trials never time out
     inputs: list[str]
     sensors: dict[str, Literal["streamed", "turns", "absent"]] | None = None  # None: all streamed (older logs)
-
-    @property
-    def domain_path(self) -> str | None:
-        """Where the session's domain file was: ``domain_file`` as it was named, in ``domain_folder``."""
-        if self.domain_file is None or self.domain_folder is None:
-            return self.domain_file
-        return os.path.join(self.domain_folder, os.path.basename(self.domain_file))
 
 
 class TrialEvent(LoggedEvent):
