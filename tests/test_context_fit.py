@@ -233,6 +233,13 @@ def test_no_output_replaces_an_input(tmp_path, capsys):
     assert main(["context", "fit", held, "--domain", domain, "-o", str(tmp_path / "pantry.counts.json")]) == 1
     assert "the held-out file (--heldout)" in capsys.readouterr().err
     assert Path(held).read_text() == "salt, eggs\n" and not (tmp_path / "pantry.counts.json").exists()
+    # with --holdout 0 nothing is held out, nor written over: the former held-out file refits
+    assert (
+        main(["context", "fit", held, "--domain", domain, "-o", str(tmp_path / "pantry.counts.json"), "--holdout", "0"])
+        == 0
+    )
+    assert Path(held).read_text() == "salt, eggs\n" and (tmp_path / "pantry.counts.json").exists()
+    capsys.readouterr()
     assert all(Path(path).read_bytes() == text for path, text in before.items())
     assert not (tmp_path / "o.json").exists()
 

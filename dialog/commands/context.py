@@ -118,13 +118,17 @@ def run(args) -> int:
 
 def _outputs_are_not_inputs(args, output: Path, held_file: Path) -> None:
     """``UserError`` before anything is read when the counts or the held-out file would replace the corpus,
-    the domain file or a shipped domain (``dialog.commands.outputs``, as ``deixis fit`` refuses), or each other."""
+    the domain file or a shipped domain (``dialog.commands.outputs``, as ``deixis fit`` refuses), or each other.
+    With ``--holdout 0`` no held-out file is written, so it is not checked (a corpus of held-out lines refits)."""
     held_option = "--heldout" if args.heldout else "the held-out file (--heldout)"
     domain = domain_file(args.domain)
-    for option, path in (("-o", str(output)), (held_option, str(held_file))):
+    written = [("-o", str(output))] + ([(held_option, str(held_file))] if args.holdout > 0 else [])
+    for option, path in written:
         not_an_input(option, path, args.corpus, "the corpus")
         not_a_domain(option, path, domain, "the --domain file")
-    if os.path.abspath(held_file) == os.path.abspath(output) or same_file(str(held_file), str(output)):
+    if args.holdout > 0 and (
+        os.path.abspath(held_file) == os.path.abspath(output) or same_file(str(held_file), str(output))
+    ):
         raise UserError(
             f"{held_option} {held_file} is the -o file: the counts and the held-out sequences need a file each"
         )
