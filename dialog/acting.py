@@ -21,11 +21,6 @@ class InvalidAction(ValueError):
     """A policy's action that the model does not have (an unknown kind, an item out of range)."""
 
 
-def check_action(model: DialogModel, action: Action) -> None:
-    """Raise ``InvalidAction`` unless ``action`` is one of the model's actions."""
-    checked_action(model, action)
-
-
 def checked_action(model: DialogModel, action: Any) -> Action:
     """``action`` if it is one of the model's actions, its item a plain ``int`` (a policy's numpy
     integer, ``np.int64(2)``, is the item 2); else ``InvalidAction`` saying what is wrong."""

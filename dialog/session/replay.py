@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from dialog.acting import InvalidAction, check_action
+from dialog.acting import InvalidAction, checked_action
 from dialog.actions import Action
 from dialog.errors import UserError
 from dialog.filter import BeliefFilter
@@ -302,7 +302,7 @@ def action_problem(record: dict[str, Any], model) -> str | None:
     if record["event"] != "action":
         return None
     try:
-        check_action(model, Action.from_json(record["action"], model.item_ids))
+        checked_action(model, Action.from_json(record["action"], model.item_ids))
     except InvalidAction as exc:
         return f"the 'action' event is malformed: {exc}"
     except ValueError:  # not among the model's item ids
