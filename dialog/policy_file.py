@@ -13,11 +13,13 @@ actions). The solver named in the file rebuilds the policy with ``load_policy(po
 and writes it with ``policy.to_payload()``. A file is refused, with one sentence naming what
 differs, when it was made for another domain (name or contents), layout, feedback set,
 set of modalities (``--modalities``), sensors (``deixis solve --input``: a policy planned for
-the thesis's streams does not fit a chat; the refusal names the ``deixis solve`` that fits) or
+the thesis's streams does not fit a chat; the refusal names the ``deixis solve`` that fits, with the
+file's solver, options and seed, writing a new file) or
 format version, or when it is not a policy file at all. Every field is checked before it is
 used: the options against the solver's own ``Config`` (the limits ``deixis solve --option``
 enforces), the sensors against the modes there are, and the solver's ``policy`` data by the
-solver's ``load_policy``, whose failure of any kind is one line naming the file.
+solver's ``load_policy``, whose failure of any kind is one line naming the file; what it gives is
+checked and named as ``solver_policy`` names a solved one (``labelled_policy``).
 """
 
 from __future__ import annotations
@@ -32,14 +34,16 @@ from typing import Any
 from pydantic import BaseModel, ConfigDict, ValidationError
 
 from dialog.errors import UserError, first_validation_error
-from dialog.model import DialogModel
+from dialog.model import DialogModel, component_label
 from dialog.pomdp import compile_pomdp
 from dialog.registry import UnknownComponent
 from dialog.sensors import Sensors
+from dialog.solver import labelled_policy
 from dialog.spec import ModelSpec
 
 FORMAT = "deixis-policy"
 VERSION = 1
+DEFAULT_SOLVER = "perseus"  # ``deixis solve``'s ``--solver``
 
 
 class DomainStamp(BaseModel):
@@ -60,6 +64,7 @@ class PolicyEnvelope(BaseModel):
     items: list[str]
     modalities: list[str]
     sensors: dict[str, str] | None = None  # None: every modality streamed (files made before sensors)
+    seed: int | None = None  # ``deixis solve --seed``; None: a file made before it was written (seed 0)
     policy: dict[str, Any]
 
 
@@ -69,9 +74,16 @@ def fingerprint(model: DialogModel) -> str:
 
 
 def write_policy_file(
-    path: str | Path, model: DialogModel, solver: str, options: dict[str, Any], policy, sensors: Sensors | None = None
+    path: str | Path,
+    model: DialogModel,
+    solver: str,
+    options: dict[str, Any],
+    policy,
+    sensors: Sensors | None = None,
+    seed: int = 0,
 ) -> None:
-    """Write ``policy``, solved by ``solver`` for ``model`` observed by ``sensors`` (None: all streamed)."""
+    """Write ``policy``, solved by ``solver`` with ``options`` and ``seed`` for ``model`` observed by
+    ``sensors`` (None: all streamed)."""
     sensors = sensors or Sensors.streaming(model)
     payload = policy.to_payload()
     if payload is None:
@@ -87,6 +99,7 @@ def write_policy_file(
         items=list(model.item_ids),
         modalities=list(model.modalities),
         sensors=sensors.to_json(),
+        seed=seed,
         policy=payload,
     )
     try:
@@ -133,14 +146,16 @@ def read_policy_file(
         solver.Config.model_validate(envelope.options)
     except ValidationError as exc:
         raise UserError(f"{path} is not a valid policy file: options.{first_validation_error(exc)}") from None
+    label = component_label(model.registry, "solver", envelope.solver)
     try:
-        return solver.load_policy(compile_pomdp(model, sensors), envelope.policy)
+        loaded = solver.load_policy(compile_pomdp(model, sensors), envelope.policy)
     except UserError as exc:  # it cannot load policy files
         raise UserError(f"{path} was solved by {envelope.solver!r}: {exc}") from None
     except ValueError as exc:
         raise UserError(f"{path} is not a valid {envelope.solver} policy: {exc}") from None
     except Exception as exc:  # a solver plugin's bug, or data its load_policy did not check: one line, no traceback
-        raise UserError(f"{path}: solver {envelope.solver!r} failed to load its policy: {exc!r}") from None
+        raise UserError(f"{path}: {label} failed to load its policy: {exc!r}") from None
+    return labelled_policy(loaded, label, f"{path}: {label} failed to load its policy: load_policy")
 
 
 def _check_fits(
@@ -172,12 +187,16 @@ def _check_fits(
     if solved_for != sensors:
         raise UserError(
             f"{path} was solved for sensors ({solved_for.describe()}), not this session's ({sensors.describe()}): "
-            + _solve_advice(path, model, sensors, command)
+            + _solve_advice(path, envelope, model, sensors, command)
         )
 
 
-def _solve_advice(path, model: DialogModel, sensors: Sensors, command: Sequence[str] | None) -> str:
-    """The ``deixis solve`` that writes a policy for ``sensors`` to ``path``, or what to do when none can."""
+def _solve_advice(
+    path, envelope: PolicyEnvelope, model: DialogModel, sensors: Sensors, command: Sequence[str] | None
+) -> str:
+    """The ``deixis solve`` that makes the refused file's policy (its solver, options and seed) for
+    ``sensors``, or what to do when none can. It writes a new file (``_fitting_name``): the refused one
+    still fits the sensors it was solved for."""
     from dialog.session.setup import inputs_for
 
     inputs = inputs_for(model, sensors)
@@ -189,4 +208,27 @@ def _solve_advice(path, model: DialogModel, sensors: Sensors, command: Sequence[
         spelled = ModelSpec(model.domain.name, model.world.layout_name, model.feedback_kinds, list(model.modalities))
         command = spelled.command_arguments()
     inputs_args = [arg for name in inputs for arg in ("--input", name)]
-    return "make one with: " + shlex.join(["deixis", "solve", *command, *inputs_args, "-o", str(path)])
+    solved_as = _solved_as(envelope, model)
+    output = ["-o", _fitting_name(path, inputs)]
+    return "make one with: " + shlex.join(["deixis", "solve", *command, *inputs_args, *solved_as, *output])
+
+
+def _solved_as(envelope: PolicyEnvelope, model: DialogModel) -> list[str]:
+    """``--solver``, ``--option``s and ``--seed`` of the ``deixis solve`` that made ``envelope``'s policy:
+    each only where it is not ``deixis solve``'s default (an option: not its solver's default)."""
+    args = [] if envelope.solver == DEFAULT_SOLVER else ["--solver", envelope.solver]
+    try:
+        defaults = model.registry.get("solver", envelope.solver).Config.model_validate({}).model_dump()
+    except (UnknownComponent, ValidationError):  # not installed, or an option without a default: all of them
+        defaults = {}
+    for key, value in envelope.options.items():
+        if key not in defaults or defaults[key] != value:
+            args += ["--option", f"{key}={json.dumps(value)}"]  # JSON is YAML, as --option reads it
+    return args + (["--seed", str(envelope.seed)] if envelope.seed else [])
+
+
+def _fitting_name(path, inputs: Sequence[str]) -> str:
+    """Where the suggested ``deixis solve`` writes: beside ``path``, named after it and the inputs
+    (``fetch.json`` for ``--input text``: ``fetch-text.json``)."""
+    refused = Path(path)
+    return str(refused.with_name(f"{refused.stem}-{'-'.join(inputs)}{refused.suffix or '.json'}"))

@@ -39,7 +39,7 @@ class Decision:
 
 
 class Policy:
-    made_by: str = "policy"  # the solver and its plugin, for a line naming a fault (set by ``solver_policy``)
+    made_by: str = "policy"  # the solver and its plugin, for a line naming a fault (set by ``labelled_policy``)
 
     def decide(self, belief: Belief, ctx: StepContext) -> Decision:
         raise NotImplementedError
@@ -90,10 +90,16 @@ def solver_policy(pomdp: Pomdp, name: str, options: dict[str, Any], seed: int = 
         raise
     except Exception as exc:  # a plugin's bug: named in one line
         raise UserError(f"{label} failed to make a policy: solve raised {exc!r}") from None
+    return labelled_policy(policy, label, f"{label} failed to make a policy: solve")
+
+
+def labelled_policy(policy: Any, label: str, made_by_call: str) -> Policy:
+    """``policy``, as a solver's ``solve`` or ``load_policy`` gave it, checked to be a ``Policy`` and
+    named after the solver and its plugin (``made_by``, the ``label``) for the lines naming its faults;
+    ``UserError`` (``made_by_call`` says which call, and where) when it is something else: a policy
+    without a working ``decide`` would fail at every decision instead of once, here."""
     if not isinstance(policy, Policy):
-        raise UserError(
-            f"{label} failed to make a policy: solve should give a dialog.solver.Policy, not {policy!r:.80}"
-        )
+        raise UserError(f"{made_by_call} should give a dialog.solver.Policy, not {policy!r:.80}")
     object.__setattr__(policy, "made_by", label)  # a frozen dataclass's too
     return policy
 

@@ -43,6 +43,7 @@ import math
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from operator import methodcaller
 from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
 
@@ -309,7 +310,9 @@ def _decided(
     if who in faults.disabled:
         return Action(WAIT), None
     try:
-        decision = faults.call(who, policy.decide, filt.belief, filt.context(now))
+        decision = faults.call(
+            who, methodcaller("decide", filt.belief, filt.context(now)), policy
+        )  # no decide: a fault
     except PluginOverrun as fault:
         faults.disable(who, f"decide {fault}", what="policy")
         return Action(WAIT), None

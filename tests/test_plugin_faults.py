@@ -551,3 +551,20 @@ def test_a_guarded_call_inside_a_guarded_call_is_timed_apart():
         return "decided"
 
     assert faults.call("policy", decide) == "decided"
+
+
+@pytest.mark.parametrize("budget_s", [None, 0.5])
+@pytest.mark.parametrize("policy", [None, object()])
+def test_a_policy_without_a_working_decide_is_a_fault_not_a_crash(budget_s, policy):
+    """Looking ``decide`` up is part of the guarded call: in a live session (a budget) as in a script."""
+    from dialog.domain import load_domain
+    from dialog.filter import BeliefFilter
+    from dialog.model import compile_model
+    from dialog.turns import decide_and_act
+
+    model = compile_model(load_domain("pvd"))
+    model.faults.budget_s = budget_s
+    act = decide_and_act(model, BeliefFilter(model), policy, None, 0.0)
+    assert act.action.kind == "wait"
+    assert [source for source, _ in act.errors] == ["policy"]
+    assert "decide raised AttributeError" in act.errors[0][1] and "the robot waits instead" in act.errors[0][1]

@@ -240,14 +240,16 @@ def test_a_refused_policy_names_the_solve_that_fits_and_that_command_works(tmp_p
     capsys.readouterr()
     assert main(["script", str(domain), "--layout", "wide", "--policy", str(streams), "cup"]) == 1
     err = capsys.readouterr().err.strip()
-    advice = f"make one with: deixis solve {domain} --layout wide --input text -o {streams}"
+    chat = tmp_path / "streams-text.json"  # a new file: the refused one still fits a simulation
+    solved_as = "--option samples_per_item=16 --option beliefs=150"  # its options, not Perseus's defaults
+    advice = f"make one with: deixis solve {domain} --layout wide --input text {solved_as} -o {chat}"
     assert err.endswith(advice), err
-    assert main([*shlex.split(advice.removeprefix("make one with: deixis ")), *small]) == 0
-    assert main(["script", str(domain), "--layout", "wide", "--policy", str(streams), "--json", "cup"]) == 0
+    assert main(shlex.split(advice.removeprefix("make one with: deixis "))) == 0
+    assert main(["script", str(domain), "--layout", "wide", "--policy", str(chat), "--json", "cup"]) == 0
     capsys.readouterr()
     # and the chat's file, used by a simulation (every modality streamed), names --input sim
-    assert main(["simulate", str(domain), "--layout", "wide", "--policy", str(streams), "--trials", "2"]) == 1
-    assert f"--layout wide --input sim -o {streams}" in capsys.readouterr().err
+    assert main(["simulate", str(domain), "--layout", "wide", "--policy", str(chat), "--trials", "2"]) == 1
+    assert f"--layout wide --input sim {solved_as} -o {tmp_path / 'streams-text-sim.json'}" in capsys.readouterr().err
 
 
 def test_the_advice_spells_out_the_model_and_the_inputs_of_any_sensors(solved, build):
@@ -258,7 +260,8 @@ def test_the_advice_spells_out_the_model_and_the_inputs_of_any_sensors(solved, b
     with pytest.raises(UserError) as exc:
         read_policy_file(path, model, speech)
     says = "make one with: deixis solve pair --layout near --feedback highlight --modalities language,response,gesture"
-    assert f"{says} --input text --input mic -o {path}" in str(exc.value)
+    options = "--option beliefs=150 --option samples_per_item=16"  # as the file has them
+    assert f"{says} --input text --input mic {options} -o {path.with_name('pair-text-mic.json')}" in str(exc.value)
     ray = Sensors.with_modes(model, {"language": "turns", "response": "turns", "gesture": "streamed"})
     assert inputs_for(model, ray) is None
     with pytest.raises(UserError) as exc:
@@ -357,4 +360,32 @@ def test_a_third_party_solvers_file_is_checked_by_the_same_rules(third_party, tm
         third_party, tmp_path, lambda d: d["options"].update(rows=10**9)
     )
     says = bad_field(third_party, tmp_path, lambda d: d["policy"].clear())
-    assert says.endswith("edited.json: solver 'table' failed to load its policy: KeyError('rows')")
+    assert says.endswith(
+        "edited.json: solver 'table' (plugin table_plugin) failed to load its policy: KeyError('rows')"
+    )
+
+
+def test_a_loaded_policy_is_checked_and_named_as_a_solved_one(third_party, build, tmp_path, monkeypatch):
+    """Named after its solver and plugin (a fault of its ``decide`` says so); a ``load_policy`` that
+    gives no ``Policy`` is one line, not a robot whose every decision fails."""
+    model, _, path = third_party
+    assert read_policy_file(path, model).made_by == "solver 'table' (plugin table_plugin)"
+    monkeypatch.setattr(TableSolver, "load_policy", lambda self, pomdp, payload: None)
+    with pytest.raises(UserError) as exc:
+        read_policy_file(path, model)
+    assert str(exc.value) == (
+        f"{path}: solver 'table' (plugin table_plugin) failed to load its policy: "
+        "load_policy should give a dialog.solver.Policy, not None"
+    )
+
+
+def test_the_advice_carries_the_refused_file_s_solver_options_and_seed(third_party, tmp_path):
+    model, _, _ = third_party
+    path = tmp_path / "table.json"
+    policy = solver_policy(compile_pomdp(model), "table", {"rows": 9})
+    write_policy_file(path, model, "table", {"rows": 9}, policy, seed=7)
+    with pytest.raises(UserError) as exc:
+        read_policy_file(path, model, Sensors.chat(model))
+    assert str(exc.value).endswith(
+        f"--input text --solver table --option rows=9 --seed 7 -o {tmp_path / 'table-text.json'}"
+    )

@@ -19,7 +19,7 @@ from dialog.context import StepContext
 from dialog.display import safe
 from dialog.errors import UserError
 from dialog.model import DialogModel
-from dialog.policy_file import write_policy_file
+from dialog.policy_file import DEFAULT_SOLVER, write_policy_file
 from dialog.pomdp import compile_pomdp
 from dialog.session.setup import declared_sensors
 from dialog.solver import solver_policy
@@ -30,7 +30,9 @@ HELP = "solve a domain offline (Perseus) and write the policy file --policy FILE
 
 def add_arguments(parser) -> None:
     add_model_arguments(parser)
-    parser.add_argument("--solver", default="perseus", metavar="NAME", help="an offline solver (default perseus)")
+    parser.add_argument(
+        "--solver", default=DEFAULT_SOLVER, metavar="NAME", help=f"an offline solver (default {DEFAULT_SOLVER})"
+    )
     parser.add_argument("-o", "--output", required=True, metavar="FILE", help="the policy file to write (.json)")
     parser.add_argument(
         "--seed", type=options.seed, default=0, help="random seed of the solver, 0 to 2**63-1 (default 0)"
@@ -72,7 +74,7 @@ def run(args) -> int:
     policy = solver_policy(pomdp, args.solver, options, args.seed)
     seconds = time.perf_counter() - start
     config = model.registry.get("solver", args.solver).Config.model_validate(options)
-    write_policy_file(args.output, model, args.solver, config.model_dump(), policy, sensors)
+    write_policy_file(args.output, model, args.solver, config.model_dump(), policy, sensors, args.seed)
     decision = policy.decide(Belief.uniform(model.item_ids), StepContext())
     feedback = ", ".join(model.feedback_kinds) or "none"
     stats = ", ".join(
