@@ -123,17 +123,18 @@ def component_label(registry: Registry, kind: str, name: str) -> str:
     return f"{kind} {name!r}" if component is None else f"{kind} {name!r} (plugin {component.plugin})"
 
 
-def compile_plugin(kind: str, name: str, compile: Any, *args: Any, gives: type | None = None) -> Any:
+def compile_plugin(label: str, compile: Any, *args: Any, gives: type | None = None) -> Any:
     """Call a plugin's ``compile``; a plugin that raises, or gives something other than a ``gives``,
-    is named in one ``ModelError``."""
+    is named in one ``ModelError`` (``label``: the component and its plugin, ``component_label``)."""
     try:
         compiled = compile(*args)
     except ModelError:
         raise
     except Exception as exc:
-        raise ModelError(f"{kind} plugin {name!r} failed to compile the domain: {exc}") from None
+        raise ModelError(f"{label} failed to compile the domain: {exc}") from None
     if gives is not None and not isinstance(compiled, gives):
-        raise ModelError(f"{kind} plugin {name!r}: compile should give a {gives.__name__}, not {compiled!r:.80}")
+        problem = f"compile should give a {gives.__name__}, not {compiled!r:.80}"
+        raise ModelError(f"{label} failed to compile the domain: {problem}")
     return compiled
 
 
@@ -178,7 +179,8 @@ def compile_model(
                 config = default_config(plugin, name)
             else:
                 config = plugin_config(plugin, options, f"modalities.{name}")
-            compiled = compile_plugin("modality", name, plugin.compile, config, context, gives=CompiledModality)
+            label = component_label(registry, "modality", name)
+            compiled = compile_plugin(label, plugin.compile, config, context, gives=CompiledModality)
             compiled.name = name
             compiled_modalities[name] = compiled
             reads[name] = tuple(plugin.reads)
@@ -188,8 +190,7 @@ def compile_model(
         transition_plugin = registry.get("transition", domain.transition.name)
         transition_config = plugin_config(transition_plugin, domain.transition.options, "transition")
         transition = compile_plugin(
-            "transition",
-            domain.transition.name,
+            component_label(registry, "transition", domain.transition.name),
             transition_plugin.compile,
             transition_config,
             world,
@@ -216,8 +217,9 @@ def _compile_feedback(
         config = configs.get(name)
         if config is None:  # a kind of the override: validated here, as it comes
             config = plugin_config(plugin, domain.feedback.get(name, {}), f"feedback.{name}")
-        compiled[name] = compile_plugin("feedback", name, plugin.compile, config, world)
+        label = component_label(registry, "feedback", name)
+        compiled[name] = compile_plugin(label, plugin.compile, config, world)
         problem = compiled_feedback_problem(compiled[name], world.n)
         if problem:
-            raise ModelError(f"{component_label(registry, 'feedback', name)} failed to compile the domain: {problem}")
+            raise ModelError(f"{label} failed to compile the domain: {problem}")
     return compiled

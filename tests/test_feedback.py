@@ -125,7 +125,10 @@ def test_a_face_on_an_item_is_refused_at_validation_and_at_compile(build):
         "<string>:13: feedback.look: layouts.t.robot.face is at item b's position: the robot cannot look at it"
     )
     parse_domain(FACE_ON_ITEM.replace("look: {w0: 6, w1: 6}", "look: {enabled: false}"))  # not asked: no problem
-    with pytest.raises(ModelError, match="feedback plugin 'look' failed to compile the domain: layouts.t.robot.face"):
+    with pytest.raises(
+        ModelError,
+        match=r"feedback 'look' \(plugin plugins.feedback\) failed to compile the domain: layouts.t.robot.face",
+    ):
         build(FACE_ON_ITEM)
 
 

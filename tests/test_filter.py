@@ -318,5 +318,8 @@ def test_a_plugin_that_raises_while_compiling_is_named_in_one_error(registry_wit
     module.register_modalities = hookimpl(lambda register: register(Broken()))
     registry = registry_with(module)
     text = "name: b\nitems:\n  - {id: a, words: [cup]}\nmodalities:\n  broken: {}\n"
-    with pytest.raises(ModelError, match="modality plugin 'broken' failed to compile the domain: no calibration file"):
+    with pytest.raises(
+        ModelError,
+        match=r"modality 'broken' \(plugin broken_plugin\) failed to compile the domain: no calibration file",
+    ):
         compile_yaml(text, registry=registry)

@@ -425,7 +425,10 @@ def test_an_utterance_set_past_the_budget_is_refused_at_validation_and_compile(b
         parse_domain(text)
     assert "modalities.language: the items' words overlap in too many ways" in str(info.value)
     assert "within 10 steps" in str(info.value)
-    with pytest.raises(ModelError, match="modality plugin 'language' failed to compile the domain: the items' words"):
+    with pytest.raises(
+        ModelError,
+        match=r"modality 'language' \(plugin plugins.language\) failed to compile the domain: the items' words",
+    ):
         build(text)
     parse_domain(OVERLAP.replace("MAX", "1"))  # one word: no collisions to search for
 

@@ -153,6 +153,8 @@ def odd_components(fault: str) -> dict[str, object]:
         name, delivers = "odd", {}
 
         def open(self, argument, context):
+            if fault == "open raise":
+                raise RuntimeError("open boom")
             return None  # a forgotten return
 
     return {"feedback": OddFeedback(), "solvers": OddSolver(), "inputs": OddInput()}
@@ -454,12 +456,18 @@ def test_a_modality_or_input_that_gives_the_wrong_type_is_named(domain_with, cap
 
     assert main(["script", domain_with("compile type"), "glass"]) == 1
     assert capsys.readouterr().err == (
-        "deixis: error: modality plugin 'tap': compile should give a CompiledModality, not 'not compiled'\n"
+        "deixis: error: modality 'tap' (plugin faulty_compile type) failed to compile the domain: "
+        "compile should give a CompiledModality, not 'not compiled'\n"
     )
     with pytest.raises(
         UserError, match=r"^input 'odd' \(plugin faulty_x\): open should give a RunningSource, not None$"
     ):
         assemble_session(SessionSettings(domain_with("x"), inputs=["odd"]), [], None)
+    with pytest.raises(  # one wording, the component and its plugin, for every way it fails
+        UserError,
+        match=r"^input 'odd' \(plugin faulty_open raise\) failed to open 'odd:x': RuntimeError\('open boom'\)$",
+    ):
+        assemble_session(SessionSettings(domain_with("open raise"), inputs=["odd:x"]), [], None)
 
 
 def test_a_policy_fault_names_its_solver_and_a_numpy_item_is_an_item(domain_with, capsys):

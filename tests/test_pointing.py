@@ -367,7 +367,7 @@ def test_a_joint_on_an_item_is_refused_at_compile_too(build):
 
     with pytest.raises(
         ModelError,
-        match="modality plugin 'gesture' failed to compile the domain: layouts.table.person.hand is at item glass_1",
+        match=r"modality 'gesture' \(plugin plugins.pointing\) failed to compile the domain: layouts.table.person.hand is at item glass_1",
     ):
         build(ON_ITEM.replace("ORIGIN", "hand"))
 

@@ -79,14 +79,14 @@ def open_source(spec: str, context: SourceContext) -> RunningSource:
     if not registry.has("input", name):
         raise UserError(f"unknown input {name!r} (known: {', '.join(registry.names('input'))})")
     plugin = registry.get("input", name)
+    label = component_label(registry, "input", name)
     try:
         source = plugin.open(argument, context)
     except UserError:  # concatenated, not unpacked: mypy rejects a starred tuple here
         raise
     except Exception as exc:  # a plugin's bug: named, as every plugin failure is
-        raise InputError(f"input {spec!r} failed to open: {exc!r}") from None
+        raise InputError(f"{label} failed to open {spec!r}: {exc!r}") from None
     if not isinstance(source, RunningSource):
-        label = component_label(registry, "input", name)
         raise InputError(f"{label}: open should give a RunningSource, not {source!r:.80}")
     source.name = source.name or spec
     if not source.delivers:
