@@ -15,8 +15,10 @@ how long it was allowed, and its plugin is disabled, so the loop keeps its rate.
 commands (scripts, simulations, replay) have no budget and call plugins directly.
 
 Guarded calls nest: a policy's ``decide`` runs on a helper and calls modalities through the
-guard again, each on a helper one level deeper. The time a call spends waiting on the guarded
-calls inside it is theirs, not its own: a slow modality is named, not the policy that called it.
+guard again, each on a helper one level deeper. A nested call that overruns is named itself, and
+the time its caller waited on it is not the caller's: a slow modality is named, not the policy
+that called it. A nested call that ends in time is the caller's own time, so a ``decide`` making
+many quick calls is still held to its budget (``_waited`` gives the bound).
 """
 
 from __future__ import annotations
@@ -75,19 +77,37 @@ class PluginFaults:
         return watchdog.run(fn, args, self.budget_s)
 
 
-@dataclass
-class _Excused:
-    """The seconds a guarded call has spent waiting on the guarded calls it made (not its own)."""
+class _Call:
+    """One guarded call on a helper: whether it is done and how, and the guarded calls it makes
+    (nested) that are still open or that overran. Its waiter and the helper it runs on (where the
+    nested calls' waiters run) share it: every field is read and written under ``changed``."""
 
-    seconds: float = 0.0
-    since: float | None = None  # a nested call is under way since then
+    def __init__(self) -> None:
+        self.changed = threading.Condition()
+        self.done = False
+        self.outcome: tuple[bool, Any] | None = None
+        self.open: dict[int, float] = {}  # each nested call under way (several at once, from a plugin's own
+        # threads), by ``id`` of its ``_Call``: when it began
+        self.excused = 0.0  # the seconds waited on nested calls that overran (they are blamed, not this one)
 
-    def total(self, now: float) -> float:
-        since = self.since
-        return self.seconds + (0.0 if since is None else now - since)
+    def finish(self, ok: bool, value: Any) -> None:
+        with self.changed:
+            self.done, self.outcome = True, (ok, value)
+            self.changed.notify_all()
+
+    def nested_began(self, nested: _Call, at: float) -> None:
+        with self.changed:
+            self.open[id(nested)] = at
+
+    def nested_ended(self, nested: _Call, overran_after: float | None) -> None:
+        """``nested`` is over; ``overran_after``: the seconds waited on it before it was abandoned."""
+        with self.changed:
+            del self.open[id(nested)]
+            self.excused += overran_after or 0.0
+            self.changed.notify_all()
 
 
-_on_helper = threading.local()  # on a helper thread: its ``depth`` and the ``excused`` of the call it runs
+_on_helper = threading.local()  # on a helper thread: its ``depth`` and the ``_Call`` it runs
 
 
 class _Watchdog:
@@ -97,55 +117,63 @@ class _Watchdog:
         self.depth = depth
         self._requests: queue.SimpleQueue | None = None
         self._collections = _collections()
+        self._lock = threading.Lock()  # calls may come from several threads (a plugin's own) at once
 
     def run(self, fn: Callable[..., Any], args: tuple, budget_s: float) -> Any:
-        if self._requests is None:
-            self._requests = queue.SimpleQueue()
-            threading.Thread(
-                target=_serve, args=(self._requests, self.depth), name="plugin-watchdog", daemon=True
-            ).start()
-        done = threading.Event()
-        outcome: list = []
-        excused = _Excused()
+        with self._lock:
+            if self._requests is None:
+                self._requests = queue.SimpleQueue()
+                threading.Thread(
+                    target=_serve, args=(self._requests, self.depth), name="plugin-watchdog", daemon=True
+                ).start()
+            requests = self._requests
+        call = _Call()
         collected = self._collections.seconds
-        caller = getattr(_on_helper, "excused", None)  # the guarded call this one is made in, if any
+        caller: _Call | None = getattr(_on_helper, "call", None)  # the guarded call this one is made in, if any
+        began = time.perf_counter()
         if caller is not None:
-            caller.since = time.perf_counter()
-        self._requests.put((fn, args, done, outcome, excused))
+            caller.nested_began(call, began)
+        requests.put((fn, args, call))
+        in_time = False
         try:
-            in_time = _waited(done, budget_s, self._collections, collected, excused)
+            in_time = _waited(call, budget_s, self._collections, collected)
         finally:
-            if caller is not None and caller.since is not None:
-                caller.seconds, caller.since = caller.total(time.perf_counter()), None
+            if caller is not None:
+                caller.nested_ended(call, None if in_time else time.perf_counter() - began)
         if not in_time:
-            self._requests.put(None)  # the helper stops once the call it is stuck in returns
-            self._requests = None  # the next call gets a fresh helper
+            with self._lock:
+                if self._requests is requests:
+                    requests.put(None)  # the helper stops once the call it is stuck in returns
+                    self._requests = None  # the next call gets a fresh helper
             raise PluginOverrun(f"took longer than its {budget_s * 1000:.0f} ms budget per call")
-        ok, value = outcome[0]
+        ok, value = call.outcome  # type: ignore[misc]
         if not ok:
             raise PluginFault(f"raised {value!r}")
         return value
 
 
-def _waited(
-    done: threading.Event,
-    budget_s: float,
-    collections: _Collections,
-    collected: float,
-    excused: _Excused | None = None,
-) -> bool:
-    """Whether the call was done within ``budget_s`` of its own time: the cyclic garbage collector's
-    pauses meanwhile (which stop every thread, and can outlast a step in a large process) are not
-    the plugin's, nor is waiting on the guarded calls it makes (``excused``); both extend the wait."""
+def _waited(call: _Call, budget_s: float, collections: _Collections, collected: float) -> bool:
+    """Whether ``call`` was done within ``budget_s`` of its own time. Not its own: the cyclic garbage
+    collector's pauses meanwhile (which stop every thread, and can outlast a step in a large
+    process), and the waits on the guarded calls it made that overran (each at most their budget,
+    and each takes its plugin out). A nested call still open at the deadline is waited for (it ends
+    within its own budget): were it to overrun, it would be the one to blame. A nested call that
+    ended in time is the caller's own time: a ``decide`` that makes many quick calls is judged by
+    all of them, and one begun after the deadline is not waited for. So a call is abandoned by
+    ``(2 + m) × budget_s`` plus the collector's pauses, ``m`` the nested calls that overran
+    (docs/reliability.md)."""
     began = time.perf_counter()
-    excused = excused or _Excused()
-    while True:
-        now = time.perf_counter()
-        left = began + budget_s + (collections.seconds - collected) + excused.total(now) - now
-        if left <= 0:
-            return done.is_set()
-        if done.wait(left):
-            return True
+    with call.changed:
+        while not call.done:
+            deadline = began + budget_s + (collections.seconds - collected) + call.excused
+            now = time.perf_counter()
+            if now < deadline:
+                call.changed.wait(deadline - now)
+            elif any(at < deadline for at in call.open.values()):
+                call.changed.wait(budget_s)  # it ends, in time or abandoned, within its own budget
+            else:
+                return False
+    return True
 
 
 class _Collections:
@@ -175,9 +203,10 @@ def _collections() -> _Collections:
 def _serve(requests: queue.SimpleQueue, depth: int) -> None:
     _on_helper.depth = depth
     while (request := requests.get()) is not None:
-        fn, args, done, outcome, _on_helper.excused = request
+        fn, args, _on_helper.call = request
         try:
-            outcome.append((True, fn(*args)))
+            value = fn(*args)
         except Exception as exc:
-            outcome.append((False, exc))
-        done.set()
+            _on_helper.call.finish(False, exc)
+        else:
+            _on_helper.call.finish(True, value)

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from dialog.commands import main
-from dialog.guard import PluginFault, PluginFaults
+from dialog.guard import PluginFault, PluginFaults, PluginOverrun
 from dialog.modality import ChatCommand, CompiledModality, Modality, Outcomes
 from dialog.observation import Observation
 
@@ -403,18 +403,19 @@ def test_the_garbage_collector_s_pause_during_a_call_is_not_the_plugin_s(paused_
     every thread for a second meanwhile (a large process's full collection can outlast a step)."""
     import threading
 
-    from dialog.guard import _waited
+    from dialog.guard import _Call, _waited
 
-    done, collections = threading.Event(), FakeCollections()
+    call, collections = _Call(), FakeCollections()
 
-    def call() -> None:
+    def run() -> None:
         collections.seconds += paused_s
         time.sleep(0.3)
-        done.set()
+        call.finish(True, None)
 
-    threading.Thread(target=call).start()
-    assert _waited(done, 0.1, collections, 0.0) == (paused_s > 0)
-    done.wait()
+    thread = threading.Thread(target=run)
+    thread.start()
+    assert _waited(call, 0.1, collections, 0.0) == (paused_s > 0)
+    thread.join()
 
 
 @pytest.mark.parametrize(
@@ -576,3 +577,50 @@ def test_a_policy_without_a_working_decide_is_a_fault_not_a_crash(budget_s, poli
     assert act.action.kind == "wait"
     assert [source for source, _ in act.errors] == ["policy"]
     assert "decide raised AttributeError" in act.errors[0][1] and "the robot waits instead" in act.errors[0][1]
+
+
+def test_a_decide_making_many_quick_guarded_calls_is_held_to_its_budget():
+    """Twenty calls of 50 ms, each within a 100 ms budget: the waits on calls that end in time are
+    the policy's own, so it is abandoned after a few of them, not excused all 20 (it took 1 s)."""
+    faults, made = PluginFaults(budget_s=0.1), []
+
+    def decide():
+        for _ in range(20):
+            faults.call("modality", time.sleep, 0.05)
+            made.append(1)
+        return "decided"
+
+    with pytest.raises(PluginOverrun):
+        faults.call("policy", decide)
+    assert len(made) < 20  # abandoned while it still had calls to make
+
+
+def test_two_nested_calls_open_at_once_are_each_waited_for():
+    """A call whose plugin makes two guarded calls at once (threads that run as the helper's own):
+    both are held open, and their overruns are both excused, so the caller is not blamed."""
+    import threading
+
+    from dialog.guard import _on_helper
+
+    faults = PluginFaults(budget_s=0.15)
+    overran = []
+
+    def decide():
+        helper = (_on_helper.depth, _on_helper.call)
+
+        def nested():
+            _on_helper.depth, _on_helper.call = helper  # as the helper's own thread
+            try:
+                faults.call("modality", time.sleep, 0.5)
+            except PluginOverrun:
+                overran.append(1)
+
+        threads = [threading.Thread(target=nested) for _ in range(2)]
+        for thread in threads:
+            thread.start()
+        for thread in threads:
+            thread.join()
+        return "decided"
+
+    assert faults.call("policy", decide) == "decided"
+    assert len(overran) == 2
