@@ -28,41 +28,116 @@ import queue
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 
 class PluginFault(Exception):
-    """A guarded call failed; the message says how (the plugin is disabled by then)."""
+    """A guarded call failed; the message says how (the caller decides what comes of it: ``PluginFaults``)."""
 
 
 class PluginOverrun(PluginFault):
     """A guarded call took longer than its budget (it was abandoned)."""
 
 
+TAKEN_OUT = {  # what of a component of each kind a fault takes out of the session
+    "modality": "modality",
+    "transition": "transition",
+    "policy": "policy",
+    "feedback": "its perform",  # its questions stay their line of text
+    "behaviour": "its simulated observations",
+}
+
+
+@dataclass(frozen=True)
+class Fault:
+    """One plugin fault, as found: what failed (``kind``, a key of ``TAKEN_OUT``; ``name``, the key
+    the guard knows it by), who a summary line names (``label``: the component and its plugin),
+    how (``problem``), whether it is out for the rest of the session (``disabled``; a policy that
+    failed once is asked again, the robot having waited) and, in a simulation, the trial it was
+    first found in. Its lines are formatted here, in one place."""
+
+    kind: str
+    name: str
+    label: str
+    problem: str
+    disabled: bool = True
+    trial: int | None = None
+
+    @property
+    def message(self) -> str:
+        if self.disabled:
+            then = f"; {TAKEN_OUT.get(self.kind, self.kind)} disabled"
+        elif self.kind == "policy":
+            then = "; the robot waits instead"
+        else:  # an error the guard did not make (``found_fault``): as it was said
+            then = ""
+        found = "" if self.trial is None else f" (from trial {self.trial})"
+        return f"{self.problem}{then}{found}"
+
+    @property
+    def line(self) -> str:
+        """The line ``deixis simulate`` and ``deixis study`` print for it."""
+        after = "; the trials after it ran without it" if self.disabled and self.trial is not None else ""
+        return f"{self.label}: {self.message}{after}"
+
+
+def found_fault(faults: PluginFaults, source: str, message: str, trial: int | None = None) -> Fault:
+    """The record of what a loop reported as ``(source, message)``, found in ``trial``: the guard's,
+    or, for an error it did not make (an observation the filter ignored), one that keeps it as said."""
+    fault = faults.found.get(source) or Fault("error", source, source, message, disabled=False)
+    return replace(fault, trial=trial)
+
+
 @dataclass
 class PluginFaults:
-    """The plugins taken out of a model's session, why, and what has not been reported yet."""
+    """The plugins taken out of a model's session, why, and what has not been reported yet.
+
+    Faults are keyed by the name the guard's callers look a component up by: a modality's or a
+    transition's own name (the filter and the planner ask by it, and a log's ``disabled`` event
+    carries it), a policy by its ``made_by``, a feedback kind by its ``component_label``, a simulated
+    behaviour by ``PLUGIN: simulated MODALITY`` (so that no two kinds share a key). Each is a
+    ``Fault``, which names it fully."""
 
     budget_s: float | None = None  # per call, in a live session; None: no budget
-    disabled: dict[str, str] = field(default_factory=dict)
-    _new: list[tuple[str, str]] = field(default_factory=list)
+    registry: Any = field(default=None, repr=False)  # the model's, for the labels of modalities and transitions
+    disabled: dict[str, Fault] = field(default_factory=dict)
+    found: dict[str, Fault] = field(default_factory=dict)  # every fault by its key, the first of each
+    _new: list[Fault] = field(default_factory=list)
     _watchdogs: dict[int, _Watchdog] = field(default_factory=dict, repr=False)  # by nesting depth
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
 
     def disable(self, name: str, problem: str, what: str = "modality") -> None:
-        """Take ``name`` out of the session, once, with the reason."""
+        """Take ``name``, a component of kind ``what`` (a key of ``TAKEN_OUT``), out of the session, once, with the reason."""
         with self._lock:
             if name in self.disabled:
                 return
-            self.disabled[name] = problem
-            self._new.append((name, f"{problem}; {what} disabled"))
+            fault = Fault(what, name, self._label(what, name), problem)
+            self.disabled[name] = fault
+            self.found.setdefault(name, fault)
+            self._new.append(fault)
+
+    def report(self, name: str, problem: str, what: str = "policy") -> None:
+        """A fault of ``name`` that leaves it in (a policy's decision that failed): reported each time."""
+        with self._lock:
+            fault = Fault(what, name, self._label(what, name), problem, disabled=False)
+            self.found.setdefault(name, fault)
+            self._new.append(fault)
 
     def drain(self) -> list[tuple[str, str]]:
-        """The faults found since the last call, as (plugin, message) pairs, each once."""
+        """The faults found since the last call, as (name, message) pairs, each once."""
         with self._lock:
             new, self._new = self._new, []
-        return new
+        return [(fault.name, fault.message) for fault in new]
+
+    def _label(self, kind: str, name: str) -> str:
+        if kind == "behaviour":
+            return f"plugin {name}"  # ``PLUGIN: simulated MODALITY``
+        if kind in ("modality", "transition") and self.registry is not None:
+            from dialog.model import component_label  # dialog.model imports this module
+
+            return component_label(self.registry, kind, name)
+        return name  # a policy's ``made_by`` and a feedback kind's key are labels already
 
     def call(self, name: str, fn: Callable[..., Any], *args: Any) -> Any:
         """``fn(*args)``, within the budget when there is one; ``PluginFault`` when it raises or overruns."""

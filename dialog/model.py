@@ -39,6 +39,9 @@ class DialogModel:
     registry: Registry = field(repr=False)
     faults: PluginFaults = field(default_factory=PluginFaults, repr=False)  # shared by filter and planner
 
+    def __post_init__(self) -> None:
+        self.faults.registry = self.registry  # a fault's label names its plugin
+
     @property
     def item_ids(self) -> tuple[str, ...]:
         return self.world.item_ids

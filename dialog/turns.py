@@ -284,24 +284,21 @@ def decide_and_act(
     With ``perform`` the feedback plugin carries a question out (the live session). Both calls
     go through the model's guard (``dialog.guard``): in a live session within its budget.
     """
-    errors: list[tuple[str, str]] = []
     values = None
     started = time.perf_counter()
     if action is None:
-        action, values = _decided(model, filt, policy, now, errors)
+        action, values = _decided(model, filt, policy, now)
     elapsed = time.perf_counter() - started
     text = carry_out(model, filt, action, now)
     if perform and action.is_question:
         text = _performed(model, action, text)
     if floor is not None:
         floor.acted(action, now)
-    errors += model.faults.drain()  # a plugin taken out while deciding or acting
+    errors = model.faults.drain()  # a policy that failed, a plugin taken out while deciding or acting
     return Act(action, text, values, elapsed, tuple(errors))
 
 
-def _decided(
-    model: DialogModel, filt: BeliefFilter, policy: Any, now: float, errors: list[tuple[str, str]]
-) -> tuple[Action, dict[str, float] | None]:
+def _decided(model: DialogModel, filt: BeliefFilter, policy: Any, now: float) -> tuple[Action, dict[str, float] | None]:
     """The policy's action and values; a policy that raises or gives something that is not one of
     the model's actions is reported and the robot waits (once, not every tick). One that overruns
     its budget is taken out (``PluginFaults.disabled``): the live loop then stops the session."""
@@ -317,14 +314,14 @@ def _decided(
         faults.disable(who, f"decide {fault}", what="policy")
         return Action(WAIT), None
     except PluginFault as fault:
-        errors.append((who, f"decide {fault}; the robot waits instead"))
+        faults.report(who, f"decide {fault}", what="policy")
         return Action(WAIT), None
     try:
         if not isinstance(decision, Decision):
             raise InvalidAction(f"decide should give a dialog.solver.Decision, not {decision!r:.80}")
         return checked_action(model, decision.action), _finite_values(decision.values)
     except InvalidAction as exc:
-        errors.append((who, f"{exc}; the robot waits instead"))
+        faults.report(who, str(exc), what="policy")
         return Action(WAIT), None
 
 
@@ -340,10 +337,10 @@ def _performed(model: DialogModel, action: Action, text: str) -> str:
     try:
         performed = faults.call(who, plugin.perform, model.feedback[kind], action.item, model.world)
     except PluginFault as fault:
-        faults.disable(who, f"perform {fault}", what="its perform")
+        faults.disable(who, f"perform {fault}", what="feedback")
         return text
     if not isinstance(performed, str):
         problem = f"perform should give the question as a line of text, not {performed!r:.60}"
-        faults.disable(who, problem, what="its perform")
+        faults.disable(who, problem, what="feedback")
         return text
     return performed

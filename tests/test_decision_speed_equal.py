@@ -268,7 +268,7 @@ def test_a_mask_that_is_not_one_boolean_per_row_disables_its_modality(mask):
     policy = solver_policy(compile_pomdp(model), "sparse-sampling", {"depth": 2, "width": WIDTH}, 0)
     decision = policy.decide(Belief.uniform(model.item_ids), StepContext())
     assert decision.action is not None
-    assert "mask" in model.faults.disabled["gaze"]
+    assert "mask" in model.faults.disabled["gaze"].problem
 
 
 @pytest.mark.parametrize("m", [1, 3])
@@ -368,4 +368,4 @@ def test_a_table_that_is_not_rows_and_places_in_them_disables_its_modality(table
     policy = solver_policy(compile_pomdp(model), "sparse-sampling", {"depth": 2, "width": WIDTH}, 0)
     decision = policy.decide(Belief.uniform(model.item_ids), StepContext())
     assert decision.action is not None
-    assert expected in model.faults.disabled["response"]
+    assert expected in model.faults.disabled["response"].problem

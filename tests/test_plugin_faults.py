@@ -109,6 +109,8 @@ def odd_components(fault: str) -> dict[str, object]:
         def decide(self, belief, ctx):
             if fault == "decide raise":
                 raise RuntimeError("decide boom")
+            if fault == "decide wordy":  # words a line's parser would read as a plugin disabled
+                raise RuntimeError("now disabled (from trial 9)")
             if fault == "decide slow":
                 time.sleep(2.0)
             top = int(np.argmax(belief.probs))
@@ -282,7 +284,10 @@ def test_simulate_reports_a_modality_fault_and_exits_1(domain_with, capsys):
     path = domain_with("nan")
     assert main(["simulate", path, "--trials", "6", "--workers", "1"]) == 1
     err = capsys.readouterr().err
-    assert "deixis: plugin tap: sampled likelihoods were NaN, infinite or negative; modality disabled" in err
+    assert (  # the modality and its plugin ('plugin tap' named the modality as a plugin)
+        "deixis: modality 'tap' (plugin faulty_nan): sampled likelihoods were NaN, infinite or negative; "
+        "modality disabled (from trial 1); the trials after it ran without it\n"
+    ) in err
     assert "the trials after it ran without it" in err
 
 
@@ -495,7 +500,7 @@ def test_simulate_says_what_a_failing_policy_did(domain_with, capsys):
 def test_a_forgotten_return_in_planner_sampling_takes_the_modality_out(domain_with, capsys):
     assert main(["simulate", domain_with("none"), "--trials", "4", "--workers", "1"]) == 1
     err = capsys.readouterr().err
-    assert "deixis: plugin tap: sampled likelihoods were a NoneType, not an array" in err
+    assert "deixis: modality 'tap' (plugin faulty_none): sampled likelihoods were a NoneType, not an array" in err
     assert "the trials after it ran without it" in err
 
 
@@ -624,3 +629,33 @@ def test_two_nested_calls_open_at_once_are_each_waited_for():
 
     assert faults.call("policy", decide) == "decided"
     assert len(overran) == 2
+
+
+def test_what_a_fault_did_is_recorded_not_read_back_from_its_words(domain_with, capsys):
+    """A policy that failed (the robot waited) whose exception says 'disabled (from trial': still not
+    a plugin the trials ran without. Each fault is a record: its kind, label and whether it is out."""
+    args = ["--policy", "odd", "--trials", "2", "--workers", "1"]
+    assert main(["simulate", domain_with("decide wordy"), *args]) == 1
+    err = capsys.readouterr().err
+    assert "the robot waits instead (from trial 1)" in err and "without it" not in err
+    from dialog.domain import load_domain
+    from dialog.guard import Fault
+    from dialog.model import compile_model
+
+    model = compile_model(load_domain(domain_with("nan")))
+    model.faults.disable("tap", "sampled likelihoods were NaN")
+    model.faults.report("solver 'odd' (plugin faulty_nan)", "decide raised KeyError(1)")
+    assert list(model.faults.found.values()) == [
+        Fault("modality", "tap", "modality 'tap' (plugin faulty_nan)", "sampled likelihoods were NaN"),
+        Fault(
+            "policy",
+            "solver 'odd' (plugin faulty_nan)",
+            "solver 'odd' (plugin faulty_nan)",
+            "decide raised KeyError(1)",
+            False,
+        ),
+    ]
+    assert model.faults.drain() == [  # the loops' pairs: the name the filter knows it by, the message
+        ("tap", "sampled likelihoods were NaN; modality disabled"),
+        ("solver 'odd' (plugin faulty_nan)", "decide raised KeyError(1); the robot waits instead"),
+    ]

@@ -229,8 +229,9 @@ def test_a_broken_behaviour_is_reported_under_its_plugin_and_left_out(how, insta
     seed = sorted(FAULTS).index(how)  # a run of its own (a worker serves one spec's trials and keeps it)
     spec = RunSpec(model_with("language", "tap", plugin=plugin).domain, modalities=("language", "tap"), seed=seed)
     trials = run_trials(spec, 6, workers=1)
-    [(name, message)] = trials.faults.items()
-    assert name == "breaks: simulated tap"
+    [(name, fault)] = trials.faults.items()
+    message = fault.message
+    assert name == "breaks: simulated tap" and fault.disabled and fault.trial == 1
     assert FAULTS[how] in message and message.endswith("its simulated observations disabled (from trial 1)")
     assert len(trials) == 6  # the trials went on without it
 
@@ -284,7 +285,7 @@ def test_a_plugin_that_calls_exit_neither_ends_nor_hangs_the_run(workers, instal
     faults = run_trials(spec, 8, workers=workers).faults
     assert (
         list(faults) == ["exits: simulated tap"]
-        and "observations raised SystemExit(3)" in faults["exits: simulated tap"]
+        and "observations raised SystemExit(3)" in faults["exits: simulated tap"].message
     )
 
     class Tap(Modality):
@@ -356,5 +357,5 @@ def test_a_separate_persons_fault_is_reported_under_its_own_plugin(installed):
     registry = installed(tap_plugin(), person_plugin("tap-person", broken))
     spec = RunSpec(compile_yaml(DOMAIN, registry=registry).domain, modalities=("language", "tap"), seed=12)
     trials = run_trials(spec, 3, workers=1)
-    [(name, message)] = trials.faults.items()
-    assert name == "tap-person: simulated tap" and "behaviour raised ValueError('cannot tap')" in message
+    [(name, fault)] = trials.faults.items()
+    assert name == "tap-person: simulated tap" and "behaviour raised ValueError('cannot tap')" in fault.message

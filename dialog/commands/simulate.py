@@ -79,7 +79,7 @@ def run(args) -> int:
     status = report_faults(trials.faults)
     if args.json:
         described = model.describe()
-        faults = {"plugin_faults": dict(trials.faults)} if trials.faults else {}
+        faults = {"plugin_faults": {f.label: f.message for f in trials.faults.values()}} if trials.faults else {}
         settings = {"policy": policy, "seed": args.seed, "person": args.person, "clock": args.clock}
         settings["engine"] = trials.engine
         print(json.dumps({**summary.to_json(), **described, **settings, **faults}), flush=True)

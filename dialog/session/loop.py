@@ -196,10 +196,10 @@ class Session:
         disabled = self.model.faults.disabled
         if len(disabled) == len(self._disabled_told):  # every step asks: nothing new, almost always
             return
-        for name, reason in list(disabled.items()):
+        for name, fault in list(disabled.items()):
             if name not in self._disabled_told:
                 self._disabled_told.add(name)
-                self.emit(event("disabled", plugin=name, reason=reason, t=round(now, 6)))
+                self.emit(event("disabled", plugin=name, reason=fault.problem, t=round(now, 6)))
 
     # sources --------------------------------------------------------------------
     def _hand_over(self, *observations: Observation) -> None:
@@ -371,7 +371,7 @@ class Session:
         who = getattr(self.policy, "made_by", "policy")
         if who in self.model.faults.disabled:  # it overran its budget: no robot decides any more
             self.lost_policy = who
-            self.end_reason = f"{who}: {self.model.faults.disabled[who]}; the session stops"
+            self.end_reason = f"{who}: {self.model.faults.disabled[who].problem}; the session stops"
             self.stop_event.set()
         return act.action
 

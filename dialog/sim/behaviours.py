@@ -63,7 +63,7 @@ class Behaviours:
             made = self._call(where, "behaviour", model.registry.get(kind, name).behaviour, compiled, model)
             if made is not None and not isinstance(made, Behaviour):
                 problem = f"behaviour() returned {made!r:.60}, not a dialog.modality.Behaviour"
-                self.faults.disable(where, problem, what="its simulated observations")
+                self.faults.disable(where, problem, what="behaviour")
             elif made is not None:
                 self.active.append(Simulated(name, reads, where, made))
 
@@ -83,7 +83,7 @@ class Behaviours:
         return None
 
     def _drop(self, where: str, problem: str) -> None:
-        self.faults.disable(where, problem, what="its simulated observations")  # reported once
+        self.faults.disable(where, problem, what="behaviour")  # reported once
         self.active = [s for s in self.active if s.fault_name != where]
 
     def start_trial(self, desired: int, time: float, rng: np.random.Generator) -> None:

@@ -18,6 +18,7 @@ from rich.progress import (
 
 from dialog.commands import options
 from dialog.display import safe, text
+from dialog.guard import Fault
 from dialog.sim.people import DEFAULT_PERSON, PEOPLE
 from dialog.sim.runner import EXECUTORS, default_workers, local_workers
 
@@ -84,14 +85,12 @@ def progress_bar(total: int, label: str) -> Iterator:
         yield lambda k: progress.advance(task, k)
 
 
-def report_faults(faults: Mapping[str, str]) -> int:
-    """Say on standard error which plugins a run had to disable, one line each; the exit status:
-    1 when there were any (the results are not of the model asked for), else 0."""
-    for source, message in sorted(faults.items()):
-        who = source if " (plugin " in source else f"plugin {source}"  # a policy's names its solver's plugin
-        # a plugin disabled is left out from then on; a policy that failed is asked again (the robot waited)
-        after = "; the trials after it ran without it" if message.split(" (from trial")[0].endswith("disabled") else ""
-        print(safe(f"deixis: {who}: {message}{after}"), file=sys.stderr)
+def report_faults(faults: Mapping[str, Fault]) -> int:
+    """Say on standard error which plugins a run had to disable (or whose policy failed), one line
+    each (``Fault.line``); the exit status: 1 when there were any (the results are not of the model
+    asked for), else 0."""
+    for fault in sorted(faults.values(), key=lambda fault: fault.label):
+        print(safe(f"deixis: {fault.line}"), file=sys.stderr)
     return 1 if faults else 0
 
 

@@ -35,6 +35,7 @@ from dialog.acting import carry_out
 from dialog.actions import PICK, Action
 from dialog.errors import UserError
 from dialog.filter import BeliefFilter
+from dialog.guard import Fault, found_fault
 from dialog.model import DialogModel
 from dialog.observation import Observation
 from dialog.sensors import Sensors
@@ -163,7 +164,7 @@ def run_logged(
         "sensors": Sensors.streaming(model).to_json(),
     }
     rows = np.empty((trials, len(FIELDS)))
-    faults: dict[str, str] = {}
+    faults: dict[str, Fault] = {}
     writer = LogWriter(path)
     try:
         for k in range(trials):
@@ -175,7 +176,8 @@ def run_logged(
             log.finish(result, worker.config.timeout_s)
             rows[k] = (result.desired, result.picked, result.time_s, result.questions)
             for fault_source, message in result.errors:
-                faults.setdefault(fault_source, f"{message} (from trial {k + 1})")
+                if fault_source not in faults:
+                    faults[fault_source] = found_fault(model.faults, fault_source, message, k + 1)
             if progress is not None:
                 progress(1)
     finally:

@@ -35,6 +35,7 @@ import numpy as np
 from dialog.bounds import MAX_TRIALS
 from dialog.domain.schema import Domain
 from dialog.errors import UserError
+from dialog.guard import Fault, found_fault
 from dialog.model import DialogModel
 from dialog.pomdp import compile_pomdp
 from dialog.sim.config import SimulationConfig
@@ -87,7 +88,7 @@ class Trials:
     picked: np.ndarray
     time_s: np.ndarray
     questions: np.ndarray
-    faults: Mapping[str, str] = field(default_factory=dict)  # plugin -> what went wrong (it was disabled)
+    faults: Mapping[str, Fault] = field(default_factory=dict)  # the plugin faults found, by key, each once
     engine: str = "per trial"  # or "lockstep" (dialog.sim.lockstep): how the trials were run
 
     def __len__(self) -> int:
@@ -153,17 +154,18 @@ class Worker:
         self.person.rng = person_rng  # the person draws everything else from its ``rng``
         return k % self.model.world.n
 
-    def run(self, indices: range) -> tuple[np.ndarray, dict[str, str]]:
+    def run(self, indices: range) -> tuple[np.ndarray, dict[str, Fault]]:
         """The rows of trials ``indices``, and the faults found while running them (each once)."""
         if self.lockstep is not None and len(indices) >= LOCKSTEP_MIN_TRIALS:  # as arrays (dialog.sim.lockstep)
             return self.lockstep.rows(indices, self.seed), {}
         rows = np.empty((len(indices), len(FIELDS)))
-        faults: dict[str, str] = {}
+        faults: dict[str, Fault] = {}
         for r, k in enumerate(indices):
             result = self.runner.run(self.person, self.prepare(int(k)), self.clock)
             rows[r] = (result.desired, result.picked, result.time_s, result.questions)
             for source, message in (*result.errors, *self.model.faults.drain()):  # the person's too
-                faults.setdefault(source, f"{message} (from trial {k + 1})")
+                if source not in faults:
+                    faults[source] = found_fault(self.model.faults, source, message, k + 1)
         return rows, faults
 
 
@@ -178,7 +180,7 @@ def worker_for(spec: RunSpec) -> Worker:
     return _workers[key]
 
 
-def run_chunk(spec: RunSpec, start: int, stop: int) -> tuple[int, np.ndarray, dict[str, str]]:
+def run_chunk(spec: RunSpec, start: int, stop: int) -> tuple[int, np.ndarray, dict[str, Fault]]:
     """Trials ``start`` to ``stop`` of ``spec``: ``start``, rows of (desired, picked, time_s,
     questions), and the plugin faults found on the way."""
     try:
@@ -208,9 +210,9 @@ class TrialTable:
         self.picked = np.empty(trials, dtype=np.int32)
         self.time_s = np.empty(trials, dtype=np.float64)
         self.questions = np.empty(trials, dtype=np.int32)
-        self.faults: dict[str, str] = {}
+        self.faults: dict[str, Fault] = {}
 
-    def fill(self, start: int, rows: np.ndarray, faults: Mapping[str, str] = {}) -> None:
+    def fill(self, start: int, rows: np.ndarray, faults: Mapping[str, Fault] = {}) -> None:
         for source, message in faults.items():
             self.faults.setdefault(source, message)
         stop = start + len(rows)
@@ -271,7 +273,7 @@ def _quiet_worker() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def _local(spec: RunSpec, parts: Iterator[Chunk], workers: int) -> Generator[tuple[int, np.ndarray, dict[str, str]]]:
+def _local(spec: RunSpec, parts: Iterator[Chunk], workers: int) -> Generator[tuple[int, np.ndarray, dict[str, Fault]]]:
     if workers == 1:
         for start, stop in parts:
             yield run_chunk(spec, start, stop)
@@ -296,7 +298,7 @@ def _local(spec: RunSpec, parts: Iterator[Chunk], workers: int) -> Generator[tup
 
 def _ray(
     spec: RunSpec, parts: Iterator[Chunk], workers: int, address: str | None
-) -> Generator[tuple[int, np.ndarray, dict[str, str]]]:
+) -> Generator[tuple[int, np.ndarray, dict[str, Fault]]]:
     try:
         import ray
     except ImportError:
