@@ -15,8 +15,10 @@ how long it was allowed, and its plugin is disabled, so the loop keeps its rate.
 commands (scripts, simulations, replay) have no budget and call plugins directly.
 
 Guarded calls nest: a policy's ``decide`` runs on a helper and calls modalities through the
-guard again, each on a helper one level deeper. The time a call spends waiting on the guarded
-calls inside it is theirs, not its own: a slow modality is named, not the policy that called it.
+guard again, each on a helper one level deeper. A nested call that overruns is named itself, and
+the time its caller waited on it is not the caller's: a slow modality is named, not the policy
+that called it. A nested call that ends in time is the caller's own time, so a ``decide`` making
+many quick calls is still held to its budget (``_waited`` gives the bound).
 """
 
 from __future__ import annotations
@@ -26,41 +28,116 @@ import queue
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 
 class PluginFault(Exception):
-    """A guarded call failed; the message says how (the plugin is disabled by then)."""
+    """A guarded call failed; the message says how (the caller decides what comes of it: ``PluginFaults``)."""
 
 
 class PluginOverrun(PluginFault):
     """A guarded call took longer than its budget (it was abandoned)."""
 
 
+TAKEN_OUT = {  # what of a component of each kind a fault takes out of the session
+    "modality": "modality",
+    "transition": "transition",
+    "policy": "policy",
+    "feedback": "its perform",  # its questions stay their line of text
+    "behaviour": "its simulated observations",
+}
+
+
+@dataclass(frozen=True)
+class Fault:
+    """One plugin fault, as found: what failed (``kind``, a key of ``TAKEN_OUT``; ``name``, the key
+    the guard knows it by), who a summary line names (``label``: the component and its plugin),
+    how (``problem``), whether it is out for the rest of the session (``disabled``; a policy that
+    failed once is asked again, the robot having waited) and, in a simulation, the trial it was
+    first found in. Its lines are formatted here, in one place."""
+
+    kind: str
+    name: str
+    label: str
+    problem: str
+    disabled: bool = True
+    trial: int | None = None
+
+    @property
+    def message(self) -> str:
+        if self.disabled:
+            then = f"; {TAKEN_OUT.get(self.kind, self.kind)} disabled"
+        elif self.kind == "policy":
+            then = "; the robot waits instead"
+        else:  # an error the guard did not make (``found_fault``): as it was said
+            then = ""
+        found = "" if self.trial is None else f" (from trial {self.trial})"
+        return f"{self.problem}{then}{found}"
+
+    @property
+    def line(self) -> str:
+        """The line ``deixis simulate`` and ``deixis study`` print for it."""
+        after = "; the trials after it ran without it" if self.disabled and self.trial is not None else ""
+        return f"{self.label}: {self.message}{after}"
+
+
+def found_fault(faults: PluginFaults, source: str, message: str, trial: int | None = None) -> Fault:
+    """The record of what a loop reported as ``(source, message)``, found in ``trial``: the guard's,
+    or, for an error it did not make (an observation the filter ignored), one that keeps it as said."""
+    fault = faults.found.get(source) or Fault("error", source, source, message, disabled=False)
+    return replace(fault, trial=trial)
+
+
 @dataclass
 class PluginFaults:
-    """The plugins taken out of a model's session, why, and what has not been reported yet."""
+    """The plugins taken out of a model's session, why, and what has not been reported yet.
+
+    Faults are keyed by the name the guard's callers look a component up by: a modality's or a
+    transition's own name (the filter and the planner ask by it, and a log's ``disabled`` event
+    carries it), a policy by its ``made_by``, a feedback kind by its ``component_label``, a simulated
+    behaviour by ``PLUGIN: simulated MODALITY`` (so that no two kinds share a key). Each is a
+    ``Fault``, which names it fully."""
 
     budget_s: float | None = None  # per call, in a live session; None: no budget
-    disabled: dict[str, str] = field(default_factory=dict)
-    _new: list[tuple[str, str]] = field(default_factory=list)
+    registry: Any = field(default=None, repr=False)  # the model's, for the labels of modalities and transitions
+    disabled: dict[str, Fault] = field(default_factory=dict)
+    found: dict[str, Fault] = field(default_factory=dict)  # every fault by its key, the first of each
+    _new: list[Fault] = field(default_factory=list)
     _watchdogs: dict[int, _Watchdog] = field(default_factory=dict, repr=False)  # by nesting depth
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
 
     def disable(self, name: str, problem: str, what: str = "modality") -> None:
-        """Take ``name`` out of the session, once, with the reason."""
+        """Take ``name``, a component of kind ``what`` (a key of ``TAKEN_OUT``), out of the session, once, with the reason."""
         with self._lock:
             if name in self.disabled:
                 return
-            self.disabled[name] = problem
-            self._new.append((name, f"{problem}; {what} disabled"))
+            fault = Fault(what, name, self._label(what, name), problem)
+            self.disabled[name] = fault
+            self.found.setdefault(name, fault)
+            self._new.append(fault)
+
+    def report(self, name: str, problem: str, what: str = "policy") -> None:
+        """A fault of ``name`` that leaves it in (a policy's decision that failed): reported each time."""
+        with self._lock:
+            fault = Fault(what, name, self._label(what, name), problem, disabled=False)
+            self.found.setdefault(name, fault)
+            self._new.append(fault)
 
     def drain(self) -> list[tuple[str, str]]:
-        """The faults found since the last call, as (plugin, message) pairs, each once."""
+        """The faults found since the last call, as (name, message) pairs, each once."""
         with self._lock:
             new, self._new = self._new, []
-        return new
+        return [(fault.name, fault.message) for fault in new]
+
+    def _label(self, kind: str, name: str) -> str:
+        if kind == "behaviour":
+            return f"plugin {name}"  # ``PLUGIN: simulated MODALITY``
+        if kind in ("modality", "transition") and self.registry is not None:
+            from dialog.model import component_label  # dialog.model imports this module
+
+            return component_label(self.registry, kind, name)
+        return name  # a policy's ``made_by`` and a feedback kind's key are labels already
 
     def call(self, name: str, fn: Callable[..., Any], *args: Any) -> Any:
         """``fn(*args)``, within the budget when there is one; ``PluginFault`` when it raises or overruns."""
@@ -75,19 +152,37 @@ class PluginFaults:
         return watchdog.run(fn, args, self.budget_s)
 
 
-@dataclass
-class _Excused:
-    """The seconds a guarded call has spent waiting on the guarded calls it made (not its own)."""
+class _Call:
+    """One guarded call on a helper: whether it is done and how, and the guarded calls it makes
+    (nested) that are still open or that overran. Its waiter and the helper it runs on (where the
+    nested calls' waiters run) share it: every field is read and written under ``changed``."""
 
-    seconds: float = 0.0
-    since: float | None = None  # a nested call is under way since then
+    def __init__(self) -> None:
+        self.changed = threading.Condition()
+        self.done = False
+        self.outcome: tuple[bool, Any] | None = None
+        self.open: dict[int, float] = {}  # each nested call under way (several at once, from a plugin's own
+        # threads), by ``id`` of its ``_Call``: when it began
+        self.excused = 0.0  # the seconds waited on nested calls that overran (they are blamed, not this one)
 
-    def total(self, now: float) -> float:
-        since = self.since
-        return self.seconds + (0.0 if since is None else now - since)
+    def finish(self, ok: bool, value: Any) -> None:
+        with self.changed:
+            self.done, self.outcome = True, (ok, value)
+            self.changed.notify_all()
+
+    def nested_began(self, nested: _Call, at: float) -> None:
+        with self.changed:
+            self.open[id(nested)] = at
+
+    def nested_ended(self, nested: _Call, overran_after: float | None) -> None:
+        """``nested`` is over; ``overran_after``: the seconds waited on it before it was abandoned."""
+        with self.changed:
+            del self.open[id(nested)]
+            self.excused += overran_after or 0.0
+            self.changed.notify_all()
 
 
-_on_helper = threading.local()  # on a helper thread: its ``depth`` and the ``excused`` of the call it runs
+_on_helper = threading.local()  # on a helper thread: its ``depth`` and the ``_Call`` it runs
 
 
 class _Watchdog:
@@ -97,55 +192,63 @@ class _Watchdog:
         self.depth = depth
         self._requests: queue.SimpleQueue | None = None
         self._collections = _collections()
+        self._lock = threading.Lock()  # calls may come from several threads (a plugin's own) at once
 
     def run(self, fn: Callable[..., Any], args: tuple, budget_s: float) -> Any:
-        if self._requests is None:
-            self._requests = queue.SimpleQueue()
-            threading.Thread(
-                target=_serve, args=(self._requests, self.depth), name="plugin-watchdog", daemon=True
-            ).start()
-        done = threading.Event()
-        outcome: list = []
-        excused = _Excused()
+        with self._lock:
+            if self._requests is None:
+                self._requests = queue.SimpleQueue()
+                threading.Thread(
+                    target=_serve, args=(self._requests, self.depth), name="plugin-watchdog", daemon=True
+                ).start()
+            requests = self._requests
+        call = _Call()
         collected = self._collections.seconds
-        caller = getattr(_on_helper, "excused", None)  # the guarded call this one is made in, if any
+        caller: _Call | None = getattr(_on_helper, "call", None)  # the guarded call this one is made in, if any
+        began = time.perf_counter()
         if caller is not None:
-            caller.since = time.perf_counter()
-        self._requests.put((fn, args, done, outcome, excused))
+            caller.nested_began(call, began)
+        requests.put((fn, args, call))
+        in_time = False
         try:
-            in_time = _waited(done, budget_s, self._collections, collected, excused)
+            in_time = _waited(call, budget_s, self._collections, collected)
         finally:
-            if caller is not None and caller.since is not None:
-                caller.seconds, caller.since = caller.total(time.perf_counter()), None
+            if caller is not None:
+                caller.nested_ended(call, None if in_time else time.perf_counter() - began)
         if not in_time:
-            self._requests.put(None)  # the helper stops once the call it is stuck in returns
-            self._requests = None  # the next call gets a fresh helper
+            with self._lock:
+                if self._requests is requests:
+                    requests.put(None)  # the helper stops once the call it is stuck in returns
+                    self._requests = None  # the next call gets a fresh helper
             raise PluginOverrun(f"took longer than its {budget_s * 1000:.0f} ms budget per call")
-        ok, value = outcome[0]
+        ok, value = call.outcome  # type: ignore[misc]
         if not ok:
             raise PluginFault(f"raised {value!r}")
         return value
 
 
-def _waited(
-    done: threading.Event,
-    budget_s: float,
-    collections: _Collections,
-    collected: float,
-    excused: _Excused | None = None,
-) -> bool:
-    """Whether the call was done within ``budget_s`` of its own time: the cyclic garbage collector's
-    pauses meanwhile (which stop every thread, and can outlast a step in a large process) are not
-    the plugin's, nor is waiting on the guarded calls it makes (``excused``); both extend the wait."""
+def _waited(call: _Call, budget_s: float, collections: _Collections, collected: float) -> bool:
+    """Whether ``call`` was done within ``budget_s`` of its own time. Not its own: the cyclic garbage
+    collector's pauses meanwhile (which stop every thread, and can outlast a step in a large
+    process), and the waits on the guarded calls it made that overran (each at most their budget,
+    and each takes its plugin out). A nested call still open at the deadline is waited for (it ends
+    within its own budget): were it to overrun, it would be the one to blame. A nested call that
+    ended in time is the caller's own time: a ``decide`` that makes many quick calls is judged by
+    all of them, and one begun after the deadline is not waited for. So a call is abandoned by
+    ``(2 + m) × budget_s`` plus the collector's pauses, ``m`` the nested calls that overran
+    (docs/reliability.md)."""
     began = time.perf_counter()
-    excused = excused or _Excused()
-    while True:
-        now = time.perf_counter()
-        left = began + budget_s + (collections.seconds - collected) + excused.total(now) - now
-        if left <= 0:
-            return done.is_set()
-        if done.wait(left):
-            return True
+    with call.changed:
+        while not call.done:
+            deadline = began + budget_s + (collections.seconds - collected) + call.excused
+            now = time.perf_counter()
+            if now < deadline:
+                call.changed.wait(deadline - now)
+            elif any(at < deadline for at in call.open.values()):
+                call.changed.wait(budget_s)  # it ends, in time or abandoned, within its own budget
+            else:
+                return False
+    return True
 
 
 class _Collections:
@@ -175,9 +278,10 @@ def _collections() -> _Collections:
 def _serve(requests: queue.SimpleQueue, depth: int) -> None:
     _on_helper.depth = depth
     while (request := requests.get()) is not None:
-        fn, args, done, outcome, _on_helper.excused = request
+        fn, args, _on_helper.call = request
         try:
-            outcome.append((True, fn(*args)))
+            value = fn(*args)
         except Exception as exc:
-            outcome.append((False, exc))
-        done.set()
+            _on_helper.call.finish(False, exc)
+        else:
+            _on_helper.call.finish(True, value)

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from dialog.commands import main
-from dialog.guard import PluginFault, PluginFaults
+from dialog.guard import PluginFault, PluginFaults, PluginOverrun
 from dialog.modality import ChatCommand, CompiledModality, Modality, Outcomes
 from dialog.observation import Observation
 
@@ -109,6 +109,8 @@ def odd_components(fault: str) -> dict[str, object]:
         def decide(self, belief, ctx):
             if fault == "decide raise":
                 raise RuntimeError("decide boom")
+            if fault == "decide wordy":  # words a line's parser would read as a plugin disabled
+                raise RuntimeError("now disabled (from trial 9)")
             if fault == "decide slow":
                 time.sleep(2.0)
             top = int(np.argmax(belief.probs))
@@ -153,6 +155,8 @@ def odd_components(fault: str) -> dict[str, object]:
         name, delivers = "odd", {}
 
         def open(self, argument, context):
+            if fault == "open raise":
+                raise RuntimeError("open boom")
             return None  # a forgotten return
 
     return {"feedback": OddFeedback(), "solvers": OddSolver(), "inputs": OddInput()}
@@ -280,7 +284,10 @@ def test_simulate_reports_a_modality_fault_and_exits_1(domain_with, capsys):
     path = domain_with("nan")
     assert main(["simulate", path, "--trials", "6", "--workers", "1"]) == 1
     err = capsys.readouterr().err
-    assert "deixis: plugin tap: sampled likelihoods were NaN, infinite or negative; modality disabled" in err
+    assert (  # the modality and its plugin ('plugin tap' named the modality as a plugin)
+        "deixis: modality 'tap' (plugin faulty_nan): sampled likelihoods were NaN, infinite or negative; "
+        "modality disabled (from trial 1); the trials after it ran without it\n"
+    ) in err
     assert "the trials after it ran without it" in err
 
 
@@ -401,18 +408,19 @@ def test_the_garbage_collector_s_pause_during_a_call_is_not_the_plugin_s(paused_
     every thread for a second meanwhile (a large process's full collection can outlast a step)."""
     import threading
 
-    from dialog.guard import _waited
+    from dialog.guard import _Call, _waited
 
-    done, collections = threading.Event(), FakeCollections()
+    call, collections = _Call(), FakeCollections()
 
-    def call() -> None:
+    def run() -> None:
         collections.seconds += paused_s
         time.sleep(0.3)
-        done.set()
+        call.finish(True, None)
 
-    threading.Thread(target=call).start()
-    assert _waited(done, 0.1, collections, 0.0) == (paused_s > 0)
-    done.wait()
+    thread = threading.Thread(target=run)
+    thread.start()
+    assert _waited(call, 0.1, collections, 0.0) == (paused_s > 0)
+    thread.join()
 
 
 @pytest.mark.parametrize(
@@ -454,12 +462,18 @@ def test_a_modality_or_input_that_gives_the_wrong_type_is_named(domain_with, cap
 
     assert main(["script", domain_with("compile type"), "glass"]) == 1
     assert capsys.readouterr().err == (
-        "deixis: error: modality plugin 'tap': compile should give a CompiledModality, not 'not compiled'\n"
+        "deixis: error: modality 'tap' (plugin faulty_compile type) failed to compile the domain: "
+        "compile should give a CompiledModality, not 'not compiled'\n"
     )
     with pytest.raises(
         UserError, match=r"^input 'odd' \(plugin faulty_x\): open should give a RunningSource, not None$"
     ):
         assemble_session(SessionSettings(domain_with("x"), inputs=["odd"]), [], None)
+    with pytest.raises(  # one wording, the component and its plugin, for every way it fails
+        UserError,
+        match=r"^input 'odd' \(plugin faulty_open raise\) failed to open 'odd:x': RuntimeError\('open boom'\)$",
+    ):
+        assemble_session(SessionSettings(domain_with("open raise"), inputs=["odd:x"]), [], None)
 
 
 def test_a_policy_fault_names_its_solver_and_a_numpy_item_is_an_item(domain_with, capsys):
@@ -486,7 +500,7 @@ def test_simulate_says_what_a_failing_policy_did(domain_with, capsys):
 def test_a_forgotten_return_in_planner_sampling_takes_the_modality_out(domain_with, capsys):
     assert main(["simulate", domain_with("none"), "--trials", "4", "--workers", "1"]) == 1
     err = capsys.readouterr().err
-    assert "deixis: plugin tap: sampled likelihoods were a NoneType, not an array" in err
+    assert "deixis: modality 'tap' (plugin faulty_none): sampled likelihoods were a NoneType, not an array" in err
     assert "the trials after it ran without it" in err
 
 
@@ -551,3 +565,97 @@ def test_a_guarded_call_inside_a_guarded_call_is_timed_apart():
         return "decided"
 
     assert faults.call("policy", decide) == "decided"
+
+
+@pytest.mark.parametrize("budget_s", [None, 0.5])
+@pytest.mark.parametrize("policy", [None, object()])
+def test_a_policy_without_a_working_decide_is_a_fault_not_a_crash(budget_s, policy):
+    """Looking ``decide`` up is part of the guarded call: in a live session (a budget) as in a script."""
+    from dialog.domain import load_domain
+    from dialog.filter import BeliefFilter
+    from dialog.model import compile_model
+    from dialog.turns import decide_and_act
+
+    model = compile_model(load_domain("pvd"))
+    model.faults.budget_s = budget_s
+    act = decide_and_act(model, BeliefFilter(model), policy, None, 0.0)
+    assert act.action.kind == "wait"
+    assert [source for source, _ in act.errors] == ["policy"]
+    assert "decide raised AttributeError" in act.errors[0][1] and "the robot waits instead" in act.errors[0][1]
+
+
+def test_a_decide_making_many_quick_guarded_calls_is_held_to_its_budget():
+    """Twenty calls of 50 ms, each within a 100 ms budget: the waits on calls that end in time are
+    the policy's own, so it is abandoned after a few of them, not excused all 20 (it took 1 s)."""
+    faults, made = PluginFaults(budget_s=0.1), []
+
+    def decide():
+        for _ in range(20):
+            faults.call("modality", time.sleep, 0.05)
+            made.append(1)
+        return "decided"
+
+    with pytest.raises(PluginOverrun):
+        faults.call("policy", decide)
+    assert len(made) < 20  # abandoned while it still had calls to make
+
+
+def test_two_nested_calls_open_at_once_are_each_waited_for():
+    """A call whose plugin makes two guarded calls at once (threads that run as the helper's own):
+    both are held open, and their overruns are both excused, so the caller is not blamed."""
+    import threading
+
+    from dialog.guard import _on_helper
+
+    faults = PluginFaults(budget_s=0.15)
+    overran = []
+
+    def decide():
+        helper = (_on_helper.depth, _on_helper.call)
+
+        def nested():
+            _on_helper.depth, _on_helper.call = helper  # as the helper's own thread
+            try:
+                faults.call("modality", time.sleep, 0.5)
+            except PluginOverrun:
+                overran.append(1)
+
+        threads = [threading.Thread(target=nested) for _ in range(2)]
+        for thread in threads:
+            thread.start()
+        for thread in threads:
+            thread.join()
+        return "decided"
+
+    assert faults.call("policy", decide) == "decided"
+    assert len(overran) == 2
+
+
+def test_what_a_fault_did_is_recorded_not_read_back_from_its_words(domain_with, capsys):
+    """A policy that failed (the robot waited) whose exception says 'disabled (from trial': still not
+    a plugin the trials ran without. Each fault is a record: its kind, label and whether it is out."""
+    args = ["--policy", "odd", "--trials", "2", "--workers", "1"]
+    assert main(["simulate", domain_with("decide wordy"), *args]) == 1
+    err = capsys.readouterr().err
+    assert "the robot waits instead (from trial 1)" in err and "without it" not in err
+    from dialog.domain import load_domain
+    from dialog.guard import Fault
+    from dialog.model import compile_model
+
+    model = compile_model(load_domain(domain_with("nan")))
+    model.faults.disable("tap", "sampled likelihoods were NaN")
+    model.faults.report("solver 'odd' (plugin faulty_nan)", "decide raised KeyError(1)")
+    assert list(model.faults.found.values()) == [
+        Fault("modality", "tap", "modality 'tap' (plugin faulty_nan)", "sampled likelihoods were NaN"),
+        Fault(
+            "policy",
+            "solver 'odd' (plugin faulty_nan)",
+            "solver 'odd' (plugin faulty_nan)",
+            "decide raised KeyError(1)",
+            False,
+        ),
+    ]
+    assert model.faults.drain() == [  # the loops' pairs: the name the filter knows it by, the message
+        ("tap", "sampled likelihoods were NaN; modality disabled"),
+        ("solver 'odd' (plugin faulty_nan)", "decide raised KeyError(1); the robot waits instead"),
+    ]
