@@ -568,3 +568,22 @@ def test_the_output_may_not_be_the_logged_domain_file_through_a_link_of_another_
         assert run_fit(str(log), "--params", "language.p_l", "-o", str(output)) == 1
         assert "is the domain file the logs were made with" in one_error_line(capsys)
     assert real.read_text() == VOICE_ONLY
+
+
+def test_a_log_from_before_domain_path_still_guards_its_domain_file(tmp_path, capsys, monkeypatch):
+    """A header with ``domain_folder`` but no ``domain_path``: the file is its name in that folder,
+    wherever the fit runs (``domain_file`` alone is relative to where the session ran)."""
+    project = tmp_path / "project"
+    (project / "domains").mkdir(parents=True)
+    (project / "domains" / "counter.yaml").write_text(VOICE_ONLY)
+    monkeypatch.chdir(project)
+    assert main(["simulate", "domains/counter.yaml", "--trials", "8", "--log", "sim.jsonl"]) == 0
+    capsys.readouterr()
+    lines = (project / "sim.jsonl").read_text().splitlines()
+    header = json.loads(lines[0])
+    header.pop("domain_path")
+    (project / "old.jsonl").write_text("\n".join([json.dumps(header), *lines[1:]]) + "\n")
+    monkeypatch.chdir(project / "domains")
+    assert run_fit("../old.jsonl", "--params", "language.p_l", "-o", "counter.yaml") == 1
+    assert "is the domain file the logs were made with" in one_error_line(capsys)
+    assert (project / "domains" / "counter.yaml").read_text() == VOICE_ONLY

@@ -57,7 +57,7 @@ def evidence_of(
         base, (file, text) = spec.loaded, spec.source
         layout = base.layout_name(layout)
     else:
-        base, file, text = logged, header.domain_path or header.domain_file or where, header.domain_text
+        base, file, text = logged, header.domain_location or where, header.domain_text
         layout = header.layout if layout is None else layout
     registry = registry or default_registry()
     # the kinds the log used and those the domain enables (one it switches off may need what it lacks: positions)

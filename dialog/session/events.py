@@ -29,6 +29,7 @@ the session ignores it. Fields the models do not name are left alone.
 
 from __future__ import annotations
 
+import os
 from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
@@ -76,6 +77,17 @@ class SessionHeader(LoggedEvent):
     timeout_s: Annotated[float, Field(gt=0, allow_inf_nan=False)] | None  # None: trials never time out
     inputs: list[str]
     sensors: dict[str, Literal["streamed", "turns", "absent"]] | None = None  # None: all streamed (older logs)
+
+    @property
+    def domain_location(self) -> str | None:
+        """Where the session's domain file was: ``domain_path``; in a log from before that field,
+        ``domain_file``'s name in ``domain_folder``; in one older still, ``domain_file`` as named
+        (relative to where that session ran)."""
+        if self.domain_path is not None:
+            return self.domain_path
+        if self.domain_file is not None and self.domain_folder is not None:
+            return os.path.join(self.domain_folder, os.path.basename(self.domain_file))
+        return self.domain_file
 
 
 class TrialEvent(LoggedEvent):
