@@ -204,11 +204,10 @@ class BeliefFilter:
             mine = [o for o in observations if o.kind in kinds]
             if not mine and (not time_update or name in self._silent_ok):
                 continue
+            # the modality's observations by the context each was made in (one group: the step's)
+            read_in = [(ctx, mine)] if groups is None or not mine else _of_kinds(groups, kinds)
             try:
-                if groups is None or not mine:
-                    values = faults.call(name, self._log_likelihood, modality, uses_log, mine, ctx, n)
-                else:
-                    values = self._grouped_log_likelihood(name, modality, uses_log, kinds, groups, n)
+                values = self._grouped_log_likelihood(name, modality, uses_log, read_in, n)
             except PluginFault as fault:  # a plugin's bug: report it and go on without it
                 faults.disable(name, str(fault))
                 continue
@@ -217,7 +216,7 @@ class BeliefFilter:
                 continue
             if mine and not _flat(values):
                 informative.update(kinds)
-            elif mine and self._refers(name, modality, kinds, mine, ctx, groups):
+            elif mine and self._refers(name, modality, read_in):
                 referring.update(kinds)
             if name in faults.disabled:  # taken out while asked whether it refers: its values go too
                 continue
@@ -239,14 +238,11 @@ class BeliefFilter:
         referred = tuple(o for o in uninformative if o.kind in referring)
         return StepResult(belief, tuple(errors), ignored, uninformative, evidence, referred)
 
-    def _refers(self, name: str, modality, kinds, mine: list[Observation], ctx: StepContext, groups) -> bool:
-        """``refers_to_an_item``, asked in the context each observation was read in (``groups``, as
-        the likelihood was), guarded: a plugin that raises, or answers with no bool, is taken out."""
+    def _refers(self, name: str, modality, read_in: list[tuple[StepContext, list[Observation]]]) -> bool:
+        """``refers_to_an_item``, asked in the context each observation was read in (as the likelihood
+        was), guarded: a plugin that raises, or answers with no bool, is taken out."""
         faults = self.model.faults
-        asked = [(ctx, mine)] if groups is None else [(c, [o for o in g if o.kind in kinds]) for c, g in groups]
-        for context, group in asked:
-            if not group:
-                continue
+        for context, group in read_in:
             try:
                 answer = faults.call(name, modality.refers_to_an_item, group, context)
             except PluginFault as fault:
@@ -292,19 +288,16 @@ class BeliefFilter:
             return belief
         return self._updated(belief, np.sum(good, axis=0), [], errors)
 
-    def _grouped_log_likelihood(self, name, modality, uses_log, kinds, groups, n: int) -> np.ndarray | str:
-        """The sum of a modality's log-likelihoods over the groups that hold its observations, each
-        in its own context (observations of different moments are independent given the state)."""
+    def _grouped_log_likelihood(self, name, modality, uses_log, read_in, n: int) -> np.ndarray | str:
+        """The sum of a modality's log-likelihoods over the groups of its observations (``read_in``),
+        each in its own context (observations of different moments are independent given the state)."""
         total: np.ndarray | None = None
-        for ctx, group in groups:
-            mine = [o for o in group if o.kind in kinds]
-            if not mine:
-                continue
+        for ctx, mine in read_in:
             values = self.model.faults.call(name, self._log_likelihood, modality, uses_log, mine, ctx, n)
             if isinstance(values, str):
                 return values
             total = values if total is None else total + values
-        assert total is not None  # called only for a modality with observations in some group
+        assert total is not None  # ``read_in`` holds a group at least
         return total
 
     def _log_likelihood(self, modality, uses_log: bool, observations, ctx, n: int) -> np.ndarray | str:
@@ -342,6 +335,12 @@ def normalised_rows(log: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def _taken_back(silence: np.ndarray) -> np.ndarray:
     """A silence's log-likelihood to subtract: 0 where it was -inf (that item stays ruled out)."""
     return np.where(np.isneginf(silence), 0.0, silence)
+
+
+def _of_kinds(groups: list[tuple[StepContext, list]], kinds) -> list[tuple[StepContext, list[Observation]]]:
+    """The groups (a context, the observations made in it) that hold observations of ``kinds``, with those alone."""
+    picked = [(ctx, [o for o in group if o.kind in kinds]) for ctx, group in groups]
+    return [(ctx, mine) for ctx, mine in picked if mine]
 
 
 def _flat(values: np.ndarray) -> bool:

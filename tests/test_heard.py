@@ -155,3 +155,25 @@ def test_a_refers_to_an_item_that_raises_or_answers_no_bool_takes_its_modality_o
     step = filt.step(parse_turn("/point wrench", model.commands, model.world, 0.0, "text"), 0.0)
     assert step.referring == () and "gesture" in model.faults.disabled
     assert [e.source for e in step.errors] == ["gesture"]
+
+
+def test_refers_to_an_item_is_asked_in_the_context_the_observation_was_made_in(build):
+    """A ray made before the robot's question is read (likelihood and ``refers_to_an_item``) with no
+    question pending, as the person made it (docs/model.md §5d); the step's own context has one."""
+    from dialog.context import Question
+    from dialog.observation import MADE_AT
+
+    model = build(POINTED)
+    contexts = []
+
+    def refers(observations, ctx):
+        contexts.append(ctx.question)
+        return ctx.question is None
+
+    model.modalities["gesture"].refers_to_an_item = refers
+    filt = BeliefFilter(model)
+    filt.asked(Question("point", 0), 1.0)
+    (point,) = parse_turn("/point wrench", model.commands, model.world, 1.2, "text")
+    early = type(point)(point.kind, {**point.data, MADE_AT: 0.5}, point.time, point.source)
+    step = filt.step([early], 1.2)
+    assert contexts == [None] and step.referring == (early,)
