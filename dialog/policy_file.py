@@ -31,6 +31,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import yaml
 from pydantic import BaseModel, ConfigDict, ValidationError
 
 from dialog.errors import UserError, first_validation_error
@@ -38,7 +39,7 @@ from dialog.model import DialogModel, component_label
 from dialog.pomdp import compile_pomdp
 from dialog.registry import UnknownComponent
 from dialog.sensors import Sensors
-from dialog.solver import labelled_policy
+from dialog.solver import domain_solver_options, labelled_policy
 from dialog.spec import ModelSpec
 
 FORMAT = "deixis-policy"
@@ -217,14 +218,21 @@ def _solved_as(envelope: PolicyEnvelope, model: DialogModel) -> list[str]:
     """``--solver``, ``--option``s and ``--seed`` of the ``deixis solve`` that made ``envelope``'s policy:
     each only where it is not ``deixis solve``'s default (an option: not its solver's default)."""
     args = [] if envelope.solver == DEFAULT_SOLVER else ["--solver", envelope.solver]
-    try:
-        defaults = model.registry.get("solver", envelope.solver).Config.model_validate({}).model_dump()
+    try:  # what deixis solve starts from: the solver's defaults and the domain's policy options for it
+        start = domain_solver_options(model.domain, envelope.solver)
+        defaults = model.registry.get("solver", envelope.solver).Config.model_validate(start).model_dump()
     except (UnknownComponent, ValidationError):  # not installed, or an option without a default: all of them
         defaults = {}
     for key, value in envelope.options.items():
         if key not in defaults or defaults[key] != value:
-            args += ["--option", f"{key}={json.dumps(value)}"]  # JSON is YAML, as --option reads it
+            args += ["--option", f"{key}={_yaml_value(value)}"]
     return args + (["--seed", str(envelope.seed)] if envelope.seed else [])
+
+
+def _yaml_value(value: Any) -> str:
+    """``value`` as ``--option`` reads it back exactly (YAML 1.1: ``1.0e-05``, ``.inf``, ``'yes'``;
+    JSON's ``1e-05`` and ``Infinity`` read as strings)."""
+    return yaml.safe_dump(value, default_flow_style=True).removesuffix("\n...\n").removesuffix("\n")
 
 
 def _fitting_name(path, inputs: Sequence[str]) -> str:

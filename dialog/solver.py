@@ -77,6 +77,11 @@ class Solver:
         return ()
 
 
+def domain_solver_options(domain: Domain, solver: str) -> dict[str, Any]:
+    """The options a domain's ``policy`` section gives ``solver`` (none if it names another)."""
+    return dict(domain.policy.options) if domain.policy.name == solver else {}
+
+
 def solver_policy(pomdp: Pomdp, name: str, options: dict[str, Any], seed: int = 0) -> Policy:
     solver = pomdp.model.registry.get("solver", name)
     try:

@@ -389,3 +389,19 @@ def test_the_advice_carries_the_refused_file_s_solver_options_and_seed(third_par
     assert str(exc.value).endswith(
         f"--input text --solver table --option rows=9 --seed 7 -o {tmp_path / 'table-text.json'}"
     )
+
+
+def test_the_advice_starts_from_the_domain_s_options_and_spells_values_as_option_reads_them(tmp_path, capsys):
+    """A domain whose policy section sets Perseus's options: the advice gives only what the file adds to
+    them, and a float as YAML reads it back (JSON's 1e-05 is a string to YAML 1.1)."""
+    domain = tmp_path / "pair.yaml"
+    domain.write_text(DOMAIN + "policy: {name: perseus, beliefs: 150, samples_per_item: 16}\n")
+    streams = tmp_path / "streams.json"
+    assert main(["solve", str(domain), "--layout", "wide", "-o", str(streams), "--option", "tolerance=0.00001"]) == 0
+    capsys.readouterr()
+    assert main(["script", str(domain), "--layout", "wide", "--policy", str(streams), "cup"]) == 1
+    advice = capsys.readouterr().err.strip().split("make one with: deixis ")[1]
+    assert "--option tolerance=1.0e-05" in advice and "beliefs" not in advice, advice
+    assert main(shlex.split(advice)) == 0
+    made = json.loads((tmp_path / "streams-text.json").read_text())["options"]
+    assert made == json.loads(streams.read_text())["options"]

@@ -22,7 +22,7 @@ from dialog.model import DialogModel
 from dialog.policy_file import DEFAULT_SOLVER, write_policy_file
 from dialog.pomdp import compile_pomdp
 from dialog.session.setup import declared_sensors
-from dialog.solver import solver_policy
+from dialog.solver import domain_solver_options, solver_policy
 
 NAME = "solve"
 HELP = "solve a domain offline (Perseus) and write the policy file --policy FILE uses"
@@ -56,7 +56,7 @@ def add_arguments(parser) -> None:
 
 def solver_options(model: DialogModel, solver: str, pairs: list[str]) -> dict:
     """The domain's options for this solver (if its policy section names it), then ``--option``s."""
-    options = dict(model.domain.policy.options) if model.domain.policy.name == solver else {}
+    options = domain_solver_options(model.domain, solver)
     for pair in pairs:
         key, sep, value = pair.partition("=")
         if not sep or not key.strip():
