@@ -18,7 +18,11 @@ Guarded calls nest: a policy's ``decide`` runs on a helper and calls modalities 
 guard again, each on a helper one level deeper. A nested call that overruns is named itself, and
 the time its caller waited on it is not the caller's: a slow modality is named, not the policy
 that called it. A nested call that ends in time is the caller's own time, so a ``decide`` making
-many quick calls is still held to its budget (``_waited`` gives the bound).
+many quick calls is still held to its budget (``_waited`` gives the bound, for one level of
+nesting). A call is nested when it is made on the helper thread its caller runs on (the guard
+finds the caller through ``threading.local``): a guarded call a plugin makes from a thread of its
+own is timed as a top-level call, within its own budget on a helper of its own, and the caller's
+wait on it is the caller's own time.
 """
 
 from __future__ import annotations
@@ -66,6 +70,8 @@ class Fault:
 
     @property
     def message(self) -> str:
+        """What happened and what came of it (the line's text after the label): the loops report it
+        with the fault's ``name`` (``drain``), ``line`` puts the label before it."""
         if self.disabled:
             then = f"; {TAKEN_OUT.get(self.kind, self.kind)} disabled"
         elif self.kind == "policy":
@@ -131,8 +137,15 @@ class PluginFaults:
         return [(fault.name, fault.message) for fault in new]
 
     def _label(self, kind: str, name: str) -> str:
+        """Who a summary line names for the component of ``kind`` the guard knows as ``name``.
+        A simulated behaviour's key, ``PLUGIN: simulated MODALITY``, begins with a plugin's name,
+        so it is said to be one (``plugin deixis-nod: simulated nod``, as the loader's lines name
+        plugins); a modality or a transition is named with the plugin that provides it. A policy's
+        key (its ``made_by``, ``solver 'NAME' (plugin PLUGIN)``) and a feedback kind's (its
+        ``component_label``) are made as labels by their callers, since the guard alone could not
+        tell which plugin made a policy."""
         if kind == "behaviour":
-            return f"plugin {name}"  # ``PLUGIN: simulated MODALITY``
+            return f"plugin {name}"
         if kind in ("modality", "transition") and self.registry is not None:
             from dialog.model import component_label  # dialog.model imports this module
 
@@ -140,7 +153,12 @@ class PluginFaults:
         return name  # a policy's ``made_by`` and a feedback kind's key are labels already
 
     def call(self, name: str, fn: Callable[..., Any], *args: Any) -> Any:
-        """``fn(*args)``, within the budget when there is one; ``PluginFault`` when it raises or overruns."""
+        """``fn(*args)``, within the budget when there is one; ``PluginFault`` when it raises or
+        overruns, or at once, without calling it, when ``name`` is disabled: a plugin taken out is
+        out of every path, and a caller that calls a slow one again is not excused its overrun
+        again (each nested overrun extends the caller's deadline, ``_waited``)."""
+        if name in self.disabled:
+            raise PluginFault("was not called: it is disabled")
         if self.budget_s is None:
             try:
                 return fn(*args)
@@ -161,8 +179,8 @@ class _Call:
         self.changed = threading.Condition()
         self.done = False
         self.outcome: tuple[bool, Any] | None = None
-        self.open: dict[int, float] = {}  # each nested call under way (several at once, from a plugin's own
-        # threads), by ``id`` of its ``_Call``: when it began
+        self.nested_since: float | None = None  # when the nested call under way began (they are made on
+        # the helper's thread, so one at a time)
         self.excused = 0.0  # the seconds waited on nested calls that overran (they are blamed, not this one)
 
     def finish(self, ok: bool, value: Any) -> None:
@@ -170,15 +188,16 @@ class _Call:
             self.done, self.outcome = True, (ok, value)
             self.changed.notify_all()
 
-    def nested_began(self, nested: _Call, at: float) -> None:
+    def nested_began(self, at: float) -> None:
         with self.changed:
-            self.open[id(nested)] = at
+            self.nested_since = at
 
-    def nested_ended(self, nested: _Call, overran_after: float | None) -> None:
-        """``nested`` is over; ``overran_after``: the seconds waited on it before it was abandoned."""
+    def nested_ended(self, excused: float) -> None:
+        """The nested call is over; ``excused``: the seconds waited on it, when it overran, less the
+        collector's pauses meanwhile (this call's deadline excuses those already)."""
         with self.changed:
-            del self.open[id(nested)]
-            self.excused += overran_after or 0.0
+            self.nested_since = None
+            self.excused += excused
             self.changed.notify_all()
 
 
@@ -186,41 +205,45 @@ _on_helper = threading.local()  # on a helper thread: its ``depth`` and the ``_C
 
 
 class _Watchdog:
-    """Runs calls on a helper thread (of nesting ``depth``) and waits for each at most its budget."""
+    """Runs calls on helper threads (of nesting ``depth``) and waits for each at most its budget."""
 
     def __init__(self, depth: int = 1) -> None:
         self.depth = depth
-        self._requests: queue.SimpleQueue | None = None
+        self._idle: list[queue.SimpleQueue] = []  # the requests of each helper that waits for a call
         self._collections = _collections()
-        self._lock = threading.Lock()  # calls may come from several threads (a plugin's own) at once
+        self._lock = threading.Lock()
+
+    def _helper(self) -> queue.SimpleQueue:
+        """An idle helper's requests, or a fresh helper's: a call never queues behind another (two
+        threads calling at once, or a plugin's own thread calling while the plugin's call runs)."""
+        with self._lock:
+            if self._idle:
+                return self._idle.pop()
+        requests: queue.SimpleQueue = queue.SimpleQueue()
+        threading.Thread(target=_serve, args=(requests, self.depth), name="plugin-watchdog", daemon=True).start()
+        return requests
 
     def run(self, fn: Callable[..., Any], args: tuple, budget_s: float) -> Any:
-        with self._lock:
-            if self._requests is None:
-                self._requests = queue.SimpleQueue()
-                threading.Thread(
-                    target=_serve, args=(self._requests, self.depth), name="plugin-watchdog", daemon=True
-                ).start()
-            requests = self._requests
+        requests = self._helper()
         call = _Call()
         collected = self._collections.seconds
         caller: _Call | None = getattr(_on_helper, "call", None)  # the guarded call this one is made in, if any
         began = time.perf_counter()
         if caller is not None:
-            caller.nested_began(call, began)
+            caller.nested_began(began)
         requests.put((fn, args, call))
         in_time = False
         try:
             in_time = _waited(call, budget_s, self._collections, collected)
         finally:
             if caller is not None:
-                caller.nested_ended(call, None if in_time else time.perf_counter() - began)
+                paused = self._collections.seconds - collected
+                caller.nested_ended(0.0 if in_time else max(0.0, time.perf_counter() - began - paused))
         if not in_time:
-            with self._lock:
-                if self._requests is requests:
-                    requests.put(None)  # the helper stops once the call it is stuck in returns
-                    self._requests = None  # the next call gets a fresh helper
+            requests.put(None)  # the helper stops once the call it is stuck in returns
             raise PluginOverrun(f"took longer than its {budget_s * 1000:.0f} ms budget per call")
+        with self._lock:
+            self._idle.append(requests)
         ok, value = call.outcome  # type: ignore[misc]
         if not ok:
             raise PluginFault(f"raised {value!r}")
@@ -230,13 +253,16 @@ class _Watchdog:
 def _waited(call: _Call, budget_s: float, collections: _Collections, collected: float) -> bool:
     """Whether ``call`` was done within ``budget_s`` of its own time. Not its own: the cyclic garbage
     collector's pauses meanwhile (which stop every thread, and can outlast a step in a large
-    process), and the waits on the guarded calls it made that overran (each at most their budget,
-    and each takes its plugin out). A nested call still open at the deadline is waited for (it ends
-    within its own budget): were it to overrun, it would be the one to blame. A nested call that
-    ended in time is the caller's own time: a ``decide`` that makes many quick calls is judged by
-    all of them, and one begun after the deadline is not waited for. So a call is abandoned by
-    ``(2 + m) × budget_s`` plus the collector's pauses, ``m`` the nested calls that overran
-    (docs/reliability.md)."""
+    process), and the waits on the guarded calls it made that overran (less the pauses meanwhile,
+    counted once; each takes its plugin out, and the guard runs no call of a disabled plugin). A
+    nested call still open at the deadline is waited for (it ends, in time or abandoned, by its own
+    bound): were it to overrun, it would be the one to blame. A nested call that ended in time is
+    the caller's own time: a ``decide`` that makes many quick calls is judged by all of them, and
+    one begun after the deadline is not waited for. So, with one level of nesting (nested calls
+    that make no guarded calls themselves, each abandoned by ``budget_s`` plus the pauses), a call
+    is abandoned by ``(2 + m) × budget_s`` plus the collector's pauses, ``m`` the nested calls that
+    overran (docs/reliability.md). Deeper, each nested call's own bound takes the place of
+    ``budget_s`` in its term."""
     began = time.perf_counter()
     with call.changed:
         while not call.done:
@@ -244,8 +270,8 @@ def _waited(call: _Call, budget_s: float, collections: _Collections, collected: 
             now = time.perf_counter()
             if now < deadline:
                 call.changed.wait(deadline - now)
-            elif any(at < deadline for at in call.open.values()):
-                call.changed.wait(budget_s)  # it ends, in time or abandoned, within its own budget
+            elif call.nested_since is not None and call.nested_since < deadline:
+                call.changed.wait(budget_s)  # it ends, in time or abandoned, by its own bound
             else:
                 return False
     return True

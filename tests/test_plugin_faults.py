@@ -586,49 +586,112 @@ def test_a_policy_without_a_working_decide_is_a_fault_not_a_crash(budget_s, poli
 
 def test_a_decide_making_many_quick_guarded_calls_is_held_to_its_budget():
     """Twenty calls of 50 ms, each within a 100 ms budget: the waits on calls that end in time are
-    the policy's own, so it is abandoned after a few of them, not excused all 20 (it took 1 s)."""
-    faults, made = PluginFaults(budget_s=0.1), []
+    the policy's own, so it is abandoned after a few of them, not excused all 20 (it took 1 s).
+    Once abandoned it is told to stop, so it makes no guarded calls while the next tests run."""
+    import threading
+
+    faults, made, stop = PluginFaults(budget_s=0.1), [], threading.Event()
 
     def decide():
         for _ in range(20):
+            if stop.is_set():
+                break
             faults.call("modality", time.sleep, 0.05)
             made.append(1)
         return "decided"
 
     with pytest.raises(PluginOverrun):
         faults.call("policy", decide)
+    stop.set()
     assert len(made) < 20  # abandoned while it still had calls to make
 
 
-def test_two_nested_calls_open_at_once_are_each_waited_for():
-    """A call whose plugin makes two guarded calls at once (threads that run as the helper's own):
-    both are held open, and their overruns are both excused, so the caller is not blamed."""
-    import threading
+@pytest.mark.parametrize("budget_s", [None, 0.1])
+def test_a_disabled_plugin_is_not_called_again(budget_s):
+    """A ``decide`` that calls a failing modality again and again after it was disabled: it is run
+    once, so, when it overruns, its overrun excuses the policy once (each run excused 0.1 s more:
+    ten ran 1 s under a 0.1 s budget)."""
+    faults, ran = PluginFaults(budget_s=budget_s), []
 
-    from dialog.guard import _on_helper
-
-    faults = PluginFaults(budget_s=0.15)
-    overran = []
+    def slow() -> None:
+        ran.append(1)
+        if budget_s is None:
+            raise RuntimeError("boom")
+        time.sleep(0.3)
 
     def decide():
-        helper = (_on_helper.depth, _on_helper.call)
-
-        def nested():
-            _on_helper.depth, _on_helper.call = helper  # as the helper's own thread
+        for _ in range(10):
             try:
-                faults.call("modality", time.sleep, 0.5)
-            except PluginOverrun:
-                overran.append(1)
+                faults.call("tap", slow)
+            except PluginFault:
+                faults.disable("tap", "overran")
+        return "decided"
 
-        threads = [threading.Thread(target=nested) for _ in range(2)]
-        for thread in threads:
-            thread.start()
-        for thread in threads:
-            thread.join()
+    faults.call("policy", decide)
+    assert len(ran) == 1
+    with pytest.raises(PluginFault, match="disabled"):
+        faults.call("tap", slow)
+
+
+def test_the_collector_s_pauses_during_a_nested_overrun_are_excused_once(monkeypatch):
+    """A nested call that overruns while the collector pauses for a second: its caller's deadline
+    already excuses the pause, so the wait excused for the overrun leaves it out (it was counted
+    twice, and the caller ran a second more than the bound)."""
+    import threading
+
+    from dialog import guard
+    from dialog.guard import _on_helper
+
+    paused_s, collections, release = 1.0, FakeCollections(), threading.Event()
+    monkeypatch.setattr(guard, "_timing", [collections])
+    faults, seen = PluginFaults(budget_s=0.1), []
+
+    def slow() -> None:
+        collections.seconds += paused_s  # as ``_Collections`` counts a pause
+        release.wait(5.0)
+
+    def decide():
+        began = time.perf_counter()
+        with pytest.raises(PluginOverrun):
+            faults.call("modality", slow)
+        seen.append((_on_helper.call.excused, time.perf_counter() - began))
+        return "decided"
+
+    try:
+        assert faults.call("policy", decide) == "decided"
+    finally:
+        release.set()
+    excused, waited = seen[0]
+    assert excused <= waited - paused_s
+
+
+def test_a_guarded_call_from_a_plugin_s_own_thread_gets_a_helper_of_its_own():
+    """A ``decide`` that calls a quick modality from a thread of its own (a pool): the call is timed
+    as a top-level one, on a fresh helper; it used to queue behind the ``decide`` waiting on it,
+    and both were declared overruns. Two threads calling at once do not queue either."""
+    import threading
+
+    faults, results = PluginFaults(budget_s=0.5), []
+
+    def worker() -> None:
+        results.append(faults.call("modality", sum, [1, 2]))
+
+    def decide():
+        thread = threading.Thread(target=worker)
+        thread.start()
+        thread.join()
         return "decided"
 
     assert faults.call("policy", decide) == "decided"
-    assert len(overran) == 2
+    assert results == [3]
+    release = threading.Event()
+    slow = threading.Thread(target=faults.call, args=("slow", release.wait, 5.0))
+    slow.start()
+    try:
+        assert faults.call("quick", sum, [1, 2]) == 3  # while the slow one runs
+    finally:
+        release.set()
+        slow.join()
 
 
 def test_what_a_fault_did_is_recorded_not_read_back_from_its_words(domain_with, capsys):
