@@ -53,6 +53,11 @@ _EMOJI_CODE = re.compile(r":(?=\S*?:)")  # where rich's emoji pattern ``:(\S*?):
 _JSON_ESCAPES = {code: f"\\u{code:04x}" for code in _UNSAFE if code >= 0x20}
 
 
+def clipped(text: str, limit: int = 40) -> str:
+    """``text``, or its first ``limit - 1`` characters and an ellipsis (a wrong value in a message)."""
+    return text if len(text) <= limit else text[: limit - 1] + "…"
+
+
 def count(n: int, noun: str) -> str:
     """``1 trial``, ``2 trials``, ``1,000 trials``."""
     return f"{n:,} {noun}{'' if n == 1 else 's'}"

@@ -87,7 +87,10 @@ class BeliefFilter:
     asked_questions: list[Question] = field(default_factory=list, repr=False, compare=False)
     # compiled once from the model: per modality (name, modality, the kinds it reads, whether it
     # has its own log_likelihood), and every kind some modality reads
-    _modalities: list[tuple[str, CompiledModality, frozenset[str], bool]] = field(init=False, repr=False, compare=False)
+    # (name, modality, kinds read, has its own log_likelihood, has its own refers_to_an_item)
+    _modalities: list[tuple[str, CompiledModality, frozenset[str], bool, bool]] = field(
+        init=False, repr=False, compare=False
+    )
     _read: frozenset[str] = field(init=False, repr=False, compare=False)
     # the silences read in the period's step (a streamed modality with no observation), by
     # modality: a measurement update that brings that modality's observations takes it back
@@ -98,10 +101,16 @@ class BeliefFilter:
             self.belief = Belief.uniform(self.model.item_ids)
         reads = self.model.reads
         self._modalities = [
-            (name, modality, frozenset(reads[name]), type(modality).log_likelihood is not _base_log_likelihood)
+            (
+                name,
+                modality,
+                frozenset(reads[name]),
+                type(modality).log_likelihood is not _base_log_likelihood,
+                getattr(modality.refers_to_an_item, "__func__", None) is not _base_refers,  # the base says no
+            )
             for name, modality in self.model.modalities.items()
         ]
-        self._read = frozenset().union(*(kinds for _, _, kinds, _ in self._modalities))
+        self._read = frozenset().union(*(kinds for _, _, kinds, _, _ in self._modalities))
         self.use_sensors(self.sensors)
 
     def use_sensors(self, sensors: Sensors | None) -> None:
@@ -198,7 +207,7 @@ class BeliefFilter:
         total = None
         informative: set[str] = set()  # kinds some modality read with evidence this step
         referring: set[str] = set()  # kinds a modality read flat, but as referring to an item
-        for name, modality, kinds, uses_log in self._modalities:
+        for name, modality, kinds, uses_log, may_refer in self._modalities:
             if name in faults.disabled:
                 continue
             mine = [o for o in observations if o.kind in kinds]
@@ -216,7 +225,7 @@ class BeliefFilter:
                 continue
             if mine and not _flat(values):
                 informative.update(kinds)
-            elif mine and self._refers(name, modality, read_in):
+            elif mine and may_refer and self._refers(name, modality, read_in):
                 referring.update(kinds)
             if name in faults.disabled:  # taken out while asked whether it refers: its values go too
                 continue
@@ -350,3 +359,4 @@ def _flat(values: np.ndarray) -> bool:
 
 
 _base_log_likelihood = CompiledModality.log_likelihood
+_base_refers = CompiledModality.refers_to_an_item

@@ -88,6 +88,14 @@ class Fault:
         return f"{self.label}: {self.message}{after}"
 
 
+def note_faults(noted: dict[str, Fault], faults: PluginFaults, errors, trial: int) -> None:
+    """Add to ``noted`` the first fault of each source among a simulated trial's ``errors``
+    ((source, message) pairs), found in ``trial``."""
+    for source, message in errors:
+        if source not in noted:
+            noted[source] = found_fault(faults, source, message, trial)
+
+
 def found_fault(faults: PluginFaults, source: str, message: str, trial: int | None = None) -> Fault:
     """The record of what a loop reported as ``(source, message)``, found in ``trial``: the guard's,
     or, for an error it did not make (an observation the filter ignored), one that keeps it as said."""

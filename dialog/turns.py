@@ -277,17 +277,14 @@ def decide_and_act(
     floor: Floor | None,
     now: float,
     perform: bool = False,
-    action: Action | None = None,
 ) -> Act:
-    """Decide (or take ``action``, a decision made elsewhere: a replayed log) and act at ``now``.
+    """Decide and act at ``now``.
 
     With ``perform`` the feedback plugin carries a question out (the live session). Both calls
     go through the model's guard (``dialog.guard``): in a live session within its budget.
     """
-    values = None
     started = time.perf_counter()
-    if action is None:
-        action, values = _decided(model, filt, policy, now)
+    action, values = _decided(model, filt, policy, now)
     elapsed = time.perf_counter() - started
     text = carry_out(model, filt, action, now)
     if perform and action.is_question:

@@ -3,24 +3,22 @@ path that reads WAV files: ``check_wav``, ``deixis transcribe`` and ``deixis run
 
 from __future__ import annotations
 
-import wave
 from pathlib import Path
 
 import pytest
 
 from dialog.commands import main
 from dialog.speech.audio import WavError, check_wav
+from tests.test_audio import write_wav
 
 DATA_BYTES = 32_000  # one second of mono 16-bit audio at 16 kHz
 
 
-def whole_wav(path: Path, frames: bytes = b"\x01\x00" * (DATA_BYTES // 2)) -> Path:
-    with wave.open(str(path), "wb") as wav:
-        wav.setnchannels(1)
-        wav.setsampwidth(2)
-        wav.setframerate(16000)
-        wav.writeframes(frames)
-    return path
+FRAMES = b"\x01\x00" * (DATA_BYTES // 2)
+
+
+def whole_wav(path: Path) -> Path:
+    return write_wav(path, FRAMES)
 
 
 def cut_wav(tmp_path: Path, keep: int = 1000) -> Path:

@@ -65,20 +65,20 @@ def test_an_item_word_is_heard_even_where_it_moves_nothing(shared, words, heard)
 
 
 def policy_for(model):
-    sensors = Sensors.chat(model)
-    return solver_policy(compile_pomdp(model, sensors), "sparse-sampling", {}, 0), sensors
+    """Sparse sampling planning for a chat, as ``run_script`` runs one (its default sensors)."""
+    return solver_policy(compile_pomdp(model, Sensors.chat(model)), "sparse-sampling", {}, 0)
 
 
 def test_a_one_item_domain_picks_its_item_when_asked(build):
     model = build(ONE)
-    policy, sensors = policy_for(model)
-    (result,) = run_script(model, ["the cup"], policy, sensors)
+    policy = policy_for(model)
+    (result,) = run_script(model, ["the cup"], policy)
     assert result.action is not None and result.action.label(model.item_ids) == "pick(cup)"
 
 
 def test_a_word_every_item_shares_is_the_persons_turn_in_a_chat(shared):
-    policy, sensors = policy_for(shared)
-    first, answer = run_script(shared, ["the thing", "no"], policy, sensors)
+    policy = policy_for(shared)
+    first, answer = run_script(shared, ["the thing", "no"], policy)
     assert first.action is not None and first.action.is_question  # asked back instead of waiting
     assert answer.action is not None  # and the answer was the next turn
 
@@ -115,10 +115,10 @@ feedback:
 def test_a_point_at_the_only_item_is_the_persons_turn_and_one_elsewhere_is_not(build):
     """A ray at an item refers to it (``refers_to_an_item``) though one item leaves it flat."""
     model = build(POINTED)
-    policy, sensors = policy_for(model)
-    (at,) = run_script(model, ["/point wrench"], policy, sensors)
+    policy = policy_for(model)
+    (at,) = run_script(model, ["/point wrench"], policy)
     assert at.action is not None and at.action.label(model.item_ids) == "pick(wrench)"
-    (away,) = run_script(model, ["/point 0 -5 0"], policy, sensors)  # behind the person: no gesture (4.3.2)
+    (away,) = run_script(model, ["/point 0 -5 0"], policy)  # behind the person: no gesture (4.3.2)
     assert away.action is None
     turn = parse_turn("/point wrench", model.commands, model.world, 0.0, "text")
     step = BeliefFilter(model).step(turn, 0.0)

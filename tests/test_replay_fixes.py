@@ -209,18 +209,19 @@ def test_a_long_wrong_value_is_shown_cut_short(tmp_path, capsys, recorded):
     assert len(err) == 1 and err[0].endswith(f"not a string {shown}")
 
 
-def test_the_optional_fields_of_an_observation_replay_when_well_formed(tmp_path, capsys, recorded):
-    """A recogniser's confidences and audio times, as the wav and mic sources log them, are not damage."""
+@pytest.mark.parametrize(
+    "fields",
+    [
+        # a recogniser's confidences and audio times, as the wav and mic sources log them, are not damage
+        {"confidence": [0.9, 0.8], "audio_s": 0.4},
+        # ``dialog.observation.made_at``: not a number, the observation counts as made when taken in
+        {"made_at": "0.04"},
+    ],
+    ids=["optional fields", "made_at not a number"],
+)
+def test_an_observation_s_optional_or_ignored_fields_replay(tmp_path, capsys, recorded, fields):
     index = index_of(recorded, "observation")
-    lines = replaced(recorded, index, lambda r: r["observation"]["data"].update(confidence=[0.9, 0.8], audio_s=0.4))
-    status, out, err = replay_cli(capsys, write(tmp_path / "log.jsonl", lines))
-    assert status == 0 and err == [] and out.endswith("every step matches\n")
-
-
-def test_a_made_at_that_is_not_a_number_is_ignored_as_the_live_session_ignores_it(tmp_path, capsys, recorded):
-    """``dialog.observation.made_at``: the observation counts as made when it was taken in."""
-    index = index_of(recorded, "observation")
-    lines = replaced(recorded, index, lambda r: r["observation"]["data"].update(made_at="0.04"))
+    lines = replaced(recorded, index, lambda r: r["observation"]["data"].update(fields))
     status, out, err = replay_cli(capsys, write(tmp_path / "log.jsonl", lines))
     assert status == 0 and err == [] and out.endswith("every step matches\n")
 

@@ -13,7 +13,6 @@ import sys
 from pathlib import Path
 from typing import get_args
 
-import yaml
 from rich.console import Console
 
 from dialog.commands import main
@@ -23,6 +22,7 @@ from dialog.session.console import HeadlessPrinter
 from dialog.session.events import TRIAL_ENDINGS, TrialEvent
 from plugins.tui.app import chat_hint, short_usage
 from plugins.tui.bridge import event_message
+from tests.test_output import domain_with
 
 ROOT = Path(__file__).resolve().parent.parent
 PVD = ROOT / "domains" / "pvd.yaml"
@@ -37,16 +37,13 @@ def printed(*records) -> list[str]:
 
 
 def pvd_with(tmp_path: Path, modalities: dict) -> Path:
-    data = yaml.safe_load(PVD.read_text(encoding="utf-8"))
-    data["modalities"] = modalities
-    path = tmp_path / "changed.yaml"
-    path.write_text(yaml.safe_dump(data), encoding="utf-8")
-    return path
+    """The shipped PVD domain with these modalities alone."""
+    return domain_with(tmp_path, lambda data: data.update(modalities=modalities), "changed.yaml")
 
 
-def headless(domain: Path | str, turns: str) -> str:
+def headless(domain: Path | str, turns: str, *extra: str) -> str:
     done = subprocess.run(
-        [sys.executable, "cli.py", "run", str(domain), "--headless"],
+        [sys.executable, "cli.py", "run", str(domain), "--headless", *extra],
         cwd=ROOT,
         input=turns,
         capture_output=True,
@@ -125,15 +122,7 @@ def test_the_session_event_says_what_was_typed(tmp_path):
     from dialog.session.log import read_log
 
     log = tmp_path / "log.jsonl"
-    subprocess.run(
-        [sys.executable, "cli.py", "run", "pvd", "--headless", "--log", str(log)],
-        cwd=ROOT,
-        input="the /POINT glass_1 x\n",
-        capture_output=True,
-        text=True,
-        timeout=60,
-        check=True,
-    )
+    headless("pvd", "the /POINT glass_1 x\n", "--log", str(log))
     said = [record["said"] for record in read_log(log)[0] if record["event"] == "no_evidence"]
     assert said == ["the x"]  # the words around the command: the ray moved the belief
 

@@ -76,7 +76,8 @@ def domain_to_fit(name: str) -> Domain:
 def run(args) -> int:
     corpus, output = Path(args.corpus), Path(args.output)
     held_file = Path(args.heldout) if args.heldout else heldout_path(output)
-    _outputs_are_not_inputs(args, output, held_file)
+    domain_path = domain_file(args.domain)  # the file --domain names, read once for both checks
+    _outputs_are_not_inputs(args, output, held_file, domain_path)
     domain = domain_to_fit(args.domain)
     sequences = read_corpus(corpus, args.field)
     if not sequences:
@@ -102,7 +103,7 @@ def run(args) -> int:
         "held_out_file": held_file.name if held else None,
         "occurrences": report.occurrences,
         "mapped": report.mapped,
-        "rebuild": rebuild_command(args, output),
+        "rebuild": rebuild_command(args, output, domain_path),
     }
     counts = NgramCounts.from_sequences(fitted_ids, domain.name, domain.item_ids, source)
     written = _write(output, counts, held_file, held_ids, domain.item_ids, held, source)
@@ -116,12 +117,11 @@ def run(args) -> int:
     return 0
 
 
-def _outputs_are_not_inputs(args, output: Path, held_file: Path) -> None:
+def _outputs_are_not_inputs(args, output: Path, held_file: Path, domain: str | None) -> None:
     """``UserError`` before anything is read when the counts or the held-out file would replace the corpus,
     the domain file or a shipped domain (``dialog.commands.outputs``, as ``deixis fit`` refuses), or each other.
     With ``--holdout 0`` no held-out file is written, so it is not checked (a corpus of held-out lines refits)."""
     held_option = "--heldout" if args.heldout else "the held-out file (--heldout)"
-    domain = domain_file(args.domain)
     written = [("-o", str(output))] + ([(held_option, str(held_file))] if args.holdout > 0 else [])
     for option, path in written:
         not_an_input(option, path, args.corpus, "the corpus")
@@ -144,7 +144,7 @@ def _nothing_mapped(corpus: Path, domain: Domain, report: MappingReport, fitted:
     )
 
 
-def rebuild_command(args, output: Path) -> str:
+def rebuild_command(args, output: Path, domain_path: str | None) -> str:
     """The command that makes the counts file again, run in the counts file's folder: every path relative to
     it (a shipped domain by its name), so it still works when the folder is moved or copied with its files."""
     folder = os.path.dirname(os.path.abspath(output))
@@ -155,7 +155,7 @@ def rebuild_command(args, output: Path) -> str:
         except ValueError:  # another drive (Windows)
             return os.path.abspath(name)
 
-    shipped = domain_file(args.domain) not in (None, args.domain)  # a bare name that names a shipped domain
+    shipped = domain_path not in (None, args.domain)  # a bare name that names a shipped domain
     words = ["deixis", "context", "fit", path(args.corpus), "--domain", args.domain if shipped else path(args.domain)]
     words += ["-o", path(str(output)), "--holdout", f"{args.holdout:g}"]
     words += ["--heldout", path(args.heldout)] if args.heldout else []

@@ -19,6 +19,7 @@ from typing import Any
 
 from pydantic import BaseModel, ValidationError
 
+from dialog.display import clipped
 from dialog.domain.errors import DomainError, Problem
 from dialog.domain.limits import MAX_FILE_BYTES
 from dialog.domain.salvage import Partial, salvage
@@ -62,14 +63,10 @@ def problems_from_validation(
 def _kind_of(value: Any) -> str:
     """What a file holds where a mapping should be, for a message: "the text 'apple'", "a list"."""
     if isinstance(value, str):
-        return f"the text {_short(value)!r}"
+        return f"the text {clipped(value)!r}"
     if isinstance(value, list):
         return "a list"
     return f"{value!r}" if value is None or isinstance(value, bool | int | float) else type(value).__name__
-
-
-def _short(text: str, limit: int = 40) -> str:
-    return text if len(text) <= limit else text[: limit - 1] + "…"
 
 
 _TYPE_NAME = re.compile(r"[A-Za-z_][\w.]*\[.*\]")  # 'tuple[float, float, float]', 'list[str]'

@@ -635,7 +635,7 @@ class _Block:
         if modality.frame_weight != 1.0:
             rows *= modality.frame_weight
         sums = run_sums(rows, count)  # per gesture
-        near = run_sums((~far).astype(np.float64)[:, None], count)[:, 0] > 0  # ``refers_to_an_item``
+        near = np.logical_or.reduceat(~far, count.cumsum() - count)  # ``refers_to_an_item``: a frame near an item
         if heeded is not None:
             sums[~heeded[g0 : g0 + len(count)]] = 0.0
             near &= heeded[g0 : g0 + len(count)]

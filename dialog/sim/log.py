@@ -35,7 +35,7 @@ from dialog.acting import carry_out
 from dialog.actions import PICK, Action
 from dialog.errors import UserError
 from dialog.filter import BeliefFilter
-from dialog.guard import Fault, found_fault
+from dialog.guard import Fault, note_faults
 from dialog.model import DialogModel
 from dialog.observation import Observation
 from dialog.sensors import Sensors
@@ -175,9 +175,7 @@ def run_logged(
             result = worker.runner.run(Recording(worker.person, log), desired, worker.clock)
             log.finish(result, worker.config.timeout_s)
             rows[k] = (result.desired, result.picked, result.time_s, result.questions)
-            for fault_source, message in result.errors:
-                if fault_source not in faults:
-                    faults[fault_source] = found_fault(model.faults, fault_source, message, k + 1)
+            note_faults(faults, model.faults, result.errors, k + 1)
             if progress is not None:
                 progress(1)
     finally:

@@ -35,7 +35,7 @@ import numpy as np
 from dialog.bounds import MAX_TRIALS
 from dialog.domain.schema import Domain
 from dialog.errors import UserError
-from dialog.guard import Fault, found_fault
+from dialog.guard import Fault, note_faults
 from dialog.model import DialogModel
 from dialog.pomdp import compile_pomdp
 from dialog.sim.config import SimulationConfig
@@ -163,9 +163,9 @@ class Worker:
         for r, k in enumerate(indices):
             result = self.runner.run(self.person, self.prepare(int(k)), self.clock)
             rows[r] = (result.desired, result.picked, result.time_s, result.questions)
-            for source, message in (*result.errors, *self.model.faults.drain()):  # the person's too
-                if source not in faults:
-                    faults[source] = found_fault(self.model.faults, source, message, k + 1)
+            note_faults(
+                faults, self.model.faults, (*result.errors, *self.model.faults.drain()), k + 1
+            )  # the person's too
         return rows, faults
 
 
